@@ -1,0 +1,59 @@
+cmake_minimum_required(VERSION 3.16)
+project(firn VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(FIRN_OPENMP "Parallelise the solver with OpenMP" ON)
+option(FIRN_TESTS "Build the Catch2 test suite" ON)
+option(FIRN_NATIVE "Tune for this CPU (-march=native); benchmarks only, never CI" OFF)
+
+include(GNUInstallDirs)
+
+# Everything the build produces lands under bin/ so that `firn` finds its
+# plugins next to itself (bin/plugins) without installation.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(FIRN_PLUGIN_BUILD_DIR ${CMAKE_BINARY_DIR}/bin/plugins)
+set(FIRN_PLUGIN_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/firn/plugins)
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Lua 5.4 EXACT REQUIRED)
+find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML
+             HINTS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/paraview-5.11/vtk)
+find_package(CLI11 REQUIRED)
+if(FIRN_OPENMP)
+  find_package(OpenMP REQUIRED)
+endif()
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(FIRN_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+add_subdirectory(solver)
+add_subdirectory(plugins)
+add_subdirectory(app)
+
+if(FIRN_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# Installed package: headers, libfirn, plugins and a firnConfig.cmake so that
+# out-of-tree plugins build with find_package(firn).
+include(CMakePackageConfigHelpers)
+install(DIRECTORY solver/include/firn DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT firnTargets NAMESPACE firn:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/firn)
+configure_package_config_file(cmake/firnConfig.cmake.in ${CMAKE_BINARY_DIR}/firnConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/firn)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/firnConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/firnConfig.cmake ${CMAKE_BINARY_DIR}/firnConfigVersion.cmake
+              cmake/FirnPlugin.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/firn)

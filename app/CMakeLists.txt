@@ -1,0 +1,11 @@
+# The scene layer (Lua 5.4 bindings, run loop) as a library the tests link too,
+# and the `firn` command line program on top of it.
+file(GLOB FIRN_SCENE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scene/*.cpp)
+add_library(firn_scene STATIC ${FIRN_SCENE_SOURCES})
+target_include_directories(firn_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${LUA_INCLUDE_DIR})
+target_link_libraries(firn_scene PUBLIC firn::solver ${LUA_LIBRARIES})
+
+add_executable(firn main.cpp)
+target_link_libraries(firn PRIVATE firn_scene CLI11::CLI11)
+set_target_properties(firn PROPERTIES BUILD_RPATH "${CMAKE_BINARY_DIR}/lib")
+install(TARGETS firn RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

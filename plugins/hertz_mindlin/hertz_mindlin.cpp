@@ -1,0 +1,87 @@
+// Hertz normal force, Mindlin tangential spring with history and Coulomb limit,
+// damping from the coefficient of restitution, optional rolling resistance.
+// Formulas: docs/model.md ("hertz_mindlin").
+#include <firn/contact_models.hpp>
+#include <firn/plugin.hpp>
+
+#include <cmath>
+#include <vector>
+
+namespace {
+
+using namespace firn;
+
+struct HertzMindlinKernel {
+  static constexpr int history_size = 6;  // tangential spring (3), rolling spring torque (3)
+
+  struct Coefficients {
+    double four_thirds_young, two_young, eight_shear;  // 4/3 E*, 2 E*, 8 G*
+    double damping;                                    // 2 sqrt(5/6) |beta|
+    double friction, rolling_friction;
+  };
+  std::vector<Coefficients> pairs;
+  Index materials = 0;
+  RollingModel rolling_model = RollingModel::none;
+  bool any_rolling = false;
+
+  Index material_count() const { return materials; }
+  bool rolling() const { return any_rolling; }
+
+  void operator()(const ContactPoint& c, double dt, double* h, ContactResult& out) const {
+    const Coefficients& q = pairs[static_cast<std::size_t>(c.pair)];
+    const double root = std::sqrt(c.radius_eff * c.overlap);
+    const double kn = q.four_thirds_young * root;  // Fn = kn * overlap = 4/3 E* sqrt(R*) d^1.5
+    const double sn = q.two_young * root;
+    const double st = q.eight_shear * root;
+    const double vn = c.velocity.dot(c.normal);
+    const double fn = kn * c.overlap - q.damping * std::sqrt(sn * c.mass_eff) * vn;
+    const Vec3 vt = c.velocity - vn * c.normal;
+    const Vec3 ft = tangential_spring(h, c.normal, vt, dt, st, q.damping * std::sqrt(st * c.mass_eff), q.friction, fn);
+    out.force = fn * c.normal + ft;
+    if (any_rolling && q.rolling_friction > 0.0)
+      out.rolling_torque = rolling_torque(rolling_model, h + 3, c.normal, c.angular_velocity, dt, st, kn,
+                                          q.rolling_friction, c.radius_eff, fn);
+  }
+};
+
+class HertzMindlin final : public KernelContactLaw<HertzMindlinKernel> {
+ public:
+  std::string name() const override { return "hertz_mindlin"; }
+
+  std::vector<OptionSpec> option_specs() const override {
+    return {{"rolling", "string", "-", "none",
+             "rolling resistance model: " + rolling_model_names() + " (docs/model.md)"}};
+  }
+
+  void configure(const Options& options) override {
+    check_options("contact law hertz_mindlin", options, option_specs());
+    kernel_.rolling_model = rolling_model_from(option_string(options, "rolling", "none"));
+  }
+
+  void prepare(const MaterialTable& materials) override {
+    kernel_.materials = static_cast<Index>(materials.size());
+    kernel_.pairs.clear();
+    kernel_.any_rolling = false;
+    for (const MaterialPair& p : materials.pair_table()) {
+      const double beta = restitution_beta(p.restitution);
+      kernel_.pairs.push_back({4.0 / 3.0 * p.young_eff, 2.0 * p.young_eff, 8.0 * p.shear_eff,
+                               2.0 * std::sqrt(5.0 / 6.0) * std::abs(beta), p.friction, p.rolling_friction});
+      kernel_.any_rolling |= kernel_.rolling_model != RollingModel::none && p.rolling_friction > 0.0;
+    }
+    young_eff_.clear();
+    for (const MaterialPair& p : materials.pair_table()) young_eff_.push_back(p.young_eff);
+  }
+
+  double contact_duration(Index pair, double radius_eff, double mass_eff, double speed) const override {
+    const double e = young_eff_.at(static_cast<std::size_t>(pair));
+    return 2.868 * std::pow(mass_eff * mass_eff / (radius_eff * e * e * speed), 0.2);
+  }
+
+ private:
+  std::vector<double> young_eff_;
+};
+
+}  // namespace
+
+FIRN_PLUGIN(HertzMindlin, "hertz_mindlin",
+            "Hertz normal, Mindlin tangential with history, Coulomb limit, restitution damping, rolling resistance")

@@ -1,0 +1,93 @@
+// Linear normal and tangential springs with dashpots: cheaper and softer than
+// Hertz-Mindlin, the speed end of the trade. Formulas: docs/model.md.
+#include <firn/contact_models.hpp>
+#include <firn/plugin.hpp>
+
+#include <cmath>
+#include <vector>
+
+namespace {
+
+using namespace firn;
+
+struct LinearKernel {
+  static constexpr int history_size = 6;
+
+  struct Coefficients {
+    double stiffness_per_radius;  // kn = this * R*
+    double damping;               // -2 beta (times sqrt(k m*))
+    double friction, rolling_friction;
+  };
+  std::vector<Coefficients> pairs;
+  Index materials = 0;
+  double tangential_ratio = 2.0 / 7.0;
+  RollingModel rolling_model = RollingModel::none;
+  bool any_rolling = false;
+
+  Index material_count() const { return materials; }
+  bool rolling() const { return any_rolling; }
+
+  void operator()(const ContactPoint& c, double dt, double* h, ContactResult& out) const {
+    const Coefficients& q = pairs[static_cast<std::size_t>(c.pair)];
+    const double kn = q.stiffness_per_radius * c.radius_eff;
+    const double kt = tangential_ratio * kn;
+    const double vn = c.velocity.dot(c.normal);
+    const double fn = kn * c.overlap - q.damping * std::sqrt(kn * c.mass_eff) * vn;
+    const Vec3 vt = c.velocity - vn * c.normal;
+    const Vec3 ft = tangential_spring(h, c.normal, vt, dt, kt, q.damping * std::sqrt(kt * c.mass_eff), q.friction, fn);
+    out.force = fn * c.normal + ft;
+    if (any_rolling && q.rolling_friction > 0.0)
+      out.rolling_torque = rolling_torque(rolling_model, h + 3, c.normal, c.angular_velocity, dt, kt, kn,
+                                          q.rolling_friction, c.radius_eff, fn);
+  }
+};
+
+class LinearSpringDashpot final : public KernelContactLaw<LinearKernel> {
+ public:
+  std::string name() const override { return "linear_spring_dashpot"; }
+
+  std::vector<OptionSpec> option_specs() const override {
+    return {{"reference_overlap", "number", "-", "0.01",
+             "kn = 2 E* sqrt(R* d_ref) with d_ref = this x R*: Hertz's stiffness at that relative overlap"},
+            {"tangential_ratio", "number", "-", "0.2857", "kt / kn (2/7 by default)"},
+            {"rolling", "string", "-", "none", "rolling resistance model: " + rolling_model_names()}};
+  }
+
+  void configure(const Options& options) override {
+    check_options("contact law linear_spring_dashpot", options, option_specs());
+    reference_overlap_ = option_number(options, "reference_overlap", 0.01);
+    kernel_.tangential_ratio = option_number(options, "tangential_ratio", 2.0 / 7.0);
+    kernel_.rolling_model = rolling_model_from(option_string(options, "rolling", "none"));
+    if (!(reference_overlap_ > 0.0 && reference_overlap_ < 1.0))
+      throw Error("contact law linear_spring_dashpot: reference_overlap must be in (0, 1)");
+    if (!(kernel_.tangential_ratio >= 0.0)) throw Error("contact law linear_spring_dashpot: tangential_ratio must be >= 0");
+  }
+
+  void prepare(const MaterialTable& materials) override {
+    kernel_.materials = static_cast<Index>(materials.size());
+    kernel_.pairs.clear();
+    kernel_.any_rolling = false;
+    for (const MaterialPair& p : materials.pair_table()) {
+      // For a linear spring the textbook beta gives exactly the asked restitution.
+      kernel_.pairs.push_back({2.0 * p.young_eff * std::sqrt(reference_overlap_),
+                               -2.0 * restitution_beta(p.restitution), p.friction, p.rolling_friction});
+      kernel_.any_rolling |= kernel_.rolling_model != RollingModel::none && p.rolling_friction > 0.0;
+    }
+  }
+
+  double contact_duration(Index pair, double radius_eff, double mass_eff, double) const override {
+    const auto& q = kernel_.pairs.at(static_cast<std::size_t>(pair));
+    const double kn = q.stiffness_per_radius * radius_eff;
+    const double damping = q.damping * std::sqrt(kn * mass_eff);
+    const double omega2 = kn / mass_eff - std::pow(damping / (2.0 * mass_eff), 2);
+    return omega2 > 0 ? pi / std::sqrt(omega2) : pi * std::sqrt(mass_eff / kn);
+  }
+
+ private:
+  double reference_overlap_ = 0.01;
+};
+
+}  // namespace
+
+FIRN_PLUGIN(LinearSpringDashpot, "linear_spring_dashpot",
+            "linear normal and tangential spring-dashpots with Coulomb limit and rolling resistance: the fast, soft law")

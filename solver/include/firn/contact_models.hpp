@@ -1,0 +1,88 @@
+#pragma once
+// Pieces shared by the contact laws: the tangential spring with Coulomb limit,
+// rolling resistance models and the restitution-to-damping mapping.
+// Formulas and sources: docs/model.md.
+#include <firn/contact.hpp>
+
+#include <cmath>
+#include <string>
+
+namespace firn {
+
+/// beta for a coefficient of restitution e: ln e / sqrt(ln^2 e + pi^2). Exact for a
+/// linear spring-dashpot with damping 2|beta|sqrt(k m*), and (checked numerically,
+/// docs/model.md) for Hertz with damping 2 sqrt(5/6)|beta| sqrt(Sn m*).
+inline double restitution_beta(double e) {
+  if (e >= 1.0) return 0.0;
+  const double l = std::log(e);
+  return l / std::sqrt(l * l + pi * pi);
+}
+
+
+/// Tangential spring with history (LIGGGHTS "tangential history"): the spring
+/// `s` (3 doubles) is turned into the current tangent plane keeping its length,
+/// grows by vt dt, and is cut back to the Coulomb limit mu |Fn| when it slides.
+/// Returns the tangential force on i.
+inline Vec3 tangential_spring(double* s_hist, const Vec3& n, const Vec3& vt, double dt, double kt, double gamma_t,
+                              double mu, double fn) {
+  Vec3 s(s_hist[0], s_hist[1], s_hist[2]);
+  const double len2 = s.squaredNorm();
+  if (len2 > 0.0) {
+    s -= s.dot(n) * n;
+    const double flat2 = s.squaredNorm();
+    if (flat2 > 0.0) s *= std::sqrt(len2 / flat2);
+  }
+  s += vt * dt;
+  Vec3 ft = -kt * s;
+  const double elastic = kt * s.norm();
+  const double limit = mu * std::abs(fn);
+  if (elastic > limit) {
+    // Sliding: the spring keeps just the Coulomb force; no damping while it slides.
+    const double ratio = elastic > 0.0 ? limit / elastic : 0.0;
+    s *= ratio;
+    ft = -kt * s;
+  } else {
+    ft -= gamma_t * vt;
+  }
+  s_hist[0] = s.x();
+  s_hist[1] = s.y();
+  s_hist[2] = s.z();
+  return ft;
+}
+
+enum class RollingModel { none, epsd, epsd2, cdt };
+
+RollingModel rolling_model_from(const std::string& name);  ///< throws firn::Error on an unknown name
+std::string rolling_model_names();
+
+/// Rolling resistance torque on i. `m_hist` (3 doubles) holds the rolling spring
+/// torque for the spring models. w: relative angular velocity wi - wj.
+/// epsd:  kr = kt R*^2 (Iwashita & Oda 1998; stiffness from the tangential stiffness)
+/// epsd2: kr = 2.25 kn mu_r^2 R*^2 (Wensrich & Katterfeld 2012, LIGGGHTS epsd2)
+/// Both limited to mu_r R* |Fn|. cdt: constant torque mu_r R* |Fn| against the rolling direction.
+inline Vec3 rolling_torque(RollingModel model, double* m_hist, const Vec3& n, const Vec3& w, double dt, double kt,
+                           double kn, double mu_r, double reff, double fn) {
+  const Vec3 wr = w - w.dot(n) * n;
+  const double limit = mu_r * reff * std::abs(fn);
+  if (model == RollingModel::cdt) {
+    const double speed = wr.norm();
+    return speed > 0.0 ? Vec3(-limit / speed * wr) : Vec3::Zero();
+  }
+  Vec3 m(m_hist[0], m_hist[1], m_hist[2]);
+  const double len2 = m.squaredNorm();
+  if (len2 > 0.0) {
+    m -= m.dot(n) * n;
+    const double flat2 = m.squaredNorm();
+    if (flat2 > 0.0) m *= std::sqrt(len2 / flat2);
+  }
+  const double kr = model == RollingModel::epsd ? kt * reff * reff : 2.25 * kn * mu_r * mu_r * reff * reff;
+  m -= kr * dt * wr;
+  const double mag = m.norm();
+  if (mag > limit) m *= limit / mag;
+  m_hist[0] = m.x();
+  m_hist[1] = m.y();
+  m_hist[2] = m.z();
+  return m;
+}
+
+}  // namespace firn

@@ -1,0 +1,74 @@
+#pragma once
+// Output the solver owns: VTK XML series for ParaView (written with the VTK
+// library, binary data mode: see docs/output.md) and CSV tables. Every file is
+// written under a temporary name and renamed, so a crash never leaves half a file.
+#include <firn/particles.hpp>
+#include <firn/wall.hpp>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace firn::io {
+
+/// Writes `content` to `path.tmp`, flushes, then renames onto `path`.
+/// Throws firn::Error naming the file on failure (unwritable dir, full disk).
+void write_file_atomically(const std::filesystem::path& path, const std::string& content);
+
+/// The .pvd index of one time series (ParaView opens the whole series from it).
+class PvdIndex {
+ public:
+  explicit PvdIndex(std::filesystem::path pvd_file);
+  /// Adds a frame (file name relative to the .pvd's folder) and rewrites the index atomically.
+  void add(double time, const std::string& file);
+  std::size_t size() const { return frames_.size(); }
+
+ private:
+  std::filesystem::path file_;
+  std::vector<std::pair<double, std::string>> frames_;
+};
+
+/// Which optional per-particle arrays to write (id and radius are always written).
+struct ParticleFields {
+  bool velocity = true;
+  bool angular_velocity = true;
+  bool force = true;
+  bool material = true;
+};
+
+/// Writes DIR/NAME_000000.vtp, DIR/NAME_000001.vtp, ... and DIR/NAME.pvd.
+class ParticleSeriesWriter {
+ public:
+  ParticleSeriesWriter(std::filesystem::path dir, std::string name = "particles",
+                       ParticleFields fields = {});
+  /// Writes one frame at simulated time `time`; returns the frame's path.
+  std::filesystem::path write(const ParticleStore& particles, double time);
+  std::size_t frames() const { return index_.size(); }
+  const std::filesystem::path& dir() const { return dir_; }
+
+ private:
+  std::filesystem::path dir_;
+  std::string name_;
+  ParticleFields fields_;
+  PvdIndex index_;
+};
+
+/// A CSV table with a header row; rows are kept and the file is rewritten
+/// atomically on flush() (and by the destructor).
+class CsvTable {
+ public:
+  CsvTable(std::filesystem::path file, std::vector<std::string> columns);
+  ~CsvTable();
+  void append(const std::vector<double>& row);  ///< throws if the width differs
+  void flush();
+  const std::vector<std::string>& columns() const { return columns_; }
+  std::size_t rows() const { return rows_.size(); }
+
+ private:
+  std::filesystem::path file_;
+  std::vector<std::string> columns_;
+  std::vector<std::vector<double>> rows_;
+  bool dirty_ = false;
+};
+
+}  // namespace firn::io

@@ -1,0 +1,38 @@
+#pragma once
+// Neighbour search: a cell grid builds a Verlet list of pairs within
+// (Ri + Rj + skin); the list is rebuilt only when some particle has moved more
+// than half the skin since the last build. Works in an unbounded domain: the grid
+// covers the particles' current bounding box at each build.
+#include <firn/particles.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace firn {
+
+class NeighborList {
+ public:
+  /// Pairs (first[k] < second[k]) sorted by first, then second.
+  std::vector<Index> first, second;
+
+  double skin = 0.0;
+
+  /// True when a particle has moved more than skin/2 since the last build
+  /// (or the particle count changed).
+  bool needs_rebuild(const ParticleStore& p) const;
+  void build(const ParticleStore& p);
+  std::size_t builds() const { return builds_; }
+
+  /// Brute-force reference used by the tests.
+  static std::vector<std::pair<Index, Index>> brute_force(const ParticleStore& p, double skin);
+
+  /// Order of particles along a Morton curve over the grid cells (for locality).
+  static std::vector<Index> morton_order(const ParticleStore& p, double cell);
+
+ private:
+  std::vector<Vec3> built_at_;
+  std::size_t builds_ = 0;
+  std::vector<Index> cell_start_, cell_particles_;
+};
+
+}  // namespace firn

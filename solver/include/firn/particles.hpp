@@ -1,0 +1,31 @@
+#pragma once
+// The particle store: structure of arrays, double precision, one index per sphere.
+#include <firn/types.hpp>
+
+#include <vector>
+
+namespace firn {
+
+struct ParticleStore {
+  std::vector<Vec3> position, velocity, angular_velocity, force, torque;
+  std::vector<double> radius, mass, inv_mass, inv_inertia;
+  std::vector<Index> material;
+  std::vector<std::int64_t> id;      ///< stable identity, survives re-sorting
+  std::vector<std::uint32_t> flags;  ///< bit set of ParticleFlag
+  std::int64_t next_id = 0;          ///< id the next added particle gets
+
+  enum ParticleFlag : std::uint32_t { fixed = 1u };  ///< fixed: not integrated
+
+  std::size_t size() const { return radius.size(); }
+
+  /// Appends a solid sphere of the given density; returns its index.
+  Index add(const Vec3& x, double r, double density, Index material_id,
+            const Vec3& v = Vec3::Zero(), const Vec3& w = Vec3::Zero());
+
+  /// Reorders every array so that new index k holds old particle order[k].
+  void permute(const std::vector<Index>& order);
+
+  void clear_forces();
+};
+
+}  // namespace firn

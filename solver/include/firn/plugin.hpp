@@ -1,0 +1,72 @@
+#pragma once
+// Plugin entry point and the registry of contact laws.
+//
+// A plugin is a shared module firn_NAME.so that exports one C function,
+// firn_plugin_entry, returning a FirnPluginInfo. Write it with FIRN_PLUGIN(...).
+#include <firn/contact.hpp>
+
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+/// Bumped whenever a public header changes a class layout or virtual table.
+#define FIRN_PLUGIN_ABI 1
+
+extern "C" {
+struct FirnPluginInfo {
+  int abi;                 ///< FIRN_PLUGIN_ABI the plugin was built against
+  const char* name;        ///< law name a scene uses, equal to the file's NAME
+  const char* summary;     ///< one line for `firn info`
+  firn::ContactLaw* (*create)();
+};
+}
+
+/// Defines the exported entry point of a plugin whose law class is LawClass.
+#define FIRN_PLUGIN(LawClass, law_name, law_summary)                                   \
+  extern "C" __attribute__((visibility("default"))) const FirnPluginInfo*               \
+  firn_plugin_entry() {                                                                 \
+    static const FirnPluginInfo info{FIRN_PLUGIN_ABI, law_name, law_summary,            \
+                                     []() -> firn::ContactLaw* { return new LawClass; }}; \
+    return &info;                                                                       \
+  }
+
+namespace firn {
+
+/// A plugin found on disk, not necessarily loaded.
+struct PluginFile {
+  std::string name;
+  std::filesystem::path path;
+};
+
+/// Finds plugin modules in a list of directories and loads them on demand.
+/// The registry keeps loaded modules open for the life of the process.
+class PluginRegistry {
+ public:
+  explicit PluginRegistry(std::vector<std::filesystem::path> search_dirs);
+
+  const std::vector<std::filesystem::path>& search_dirs() const { return dirs_; }
+  /// Every firn_*.so in the search directories (first one wins per name).
+  std::vector<PluginFile> discover() const;
+  /// Loads (once) and instantiates the named law. Throws firn::Error naming the
+  /// plugin and every directory searched when it is missing or broken.
+  std::unique_ptr<ContactLaw> create(const std::string& name);
+  /// Summary line of a loaded plugin.
+  std::string summary(const std::string& name);
+  /// Loads a module from an explicit path (tests, out-of-tree development).
+  void load_file(const std::filesystem::path& path);
+  std::vector<std::string> loaded() const;
+
+  /// Laws compiled into the program itself register here (tests use this).
+  void add_builtin(const FirnPluginInfo* info);
+
+ private:
+  const FirnPluginInfo* ensure_loaded(const std::string& name);
+  std::vector<std::filesystem::path> dirs_;
+  std::map<std::string, const FirnPluginInfo*> infos_;
+  std::vector<void*> handles_;  // dlopen handles, never closed: laws live as long as the process
+};
+
+}  // namespace firn

@@ -1,0 +1,97 @@
+#pragma once
+// The Simulation owns the state (particles, materials, walls, contact history)
+// and advances it with velocity Verlet. It knows nothing of scenes or files:
+// callers step it and read it.
+#include <firn/contact.hpp>
+#include <firn/neighbor.hpp>
+#include <firn/timestep.hpp>
+#include <firn/wall.hpp>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace firn {
+
+struct SimulationConfig {
+  double timestep = 1e-7;             ///< s
+  Vec3 gravity = Vec3::Zero();        ///< m/s^2
+  double skin = 0.0;                  ///< m; 0 chooses 0.2 x the largest radius
+  int sort_every = 20;                ///< re-sort along a Morton curve every N list builds (0: never)
+  double expected_speed = 0.0;        ///< m/s for the contact time-step limit; 0 derives it
+  bool unsafe_timestep = false;       ///< allow a step above the critical one
+  int threads = 0;                    ///< 0 leaves OpenMP's default
+};
+
+/// Wall-clock seconds spent per phase, and counters.
+struct StepStats {
+  double neighbor = 0, pairs = 0, walls = 0, integrate = 0;
+  std::size_t steps = 0, rebuilds = 0, sorts = 0;
+  std::size_t pairs_listed = 0, pairs_touching = 0, wall_touching = 0;
+};
+
+class Simulation {
+ public:
+  explicit Simulation(SimulationConfig config);
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  const SimulationConfig& config() const { return config_; }
+  ParticleStore& particles() { return particles_; }
+  const ParticleStore& particles() const { return particles_; }
+  MaterialTable& materials() { return materials_; }
+  const MaterialTable& materials() const { return materials_; }
+
+  void set_contact_law(std::unique_ptr<ContactLaw> law);
+  const ContactLaw* contact_law() const { return law_.get(); }
+
+  Index add_wall(Wall wall);
+  std::vector<Wall>& walls() { return walls_; }
+  const std::vector<Wall>& walls() const { return walls_; }
+
+  /// Checks the set-up and the time step; throws firn::Error with the reason.
+  /// Called by the first step; callable earlier (e.g. `firn check`).
+  void prepare();
+  TimeStepReport time_step_report() const;
+
+  void step();
+  void run_steps(std::int64_t n);
+
+  double time() const { return time_; }
+  std::int64_t step_count() const { return step_; }
+  const StepStats& stats() const { return stats_; }
+  int threads() const;
+
+  double kinetic_energy() const;  ///< translational + rotational, J
+  double max_speed() const;       ///< m/s
+  const NeighborList& neighbors() const { return neighbors_; }
+  /// History of the pair k of neighbors() (history_size() doubles).
+  const double* pair_history(std::size_t k) const;
+
+ private:
+  void compute_forces();
+  void rebuild_neighbors();
+  void compute_wall_contacts();
+
+  SimulationConfig config_;
+  ParticleStore particles_;
+  MaterialTable materials_;
+  std::unique_ptr<ContactLaw> law_;
+  std::vector<Wall> walls_;
+  NeighborList neighbors_;
+  std::vector<double> pair_history_;          ///< aligned with neighbors_
+  std::vector<std::vector<double>> wall_history_;  ///< per wall, per particle
+  std::vector<std::vector<Vec3>> thread_force_, thread_torque_;
+  std::vector<WallContact> wall_contacts_;
+  std::vector<ContactResult> wall_results_;
+  std::vector<Index> wall_contact_wall_;
+  StepStats stats_;
+  double time_ = 0.0;
+  std::int64_t step_ = 0;
+  bool prepared_ = false;
+  bool law_ready_ = false;  ///< law_->prepare() has seen the current materials
+  int hist_ = 0;
+};
+
+}  // namespace firn

@@ -1,0 +1,254 @@
+// Output files: atomic text writes, the .pvd index, .vtp particle frames and CSV tables.
+#include <firn/io.hpp>
+
+#include <vtkCellArray.h>
+#include <vtkDoubleArray.h>
+#include <vtkErrorCode.h>  // only the enum (header-only); CommonMisc is not linked
+#include <vtkNew.h>
+#include <vtkPointData.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkTypeInt32Array.h>
+#include <vtkTypeInt64Array.h>
+#include <vtkXMLPolyDataWriter.h>
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <system_error>
+
+namespace firn::io {
+namespace fs = std::filesystem;
+
+namespace {
+
+// Shortest text that parses back to exactly the same double (e.g. "0.1", not
+// "0.10000000000000001"), so values survive a round trip through text.
+void append_number(std::string& out, double x) {
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof buf, x);
+  out.append(buf, res.ptr);
+}
+
+std::string xml_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+fs::path tmp_name(const fs::path& path) {
+  fs::path tmp = path;
+  tmp += ".tmp";
+  return tmp;
+}
+
+void rename_into_place(const fs::path& tmp, const fs::path& path) {
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw Error("cannot rename " + tmp.string() + " to " + path.string() + ": " + ec.message());
+  }
+}
+
+// vtkErrorCode::GetStringFromErrorCode lives in CommonMisc, which we do not link.
+std::string describe_vtk_error(unsigned long code) {
+  // When a stream fails VTK stores the OS errno as the code (28 = ENOSPC, seen with /dev/full).
+  if (code > 0 && code < vtkErrorCode::FirstVTKErrorCode) return std::strerror(static_cast<int>(code));
+  switch (code) {
+    case vtkErrorCode::NoError: return "VTK reported failure";
+    case vtkErrorCode::CannotOpenFileError: return "cannot open file";
+    case vtkErrorCode::OutOfDiskSpaceError: return "out of disk space";
+    case vtkErrorCode::NoFileNameError: return "no file name";
+    default: return "VTK error code " + std::to_string(code);
+  }
+}
+
+}  // namespace
+
+void write_file_atomically(const fs::path& path, const std::string& content) {
+  const fs::path tmp = tmp_name(path);
+  // C stdio rather than iostreams: fopen/fwrite/fclose reliably set errno, so the
+  // message can say why (ENOENT, EACCES, ENOSPC, ...).
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) throw Error("cannot write " + path.string() + ": cannot create " + tmp.string() + ": " + std::strerror(errno));
+  const bool written = std::fwrite(content.data(), 1, content.size(), f) == content.size();
+  int err = written ? 0 : errno;
+  // fclose flushes; on a full disk the error often only shows up here.
+  if (std::fclose(f) != 0 && err == 0) err = errno;
+  if (!written || err != 0) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw Error("cannot write " + path.string() + ": " + std::strerror(err != 0 ? err : EIO));
+  }
+  // No fsync: rename makes the file appear whole or not at all if *the process*
+  // dies, which is the case we care about; durability across power loss is not.
+  rename_into_place(tmp, path);
+}
+
+// ---------------------------------------------------------------------------
+
+PvdIndex::PvdIndex(fs::path pvd_file) : file_(std::move(pvd_file)) {}
+
+void PvdIndex::add(double time, const std::string& file) {
+  if (!std::isfinite(time)) throw Error("PvdIndex: time of frame " + file + " is not finite");
+  frames_.emplace_back(time, file);
+  std::string xml =
+      "<?xml version=\"1.0\"?>\n"
+      "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+      "  <Collection>\n";
+  for (const auto& [t, name] : frames_) {
+    xml += "    <DataSet timestep=\"";
+    append_number(xml, t);
+    xml += "\" group=\"\" part=\"0\" file=\"" + xml_escape(name) + "\"/>\n";
+  }
+  xml += "  </Collection>\n</VTKFile>\n";
+  try {
+    write_file_atomically(file_, xml);
+  } catch (...) {
+    frames_.pop_back();  // keep memory and disk in step, so a retry does not duplicate the frame
+    throw;
+  }
+}
+
+// ---------------------------------------------------------------------------
+
+ParticleSeriesWriter::ParticleSeriesWriter(fs::path dir, std::string name, ParticleFields fields)
+    : dir_(std::move(dir)), name_(std::move(name)), fields_(fields), index_(dir_ / (name_ + ".pvd")) {
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  if (ec) throw Error("cannot create output directory " + dir_.string() + ": " + ec.message());
+}
+
+namespace {
+
+vtkNew<vtkDoubleArray> vector_array(const char* name, const std::vector<Vec3>& v) {
+  vtkNew<vtkDoubleArray> a;
+  a->SetName(name);
+  a->SetNumberOfComponents(3);
+  a->SetNumberOfTuples(static_cast<vtkIdType>(v.size()));
+  for (std::size_t i = 0; i < v.size(); ++i) a->SetTypedTuple(static_cast<vtkIdType>(i), v[i].data());
+  return a;
+}
+
+template <class VtkArray, class T>
+vtkNew<VtkArray> scalar_array(const char* name, const std::vector<T>& v) {
+  vtkNew<VtkArray> a;
+  a->SetName(name);
+  a->SetNumberOfTuples(static_cast<vtkIdType>(v.size()));
+  for (std::size_t i = 0; i < v.size(); ++i) a->SetValue(static_cast<vtkIdType>(i), v[i]);
+  return a;
+}
+
+}  // namespace
+
+fs::path ParticleSeriesWriter::write(const ParticleStore& p, double time) {
+  const std::size_t n = p.size();
+  if (p.position.size() != n || p.id.size() != n || (fields_.velocity && p.velocity.size() != n) ||
+      (fields_.angular_velocity && p.angular_velocity.size() != n) || (fields_.force && p.force.size() != n) ||
+      (fields_.material && p.material.size() != n))
+    throw Error("ParticleSeriesWriter: particle arrays have inconsistent sizes");
+
+  char frame_name[32];
+  std::snprintf(frame_name, sizeof frame_name, "_%06zu.vtp", index_.size());
+  const std::string file = name_ + frame_name;
+  const fs::path path = dir_ / file;
+
+  vtkNew<vtkPoints> points;
+  points->SetDataTypeToDouble();  // keep full precision in the file
+  points->SetNumberOfPoints(static_cast<vtkIdType>(n));
+  vtkNew<vtkCellArray> verts;  // one vertex cell per particle, or ParaView shows nothing
+  verts->AllocateExact(static_cast<vtkIdType>(n), static_cast<vtkIdType>(n));
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto k = static_cast<vtkIdType>(i);
+    points->SetPoint(k, p.position[i].data());
+    verts->InsertNextCell(1, &k);
+  }
+
+  vtkNew<vtkPolyData> pd;
+  pd->SetPoints(points);
+  pd->SetVerts(verts);
+  vtkPointData* pdata = pd->GetPointData();
+  pdata->AddArray(scalar_array<vtkTypeInt64Array>("id", p.id));
+  pdata->AddArray(scalar_array<vtkDoubleArray>("radius", p.radius));
+  if (fields_.velocity) pdata->AddArray(vector_array("velocity", p.velocity));
+  if (fields_.angular_velocity) pdata->AddArray(vector_array("angular_velocity", p.angular_velocity));
+  if (fields_.force) pdata->AddArray(vector_array("force", p.force));
+  if (fields_.material) pdata->AddArray(scalar_array<vtkTypeInt32Array>("material", p.material));
+
+  // VTK opens exactly the name it is given (no extension added or required), so
+  // the frame is written as NAME_000001.vtp.tmp and renamed once complete.
+  const fs::path tmp = tmp_name(path);
+  vtkNew<vtkXMLPolyDataWriter> writer;
+  writer->SetFileName(tmp.c_str());
+  writer->SetInputData(pd);
+  writer->SetDataModeToBinary();  // never appended mode: ParaView 5.11 + new expat reads 0 points
+  // Write() alone is not enough: VTK 9.2's vtkXMLWriter::Write() returns 1 even when
+  // writing failed (e.g. ENOSPC); the failure only shows in the error code.
+  const int ok = writer->Write();
+  if (ok != 1 || writer->GetErrorCode() != vtkErrorCode::NoError) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw Error("cannot write particle frame " + path.string() + ": " + describe_vtk_error(writer->GetErrorCode()));
+  }
+  rename_into_place(tmp, path);
+  index_.add(time, file);
+  return path;
+}
+
+// ---------------------------------------------------------------------------
+
+CsvTable::CsvTable(fs::path file, std::vector<std::string> columns)
+    : file_(std::move(file)), columns_(std::move(columns)), dirty_(true) {
+  if (columns_.empty()) throw Error("CSV table " + file_.string() + " has no columns");
+  for (const auto& c : columns_)  // no quoting: names must be plain
+    if (c.find_first_of(",\"\n\r") != std::string::npos)
+      throw Error("CSV column name '" + c + "' in " + file_.string() + " contains a comma, quote or newline");
+}
+
+CsvTable::~CsvTable() {
+  if (!dirty_) return;
+  try {
+    flush();
+  } catch (const std::exception& e) {
+    std::cerr << "firn: " << e.what() << '\n';
+  } catch (...) {
+    std::cerr << "firn: cannot write " << file_.string() << '\n';
+  }
+}
+
+void CsvTable::append(const std::vector<double>& row) {
+  if (row.size() != columns_.size())
+    throw Error("CSV table " + file_.string() + ": row has " + std::to_string(row.size()) + " values, expected " +
+                std::to_string(columns_.size()));
+  rows_.push_back(row);
+  dirty_ = true;
+}
+
+void CsvTable::flush() {
+  std::string text;
+  for (std::size_t j = 0; j < columns_.size(); ++j) text += (j ? "," : "") + columns_[j];
+  text += '\n';
+  for (const auto& row : rows_) {
+    for (std::size_t j = 0; j < row.size(); ++j) {
+      if (j) text += ',';
+      append_number(text, row[j]);
+    }
+    text += '\n';
+  }
+  write_file_atomically(file_, text);
+  dirty_ = false;
+}
+
+}  // namespace firn::io

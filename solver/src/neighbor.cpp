@@ -1,0 +1,186 @@
+#include <firn/neighbor.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numeric>
+
+#ifdef FIRN_WITH_OPENMP
+#include <omp.h>
+#endif
+
+namespace firn {
+
+namespace {
+
+struct Grid {
+  Vec3 origin;
+  double cell;
+  std::array<long, 3> dims;
+  long cells() const { return dims[0] * dims[1] * dims[2]; }
+  std::array<long, 3> coord(const Vec3& x) const {
+    std::array<long, 3> c;
+    for (int a = 0; a < 3; ++a)
+      c[a] = std::clamp(static_cast<long>((x[a] - origin[a]) / cell), 0L, dims[a] - 1);
+    return c;
+  }
+  long linear(const std::array<long, 3>& c) const { return (c[2] * dims[1] + c[1]) * dims[0] + c[0]; }
+};
+
+/// A grid over the bounding box of the particles, with cells at least `min_cell` wide
+/// and no more cells than a few per particle (a sparse cloud gets larger cells).
+Grid make_grid(const ParticleStore& p, double min_cell) {
+  Vec3 lo = p.position[0], hi = p.position[0];
+  for (const auto& x : p.position) {
+    lo = lo.cwiseMin(x);
+    hi = hi.cwiseMax(x);
+  }
+  Grid g;
+  g.origin = lo;
+  g.cell = min_cell;
+  const double max_cells = 4.0 * static_cast<double>(p.size()) + 64.0;
+  const Vec3 extent = hi - lo;
+  for (int attempt = 0; attempt < 64; ++attempt) {
+    double total = 1;
+    for (int a = 0; a < 3; ++a) {
+      g.dims[a] = static_cast<long>(extent[a] / g.cell) + 1;
+      total *= static_cast<double>(g.dims[a]);
+    }
+    if (total <= max_cells) break;
+    g.cell *= std::max(1.01, std::cbrt(total / max_cells));
+  }
+  return g;
+}
+
+}  // namespace
+
+bool NeighborList::needs_rebuild(const ParticleStore& p) const {
+  const std::size_t n = p.size();
+  if (n != built_at_.size() || builds_ == 0) return true;
+  const double limit2 = 0.25 * skin * skin;
+  int moved = 0;
+#pragma omp parallel for reduction(| : moved) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) moved |= (p.position[i] - built_at_[i]).squaredNorm() > limit2;
+  return moved != 0;
+}
+
+void NeighborList::build(const ParticleStore& p) {
+  const std::size_t n = p.size();
+  first.clear();
+  second.clear();
+  built_at_ = p.position;
+  ++builds_;
+  if (n == 0) return;
+  const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
+  const Grid g = make_grid(p, 2.0 * rmax + skin);
+
+  // Counting sort of the particles into cells.
+  std::vector<long> cell_of(n);
+  cell_start_.assign(static_cast<std::size_t>(g.cells()) + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    cell_of[i] = g.linear(g.coord(p.position[i]));
+    ++cell_start_[static_cast<std::size_t>(cell_of[i]) + 1];
+  }
+  std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
+  cell_particles_.resize(n);
+  {
+    std::vector<Index> fill(cell_start_.begin(), cell_start_.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) cell_particles_[static_cast<std::size_t>(fill[cell_of[i]]++)] = static_cast<Index>(i);
+  }
+
+  // Each thread lists the pairs of a contiguous range of i; concatenating in
+  // thread order gives the same list for any thread count.
+  int nthreads = 1;
+#ifdef FIRN_WITH_OPENMP
+  nthreads = omp_get_max_threads();
+#endif
+  std::vector<std::vector<Index>> tf(static_cast<std::size_t>(nthreads)), ts(static_cast<std::size_t>(nthreads));
+#pragma omp parallel num_threads(nthreads)
+  {
+    int t = 0;
+#ifdef FIRN_WITH_OPENMP
+    t = omp_get_thread_num();
+#endif
+    auto& lf = tf[static_cast<std::size_t>(t)];
+    auto& ls = ts[static_cast<std::size_t>(t)];
+    std::vector<Index> mine;
+#pragma omp for schedule(static)
+    for (std::size_t ii = 0; ii < n; ++ii) {
+      const Index i = static_cast<Index>(ii);
+      const Vec3& xi = p.position[ii];
+      const auto c = g.coord(xi);
+      mine.clear();
+      for (long dz = -1; dz <= 1; ++dz) {
+        const long z = c[2] + dz;
+        if (z < 0 || z >= g.dims[2]) continue;
+        for (long dy = -1; dy <= 1; ++dy) {
+          const long y = c[1] + dy;
+          if (y < 0 || y >= g.dims[1]) continue;
+          for (long dx = -1; dx <= 1; ++dx) {
+            const long x = c[0] + dx;
+            if (x < 0 || x >= g.dims[0]) continue;
+            const long cell = (z * g.dims[1] + y) * g.dims[0] + x;
+            for (Index k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
+              const Index j = cell_particles_[static_cast<std::size_t>(k)];
+              if (j <= i) continue;
+              const double reach = p.radius[ii] + p.radius[static_cast<std::size_t>(j)] + skin;
+              if ((p.position[static_cast<std::size_t>(j)] - xi).squaredNorm() < reach * reach) mine.push_back(j);
+            }
+          }
+        }
+      }
+      std::sort(mine.begin(), mine.end());
+      for (Index j : mine) {
+        lf.push_back(i);
+        ls.push_back(j);
+      }
+    }
+  }
+  std::size_t total = 0;
+  for (const auto& v : tf) total += v.size();
+  first.reserve(total);
+  second.reserve(total);
+  for (int t = 0; t < nthreads; ++t) {
+    first.insert(first.end(), tf[static_cast<std::size_t>(t)].begin(), tf[static_cast<std::size_t>(t)].end());
+    second.insert(second.end(), ts[static_cast<std::size_t>(t)].begin(), ts[static_cast<std::size_t>(t)].end());
+  }
+}
+
+std::vector<std::pair<Index, Index>> NeighborList::brute_force(const ParticleStore& p, double skin) {
+  std::vector<std::pair<Index, Index>> pairs;
+  const std::size_t n = p.size();
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j) {
+      const double reach = p.radius[i] + p.radius[j] + skin;
+      if ((p.position[i] - p.position[j]).squaredNorm() < reach * reach)
+        pairs.emplace_back(static_cast<Index>(i), static_cast<Index>(j));
+    }
+  return pairs;
+}
+
+std::vector<Index> NeighborList::morton_order(const ParticleStore& p, double cell) {
+  const std::size_t n = p.size();
+  std::vector<Index> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  if (n == 0) return order;
+  const Grid g = make_grid(p, cell);
+  auto spread = [](std::uint64_t v) {  // 21 bits -> every third bit
+    v &= 0x1fffff;
+    v = (v | v << 32) & 0x1f00000000ffffULL;
+    v = (v | v << 16) & 0x1f0000ff0000ffULL;
+    v = (v | v << 8) & 0x100f00f00f00f00fULL;
+    v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+    v = (v | v << 2) & 0x1249249249249249ULL;
+    return v;
+  };
+  std::vector<std::uint64_t> code(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto c = g.coord(p.position[i]);
+    code[i] = spread(static_cast<std::uint64_t>(c[0])) | spread(static_cast<std::uint64_t>(c[1])) << 1 |
+              spread(static_cast<std::uint64_t>(c[2])) << 2;
+  }
+  std::stable_sort(order.begin(), order.end(), [&](Index a, Index b) { return code[a] < code[b]; });
+  return order;
+}
+
+}  // namespace firn

@@ -1,0 +1,87 @@
+#include <firn/plugin.hpp>
+
+#include <dlfcn.h>
+
+#include <algorithm>
+
+namespace firn {
+
+namespace fs = std::filesystem;
+
+namespace {
+std::string file_name_of(const std::string& name) { return "firn_" + name + ".so"; }
+
+std::string list_dirs(const std::vector<fs::path>& dirs) {
+  std::string s;
+  for (const auto& d : dirs) s += "\n  " + d.string();
+  return s.empty() ? "\n  (no directories)" : s;
+}
+}  // namespace
+
+PluginRegistry::PluginRegistry(std::vector<fs::path> search_dirs) : dirs_(std::move(search_dirs)) {}
+
+std::vector<PluginFile> PluginRegistry::discover() const {
+  std::vector<PluginFile> found;
+  for (const auto& dir : dirs_) {
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) continue;
+    std::vector<fs::path> files;
+    for (const auto& entry : fs::directory_iterator(dir, ec)) files.push_back(entry.path());
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) {
+      const std::string stem = f.filename().string();
+      if (stem.rfind("firn_", 0) != 0 || f.extension() != ".so") continue;
+      std::string name = f.stem().string().substr(5);
+      if (std::none_of(found.begin(), found.end(), [&](const PluginFile& p) { return p.name == name; }))
+        found.push_back({name, f});
+    }
+  }
+  return found;
+}
+
+void PluginRegistry::add_builtin(const FirnPluginInfo* info) { infos_[info->name] = info; }
+
+void PluginRegistry::load_file(const fs::path& path) {
+  void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (!handle) throw Error("plugin " + path.string() + " could not be loaded: " + dlerror());
+  using Entry = const FirnPluginInfo* (*)();
+  auto entry = reinterpret_cast<Entry>(dlsym(handle, "firn_plugin_entry"));
+  if (!entry) throw Error("plugin " + path.string() + " has no firn_plugin_entry function (not a Firn plugin?)");
+  const FirnPluginInfo* info = entry();
+  if (!info || info->abi != FIRN_PLUGIN_ABI)
+    throw Error("plugin " + path.string() + " was built for plugin ABI " + std::to_string(info ? info->abi : -1) +
+                ", this firn uses ABI " + std::to_string(FIRN_PLUGIN_ABI) + ": rebuild it against these headers");
+  if (!info->create || !info->name) throw Error("plugin " + path.string() + " returned an incomplete FirnPluginInfo");
+  handles_.push_back(handle);
+  infos_[info->name] = info;
+}
+
+const FirnPluginInfo* PluginRegistry::ensure_loaded(const std::string& name) {
+  if (auto it = infos_.find(name); it != infos_.end()) return it->second;
+  for (const auto& dir : dirs_) {
+    const fs::path candidate = dir / file_name_of(name);
+    std::error_code ec;
+    if (!fs::exists(candidate, ec)) continue;
+    load_file(candidate);
+    auto it = infos_.find(name);
+    if (it == infos_.end())
+      throw Error("plugin file " + candidate.string() + " registers a law with another name; expected '" + name + "'");
+    return it->second;
+  }
+  throw Error("contact law plugin '" + name + "' not found: looked for " + file_name_of(name) + " in" +
+              list_dirs(dirs_) + "\n(set FIRN_PLUGIN_PATH to add a directory; `firn info` lists the plugins found)");
+}
+
+std::unique_ptr<ContactLaw> PluginRegistry::create(const std::string& name) {
+  return std::unique_ptr<ContactLaw>(ensure_loaded(name)->create());
+}
+
+std::string PluginRegistry::summary(const std::string& name) { return ensure_loaded(name)->summary; }
+
+std::vector<std::string> PluginRegistry::loaded() const {
+  std::vector<std::string> names;
+  for (const auto& [n, info] : infos_) names.push_back(n);
+  return names;
+}
+
+}  // namespace firn

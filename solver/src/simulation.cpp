@@ -1,0 +1,377 @@
+#include <firn/simulation.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <unordered_map>
+
+#ifdef FIRN_WITH_OPENMP
+#include <omp.h>
+#endif
+
+namespace firn {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+int thread_count() {
+#ifdef FIRN_WITH_OPENMP
+  return omp_get_max_threads();
+#else
+  return 1;
+#endif
+}
+int thread_id() {
+#ifdef FIRN_WITH_OPENMP
+  return omp_get_thread_num();
+#else
+  return 0;
+#endif
+}
+
+std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
+  if (a > b) std::swap(a, b);
+  return static_cast<std::uint64_t>(a) << 32 | static_cast<std::uint64_t>(b);
+}
+
+}  // namespace
+
+Simulation::Simulation(SimulationConfig config) : config_(std::move(config)) {
+  if (!(config_.timestep > 0.0) || !std::isfinite(config_.timestep))
+    throw Error("timestep must be > 0 s, got " + std::to_string(config_.timestep));
+  if (!config_.gravity.allFinite()) throw Error("gravity is not finite");
+  if (config_.skin < 0.0) throw Error("skin must be >= 0 m");
+#ifdef FIRN_WITH_OPENMP
+  if (config_.threads > 0) omp_set_num_threads(config_.threads);
+#endif
+}
+
+Simulation::~Simulation() = default;
+
+int Simulation::threads() const { return thread_count(); }
+
+void Simulation::set_contact_law(std::unique_ptr<ContactLaw> law) {
+  law_ = std::move(law);
+  prepared_ = false;
+  law_ready_ = false;
+}
+
+Index Simulation::add_wall(Wall wall) {
+  if (wall.kind == Wall::Kind::plane) {
+    if (!(wall.plane.normal.norm() > 0)) throw Error("wall '" + wall.name + "': normal must not be zero");
+    wall.plane.normal.normalize();
+    wall.plane.axis_u -= wall.plane.axis_u.dot(wall.plane.normal) * wall.plane.normal;
+    if (wall.plane.half_u > 0 && !(wall.plane.axis_u.norm() > 0))
+      throw Error("wall '" + wall.name + "': axis_u must not be parallel to the normal");
+    if (wall.plane.axis_u.norm() > 0) wall.plane.axis_u.normalize();
+  } else {
+    if (!(wall.cylinder.axis.norm() > 0)) throw Error("wall '" + wall.name + "': axis must not be zero");
+    if (!(wall.cylinder.radius > 0)) throw Error("wall '" + wall.name + "': radius must be > 0");
+    wall.cylinder.axis.normalize();
+  }
+  walls_.push_back(std::move(wall));
+  prepared_ = false;
+  return static_cast<Index>(walls_.size() - 1);
+}
+
+TimeStepReport Simulation::time_step_report() const {
+  TimeStepReport r;
+  r.chosen = config_.timestep;
+  const double inf = std::numeric_limits<double>::infinity();
+  r.rayleigh = inf;
+  r.contact = inf;
+  const ParticleStore& p = particles_;
+  if (p.size() == 0) {
+    r.critical = inf;
+    r.limited_by = "nothing (no particles)";
+    return r;
+  }
+  // Smallest particle of each material in use: it has the shortest Rayleigh step and contact.
+  const std::size_t nmat = materials_.size();
+  std::vector<double> rmin(nmat, inf);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    auto& m = rmin[static_cast<std::size_t>(p.material[i])];
+    m = std::min(m, p.radius[i]);
+  }
+  double speed = config_.expected_speed;
+  if (speed <= 0.0) {
+    // Derived: the fastest particle or wall now, or a free fall over the packing's height.
+    double lo = inf, hi = -inf;
+    const double g = config_.gravity.norm();
+    const Vec3 down = g > 0 ? Vec3(config_.gravity / g) : Vec3::UnitZ();
+    for (const auto& x : p.position) {
+      lo = std::min(lo, x.dot(down));
+      hi = std::max(hi, x.dot(down));
+    }
+    speed = std::max(max_speed(), std::sqrt(2.0 * g * (hi - lo)));
+    for (const auto& w : walls_) speed = std::max(speed, w.velocity.norm());
+    speed = std::max(speed, 0.01);
+  }
+  r.speed = speed;
+  for (std::size_t a = 0; a < nmat; ++a) {
+    if (rmin[a] == inf) continue;
+    const Material& ma = materials_[static_cast<Index>(a)];
+    r.rayleigh = std::min(r.rayleigh, rayleigh_time_step(ma, rmin[a]));
+    if (!law_ready_) continue;
+    const double mass = ma.density * 4.0 / 3.0 * pi * std::pow(rmin[a], 3);
+    for (std::size_t b = 0; b < nmat; ++b) {
+      if (rmin[b] == inf) continue;
+      const double mb = materials_[static_cast<Index>(b)].density * 4.0 / 3.0 * pi * std::pow(rmin[b], 3);
+      const double reff = rmin[a] * rmin[b] / (rmin[a] + rmin[b]);
+      const double meff = mass * mb / (mass + mb);
+      r.contact = std::min(r.contact, contact_stability_limit(law_->contact_duration(
+                                          materials_.pair_index(static_cast<Index>(a), static_cast<Index>(b)), reff,
+                                          meff, speed)));
+    }
+    for (const auto& w : walls_)
+      r.contact = std::min(r.contact, contact_stability_limit(law_->contact_duration(
+                                          materials_.pair_index(static_cast<Index>(a), w.material), rmin[a], mass,
+                                          speed)));
+  }
+  r.critical = std::min(r.rayleigh, r.contact);
+  r.limited_by = r.rayleigh <= r.contact ? "rayleigh" : "contact";
+  return r;
+}
+
+void Simulation::prepare() {
+  const ParticleStore& p = particles_;
+  const auto nmat = static_cast<Index>(materials_.size());
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.material[i] < 0 || p.material[i] >= nmat)
+      throw Error("particle " + std::to_string(i) + " has material id " + std::to_string(p.material[i]) +
+                  " but only " + std::to_string(nmat) + " materials are defined");
+  for (const auto& w : walls_)
+    if (w.material < 0 || w.material >= nmat) throw Error("wall '" + w.name + "' has an undefined material");
+  if (p.size() > 0 && !law_) throw Error("no contact law set: the scene must name one (e.g. contact = \"hertz_mindlin\")");
+  if (law_) law_->prepare(materials_);
+  law_ready_ = law_ != nullptr;
+  hist_ = law_ ? law_->history_size() : 0;
+
+  const TimeStepReport r = time_step_report();
+  if (r.fraction() > 1.0 && !config_.unsafe_timestep) {
+    std::ostringstream o;
+    o << "time step " << r.chosen << " s is " << r.fraction() << " x the critical step " << r.critical
+      << " s (limited by the " << r.limited_by << " limit; Rayleigh " << r.rayleigh << " s, contact "
+      << r.contact << " s at " << r.speed << " m/s): the run would be unstable. "
+      << "Reduce the time step, or set unsafe_timestep = true to force it";
+    throw Error(o.str());
+  }
+  if (config_.skin == 0.0 && p.size() > 0)
+    config_.skin = 0.3 * *std::max_element(p.radius.begin(), p.radius.end());
+  neighbors_.skin = config_.skin;
+
+  wall_history_.assign(walls_.size(), std::vector<double>(p.size() * static_cast<std::size_t>(hist_), 0.0));
+  pair_history_.clear();
+  neighbors_.first.clear();
+  neighbors_.second.clear();
+  prepared_ = true;
+  rebuild_neighbors();
+  compute_forces();
+}
+
+void Simulation::rebuild_neighbors() {
+  const auto t0 = Clock::now();
+  ParticleStore& p = particles_;
+  const std::size_t hs = static_cast<std::size_t>(hist_);
+  // Remember the history of live contacts by particle identity: it must survive
+  // the re-sort and the new list's different pair order.
+  std::unordered_map<std::uint64_t, std::size_t> live;
+  if (hs > 0) {
+    for (std::size_t k = 0; k < neighbors_.first.size(); ++k) {
+      const double* h = &pair_history_[k * hs];
+      if (std::any_of(h, h + hs, [](double v) { return v != 0.0; }))
+        live.emplace(pair_key(p.id[neighbors_.first[k]], p.id[neighbors_.second[k]]), k);
+    }
+  }
+  std::vector<double> old_history;
+  old_history.swap(pair_history_);
+
+  if (config_.sort_every > 0 && neighbors_.builds() % static_cast<std::size_t>(config_.sort_every) == 0 &&
+      p.size() > 1) {
+    const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
+    const std::vector<Index> order = NeighborList::morton_order(p, 2.0 * rmax + config_.skin);
+    p.permute(order);
+    for (auto& wh : wall_history_) {
+      std::vector<double> moved(wh.size());
+      for (std::size_t k = 0; k < order.size(); ++k)
+        std::copy_n(&wh[static_cast<std::size_t>(order[k]) * hs], hs, &moved[k * hs]);
+      wh.swap(moved);
+    }
+    ++stats_.sorts;
+  }
+  neighbors_.build(p);
+  pair_history_.assign(neighbors_.first.size() * hs, 0.0);
+  if (!live.empty()) {
+    for (std::size_t k = 0; k < neighbors_.first.size(); ++k) {
+      auto it = live.find(pair_key(p.id[neighbors_.first[k]], p.id[neighbors_.second[k]]));
+      if (it != live.end()) std::copy_n(&old_history[it->second * hs], hs, &pair_history_[k * hs]);
+    }
+  }
+  ++stats_.rebuilds;
+  stats_.pairs_listed = neighbors_.first.size();
+  stats_.neighbor += seconds_since(t0);
+}
+
+void Simulation::compute_forces() {
+  ParticleStore& p = particles_;
+  const std::size_t n = p.size();
+  const int nthreads = thread_count();
+  if (thread_force_.size() != static_cast<std::size_t>(nthreads)) {
+    thread_force_.assign(static_cast<std::size_t>(nthreads), {});
+    thread_torque_.assign(static_cast<std::size_t>(nthreads), {});
+  }
+  const std::size_t npairs = neighbors_.first.size();
+  const std::size_t hs = static_cast<std::size_t>(hist_);
+  std::size_t touching = 0;
+  auto t0 = Clock::now();
+  // Each thread takes a contiguous slice of the pair list and accumulates into
+  // its own buffer (thread 0 into the particle arrays); the buffers are summed after.
+#pragma omp parallel num_threads(nthreads) reduction(+ : touching)
+  {
+    const int t = thread_id();
+    Vec3* f = p.force.data();
+    Vec3* tq = p.torque.data();
+    if (t > 0) {
+      auto& bf = thread_force_[static_cast<std::size_t>(t)];
+      auto& bt = thread_torque_[static_cast<std::size_t>(t)];
+      bf.assign(n, Vec3::Zero());
+      bt.assign(n, Vec3::Zero());
+      f = bf.data();
+      tq = bt.data();
+    } else {
+      for (std::size_t i = 0; i < n; ++i) {
+        f[i].setZero();
+        tq[i].setZero();
+      }
+    }
+    const std::size_t begin = npairs * static_cast<std::size_t>(t) / static_cast<std::size_t>(nthreads);
+    const std::size_t end = npairs * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nthreads);
+    if (law_ && end > begin) {
+      PairBlock block{&p,
+                      neighbors_.first.data() + begin,
+                      neighbors_.second.data() + begin,
+                      end - begin,
+                      pair_history_.data() + begin * hs,
+                      f,
+                      tq,
+                      config_.timestep};
+      law_->particle_pairs(block);
+      touching += block.touching;
+    }
+#pragma omp barrier
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      Vec3 fi = p.force[i], ti = p.torque[i];
+      for (int s = 1; s < nthreads; ++s) {
+        fi += thread_force_[static_cast<std::size_t>(s)][i];
+        ti += thread_torque_[static_cast<std::size_t>(s)][i];
+      }
+      p.force[i] = fi + p.mass[i] * config_.gravity;
+      p.torque[i] = ti;
+    }
+  }
+  stats_.pairs_touching = touching;
+  stats_.pairs += seconds_since(t0);
+  if (!walls_.empty()) {
+    t0 = Clock::now();
+    compute_wall_contacts();
+    stats_.walls += seconds_since(t0);
+  }
+}
+
+void Simulation::compute_wall_contacts() {
+  ParticleStore& p = particles_;
+  const std::size_t n = p.size();
+  const std::size_t hs = static_cast<std::size_t>(hist_);
+  wall_contacts_.clear();
+  wall_contact_wall_.clear();
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    Wall& wall = walls_[w];
+    wall.force.setZero();
+    std::vector<double>& hist = wall_history_[w];
+    const Index pair_row = wall.material;
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto hit = wall.hit(p.position[i], p.radius[i]);
+      double* h = hs > 0 ? &hist[i * hs] : nullptr;
+      if (!hit) {
+        for (std::size_t q = 0; q < hs; ++q) h[q] = 0.0;
+        continue;
+      }
+      wall_contacts_.push_back(WallContact{static_cast<Index>(i), hit->normal, hit->overlap, wall.velocity,
+                                           materials_.pair_index(p.material[i], pair_row), h});
+      wall_contact_wall_.push_back(static_cast<Index>(w));
+    }
+  }
+  wall_results_.resize(wall_contacts_.size());
+  WallBlock block{&p, wall_contacts_.data(), wall_contacts_.size(), wall_results_.data(), config_.timestep};
+  if (block.count > 0) law_->wall_contacts(block);
+  for (std::size_t k = 0; k < wall_contacts_.size(); ++k) {
+    const Index i = wall_contacts_[k].particle;
+    p.force[i] += wall_results_[k].force;
+    p.torque[i] += wall_results_[k].rolling_torque;
+    walls_[static_cast<std::size_t>(wall_contact_wall_[k])].force -= wall_results_[k].force;
+  }
+  stats_.wall_touching = wall_contacts_.size();
+}
+
+void Simulation::step() {
+  if (!prepared_) prepare();
+  ParticleStore& p = particles_;
+  const std::size_t n = p.size();
+  const double dt = config_.timestep, half = 0.5 * dt;
+  auto t0 = Clock::now();
+  // Velocity Verlet, first half: kick with the forces of the last step, then drift.
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (p.flags[i] & ParticleStore::fixed) continue;
+    p.velocity[i] += half * p.inv_mass[i] * p.force[i];
+    p.angular_velocity[i] += half * p.inv_inertia[i] * p.torque[i];
+    p.position[i] += dt * p.velocity[i];
+  }
+  for (auto& w : walls_) w.translate(dt * w.velocity);
+  stats_.integrate += seconds_since(t0);
+
+  if (neighbors_.needs_rebuild(p)) rebuild_neighbors();
+  compute_forces();
+
+  t0 = Clock::now();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (p.flags[i] & ParticleStore::fixed) continue;
+    p.velocity[i] += half * p.inv_mass[i] * p.force[i];
+    p.angular_velocity[i] += half * p.inv_inertia[i] * p.torque[i];
+  }
+  stats_.integrate += seconds_since(t0);
+  time_ += dt;
+  ++step_;
+  ++stats_.steps;
+}
+
+void Simulation::run_steps(std::int64_t count) {
+  for (std::int64_t k = 0; k < count; ++k) step();
+}
+
+double Simulation::kinetic_energy() const {
+  const ParticleStore& p = particles_;
+  double e = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    e += 0.5 * p.mass[i] * p.velocity[i].squaredNorm() +
+         0.5 * p.angular_velocity[i].squaredNorm() / p.inv_inertia[i];
+  return e;
+}
+
+double Simulation::max_speed() const {
+  double v2 = 0.0;
+  for (const auto& v : particles_.velocity) v2 = std::max(v2, v.squaredNorm());
+  return std::sqrt(v2);
+}
+
+const double* Simulation::pair_history(std::size_t k) const {
+  return hist_ > 0 ? &pair_history_[k * static_cast<std::size_t>(hist_)] : nullptr;
+}
+
+}  // namespace firn
