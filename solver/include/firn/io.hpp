@@ -59,6 +59,8 @@ class CsvTable {
  public:
   CsvTable(std::filesystem::path file, std::vector<std::string> columns);
   ~CsvTable();
+  CsvTable(const CsvTable&) = delete;  // a copy would rewrite the same file from its destructor
+  CsvTable& operator=(const CsvTable&) = delete;
   void append(const std::vector<double>& row);  ///< throws if the width differs
   void flush();
   const std::vector<std::string>& columns() const { return columns_; }
