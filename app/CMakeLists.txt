@@ -9,3 +9,10 @@ add_executable(firn main.cpp)
 target_link_libraries(firn PRIVATE firn_scene CLI11::CLI11)
 set_target_properties(firn PROPERTIES BUILD_RPATH "${CMAKE_BINARY_DIR}/lib")
 install(TARGETS firn RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# Kernel benchmarks (docs/benchmarks.md); measures, never asserts.
+add_executable(firn-bench bench/bench_main.cpp)
+target_link_libraries(firn-bench PRIVATE firn::solver)
+if(FIRN_OPENMP)
+  target_link_libraries(firn-bench PRIVATE OpenMP::OpenMP_CXX)
+endif()

@@ -1,0 +1,210 @@
+// firn-bench: kernel benchmarks on the paper's ice parameters. Not a unit test:
+// it measures, it does not assert. Each benchmark ends with one machine-readable
+// line per thread count, e.g.
+//   bench granular threads=1 particles=10000 steps=20000 particle_steps_per_s=2.1e+07
+// Usage: firn-bench [granular] [--steps N] [--particles N] [--threads 1,2] [--plugins DIR]
+#include <firn/build_info.hpp>
+#include <firn/plugin.hpp>
+#include <firn/simulation.hpp>
+
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+using namespace firn;
+
+struct Args {
+  std::string which = "granular";
+  std::int64_t steps = 20000;
+  int particles = 10000;
+  std::vector<int> threads{1, 2};
+  std::filesystem::path plugins;
+};
+
+Material ice() {
+  Material m;  // the paper's Table 1
+  m.name = "ice";
+  m.density = 917;
+  m.young = 9e9;
+  m.poisson = 0.3;
+  m.friction = 0.3;
+  m.restitution = 0.2;
+  m.rolling_friction = 0.2;
+  return m;
+}
+
+Wall plane(const std::string& name, Vec3 point, Vec3 normal) {
+  Wall w;
+  w.name = name;
+  w.kind = Wall::Kind::plane;
+  w.plane.point = point;
+  w.plane.normal = normal;
+  return w;
+}
+
+/// A box of plane walls with `n` spheres of 1 mm on a jittered lattice above its floor.
+void fill_box(Simulation& sim, int n, double side, const Material& material) {
+  const Index mat = sim.materials().add(material);
+  const double d = 1e-3, spacing = 1.05 * d;
+  const int per_row = static_cast<int>(side / spacing);
+  std::mt19937_64 rng(42);
+  std::uniform_real_distribution<double> jitter(-0.02 * d, 0.02 * d);
+  for (int k = 0; k < n; ++k) {
+    const int ix = k % per_row, iy = (k / per_row) % per_row, iz = k / (per_row * per_row);
+    const Vec3 x(-0.5 * side + (ix + 0.5) * spacing + jitter(rng), -0.5 * side + (iy + 0.5) * spacing + jitter(rng),
+                 (iz + 0.5) * spacing);
+    sim.particles().add(x, 0.5 * d, 917, mat);
+  }
+  sim.add_wall(plane("floor", Vec3::Zero(), Vec3::UnitZ()));
+  sim.add_wall(plane("x-", Vec3(-0.5 * side, 0, 0), Vec3::UnitX()));
+  sim.add_wall(plane("x+", Vec3(0.5 * side, 0, 0), -Vec3::UnitX()));
+  sim.add_wall(plane("y-", Vec3(0, -0.5 * side, 0), Vec3::UnitY()));
+  sim.add_wall(plane("y+", Vec3(0, 0.5 * side, 0), -Vec3::UnitY()));
+}
+
+std::unique_ptr<ContactLaw> hertz(PluginRegistry& registry) {
+  auto law = registry.create("hertz_mindlin");
+  law->configure(Options{{"rolling", std::string("epsd2")}});
+  return law;
+}
+
+double seconds(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+int run_granular(const Args& args, PluginRegistry& registry) {
+  const double side = 0.025;
+  // Settle softened ice (E = 1e8 Pa) with a large step: settling the
+  // real material at 1e-7 s would take far longer than the measurement. Then
+  // stiffen it in stages (x3 each, step scaled by 1/sqrt(3)) so the overlaps
+  // relax without blowing the packing apart.
+  std::printf("settling %d spheres of 1 mm (ice, hertz_mindlin + epsd2) in a %.0f mm box ...\n", args.particles,
+              side * 1e3);
+  const auto t_settle = std::chrono::steady_clock::now();
+  ParticleStore state;
+  std::vector<Wall> walls;
+  const std::vector<double> stiffening{1e8, 3e8, 1e9, 3e9, ice().young};
+  for (std::size_t stage = 0; stage < stiffening.size(); ++stage) {
+    const double young = stiffening[stage];
+    const double dt = 2e-6 * std::sqrt(stiffening[0] / young);  // same fraction of the Rayleigh step
+    SimulationConfig cfg;
+    cfg.timestep = dt;
+    cfg.gravity = Vec3(0, 0, -9.81);
+    Simulation sim(cfg);
+    Material m = ice();
+    m.young = young;
+    if (stage == 0) {
+      fill_box(sim, args.particles, side, m);
+    } else {
+      sim.materials().add(m);
+      sim.particles() = state;
+      for (const auto& w : walls) sim.add_wall(w);
+    }
+    sim.set_contact_law(hertz(registry));
+    const int chunks = stage == 0 ? 200 : 10;
+    for (int chunk = 0; chunk < chunks; ++chunk) {
+      sim.run_steps(500);
+      if (chunk > 10 && sim.max_speed() < 0.01) break;
+    }
+    const StepStats& st = sim.stats();
+    std::printf("  E = %.2g Pa, dt = %.2g s: %lld steps, max speed %.3g m/s, touching %.2f pairs/particle, "
+                "%zu rebuilds (%.1f s), pairs %.1f s, walls %.1f s, integrate %.1f s\n",
+                young, dt, static_cast<long long>(sim.step_count()), sim.max_speed(),
+                static_cast<double>(st.pairs_touching) / static_cast<double>(sim.particles().size()), st.rebuilds,
+                st.neighbor, st.pairs, st.walls, st.integrate);
+    state = sim.particles();
+    walls = sim.walls();
+  }
+  std::printf("settled in %.1f s\n", seconds(t_settle));
+  const ParticleStore& settled = state;
+
+  std::ostringstream summary;
+  for (int threads : args.threads) {
+    SimulationConfig cfg;
+    cfg.timestep = 1e-7;  // the paper's step
+    cfg.gravity = Vec3(0, 0, -9.81);
+    cfg.threads = threads;
+    Simulation sim(cfg);
+    sim.materials().add(ice());
+    sim.particles() = settled;
+    for (const auto& w : walls) sim.add_wall(w);
+    sim.set_contact_law(hertz(registry));
+    sim.run_steps(2000);  // relax to 1 g and warm caches
+    const StepStats before = sim.stats();
+    const auto t0 = std::chrono::steady_clock::now();
+    sim.run_steps(args.steps);
+    const double wall = seconds(t0);
+    const StepStats& s = sim.stats();
+    const double n = static_cast<double>(sim.particles().size());
+    const double rate = n * static_cast<double>(args.steps) / wall;
+    const double phases = (s.neighbor - before.neighbor) + (s.pairs - before.pairs) + (s.walls - before.walls) +
+                          (s.integrate - before.integrate);
+    auto share = [&](double now, double then) { return 100.0 * (now - then) / phases; };
+    std::printf(
+        "threads=%d: %.3f s for %lld steps, %.3g particle-steps/s; rebuilds %zu; pairs listed %.2f/particle, "
+        "touching %.2f/particle, wall contacts %zu\n  time share: neighbour %.1f%%, pairs %.1f%%, walls %.1f%%, "
+        "integrate %.1f%% (untimed rest %.1f%%)\n",
+        threads, wall, static_cast<long long>(args.steps), rate, s.rebuilds - before.rebuilds,
+        static_cast<double>(s.pairs_listed) / n, static_cast<double>(s.pairs_touching) / n, s.wall_touching,
+        share(s.neighbor, before.neighbor), share(s.pairs, before.pairs), share(s.walls, before.walls),
+        share(s.integrate, before.integrate), 100.0 * (wall - phases) / wall);
+    summary << "bench granular threads=" << threads << " particles=" << sim.particles().size()
+            << " steps=" << args.steps << " particle_steps_per_s=" << rate << "\n";
+  }
+  std::fputs(summary.str().c_str(), stdout);
+  return 0;
+}
+
+std::vector<int> parse_list(const std::string& s) {
+  std::vector<int> out;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ',')) out.push_back(std::stoi(item));
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args args;
+  args.plugins = std::filesystem::canonical("/proc/self/exe").parent_path() / "plugins";
+  for (int k = 1; k < argc; ++k) {
+    const std::string a = argv[k];
+    auto value = [&]() -> std::string {
+      if (k + 1 >= argc) {
+        std::fprintf(stderr, "firn-bench: %s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++k];
+    };
+    if (a == "--steps") args.steps = std::stoll(value());
+    else if (a == "--particles") args.particles = std::stoi(value());
+    else if (a == "--threads") args.threads = parse_list(value());
+    else if (a == "--plugins") args.plugins = value();
+    else if (a == "granular") args.which = a;
+    else {
+      std::fprintf(stderr, "usage: firn-bench [granular] [--steps N] [--particles N] [--threads 1,2] [--plugins DIR]\n");
+      return 2;
+    }
+  }
+  const BuildInfo info = build_info();
+  std::printf("firn-bench %s, %s, OpenMP %s, up to %d threads\n", info.version.c_str(), info.compiler.c_str(),
+              info.openmp ? "on" : "off", info.max_threads);
+  try {
+    PluginRegistry registry({args.plugins});
+    return run_granular(args, registry);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "firn-bench: %s\n", e.what());
+    return 1;
+  }
+}

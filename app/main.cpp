@@ -1,0 +1,142 @@
+// The `firn` command line program: run, check and info.
+// Exit codes: 0 ok, 1 the scene failed, 2 bad usage.
+#include "scene/scene.hpp"
+
+#include <firn/build_info.hpp>
+#include <firn/plugin.hpp>
+
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int exit_scene_failed = 1;
+constexpr int exit_bad_usage = 2;
+
+/// FIRN_PLUGIN_PATH entries, then beside the executable (build tree), then the
+/// installed layout relative to it, then the configured install directory.
+std::vector<fs::path> plugin_search_dirs() {
+  std::vector<fs::path> dirs;
+  if (const char* env = std::getenv("FIRN_PLUGIN_PATH")) {
+    std::string_view rest = env;
+    while (!rest.empty()) {
+      const auto colon = rest.find(':');
+      const std::string_view entry = rest.substr(0, colon);
+      if (!entry.empty()) dirs.emplace_back(entry);
+      rest = colon == std::string_view::npos ? std::string_view() : rest.substr(colon + 1);
+    }
+  }
+  std::error_code error;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", error);
+  if (!error) {
+    dirs.push_back(exe.parent_path() / "plugins");
+    dirs.push_back((exe.parent_path() / ".." / "lib" / "firn" / "plugins").lexically_normal());
+  }
+  dirs.emplace_back(firn::build_info().install_plugin_dir);
+  std::vector<fs::path> unique;
+  for (auto& d : dirs)
+    if (std::find(unique.begin(), unique.end(), d) == unique.end()) unique.push_back(d);
+  return unique;
+}
+
+void print_info(firn::PluginRegistry& registry) {
+  const firn::BuildInfo b = firn::build_info();
+  std::cout << "firn " << b.version << "\n"
+            << "build: OpenMP " << (b.openmp ? "on (" + std::to_string(b.max_threads) + " threads)" : "off")
+            << ", " << b.compiler << "\n"
+            << "plugin search directories, in order (FIRN_PLUGIN_PATH first):\n";
+  for (const auto& dir : registry.search_dirs()) {
+    std::error_code error;
+    std::cout << "  " << dir.string() << (fs::is_directory(dir, error) ? "" : "   (not there)") << "\n";
+  }
+  const auto plugins = registry.discover();
+  std::cout << "plugins found: " << plugins.size() << "\n";
+  for (const auto& plugin : plugins) {
+    std::string summary;
+    try {
+      summary = registry.summary(plugin.name);
+    } catch (const firn::Error& e) {
+      summary = std::string("(cannot be loaded: ") + e.what() + ")";
+    }
+    std::cout << "  " << plugin.name << "   " << plugin.path.string() << "\n      " << summary << "\n";
+  }
+}
+
+/// "key=value" pairs into a map; a malformed or repeated key is bad usage.
+std::map<std::string, std::string> parse_sets(const std::vector<std::string>& sets) {
+  std::map<std::string, std::string> parsed;
+  for (const auto& s : sets) {
+    const auto eq = s.find('=');
+    if (eq == std::string::npos || eq == 0) throw CLI::ValidationError("--set", "expects key=value, got '" + s + "'");
+    if (!parsed.emplace(s.substr(0, eq), s.substr(eq + 1)).second)
+      throw CLI::ValidationError("--set", "key '" + s.substr(0, eq) + "' is given twice");
+  }
+  return parsed;
+}
+
+struct SceneCommand {
+  std::string scene;
+  std::vector<std::string> sets;
+  std::string out;
+  int threads = 0;
+};
+
+CLI::App* add_scene_command(CLI::App& app, const char* name, const char* description, SceneCommand& command) {
+  CLI::App* sub = app.add_subcommand(name, description);
+  sub->add_option("scene", command.scene, "the scene script (.lua)")->required()->check(CLI::ExistingFile);
+  sub->add_option("--set", command.sets, "override a firn.params parameter, KEY=VALUE (repeatable)")
+      ->type_name("KEY=VALUE")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  return sub;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Firn: discrete element simulation of snow and tools.", "firn"};
+  app.set_version_flag("--version", firn::build_info().version);
+  app.require_subcommand(1);
+
+  SceneCommand command;
+  CLI::App* run = add_scene_command(app, "run", "Run a scene script.", command);
+  run->add_option("--threads", command.threads, "OpenMP threads (default: OpenMP's choice)")->check(CLI::PositiveNumber);
+  run->add_option("--out", command.out, "output folder, replacing the one the scene names");
+  CLI::App* check = add_scene_command(app, "check", "Check a scene: report what it would run, step nothing.", command);
+  CLI::App* info = app.add_subcommand("info", "Version, build options, plugin directories and plugins found.");
+
+  firn::scene::SceneOptions options;
+  try {
+    app.parse(argc, argv);
+    options.sets = parse_sets(command.sets);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);  // prints the help, the version or the error
+    return code == 0 ? 0 : exit_bad_usage;
+  }
+
+  firn::PluginRegistry registry(plugin_search_dirs());
+  if (info->parsed()) {
+    print_info(registry);
+    return 0;
+  }
+  options.path = command.scene;
+  options.out_dir = command.out;
+  options.threads = command.threads;
+  options.check_only = check->parsed();
+  try {
+    firn::scene::run_scene(options, registry);
+  } catch (const std::exception& e) {
+    std::cerr << "firn: " << e.what() << std::endl;
+    return exit_scene_failed;
+  }
+  return 0;
+}

@@ -1,0 +1,627 @@
+// The Lua functions of the `firn` table and of the sim, material and wall
+// objects. Each reads its arguments through Args (checked against schema.cpp)
+// and throws on error; push_lua_function() turns that into a located Lua error.
+#include "scene/context.hpp"
+#include "scene/lua_args.hpp"
+
+#include <firn/plugin.hpp>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <random>
+#include <set>
+
+namespace firn::scene {
+
+namespace {
+
+struct WallHandle {
+  SceneSim* sim;
+  Index wall;
+};
+
+template <class T>
+T* new_userdata(lua_State* L, const char* metatable, const T& value) {
+  void* p = lua_newuserdatauv(L, sizeof(T), 0);
+  T* object = new (p) T(value);  // trivially destructible: no __gc needed
+  luaL_setmetatable(L, metatable);
+  return object;
+}
+
+/// "file:line" of the Lua line calling the running C function.
+std::string calling_line(lua_State* L) {
+  luaL_where(L, 1);
+  std::string where = lua_tostring(L, -1);  // "file:line: "
+  lua_pop(L, 1);
+  while (!where.empty() && (where.back() == ' ' || where.back() == ':')) where.pop_back();
+  return where;
+}
+
+SceneSim& self_sim(lua_State* L) {
+  auto* sim = static_cast<SceneSim**>(luaL_testudata(L, 1, simulation_metatable));
+  if (!sim) throw ArgError("call it on a simulation with a colon, sim:method(...); got " + describe_value(L, 1));
+  return **sim;
+}
+
+WallHandle& self_wall(lua_State* L) {
+  auto* wall = static_cast<WallHandle*>(luaL_testudata(L, 1, wall_metatable));
+  if (!wall) throw ArgError("call it on a wall with a colon, wall:method(); got " + describe_value(L, 1));
+  return *wall;
+}
+
+void set_field(lua_State* L, const char* key, double value) {
+  lua_pushnumber(L, value);
+  lua_setfield(L, -2, key);
+}
+void set_field(lua_State* L, const char* key, const Vec3& value) {
+  push_vec3(L, value);
+  lua_setfield(L, -2, key);
+}
+
+// ---------------------------------------------------------------- firn.params
+
+/// A --set value converted to the type of the parameter's default (on the stack top).
+void push_parameter_override(lua_State* L, const std::string& key, const std::string& text) {
+  const auto refuse = [&](const std::string& type) {
+    return ArgError("--set " + key + "=" + text + ": parameter '" + key + "' is " + type + " like its default, and '" +
+                    text + "' is not");
+  };
+  switch (lua_type(L, -1)) {
+    case LUA_TNUMBER: {
+      double x = 0;
+      const auto r = std::from_chars(text.data(), text.data() + text.size(), x);
+      if (r.ec != std::errc() || r.ptr != text.data() + text.size() || !std::isfinite(x)) throw refuse("a number");
+      if (lua_isinteger(L, -1)) {
+        if (x != std::floor(x) || std::abs(x) > 9.0e15) throw refuse("an integer");
+        lua_pushinteger(L, static_cast<lua_Integer>(x));
+      } else {
+        lua_pushnumber(L, x);
+      }
+      return;
+    }
+    case LUA_TBOOLEAN: {
+      static const std::set<std::string> yes{"true", "yes", "on", "1"}, no{"false", "no", "off", "0"};
+      if (!yes.count(text) && !no.count(text)) throw refuse("a boolean (true or false)");
+      lua_pushboolean(L, yes.count(text) > 0);
+      return;
+    }
+    default: lua_pushlstring(L, text.data(), text.size()); return;
+  }
+}
+
+int firn_params(lua_State* L) {
+  SceneContext& context = SceneContext::of(L);
+  const Args checked(L, 1, schema_of("firn.params"));  // a table whose keys are all names
+  lua_newtable(L);
+  const int values = lua_gettop(L);
+  lua_pushnil(L);
+  while (lua_next(L, 1) != 0) {
+    const std::string key = lua_tostring(L, -2);  // Args checked that keys are names
+    const int type = lua_type(L, -1);
+    if (type != LUA_TNUMBER && type != LUA_TSTRING && type != LUA_TBOOLEAN)
+      throw ArgError("parameter '" + key + "' must default to a number, string or boolean, got " +
+                     describe_value(L, -1));
+    context.declared_params.insert(key);
+    lua_pushvalue(L, -2);  // key
+    const auto set = context.options.sets.find(key);
+    if (set != context.options.sets.end()) {
+      lua_pushvalue(L, -2);  // the default, which decides the type
+      push_parameter_override(L, key, set->second);
+      lua_remove(L, -2);
+    } else {
+      lua_pushvalue(L, -2);
+    }
+    lua_rawset(L, values);
+    lua_pop(L, 1);
+  }
+  return 1;
+}
+
+// ------------------------------------------------------------- firn.material
+
+int firn_material(lua_State* L) {
+  SceneContext& context = SceneContext::of(L);
+  Args args(L, 1, schema_of("firn.material"));
+  Material m;
+  m.name = args.has("name") ? args.string("name") : "material " + std::to_string(context.materials.size() + 1);
+  m.density = args.number("density");
+  m.young = args.number("young");
+  m.poisson = args.number("poisson");
+  m.friction = args.number("friction");
+  m.restitution = args.number("restitution");
+  m.rolling_friction = args.number("rolling_friction");
+  m.validate();  // the schema's ranges should already hold; the solver has the last word
+  context.materials.push_back(m);
+  new_userdata(L, material_metatable, static_cast<int>(context.materials.size() - 1));
+  return 1;
+}
+
+const Material& material_at(lua_State* L, int index) {
+  return SceneContext::of(L).materials.at(static_cast<std::size_t>(material_index_at(L, index)));
+}
+
+int material_field(lua_State* L) {
+  const Material& m = material_at(L, 1);
+  const std::string key = lua_type(L, 2) == LUA_TSTRING ? lua_tostring(L, 2) : "";
+  if (key == "name") {
+    lua_pushstring(L, m.name.c_str());
+    return 1;
+  }
+  const std::pair<const char*, double> fields[] = {{"density", m.density},   {"young", m.young},
+                                                   {"poisson", m.poisson},   {"friction", m.friction},
+                                                   {"restitution", m.restitution},
+                                                   {"rolling_friction", m.rolling_friction}};
+  for (const auto& [name, value] : fields)
+    if (key == name) {
+      lua_pushnumber(L, value);
+      return 1;
+    }
+  throw ArgError("a material has no field '" + key + "'");
+}
+
+int material_tostring(lua_State* L) {
+  lua_pushstring(L, ("firn material '" + material_at(L, 1).name + "'").c_str());
+  return 1;
+}
+
+// ----------------------------------------------------------- firn.simulation
+
+Options read_contact_options(lua_State* L, const Args& args, const ContactLaw& law) {
+  Options options;
+  std::vector<std::string> known;
+  for (const auto& spec : law.option_specs()) known.push_back(spec.name);
+  args.push("contact_options");
+  if (lua_isnil(L, -1)) {
+    lua_pop(L, 1);
+    return options;
+  }
+  lua_pushnil(L);
+  while (lua_next(L, -2) != 0) {
+    if (lua_type(L, -2) != LUA_TSTRING)
+      throw ArgError("key 'contact_options' must hold named options (name = value)");
+    const std::string name = lua_tostring(L, -2);
+    if (std::find(known.begin(), known.end(), name) == known.end())
+      throw ArgError("key 'contact_options': contact law '" + law.name() + "' has no option '" + name + "'" +
+                     unknown_name_hint(name, known));
+    switch (lua_type(L, -1)) {
+      case LUA_TNUMBER: options[name] = lua_tonumber(L, -1); break;
+      case LUA_TBOOLEAN: options[name] = static_cast<bool>(lua_toboolean(L, -1)); break;
+      case LUA_TSTRING: options[name] = std::string(lua_tostring(L, -1)); break;
+      default:
+        throw ArgError("key 'contact_options': option '" + name + "' must be a number, boolean or string, got " +
+                       describe_value(L, -1));
+    }
+    lua_pop(L, 1);
+  }
+  lua_pop(L, 1);
+  return options;
+}
+
+int firn_simulation(lua_State* L) {
+  SceneContext& context = SceneContext::of(L);
+  Args args(L, 1, schema_of("firn.simulation"));
+  SimulationConfig config;
+  config.timestep = args.number("timestep");
+  config.gravity = args.vec3("gravity");
+  config.skin = args.number("skin");
+  config.expected_speed = args.number("expected_speed");
+  config.unsafe_timestep = args.boolean("unsafe_timestep");
+  config.sort_every = static_cast<int>(args.integer("sort_every"));
+  config.threads = context.options.threads;
+
+  const std::string contact = args.string("contact");
+  std::unique_ptr<ContactLaw> law = context.plugins.create(contact);
+  const Options options = read_contact_options(L, args, *law);
+  law->configure(options);
+
+  SceneSim& sim = context.sims.emplace_back(context, static_cast<int>(context.sims.size() + 1));
+  sim.contact = contact;
+  sim.contact_options = options;
+  sim.simulation = std::make_unique<Simulation>(config);
+  sim.simulation->set_contact_law(std::move(law));
+  new_userdata(L, simulation_metatable, &sim);
+  lua_pushvalue(L, -1);
+  sim.self_ref = luaL_ref(L, LUA_REGISTRYINDEX);
+  return 1;
+}
+
+// --------------------------------------------------------------- firn.result
+
+int firn_result(lua_State* L) {
+  SceneContext& context = SceneContext::of(L);
+  Args args(L, 1, schema_of("firn.result"));
+  SceneResult result{args.string("name"), args.number("value"), args.string("unit"), args.string("paper")};
+  context.result_names.push_back(result.name);
+  if (context.options.check_only) return 0;  // nothing was stepped: the value means nothing yet
+  char value[32];
+  std::snprintf(value, sizeof value, "%.6g", result.value);
+  context.out << "result " << result.name << " = " << value << " " << result.unit;
+  if (!result.paper.empty()) context.out << "   (paper: " << result.paper << ")";
+  context.out << "\n" << std::flush;
+  context.outcome.results.push_back(std::move(result));
+  return 0;
+}
+
+// ------------------------------------------------------- particles and walls
+
+void push_group(lua_State* L, std::int64_t first_number, std::int64_t count) {
+  lua_createtable(L, 0, 2);
+  lua_pushinteger(L, first_number);
+  lua_setfield(L, -2, "first");
+  lua_pushinteger(L, count);
+  lua_setfield(L, -2, "count");
+}
+
+struct ParticleKind {
+  double radius, density;
+  Index material;
+  Vec3 velocity, angular_velocity;
+};
+
+ParticleKind particle_kind(SceneSim& sim, const Args& args) {
+  const int material = args.material("material");
+  return {args.number("radius"), sim.context.materials[static_cast<std::size_t>(material)].density,
+          sim.material_id(material), args.vec3("velocity"), args.vec3("angular_velocity")};
+}
+
+int sim_particles(lua_State* L) {
+  SceneSim& sim = self_sim(L);
+  Args args(L, 2, schema_of("sim:particles"));
+  const ParticleKind kind = particle_kind(sim, args);
+  ParticleStore& store = sim.simulation->particles();
+  const std::int64_t first = store.next_id + 1;
+  args.push("positions");
+  const auto n = static_cast<int>(lua_rawlen(L, -1));
+  for (int k = 1; k <= n; ++k) {
+    lua_rawgeti(L, -1, k);
+    const Vec3 x = read_vec3(L, -1, "key 'positions' entry " + std::to_string(k));
+    lua_pop(L, 1);
+    store.add(x, kind.radius, kind.density, kind.material, kind.velocity, kind.angular_velocity);
+  }
+  push_group(L, first, n);
+  return 1;
+}
+
+int sim_lattice(lua_State* L) {
+  SceneSim& sim = self_sim(L);
+  Args args(L, 2, schema_of("sim:lattice"));
+  const ParticleKind kind = particle_kind(sim, args);
+  const Vec3 lo = args.vec3("min"), hi = args.vec3("max");
+  const double spacing = args.number("spacing"), jitter = args.number("jitter");
+  if ((hi.array() < lo.array()).any()) throw ArgError("key 'max' must be >= key 'min' in every coordinate");
+  // Neighbours come as close as spacing (1 - 2 jitter); touching is fine, overlap is not.
+  const double closest = spacing * (1.0 - 2.0 * jitter);
+  if (2.0 * kind.radius > closest * (1.0 + 1e-9))
+    throw ArgError("key 'radius' = " + format_number(kind.radius) + " m is too large for spacing " +
+                   format_number(spacing) + " m and jitter " + format_number(jitter) +
+                   ": neighbouring spheres would overlap (radius must be <= " + format_number(closest / 2) + " m)");
+  std::int64_t count[3];
+  double total = 1.0;
+  for (int d = 0; d < 3; ++d) {
+    count[d] = static_cast<std::int64_t>(std::floor((hi[d] - lo[d]) / spacing + 1e-9)) + 1;
+    total *= static_cast<double>(count[d]);
+  }
+  constexpr double max_particles = 2e8;  // beyond this it is a unit mistake, not a scene
+  if (total > max_particles)
+    throw ArgError("would create " + format_number(total) + " particles (more than " + format_number(max_particles) +
+                   "); check the units of min, max and spacing");
+
+  std::mt19937_64 random(static_cast<std::uint64_t>(args.integer("seed")));
+  std::uniform_real_distribution<double> offset(-jitter * spacing, jitter * spacing);
+  ParticleStore& store = sim.simulation->particles();
+  const std::int64_t first = store.next_id + 1;
+  for (std::int64_t k = 0; k < count[2]; ++k)
+    for (std::int64_t j = 0; j < count[1]; ++j)
+      for (std::int64_t i = 0; i < count[0]; ++i) {
+        Vec3 x = lo + spacing * Vec3(static_cast<double>(i), static_cast<double>(j), static_cast<double>(k));
+        if (jitter > 0) x += Vec3(offset(random), offset(random), offset(random));
+        store.add(x, kind.radius, kind.density, kind.material, kind.velocity, kind.angular_velocity);
+      }
+  push_group(L, first, static_cast<std::int64_t>(total));
+  return 1;
+}
+
+Vec3 unit_vector(const Args& args, const char* key) {
+  const Vec3 v = args.vec3(key);
+  if (!(v.norm() > 0)) throw ArgError(std::string("key '") + key + "' must not be the zero vector");
+  return v.normalized();
+}
+
+Vec3 any_perpendicular(const Vec3& n) {
+  // Cross with the coordinate axis least aligned with n: never near zero.
+  Eigen::Index least;
+  n.cwiseAbs().minCoeff(&least);
+  return n.cross(Vec3::Unit(least)).normalized();
+}
+
+int push_wall(lua_State* L, SceneSim& sim, Wall wall) {
+  const Index index = sim.simulation->add_wall(std::move(wall));
+  new_userdata(L, wall_metatable, WallHandle{&sim, index});
+  return 1;
+}
+
+int sim_plane(lua_State* L) {
+  SceneSim& sim = self_sim(L);
+  Args args(L, 2, schema_of("sim:plane"));
+  Wall wall;
+  wall.kind = Wall::Kind::plane;
+  wall.name = args.has("name") ? args.string("name") : "plane " + std::to_string(++sim.planes);
+  wall.plane.point = args.vec3("point");
+  wall.plane.normal = unit_vector(args, "normal");
+  if (args.has("axis_u")) {
+    const Vec3 u = unit_vector(args, "axis_u");
+    if (std::abs(u.dot(wall.plane.normal)) > 1e-6) throw ArgError("key 'axis_u' must be perpendicular to 'normal'");
+    wall.plane.axis_u = u;
+  } else {
+    wall.plane.axis_u = any_perpendicular(wall.plane.normal);
+  }
+  wall.plane.half_u = args.number("half_u");
+  wall.plane.half_v = args.number("half_v");
+  if ((wall.plane.half_u > 0) != (wall.plane.half_v > 0))
+    throw ArgError("give both half_u and half_v (a rectangle) or neither (an infinite plane)");
+  wall.material = sim.material_id(args.material("material"));
+  wall.velocity = args.vec3("velocity");
+  return push_wall(L, sim, std::move(wall));
+}
+
+int sim_cylinder(lua_State* L) {
+  SceneSim& sim = self_sim(L);
+  Args args(L, 2, schema_of("sim:cylinder"));
+  Wall wall;
+  wall.kind = Wall::Kind::cylinder;
+  wall.name = args.has("name") ? args.string("name") : "cylinder " + std::to_string(++sim.cylinders);
+  wall.cylinder.point = args.vec3("point");
+  wall.cylinder.axis = unit_vector(args, "axis");
+  wall.cylinder.radius = args.number("radius");
+  wall.cylinder.inside = args.boolean("inside");
+  wall.cylinder.half_height = args.number("half_height");
+  wall.material = sim.material_id(args.material("material"));
+  wall.velocity = args.vec3("velocity");
+  return push_wall(L, sim, std::move(wall));
+}
+
+int wall_force(lua_State* L) {
+  const WallHandle& handle = self_wall(L);
+  push_vec3(L, handle.sim->simulation->walls().at(static_cast<std::size_t>(handle.wall)).force);
+  return 1;
+}
+
+int wall_name(lua_State* L) {
+  const WallHandle& handle = self_wall(L);
+  lua_pushstring(L, handle.sim->simulation->walls().at(static_cast<std::size_t>(handle.wall)).name.c_str());
+  return 1;
+}
+
+int wall_tostring(lua_State* L) {
+  const WallHandle& handle = self_wall(L);
+  lua_pushstring(L, ("firn wall '" + handle.sim->simulation->walls().at(static_cast<std::size_t>(handle.wall)).name +
+                     "'").c_str());
+  return 1;
+}
+
+// ------------------------------------------------- outputs, records, callbacks
+
+int sim_output(lua_State* L) {
+  SceneSim& sim = self_sim(L);
+  Args args(L, 2, schema_of("sim:output"));
+  if (sim.output) throw ArgError("a simulation has one particle output, and it was declared at " + sim.output->where);
+  io::ParticleFields fields;
+  if (args.has("fields")) {
+    fields = {false, false, false, false};
+    args.push("fields");
+    const auto n = static_cast<int>(lua_rawlen(L, -1));
+    for (int k = 1; k <= n; ++k) {
+      lua_rawgeti(L, -1, k);
+      const std::string field = lua_tostring(L, -1);  // Args checked it against the choices
+      lua_pop(L, 1);
+      if (field == "velocity") fields.velocity = true;
+      if (field == "angular_velocity") fields.angular_velocity = true;
+      if (field == "force") fields.force = true;
+      if (field == "material") fields.material = true;
+    }
+    lua_pop(L, 1);
+  }
+  sim.output.emplace(ParticleOutput{args.has("dir") ? args.string("dir") : "", fields,
+                                    Schedule(args.number("every"), sim.now(), sim.simulation->config().timestep),
+                                    calling_line(L), nullptr});
+  return 0;
+}
+
+RecordColumn builtin_column(const std::string& name, const std::vector<std::string>& builtins, int entry) {
+  using Source = RecordColumn::Source;
+  static const std::pair<const char*, Source> sources[] = {
+      {"time", Source::time},           {"step", Source::step},           {"kinetic_energy", Source::kinetic_energy},
+      {"max_speed", Source::max_speed}, {"particles", Source::particles}, {"contacts", Source::contacts}};
+  for (const auto& [builtin, source] : sources)
+    if (name == builtin) return {source, name, LUA_NOREF};
+  throw ArgError("key 'columns' entry " + std::to_string(entry) + ": unknown column '" + name + "'" +
+                 unknown_name_hint(name, builtins) + "; a computed column is {\"name\", function() ... end}");
+}
+
+int sim_record(lua_State* L) {
+  SceneSim& sim = self_sim(L);
+  Args args(L, 2, schema_of("sim:record"));
+  const std::vector<std::string>& builtins = args.schema().find("columns")->choices;
+  std::vector<RecordColumn> columns;
+  args.push("columns");
+  const auto n = static_cast<int>(lua_rawlen(L, -1));
+  for (int k = 1; k <= n; ++k) {
+    lua_rawgeti(L, -1, k);
+    if (lua_type(L, -1) == LUA_TSTRING) {
+      columns.push_back(builtin_column(lua_tostring(L, -1), builtins, k));
+      lua_pop(L, 1);
+    } else if (lua_type(L, -1) == LUA_TTABLE && lua_rawlen(L, -1) == 2 && lua_rawgeti(L, -1, 1) == LUA_TSTRING &&
+               lua_rawgeti(L, -2, 2) == LUA_TFUNCTION) {
+      const std::string name = lua_tostring(L, -2);
+      const int ref = luaL_ref(L, LUA_REGISTRYINDEX);  // pops the function
+      columns.push_back({RecordColumn::Source::function, name, ref});
+      lua_pop(L, 2);  // name, entry
+    } else {
+      throw ArgError("key 'columns' entry " + std::to_string(k) +
+                     " must be a column name or {\"name\", function() return number end}");
+    }
+  }
+  lua_pop(L, 1);
+  if (columns.empty()) throw ArgError("key 'columns' must name at least one column");
+  for (std::size_t a = 0; a < columns.size(); ++a)
+    for (std::size_t b = 0; b < a; ++b)
+      if (columns[a].name == columns[b].name) throw ArgError("key 'columns': column '" + columns[a].name + "' appears twice");
+  const std::string file = args.has("file") ? args.string("file") : sim.context.stem + ".csv";
+  for (const Record& other : sim.records)
+    if (other.file == file) throw ArgError("file '" + file + "' is already recorded (at " + other.where + ")");
+  sim.records.push_back(Record{file, std::move(columns),
+                               Schedule(args.number("every"), sim.now(), sim.simulation->config().timestep),
+                               calling_line(L), nullptr});
+  return 0;
+}
+
+int sim_every(lua_State* L) {
+  SceneSim& sim = self_sim(L);
+  Args args(L, 2, schema_of("sim:every"));
+  args.push("call");
+  const int ref = luaL_ref(L, LUA_REGISTRYINDEX);
+  sim.callbacks.push_back(
+      Callback{ref, Schedule(args.number("interval"), sim.now(), sim.simulation->config().timestep), calling_line(L)});
+  return 0;
+}
+
+int sim_run(lua_State* L) {
+  SceneSim& sim = self_sim(L);
+  Args args(L, 2, schema_of("sim:run"));
+  if (args.has("time") == args.has("steps")) throw ArgError("give either time or steps");
+  std::int64_t steps = 0;
+  if (args.has("steps")) {
+    steps = args.integer("steps");
+  } else {
+    // A duration that is a whole number of steps up to rounding takes exactly that many.
+    const double exact = args.number("time") / sim.simulation->config().timestep;
+    if (exact > 9.0e15) throw ArgError("key 'time' is " + format_number(exact) + " steps: too many");
+    steps = static_cast<std::int64_t>(std::ceil(exact - 1e-6));
+  }
+  run_stage(sim, steps, calling_line(L));
+  return 0;
+}
+
+// -------------------------------------------------------------------- queries
+
+int sim_time(lua_State* L) {
+  lua_pushnumber(L, self_sim(L).simulation->time());
+  return 1;
+}
+int sim_step_count(lua_State* L) {
+  lua_pushinteger(L, self_sim(L).simulation->step_count());
+  return 1;
+}
+int sim_particle_count(lua_State* L) {
+  lua_pushinteger(L, static_cast<lua_Integer>(self_sim(L).simulation->particles().size()));
+  return 1;
+}
+int sim_kinetic_energy(lua_State* L) {
+  lua_pushnumber(L, self_sim(L).simulation->kinetic_energy());
+  return 1;
+}
+int sim_max_speed(lua_State* L) {
+  lua_pushnumber(L, self_sim(L).simulation->max_speed());
+  return 1;
+}
+
+int sim_particle(lua_State* L) {
+  SceneSim& sim = self_sim(L);
+  Args args(L, 2, schema_of("sim:particle"));
+  const Index i = sim.particle_index(args.integer("number"));
+  const ParticleStore& p = sim.simulation->particles();
+  lua_createtable(L, 0, 4);
+  set_field(L, "position", p.position[static_cast<std::size_t>(i)]);
+  set_field(L, "velocity", p.velocity[static_cast<std::size_t>(i)]);
+  set_field(L, "angular_velocity", p.angular_velocity[static_cast<std::size_t>(i)]);
+  set_field(L, "radius", p.radius[static_cast<std::size_t>(i)]);
+  return 1;
+}
+
+int sim_time_step(lua_State* L) {
+  SceneSim& sim = self_sim(L);
+  sim.prepare();  // the contact limit needs the prepared law
+  const TimeStepReport report = sim.simulation->time_step_report();
+  lua_createtable(L, 0, 6);
+  set_field(L, "chosen", report.chosen);
+  set_field(L, "critical", report.critical);
+  set_field(L, "rayleigh", report.rayleigh);
+  set_field(L, "contact", report.contact);
+  set_field(L, "fraction", report.fraction());
+  lua_pushstring(L, report.limited_by.c_str());
+  lua_setfield(L, -2, "limited_by");
+  return 1;
+}
+
+int sim_tostring(lua_State* L) {
+  const SceneSim& sim = self_sim(L);
+  const std::string text = "firn simulation " + std::to_string(sim.number) + " (" +
+                           std::to_string(sim.simulation->particles().size()) + " particles, t = " +
+                           format_number(sim.simulation->time()) + " s)";
+  lua_pushstring(L, text.c_str());
+  return 1;
+}
+
+// ---------------------------------------------------------------- installing
+
+struct Binding {
+  const char* name;  ///< as messages call it
+  const char* field;
+  ThrowingFunction function;
+};
+
+void set_functions(lua_State* L, const std::vector<Binding>& bindings) {
+  for (const auto& b : bindings) {
+    push_lua_function(L, b.name, b.function);
+    lua_setfield(L, -2, b.field);
+  }
+}
+
+/// A metatable whose __index is a table of methods.
+void new_class(lua_State* L, const char* metatable, const std::vector<Binding>& methods, const Binding& tostring) {
+  luaL_newmetatable(L, metatable);
+  lua_newtable(L);
+  set_functions(L, methods);
+  lua_setfield(L, -2, "__index");
+  set_functions(L, {tostring});
+  lua_pop(L, 1);
+}
+
+}  // namespace
+
+void install_bindings(lua_State* L) {
+  new_class(L, simulation_metatable,
+            {{"sim:particles", "particles", sim_particles},
+             {"sim:lattice", "lattice", sim_lattice},
+             {"sim:plane", "plane", sim_plane},
+             {"sim:cylinder", "cylinder", sim_cylinder},
+             {"sim:output", "output", sim_output},
+             {"sim:record", "record", sim_record},
+             {"sim:every", "every", sim_every},
+             {"sim:run", "run", sim_run},
+             {"sim:time", "time", sim_time},
+             {"sim:step_count", "step_count", sim_step_count},
+             {"sim:particle_count", "particle_count", sim_particle_count},
+             {"sim:kinetic_energy", "kinetic_energy", sim_kinetic_energy},
+             {"sim:max_speed", "max_speed", sim_max_speed},
+             {"sim:particle", "particle", sim_particle},
+             {"sim:time_step", "time_step", sim_time_step}},
+            {"tostring", "__tostring", sim_tostring});
+  new_class(L, wall_metatable, {{"wall:force", "force", wall_force}, {"wall:name", "name", wall_name}},
+            {"tostring", "__tostring", wall_tostring});
+
+  // Materials read back their fields (ice.density) through an __index function.
+  luaL_newmetatable(L, material_metatable);
+  set_functions(L, {{"material", "__index", material_field}, {"tostring", "__tostring", material_tostring}});
+  lua_pop(L, 1);
+
+  lua_newtable(L);
+  set_functions(L, {{"firn.params", "params", firn_params},
+                    {"firn.material", "material", firn_material},
+                    {"firn.simulation", "simulation", firn_simulation},
+                    {"firn.result", "result", firn_result}});
+  lua_setglobal(L, "firn");
+}
+
+}  // namespace firn::scene

@@ -1,0 +1,150 @@
+#pragma once
+// Internal state of a scene while its script runs, shared by the bindings
+// (bindings.cpp), the run loop (run_loop.cpp) and run_scene (scene.cpp).
+#include "scene/scene.hpp"
+
+#include <firn/io.hpp>
+#include <firn/simulation.hpp>
+
+#include <lua.hpp>
+
+#include <deque>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace firn::scene {
+
+class SceneContext;
+
+/// Due times of an interval event: the multiples k * every of simulated time.
+/// An event fires at the first step at or after its due time.
+class Schedule {
+ public:
+  /// Starts at the first due time at or after `now`.
+  Schedule(double every, double now, double dt);
+  double every() const { return every_; }
+  bool due(double now) const;
+  /// Marks every due time up to `now` as done.
+  void fired(double now);
+  /// Steps from `now` until the event is due (>= 1).
+  std::int64_t steps_until_due(double now) const;
+  /// How often it would fire in a run that ends at `end`; marks those as done (check mode).
+  std::int64_t plan_until(double end);
+
+ private:
+  double every_, tolerance_;
+  double dt_;
+  std::int64_t next_;  ///< index k of the next due time k * every
+};
+
+struct ParticleOutput {
+  std::string dir;  ///< as the scene gave it, "" for the default (SceneSim::output_dir() decides)
+  io::ParticleFields fields;
+  Schedule schedule;
+  std::string where;  ///< "file:line:" of the sim:output call
+  std::unique_ptr<io::ParticleSeriesWriter> writer;  ///< opened when it first fires
+};
+
+struct RecordColumn {
+  enum class Source { time, step, kinetic_energy, max_speed, particles, contacts, function };
+  Source source;
+  std::string name;
+  int function_ref = LUA_NOREF;  ///< Source::function: the Lua function in the registry
+};
+
+struct Record {
+  std::string file;
+  std::vector<RecordColumn> columns;
+  Schedule schedule;
+  std::string where;
+  std::unique_ptr<io::CsvTable> table;  ///< opened when it first fires
+};
+
+struct Callback {
+  int function_ref;
+  Schedule schedule;
+  std::string where;
+};
+
+/// One firn.simulation of the scene and what the scene attached to it.
+struct SceneSim {
+  SceneSim(SceneContext& context, int number) : context(context), number(number) {}
+
+  SceneContext& context;
+  int number;  ///< 1-based, for messages
+  std::unique_ptr<Simulation> simulation;
+  std::string contact;
+  Options contact_options;
+  std::vector<Index> material_ids;  ///< per scene material: id in simulation->materials(), -1 unused
+  std::optional<ParticleOutput> output;
+  // Deques: callbacks may add records while the run loop holds references to others.
+  std::deque<Record> records;
+  std::deque<Callback> callbacks;
+  int self_ref = LUA_NOREF;  ///< the sim userdata, passed to callbacks
+  int runs = 0;
+  bool running = false;
+  double planned_time = 0.0;  ///< check mode: where the runs so far would have taken it
+  std::int64_t planned_steps = 0;
+  int planes = 0, cylinders = 0;
+
+  /// Simulation::prepare() when the set-up changed since the last one: prepare()
+  /// resets the contact history, so it must not run between stages of one set-up.
+  void prepare();
+  /// Registers the scene material in the simulation on first use.
+  Index material_id(int scene_material);
+  /// Index in the particle store of particle `number` (1-based, creation order).
+  Index particle_index(std::int64_t number);
+  std::filesystem::path output_dir() const;
+  /// The simulated time events are scheduled from: the real time, or the planned one in check mode.
+  double now() const;
+
+ private:
+  std::vector<Index> index_of_id_;  ///< cache, rebuilt when the solver re-sorted
+  struct SetUp {
+    std::size_t particles, materials, walls;
+    bool operator==(const SetUp&) const = default;
+  };
+  std::optional<SetUp> prepared_for_;
+};
+
+class SceneContext {
+ public:
+  SceneContext(const SceneOptions& options, PluginRegistry& plugins);
+  ~SceneContext();
+  SceneContext(const SceneContext&) = delete;
+  SceneContext& operator=(const SceneContext&) = delete;
+
+  static SceneContext& of(lua_State* L);
+
+  /// Throws ArgError when a --set key was not declared by firn.params; `when`
+  /// ends the message ("before the first sim:run").
+  void check_sets_declared(const std::string& when) const;
+  void note_output_dir(const std::filesystem::path& dir);
+
+  const SceneOptions& options;
+  PluginRegistry& plugins;
+  std::ostream& out;
+  std::ostream& progress;
+  std::string stem;  ///< scene file name without extension
+  lua_State* L;
+  std::vector<Material> materials;
+  std::deque<SceneSim> sims;
+  std::set<std::string> declared_params;
+  std::vector<std::string> result_names;  ///< also in check mode, where results are not computed
+  SceneOutcome outcome;
+};
+
+/// Installs the `firn` table and the metatables (bindings.cpp).
+void install_bindings(lua_State* L);
+
+/// sim:run: steps `steps` steps firing the events, or in check mode reports
+/// the stage (run_loop.cpp). `where` is the calling line.
+void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where);
+
+/// The check report's closing lines (run_loop.cpp).
+void report_check_summary(SceneContext& context);
+
+}  // namespace firn::scene

@@ -1,0 +1,309 @@
+// sim:run: stepping in chunks between events, firing outputs, records and
+// callbacks at their due times, the progress line; and the check-mode report.
+#include "scene/context.hpp"
+#include "scene/lua_args.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <ostream>
+
+namespace firn::scene {
+
+// Events fire at the first step whose time is within 1% of a step of the due
+// time or past it, so that accumulated rounding never skips a due time.
+constexpr double due_tolerance = 0.01;
+
+Schedule::Schedule(double every, double now, double dt)
+    : every_(every),
+      tolerance_(due_tolerance * dt),
+      dt_(dt),
+      next_(static_cast<std::int64_t>(std::ceil((now - tolerance_) / every))) {}
+
+bool Schedule::due(double now) const { return static_cast<double>(next_) * every_ <= now + tolerance_; }
+
+void Schedule::fired(double now) {
+  next_ = std::max(next_, static_cast<std::int64_t>(std::floor((now + tolerance_) / every_)) + 1);
+}
+
+std::int64_t Schedule::steps_until_due(double now) const {
+  const double steps = (static_cast<double>(next_) * every_ - now) / dt_ - due_tolerance;
+  return std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(steps)));
+}
+
+std::int64_t Schedule::plan_until(double end) {
+  const auto last = static_cast<std::int64_t>(std::floor((end + tolerance_) / every_));
+  const std::int64_t count = std::max<std::int64_t>(0, last - next_ + 1);
+  next_ = std::max(next_, last + 1);
+  return count;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+std::string format_quantity(double x) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g", x);
+  return text;
+}
+
+std::string format_duration(double seconds) {
+  char text[32];
+  if (seconds < 120) std::snprintf(text, sizeof text, "%.0f s", seconds);
+  else if (seconds < 7200) std::snprintf(text, sizeof text, "%.0f min %02.0f s", std::floor(seconds / 60), std::fmod(seconds, 60));
+  else std::snprintf(text, sizeof text, "%.0f h %02.0f min", std::floor(seconds / 3600), std::fmod(seconds / 60, 60));
+  return text;
+}
+
+/// About every 2 s of wall time: simulated time, % done, rates and time left.
+class ProgressLine {
+ public:
+  ProgressLine(std::ostream& out, std::int64_t total_steps, double end_time, std::size_t particles)
+      : out_(out), total_(total_steps), end_time_(end_time), particles_(static_cast<double>(particles)) {}
+
+  void update(std::int64_t done, double time) {
+    if (seconds_since(last_) < interval_) return;
+    last_ = Clock::now();
+    const double rate = static_cast<double>(done) / seconds_since(start_);
+    const double left = rate > 0 ? static_cast<double>(total_ - done) / rate : 0.0;
+    char percent[16];
+    std::snprintf(percent, sizeof percent, "%.1f%%", 100.0 * static_cast<double>(done) / static_cast<double>(total_));
+    out_ << "firn: t = " << format_quantity(time) << " of " << format_quantity(end_time_) << " s (" << percent
+         << "), " << format_quantity(rate) << " steps/s, " << format_quantity(rate * particles_)
+         << " particle-steps/s, " << format_duration(left) << " left" << std::endl;
+  }
+
+  void finish(std::int64_t done, double time) {
+    const double elapsed = seconds_since(start_);
+    const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
+    out_ << "firn: ran " << done << " steps to t = " << format_quantity(time) << " s in " << format_quantity(elapsed)
+         << " s (" << format_quantity(rate) << " steps/s, " << format_quantity(rate * particles_)
+         << " particle-steps/s)" << std::endl;
+  }
+
+ private:
+  static constexpr double interval_ = 2.0;
+  std::ostream& out_;
+  std::int64_t total_;
+  double end_time_, particles_;
+  Clock::time_point start_ = Clock::now(), last_ = Clock::now();
+};
+
+std::filesystem::path prepare_dir(SceneSim& sim) {
+  const std::filesystem::path dir = sim.output_dir();
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  if (error) throw Error("cannot create output folder '" + dir.string() + "': " + error.message());
+  sim.context.note_output_dir(dir);
+  return dir;
+}
+
+double column_value(SceneSim& sim, const Record& record, const RecordColumn& column) {
+  const Simulation& s = *sim.simulation;
+  using Source = RecordColumn::Source;
+  switch (column.source) {
+    case Source::time: return s.time();
+    case Source::step: return static_cast<double>(s.step_count());
+    case Source::kinetic_energy: return s.kinetic_energy();
+    case Source::max_speed: return s.max_speed();
+    case Source::particles: return static_cast<double>(s.particles().size());
+    case Source::contacts: return static_cast<double>(s.stats().pairs_touching + s.stats().wall_touching);
+    case Source::function: break;
+  }
+  lua_State* L = sim.context.L;
+  lua_rawgeti(L, LUA_REGISTRYINDEX, column.function_ref);
+  protected_call(L, 0, 1);
+  const bool is_number = lua_type(L, -1) == LUA_TNUMBER;
+  const double value = lua_tonumber(L, -1);
+  const std::string got = describe_value(L, -1);
+  lua_pop(L, 1);
+  if (!is_number)
+    throw ArgError("record column '" + column.name + "' (sim:record at " + record.where + ") returned " + got +
+                   ", not a number");
+  return value;
+}
+
+void append_row(SceneSim& sim, Record& record) {
+  std::vector<double> row;
+  row.reserve(record.columns.size());
+  for (const auto& column : record.columns) row.push_back(column_value(sim, record, column));
+  if (!record.table) {
+    std::vector<std::string> names;
+    for (const auto& column : record.columns) names.push_back(column.name);
+    record.table = std::make_unique<io::CsvTable>(prepare_dir(sim) / record.file, std::move(names));
+  }
+  record.table->append(row);
+}
+
+void flush_records(SceneSim& sim) {
+  for (auto& record : sim.records)
+    if (record.table) record.table->flush();
+}
+
+/// Fires what is due at the current time: records and the particle frame
+/// observe the state first, then the callbacks may change it.
+void fire_due_events(SceneSim& sim) {
+  const Simulation& s = *sim.simulation;
+  const double now = s.time();
+  // Index loops: a column function or callback may declare more records or callbacks.
+  for (std::size_t k = 0; k < sim.records.size(); ++k) {
+    Record& record = sim.records[k];
+    if (!record.schedule.due(now)) continue;
+    record.schedule.fired(now);
+    append_row(sim, record);
+  }
+  if (sim.output && sim.output->schedule.due(now)) {
+    ParticleOutput& output = *sim.output;
+    output.schedule.fired(now);
+    if (!output.writer) output.writer = std::make_unique<io::ParticleSeriesWriter>(prepare_dir(sim), "particles", output.fields);
+    output.writer->write(s.particles(), now);
+    flush_records(sim);
+  }
+  lua_State* L = sim.context.L;
+  for (std::size_t k = 0; k < sim.callbacks.size(); ++k) {
+    Callback& callback = sim.callbacks[k];
+    if (!callback.schedule.due(now)) continue;
+    callback.schedule.fired(now);
+    lua_rawgeti(L, LUA_REGISTRYINDEX, callback.function_ref);
+    lua_rawgeti(L, LUA_REGISTRYINDEX, sim.self_ref);
+    protected_call(L, 1, 0);
+  }
+}
+
+std::int64_t steps_to_next_event(const SceneSim& sim) {
+  const double now = sim.simulation->time();
+  std::int64_t steps = INT64_MAX;
+  if (sim.output) steps = std::min(steps, sim.output->schedule.steps_until_due(now));
+  for (const auto& record : sim.records) steps = std::min(steps, record.schedule.steps_until_due(now));
+  for (const auto& callback : sim.callbacks) steps = std::min(steps, callback.schedule.steps_until_due(now));
+  return steps;
+}
+
+struct RunningFlag {
+  explicit RunningFlag(bool& flag) : flag_(flag) { flag_ = true; }
+  ~RunningFlag() { flag_ = false; }
+  bool& flag_;
+};
+
+std::string join(const std::vector<std::string>& items) {
+  std::string text;
+  for (const auto& item : items) text += (text.empty() ? "" : ", ") + item;
+  return text.empty() ? "none" : text;
+}
+
+std::string option_text(const OptionValue& value) {
+  if (const double* x = std::get_if<double>(&value)) return format_number(*x);
+  if (const bool* b = std::get_if<bool>(&value)) return *b ? "true" : "false";
+  return "\"" + std::get<std::string>(value) + "\"";
+}
+
+void report_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
+  std::ostream& out = sim.context.out;
+  const Simulation& s = *sim.simulation;
+  const double dt = s.config().timestep;
+  const double start = sim.planned_time, end = start + static_cast<double>(steps) * dt;
+
+  std::vector<std::string> materials, walls, options;
+  for (const auto& m : s.materials().all()) materials.push_back(m.name);
+  for (const auto& w : s.walls()) walls.push_back(w.name);
+  for (const auto& [name, value] : sim.contact_options) options.push_back(name + " = " + option_text(value));
+  const TimeStepReport ts = s.time_step_report();
+
+  out << "check: " << where << ": sim:run, simulation " << sim.number << ", run " << sim.runs << "\n"
+      << "  particles: " << s.particles().size() << " (materials: " << join(materials) << "), bonds: 0\n"
+      << "  walls: " << s.walls().size() << " (" << join(walls) << "), tools: 0\n"
+      << "  contact law: " << sim.contact << (options.empty() ? "" : " with ") << (options.empty() ? "" : join(options))
+      << "\n"
+      << "  time step: " << format_quantity(ts.chosen) << " s = " << format_quantity(ts.fraction())
+      << " x critical " << format_quantity(ts.critical) << " s, limited by " << ts.limited_by << " (rayleigh "
+      << format_quantity(ts.rayleigh) << " s, contact " << format_quantity(ts.contact) << " s at "
+      << format_quantity(ts.speed) << " m/s)\n"
+      << "  run: " << format_quantity(static_cast<double>(steps) * dt) << " s = " << steps << " steps, t = "
+      << format_quantity(start) << " to " << format_quantity(end) << " s\n";
+  if (sim.output) {
+    const auto& f = sim.output->fields;
+    std::vector<std::string> fields{"id", "radius"};
+    if (f.velocity) fields.push_back("velocity");
+    if (f.angular_velocity) fields.push_back("angular_velocity");
+    if (f.force) fields.push_back("force");
+    if (f.material) fields.push_back("material");
+    const std::int64_t frames = sim.output->schedule.plan_until(end);
+    out << "  output: " << (sim.output_dir() / "particles.pvd").string() << " every "
+        << format_quantity(sim.output->schedule.every()) << " s, " << frames << " frames (" << join(fields) << ")\n";
+  }
+  for (auto& record : sim.records) {
+    std::vector<std::string> columns;
+    for (const auto& c : record.columns) columns.push_back(c.name);
+    const std::int64_t rows = record.schedule.plan_until(end);
+    out << "  record: " << (sim.output_dir() / record.file).string() << " every "
+        << format_quantity(record.schedule.every()) << " s, " << rows << " rows (" << join(columns) << ")\n";
+  }
+  for (auto& callback : sim.callbacks) {
+    const std::int64_t calls = callback.schedule.plan_until(end);
+    out << "  callback: function at " << callback.where << ", every " << format_quantity(callback.schedule.every()) << " s, "
+        << calls << " calls\n";
+  }
+  out << std::flush;
+  sim.planned_time = end;
+  sim.planned_steps += steps;
+}
+
+}  // namespace
+
+void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
+  SceneContext& context = sim.context;
+  if (sim.running) throw ArgError("cannot run a simulation from inside its own running sim:run");
+  if (sim.runs == 0) context.check_sets_declared("before the first sim:run");
+  Simulation& s = *sim.simulation;
+  sim.prepare();  // refuses a bad time step before anything is written
+  ++sim.runs;
+  if (context.options.check_only) {
+    report_stage(sim, steps, where);
+    return;
+  }
+  RunningFlag running(sim.running);
+  const std::int64_t first_step = s.step_count(), last_step = first_step + steps;
+  const double dt = s.config().timestep;
+  fire_due_events(sim);
+  ProgressLine progress(context.progress, steps, s.time() + static_cast<double>(steps) * dt, s.particles().size());
+  // Chunks of about 0.2 s of wall time keep the progress line and the clock checks cheap.
+  std::int64_t chunk = 1;
+  while (s.step_count() < last_step) {
+    const std::int64_t n = std::min({last_step - s.step_count(), chunk, steps_to_next_event(sim)});
+    const Clock::time_point started = Clock::now();
+    s.run_steps(n);
+    context.outcome.steps += n;
+    const double elapsed = seconds_since(started);
+    const double wanted = elapsed > 0 ? 0.2 * static_cast<double>(n) / elapsed : 2.0 * static_cast<double>(chunk);
+    chunk = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::min(wanted, 2.0 * static_cast<double>(chunk) + 1)));
+    fire_due_events(sim);
+    progress.update(s.step_count() - first_step, s.time());
+  }
+  flush_records(sim);
+  progress.finish(s.step_count() - first_step, s.time());
+}
+
+void report_check_summary(SceneContext& context) {
+  std::ostream& out = context.out;
+  std::vector<std::string> plugins;
+  const auto files = context.plugins.discover();
+  for (const auto& name : context.plugins.loaded()) {
+    const auto file = std::find_if(files.begin(), files.end(), [&](const PluginFile& f) { return f.name == name; });
+    plugins.push_back(name + (file == files.end() ? " (built in)" : " (" + file->path.string() + ")"));
+  }
+  int runs = 0;
+  std::int64_t steps = 0;
+  for (const auto& sim : context.sims) runs += sim.runs, steps += sim.planned_steps;
+  out << "check: plugins loaded: " << join(plugins) << "\n"
+      << "check: results it reports: " << join(context.result_names) << "\n"
+      << "check: ok, " << context.sims.size() << " simulation(s), " << runs << " run(s), " << steps
+      << " steps in all; nothing was stepped or written\n"
+      << std::flush;
+}
+
+}  // namespace firn::scene

@@ -1,0 +1,124 @@
+#include "scene/scene.hpp"
+
+#include "scene/context.hpp"
+#include "scene/lua_args.hpp"
+
+#include <algorithm>
+#include <iostream>
+
+namespace firn::scene {
+
+// ------------------------------------------------------------------ SceneSim
+
+void SceneSim::prepare() {
+  const SetUp now{simulation->particles().size(), simulation->materials().size(), simulation->walls().size()};
+  if (prepared_for_ == now) return;
+  simulation->prepare();
+  prepared_for_ = now;
+}
+
+Index SceneSim::material_id(int scene_material) {
+  const auto k = static_cast<std::size_t>(scene_material);
+  if (material_ids.size() <= k) material_ids.resize(context.materials.size(), -1);
+  if (material_ids[k] < 0) material_ids[k] = simulation->materials().add(context.materials[k]);
+  return material_ids[k];
+}
+
+Index SceneSim::particle_index(std::int64_t number) {
+  const ParticleStore& p = simulation->particles();
+  if (number < 1 || number > p.next_id)
+    throw ArgError("there is no particle " + std::to_string(number) + " (particles are 1 to " +
+                   std::to_string(p.next_id) + ")");
+  const std::int64_t id = number - 1;
+  const auto k = static_cast<std::size_t>(id);
+  // The solver re-sorts particles for locality; ids stay, indices change.
+  const auto stale = [&] {
+    return index_of_id_.size() != static_cast<std::size_t>(p.next_id) || index_of_id_[k] < 0 ||
+           static_cast<std::size_t>(index_of_id_[k]) >= p.size() ||
+           p.id[static_cast<std::size_t>(index_of_id_[k])] != id;
+  };
+  if (stale()) {
+    index_of_id_.assign(static_cast<std::size_t>(p.next_id), -1);
+    for (std::size_t i = 0; i < p.size(); ++i) index_of_id_[static_cast<std::size_t>(p.id[i])] = static_cast<Index>(i);
+  }
+  if (index_of_id_[k] < 0) throw ArgError("particle " + std::to_string(number) + " no longer exists");
+  return index_of_id_[k];
+}
+
+std::filesystem::path SceneSim::output_dir() const {
+  const auto& cli_dir = context.options.out_dir;
+  if (cli_dir.empty() && output && !output->dir.empty()) return output->dir;
+  std::filesystem::path dir = cli_dir.empty() ? std::filesystem::path("out") / context.stem : cli_dir;
+  // A second simulation of the scene must not overwrite the first one's files.
+  if (number > 1) dir /= "simulation_" + std::to_string(number);
+  return dir;
+}
+
+double SceneSim::now() const { return context.options.check_only ? planned_time : simulation->time(); }
+
+// -------------------------------------------------------------- SceneContext
+
+SceneContext::SceneContext(const SceneOptions& options, PluginRegistry& plugins)
+    : options(options),
+      plugins(plugins),
+      out(options.out ? *options.out : std::cout),
+      progress(options.progress ? *options.progress : std::cerr),
+      stem(options.path.stem().string()),
+      L(luaL_newstate()) {
+  if (!L) throw SceneError("cannot create a Lua state (out of memory)");
+  *static_cast<SceneContext**>(lua_getextraspace(L)) = this;
+  luaL_openlibs(L);
+  install_bindings(L);
+}
+
+// Lua goes first: its registry holds references into the simulations' events.
+SceneContext::~SceneContext() { lua_close(L); }
+
+SceneContext& SceneContext::of(lua_State* L) { return **static_cast<SceneContext**>(lua_getextraspace(L)); }
+
+void SceneContext::check_sets_declared(const std::string& when) const {
+  const std::vector<std::string> declared(declared_params.begin(), declared_params.end());
+  for (const auto& [key, value] : options.sets) {
+    if (declared_params.count(key)) continue;
+    const std::string close = closest_match(key, declared);
+    std::string list;
+    for (const auto& d : declared) list += (list.empty() ? "" : ", ") + d;
+    throw ArgError("--set " + key + "=" + value + ": no firn.params call declares '" + key + "' " + when +
+                   (close.empty() ? "" : " (did you mean '" + close + "'?)") +
+                   "; declared: " + (list.empty() ? "none" : list));
+  }
+}
+
+void SceneContext::note_output_dir(const std::filesystem::path& dir) {
+  auto& dirs = outcome.output_dirs;
+  if (std::find(dirs.begin(), dirs.end(), dir) == dirs.end()) dirs.push_back(dir);
+}
+
+// ----------------------------------------------------------------- run_scene
+
+SceneOutcome run_scene(const SceneOptions& options, PluginRegistry& plugins) {
+  const std::string path = options.path.string();
+  std::error_code error;
+  if (!std::filesystem::is_regular_file(options.path, error))
+    throw SceneError("scene file '" + path + "' does not exist or is not a file");
+  try {
+    SceneContext context(options, plugins);
+    lua_State* L = context.L;
+    if (luaL_loadfile(L, path.c_str()) != LUA_OK) throw SceneError(lua_tostring(L, -1));
+    protected_call(L, 0, 0);
+    context.check_sets_declared("anywhere in the scene");
+    if (options.check_only) report_check_summary(context);
+    for (auto& sim : context.sims)
+      for (auto& record : sim.records)
+        if (record.table) record.table->flush();
+    return std::move(context.outcome);
+  } catch (const SceneError&) {
+    throw;
+  } catch (const LuaError& e) {
+    throw SceneError(e.what());  // Lua's message already names file and line
+  } catch (const std::exception& e) {
+    throw SceneError(path + ": " + e.what());
+  }
+}
+
+}  // namespace firn::scene

@@ -1,0 +1,339 @@
+#include "scene/schema.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <stdexcept>
+
+namespace firn::scene {
+
+std::string_view type_name(ValueType type) {
+  switch (type) {
+    case ValueType::number: return "number";
+    case ValueType::integer: return "integer";
+    case ValueType::string: return "string";
+    case ValueType::boolean: return "boolean";
+    case ValueType::vec3: return "vec3";
+    case ValueType::function: return "function";
+    case ValueType::table: return "table";
+    case ValueType::material: return "material";
+    case ValueType::list: return "list";
+    case ValueType::any: return "value";
+  }
+  return "value";
+}
+
+bool Range::contains(double x) const {
+  if (lower && !(lower->inclusive ? x >= lower->value : x > lower->value)) return false;
+  if (upper && !(upper->inclusive ? x <= upper->value : x < upper->value)) return false;
+  return x == x;  // NaN is in no range
+}
+
+std::string Range::text() const {
+  if (lower && upper)
+    return "in " + std::string(lower->inclusive ? "[" : "(") + format_number(lower->value) + ", " +
+           format_number(upper->value) + (upper->inclusive ? "]" : ")");
+  if (lower) return (lower->inclusive ? ">= " : "> ") + format_number(lower->value);
+  if (upper) return (upper->inclusive ? "<= " : "< ") + format_number(upper->value);
+  return "";
+}
+
+const KeySpec* FunctionSchema::find(std::string_view key) const {
+  for (const auto& k : keys)
+    if (k.name == key) return &k;
+  return nullptr;
+}
+
+namespace {
+
+Range above(double x) { return {Bound{x, false}, std::nullopt}; }
+Range at_least(double x) { return {Bound{x, true}, std::nullopt}; }
+Range between(double lo, bool lo_inclusive, double hi, bool hi_inclusive) {
+  return {Bound{lo, lo_inclusive}, Bound{hi, hi_inclusive}};
+}
+
+constexpr auto number = ValueType::number;
+constexpr auto integer = ValueType::integer;
+constexpr auto string = ValueType::string;
+constexpr auto boolean = ValueType::boolean;
+constexpr auto vec3 = ValueType::vec3;
+constexpr auto function = ValueType::function;
+constexpr auto table = ValueType::table;
+constexpr auto material = ValueType::material;
+constexpr auto list = ValueType::list;
+
+const std::string required;  // an empty default marks a required key
+
+KeySpec key(std::string name, ValueType type, std::string unit, std::string fallback, Range range,
+            std::string meaning) {
+  return KeySpec{std::move(name), type, std::move(unit), std::move(fallback), range, std::move(meaning), ValueType::any, {}};
+}
+KeySpec any_number_key(std::string name, std::string meaning) {
+  KeySpec k = key(std::move(name), ValueType::number, "", required, {}, std::move(meaning));
+  k.finite = false;
+  return k;
+}
+KeySpec list_key(std::string name, ValueType element, std::string unit, std::string fallback, std::string meaning,
+                 std::vector<std::string> choices = {}) {
+  return KeySpec{std::move(name), list, std::move(unit), std::move(fallback), {}, std::move(meaning), element,
+                 std::move(choices)};
+}
+
+// Shared by every function that places particles.
+KeySpec velocity_key() {
+  return key("velocity", vec3, "m/s", "{0, 0, 0}", {}, "initial velocity of every particle");
+}
+KeySpec angular_velocity_key() {
+  return key("angular_velocity", vec3, "rad/s", "{0, 0, 0}", {}, "initial angular velocity of every particle");
+}
+KeySpec particle_material_key() {
+  return key("material", material, "", required, {}, "a firn.material handle");
+}
+KeySpec radius_key() { return key("radius", number, "m", required, above(0), "sphere radius"); }
+
+std::vector<FunctionSchema> build_schema() {
+  std::vector<FunctionSchema> s;
+
+  s.push_back({"firn.params",
+               "Declares the scene's parameters with their defaults; `firn run --set key=value` overrides one.",
+               {},
+               "a table of the values: each default, or its --set override converted to the default's type "
+               "(number, string or boolean)",
+               false, true});
+
+  s.push_back({"firn.material",
+               "A material for particles and walls (SI units).",
+               {key("name", string, "", "(material N)", {}, "name in messages and the check report"),
+                key("density", number, "kg/m^3", required, above(0), "density of the solid"),
+                key("young", number, "Pa", required, above(0), "Young's modulus"),
+                key("poisson", number, "-", required, between(-1, false, 0.5, false), "Poisson's ratio"),
+                key("friction", number, "-", required, at_least(0), "Coulomb friction coefficient"),
+                key("restitution", number, "-", required, between(0, false, 1, true),
+                    "normal coefficient of restitution"),
+                key("rolling_friction", number, "-", "0", at_least(0), "rolling friction coefficient")},
+               "a material handle; its fields read back (ice.density)"});
+
+  s.push_back({"firn.simulation",
+               "Creates a simulation with one contact law (loaded from its plugin).",
+               {key("timestep", number, "s", required, above(0), "integration time step"),
+                key("gravity", vec3, "m/s^2", "{0, 0, 0}", {}, "gravitational acceleration"),
+                key("contact", string, "", required, {}, "contact law plugin, e.g. \"hertz_mindlin\" (firn info lists them)"),
+                key("contact_options", table, "", "{}", {}, "options of the contact law, e.g. { rolling = \"epsd2\" }"),
+                key("skin", number, "m", "0", at_least(0), "Verlet list skin; 0 chooses 0.2 x the largest radius"),
+                key("expected_speed", number, "m/s", "0", at_least(0),
+                    "highest impact speed the time step must resolve; 0 derives it"),
+                key("unsafe_timestep", boolean, "", "false", {}, "allow a time step above the critical one"),
+                key("sort_every", integer, "-", "20", at_least(0),
+                    "re-sort particles along a Morton curve every N neighbour-list builds (0: never)")},
+               "a simulation object (sim) with the methods below"});
+
+  s.push_back({"firn.result",
+               "Reports a result: prints `result NAME = VALUE UNIT   (paper: TEXT)` and records it.",
+               {key("name", string, "", required, {}, "result name"),
+                any_number_key("value", "its value (inf and nan are printed as such)"),
+                key("unit", string, "", required, {}, "its unit (\"-\" when dimensionless)"),
+                key("paper", string, "", "\"\"", {}, "the paper's value or statement, for comparison")},
+               "", true});
+
+  s.push_back({"sim:particles",
+               "Adds particles at explicit positions.",
+               {list_key("positions", vec3, "m", required, "sphere centres {{x, y, z}, ...}"), radius_key(),
+                particle_material_key(), velocity_key(), angular_velocity_key()},
+               "a group {first, count}: particle numbers first .. first + count - 1"});
+
+  s.push_back({"sim:lattice",
+               "Adds particles on a simple cubic lattice whose centres fill the box [min, max].",
+               {key("min", vec3, "m", required, {}, "lower corner of the box of centres"),
+                key("max", vec3, "m", required, {}, "upper corner of the box of centres"),
+                key("spacing", number, "m", required, above(0), "distance between neighbouring centres"),
+                radius_key(), particle_material_key(), velocity_key(), angular_velocity_key(),
+                key("jitter", number, "-", "0", between(0, true, 0.5, false),
+                    "random offset of each coordinate, as a fraction of spacing"),
+                key("seed", integer, "-", "1", at_least(0), "random seed of the jitter")},
+               "a group {first, count}"});
+
+  s.push_back({"sim:plane",
+               "Adds a plane wall, infinite or a rectangle.",
+               {key("point", vec3, "m", required, {}, "a point on the plane (the rectangle's centre)"),
+                key("normal", vec3, "-", required, {}, "normal toward the particles' side"),
+                key("material", material, "", required, {}, "a firn.material handle"),
+                key("axis_u", vec3, "-", "(perpendicular to normal)", {}, "in-plane axis of the rectangle"),
+                key("half_u", number, "m", "0", at_least(0), "half size along axis_u; 0 with half_v = 0: infinite"),
+                key("half_v", number, "m", "0", at_least(0), "half size along normal x axis_u"),
+                key("velocity", vec3, "m/s", "{0, 0, 0}", {}, "translation velocity"),
+                key("name", string, "", "(plane N)", {}, "name in the output and the check report")},
+               "a wall handle"});
+
+  s.push_back({"sim:cylinder",
+               "Adds a cylinder wall, a container (inside) or a post (outside).",
+               {key("point", vec3, "m", required, {}, "a point on the axis (centre of a finite cylinder)"),
+                key("axis", vec3, "-", "{0, 0, 1}", {}, "axis direction"),
+                key("radius", number, "m", required, above(0), "cylinder radius"),
+                key("inside", boolean, "", "true", {}, "true: particles inside; false: outside"),
+                key("half_height", number, "m", "0", at_least(0), "half length along the axis; 0: infinite"),
+                key("material", material, "", required, {}, "a firn.material handle"),
+                key("velocity", vec3, "m/s", "{0, 0, 0}", {}, "translation velocity"),
+                key("name", string, "", "(cylinder N)", {}, "name in the output and the check report")},
+               "a wall handle"});
+
+  s.push_back({"sim:output",
+               "Writes the particles as a VTK series (particles.pvd) for ParaView; once per simulation.",
+               {key("dir", string, "", "(out/<scene file stem>)", {},
+                    "output folder, relative to the working directory; firn run --out replaces it"),
+                key("every", number, "s", required, above(0), "simulated time between frames"),
+                list_key("fields", string, "", "(all)", "optional particle arrays besides id and radius",
+                         {"velocity", "angular_velocity", "force", "material"})},
+               ""});
+
+  s.push_back({"sim:record",
+               "Records a CSV table in the output folder, one row per interval.",
+               {key("file", string, "", "(<scene file stem>.csv)", {}, "file name in the output folder"),
+                key("every", number, "s", required, above(0), "simulated time between rows"),
+                list_key("columns", ValueType::any, "", required,
+                         "built-in column names, or {\"name\", function() return number end}",
+                         {"time", "step", "kinetic_energy", "max_speed", "particles", "contacts"})},
+               ""});
+
+  s.push_back({"sim:every",
+               "Calls a Lua function at every interval of simulated time (at t = 0 too).",
+               {key("interval", number, "s", required, above(0), "simulated time between calls"),
+                key("call", function, "", required, {}, "function(sim) ... end")},
+               ""});
+
+  s.push_back({"sim:run",
+               "Steps the simulation for a time or a number of steps, firing outputs, records and callbacks. "
+               "May be called again (stages). In `firn check` it reports what it would do instead.",
+               {key("time", number, "s", "(give time or steps)", at_least(0), "simulated time to run"),
+                key("steps", integer, "-", "(give time or steps)", at_least(0), "number of steps to run")},
+               ""});
+
+  s.push_back({"sim:time", "Simulated time.", {}, "number, s", true});
+  s.push_back({"sim:step_count", "Steps taken so far.", {}, "integer", true});
+  s.push_back({"sim:particle_count", "Number of particles.", {}, "integer", true});
+  s.push_back({"sim:kinetic_energy", "Translational plus rotational kinetic energy.", {}, "number, J", true});
+  s.push_back({"sim:max_speed", "Highest particle speed.", {}, "number, m/s", true});
+  s.push_back({"sim:particle",
+               "State of one particle, numbered from 1 in the order of creation.",
+               {key("number", integer, "-", required, at_least(1), "particle number")},
+               "{position = {x, y, z}, velocity = {..}, angular_velocity = {..}, radius = r}", true});
+  s.push_back({"sim:time_step",
+               "The time step and its limits.",
+               {},
+               "{chosen, critical, rayleigh, contact, fraction, limited_by} (s; fraction = chosen / critical)", true});
+  s.push_back({"wall:force", "Force the particles exerted on the wall at the last step.", {}, "{fx, fy, fz}, N",
+               true});
+  s.push_back({"wall:name", "The wall's name.", {}, "string", true});
+  return s;
+}
+
+// Optimal string alignment distance: edits, with a swap of neighbours as one edit.
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
+  for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i)
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const bool same = std::tolower(static_cast<unsigned char>(a[i - 1])) ==
+                        std::tolower(static_cast<unsigned char>(b[j - 1]));
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (same ? 0 : 1)});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  return d[a.size()][b.size()];
+}
+
+}  // namespace
+
+const std::vector<FunctionSchema>& scene_schema() {
+  static const std::vector<FunctionSchema> schema = build_schema();
+  return schema;
+}
+
+const FunctionSchema& schema_of(std::string_view function) {
+  for (const auto& f : scene_schema())
+    if (f.name == function) return f;
+  throw std::logic_error("scene schema has no function '" + std::string(function) + "'");
+}
+
+std::string closest_match(std::string_view word, const std::vector<std::string>& candidates) {
+  // Short words tolerate one edit, longer ones two: enough for typos, few false friends.
+  const std::size_t tolerance = word.size() <= 4 ? 1 : 2;
+  std::string best;
+  std::size_t best_distance = tolerance + 1;
+  for (const auto& c : candidates) {
+    const std::size_t d = edit_distance(word, c);
+    if (d < best_distance) best_distance = d, best = c;
+  }
+  return best;
+}
+
+std::string unknown_name_hint(std::string_view word, const std::vector<std::string>& candidates) {
+  const std::string best = closest_match(word, candidates);
+  if (!best.empty()) return " (did you mean '" + best + "'?)";
+  std::string known;
+  for (const auto& c : candidates) known += (known.empty() ? "" : ", ") + c;
+  return " (known: " + (known.empty() ? std::string("none") : known) + ")";
+}
+
+namespace {
+const std::string& literal_default(const KeySpec& key, ValueType type) {
+  if (key.type != type || key.required() || key.computed_default())
+    throw std::logic_error("scene schema: key '" + key.name + "' has no literal " + std::string(type_name(type)) +
+                           " default");
+  return key.fallback;
+}
+[[noreturn]] void bad_default(const KeySpec& key) {
+  throw std::logic_error("scene schema: default '" + key.fallback + "' of key '" + key.name + "' does not parse");
+}
+double parse_double(const KeySpec& key, std::string_view text) {
+  while (!text.empty() && text.front() == ' ') text.remove_prefix(1);
+  while (!text.empty() && text.back() == ' ') text.remove_suffix(1);
+  double x = 0;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), x);
+  if (r.ec != std::errc() || r.ptr != text.data() + text.size()) bad_default(key);
+  return x;
+}
+}  // namespace
+
+double default_number(const KeySpec& key) { return parse_double(key, literal_default(key, ValueType::number)); }
+
+long long default_integer(const KeySpec& key) {
+  const std::string& text = literal_default(key, ValueType::integer);
+  long long x = 0;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), x);
+  if (r.ec != std::errc() || r.ptr != text.data() + text.size()) bad_default(key);
+  return x;
+}
+
+bool default_boolean(const KeySpec& key) {
+  const std::string& text = literal_default(key, ValueType::boolean);
+  if (text != "true" && text != "false") bad_default(key);
+  return text == "true";
+}
+
+std::string default_string(const KeySpec& key) {
+  const std::string& text = literal_default(key, ValueType::string);
+  if (text.size() < 2 || text.front() != '"' || text.back() != '"') bad_default(key);
+  return text.substr(1, text.size() - 2);
+}
+
+std::array<double, 3> default_vec3(const KeySpec& key) {
+  std::string_view text = literal_default(key, ValueType::vec3);
+  if (text.size() < 2 || text.front() != '{' || text.back() != '}') bad_default(key);
+  text = text.substr(1, text.size() - 2);
+  std::array<double, 3> v{};
+  for (int k = 0; k < 3; ++k) {
+    const auto comma = text.find(',');
+    if ((comma == std::string_view::npos) != (k == 2)) bad_default(key);
+    v[static_cast<std::size_t>(k)] = parse_double(key, text.substr(0, comma));
+    if (k < 2) text.remove_prefix(comma + 1);
+  }
+  return v;
+}
+
+std::string format_number(double x) {
+  char buffer[64];
+  const auto r = std::to_chars(buffer, buffer + sizeof buffer, x);
+  return std::string(buffer, r.ptr);
+}
+
+}  // namespace firn::scene

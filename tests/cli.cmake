@@ -1,0 +1,48 @@
+# The firn program's exit codes: 0 ok, 1 the scene failed, 2 bad usage.
+# Each test runs firn under sh and checks the status (and some output).
+set(FIRN_CLI_SCENES ${CMAKE_CURRENT_SOURCE_DIR}/scenes)
+set(FIRN_CLI_OUT ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
+
+# firn_cli_test(NAME STATUS "ARGS"): runs `firn ARGS` and expects exit status STATUS.
+function(firn_cli_test name status args)
+  add_test(NAME cli_${name}
+           COMMAND sh -c "\"$<TARGET_FILE:firn>\" ${args}; test $? -eq ${status}"
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(cli_${name} PROPERTIES TIMEOUT 120)
+endfunction()
+
+firn_cli_test(run_ok 0 "run \"${FIRN_CLI_SCENES}/small.lua\" --threads 1 --set time=2e-4 --out \"${FIRN_CLI_OUT}\"")
+firn_cli_test(check_ok 0 "check \"${FIRN_CLI_SCENES}/small.lua\" --set layers=2")
+firn_cli_test(info_ok 0 "info")
+firn_cli_test(help_ok 0 "run --help")
+firn_cli_test(exit_scene_error 1 "run \"${FIRN_CLI_SCENES}/bad_runtime.lua\" --threads 1")
+firn_cli_test(exit_check_refused_time_step 1 "check \"${FIRN_CLI_SCENES}/bad_timestep_refused.lua\"")
+firn_cli_test(exit_undeclared_set 1 "check \"${FIRN_CLI_SCENES}/small.lua\" --set bogus=1")
+firn_cli_test(exit_bad_usage 2 "run --bogus")
+firn_cli_test(exit_no_subcommand 2 "")
+firn_cli_test(exit_missing_scene 2 "run \"${FIRN_CLI_SCENES}/no_such_scene.lua\"")
+firn_cli_test(exit_missing_argument 2 "run")
+firn_cli_test(exit_malformed_set 2 "check \"${FIRN_CLI_SCENES}/small.lua\" --set time")
+firn_cli_test(exit_bad_threads 2 "run \"${FIRN_CLI_SCENES}/small.lua\" --threads 0")
+
+# What the commands print, beside their status.
+add_test(NAME cli_run_prints_results
+         COMMAND $<TARGET_FILE:firn> run ${FIRN_CLI_SCENES}/small.lua --threads 1 --set time=2e-4
+                 --out ${FIRN_CLI_OUT}_results
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(cli_run_prints_results PROPERTIES TIMEOUT 120
+                     PASS_REGULAR_EXPRESSION "result steps = 2000 -")
+add_test(NAME cli_check_prints_plan
+         COMMAND $<TARGET_FILE:firn> check ${FIRN_CLI_SCENES}/small.lua
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(cli_check_prints_plan PROPERTIES
+                     PASS_REGULAR_EXPRESSION "time step: 1e-07 s = [^\n]*limited by[^\n]*\n.*check: ok")
+add_test(NAME cli_scene_error_names_line
+         COMMAND $<TARGET_FILE:firn> check ${FIRN_CLI_SCENES}/bad_unknown_key.lua)
+set_tests_properties(cli_scene_error_names_line PROPERTIES
+                     PASS_REGULAR_EXPRESSION "bad_unknown_key.lua:2: firn.material: unknown key 'densty'")
+# FIRN_PLUGIN_PATH entries come first, in order, before the directory beside the executable.
+add_test(NAME cli_info_plugin_path
+         COMMAND ${CMAKE_COMMAND} -E env FIRN_PLUGIN_PATH=/firn/first:/firn/second $<TARGET_FILE:firn> info)
+set_tests_properties(cli_info_plugin_path PROPERTIES
+                     PASS_REGULAR_EXPRESSION "  /firn/first[^\n]*\n  /firn/second[^\n]*\n  [^\n]*/plugins.*plugins found: [1-9].*hertz_mindlin")

@@ -1,0 +1,29 @@
+# ParaView itself reads the default scene's particle series and renders it.
+# Fixture: a short run of scenes/default.lua writes the series first.
+set(FIRN_DEFAULT_OUT ${CMAKE_CURRENT_BINARY_DIR}/default_out)
+set(FIRN_DEFAULT_PARTICLES 1000)  # the 10 x 10 x 10 lattice of scenes/default.lua
+
+add_test(NAME default_scene_short
+         COMMAND $<TARGET_FILE:firn> run ${PROJECT_SOURCE_DIR}/scenes/default.lua --set time=2e-3 --threads 1
+                 --out ${FIRN_DEFAULT_OUT}
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(default_scene_short PROPERTIES FIXTURES_SETUP firn_default_out TIMEOUT 300
+                     PASS_REGULAR_EXPRESSION "result floor_force_over_weight = ")
+
+find_program(PVPYTHON pvpython)
+find_program(XVFB_RUN xvfb-run)
+if(PVPYTHON AND XVFB_RUN)
+  # Its own display number (-n 87): two xvfb-run -a started together pick the same one.
+  add_test(NAME paraview_reads_default_scene
+           COMMAND ${XVFB_RUN} -a -n 87 -s "-screen 0 1280x1024x24" ${PVPYTHON}
+                   ${PROJECT_SOURCE_DIR}/scripts/paraview_check.py ${FIRN_DEFAULT_OUT}/particles.pvd
+                   ${FIRN_DEFAULT_PARTICLES} id,radius,velocity,angular_velocity,force ${FIRN_DEFAULT_OUT}/default.png)
+  # A pass expression makes ctest ignore the exit status, so it also asks for the
+  # rendered PNG (a pvpython that aborts on the X display prints the points but no
+  # "png bytes"), and the script's "error: ..." lines (wrong count, missing array) fail it.
+  set_tests_properties(paraview_reads_default_scene PROPERTIES FIXTURES_REQUIRED firn_default_out TIMEOUT 180
+                       PASS_REGULAR_EXPRESSION "points: ${FIRN_DEFAULT_PARTICLES}\n.*png bytes: [1-9]"
+                       FAIL_REGULAR_EXPRESSION "error:")
+else()
+  message(STATUS "pvpython or xvfb-run not found: the ParaView test is left out")
+endif()

@@ -1,0 +1,5 @@
+-- a Lua runtime error (line 5).
+local ice = firn.material { density = 917, young = 9e9, poisson = 0.3,
+                            friction = 0.3, restitution = 0.2 }
+local settings = nil
+local dt = settings.timestep
