@@ -211,6 +211,16 @@ void Simulation::rebuild_neighbors() {
       if (it != live.end()) std::copy_n(&old_history[it->second * hs], hs, &pair_history_[k * hs]);
     }
   }
+  candidate_wall_.clear();
+  candidate_particle_.clear();
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (walls_[w].hit(p.position[i], p.radius[i] + config_.skin)) {
+        candidate_wall_.push_back(static_cast<Index>(w));
+        candidate_particle_.push_back(static_cast<Index>(i));
+      }
+  }
+  wall_travel_.assign(walls_.size(), 0.0);
   ++stats_.rebuilds;
   stats_.pairs_listed = neighbors_.first.size();
   stats_.neighbor += seconds_since(t0);
@@ -285,37 +295,56 @@ void Simulation::compute_forces() {
 
 void Simulation::compute_wall_contacts() {
   ParticleStore& p = particles_;
-  const std::size_t n = p.size();
   const std::size_t hs = static_cast<std::size_t>(hist_);
-  wall_contacts_.clear();
-  wall_contact_wall_.clear();
-  for (std::size_t w = 0; w < walls_.size(); ++w) {
-    Wall& wall = walls_[w];
-    wall.force.setZero();
-    std::vector<double>& hist = wall_history_[w];
-    const Index pair_row = wall.material;
-    for (std::size_t i = 0; i < n; ++i) {
-      const auto hit = wall.hit(p.position[i], p.radius[i]);
-      double* h = hs > 0 ? &hist[i * hs] : nullptr;
-      if (!hit) {
-        for (std::size_t q = 0; q < hs; ++q) h[q] = 0.0;
-        continue;
-      }
-      wall_contacts_.push_back(WallContact{static_cast<Index>(i), hit->normal, hit->overlap, wall.velocity,
-                                           materials_.pair_index(p.material[i], pair_row), h});
-      wall_contact_wall_.push_back(static_cast<Index>(w));
+  const std::size_t ncand = candidate_particle_.size();
+  candidate_hit_.resize(ncand);
+  candidate_geometry_.resize(ncand);
+#pragma omp parallel for schedule(static)
+  for (std::size_t k = 0; k < ncand; ++k) {
+    const std::size_t i = static_cast<std::size_t>(candidate_particle_[k]);
+    const auto hit = walls_[static_cast<std::size_t>(candidate_wall_[k])].hit(p.position[i], p.radius[i]);
+    candidate_hit_[k] = hit.has_value();
+    if (hit) {
+      candidate_geometry_[k] = *hit;
+    } else if (hs > 0) {
+      double* h = &wall_history_[static_cast<std::size_t>(candidate_wall_[k])][i * hs];
+      for (std::size_t q = 0; q < hs; ++q) h[q] = 0.0;  // separated: forget the history
     }
   }
-  wall_results_.resize(wall_contacts_.size());
-  WallBlock block{&p, wall_contacts_.data(), wall_contacts_.size(), wall_results_.data(), config_.timestep};
-  if (block.count > 0) law_->wall_contacts(block);
-  for (std::size_t k = 0; k < wall_contacts_.size(); ++k) {
+  wall_contacts_.clear();
+  wall_contact_wall_.clear();
+  for (std::size_t k = 0; k < ncand; ++k) {
+    if (!candidate_hit_[k]) continue;
+    const Index i = candidate_particle_[k], w = candidate_wall_[k];
+    const Wall& wall = walls_[static_cast<std::size_t>(w)];
+    double* h = hs > 0 ? &wall_history_[static_cast<std::size_t>(w)][static_cast<std::size_t>(i) * hs] : nullptr;
+    wall_contacts_.push_back(WallContact{i, candidate_geometry_[k].normal, candidate_geometry_[k].overlap,
+                                         wall.velocity, materials_.pair_index(p.material[i], wall.material), h});
+    wall_contact_wall_.push_back(w);
+  }
+  const std::size_t count = wall_contacts_.size();
+  wall_results_.resize(count);
+  if (count > 0) {
+#pragma omp parallel
+    {
+      int t = thread_id(), nt = 1;
+#ifdef FIRN_WITH_OPENMP
+      nt = omp_get_num_threads();
+#endif
+      const std::size_t begin = count * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
+      const std::size_t end = count * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
+      WallBlock block{&p, wall_contacts_.data() + begin, end - begin, wall_results_.data() + begin, config_.timestep};
+      if (block.count > 0) law_->wall_contacts(block);
+    }
+  }
+  for (auto& wall : walls_) wall.force.setZero();
+  for (std::size_t k = 0; k < count; ++k) {
     const Index i = wall_contacts_[k].particle;
     p.force[i] += wall_results_[k].force;
     p.torque[i] += wall_results_[k].rolling_torque;
     walls_[static_cast<std::size_t>(wall_contact_wall_[k])].force -= wall_results_[k].force;
   }
-  stats_.wall_touching = wall_contacts_.size();
+  stats_.wall_touching = count;
 }
 
 void Simulation::step() {
@@ -332,10 +361,15 @@ void Simulation::step() {
     p.angular_velocity[i] += half * p.inv_inertia[i] * p.torque[i];
     p.position[i] += dt * p.velocity[i];
   }
-  for (auto& w : walls_) w.translate(dt * w.velocity);
+  bool wall_moved_far = false;
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    walls_[w].translate(dt * walls_[w].velocity);
+    wall_travel_[w] += dt * walls_[w].velocity.norm();
+    wall_moved_far |= wall_travel_[w] > 0.5 * config_.skin;
+  }
   stats_.integrate += seconds_since(t0);
 
-  if (neighbors_.needs_rebuild(p)) rebuild_neighbors();
+  if (wall_moved_far || neighbors_.needs_rebuild(p)) rebuild_neighbors();
   compute_forces();
 
   t0 = Clock::now();

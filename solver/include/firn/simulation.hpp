@@ -83,6 +83,12 @@ class Simulation {
   std::vector<double> pair_history_;          ///< aligned with neighbors_
   std::vector<std::vector<double>> wall_history_;  ///< per wall, per particle
   std::vector<std::vector<Vec3>> thread_force_, thread_torque_;
+  // Wall candidates: (wall, particle) within reach + skin at the last list build,
+  // so a step tests only those. Walls that move count toward the rebuild trigger.
+  std::vector<Index> candidate_wall_, candidate_particle_;
+  std::vector<char> candidate_hit_;
+  std::vector<WallGeometryHit> candidate_geometry_;
+  std::vector<double> wall_travel_;  ///< distance each wall moved since the last build
   std::vector<WallContact> wall_contacts_;
   std::vector<ContactResult> wall_results_;
   std::vector<Index> wall_contact_wall_;
