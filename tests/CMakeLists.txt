@@ -11,7 +11,10 @@ target_compile_definitions(firn_tests PRIVATE
   FIRN_TEST_PLUGIN_DIR="${FIRN_PLUGIN_BUILD_DIR}"
   FIRN_EXE="$<TARGET_FILE:firn>")
 add_dependencies(firn_tests firn firn_hertz_mindlin firn_linear_spring_dashpot)
-catch_discover_tests(firn_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+# ctest -j runs test processes side by side on few cores: OpenMP threads that
+# spin at barriers then starve each other, so they wait passively in tests.
+catch_discover_tests(firn_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                     PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive")
 
 # Further ctest entries (CLI, ParaView, out-of-tree plugin) are in cmake files beside this one.
 file(GLOB FIRN_TEST_CMAKE CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
