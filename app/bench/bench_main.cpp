@@ -2,7 +2,7 @@
 // it measures, it does not assert. Each benchmark ends with one machine-readable
 // line per thread count, e.g.
 //   bench granular threads=1 particles=10000 steps=20000 particle_steps_per_s=2.1e+07
-// Usage: firn-bench [granular] [--steps N] [--particles N] [--threads 1,2] [--plugins DIR]
+// Usage: firn-bench [granular] [--steps N] [--particles N] [--threads 1,2] [--plugins DIR] [--cache DIR]
 #include <firn/build_info.hpp>
 #include <firn/plugin.hpp>
 #include <firn/simulation.hpp>
@@ -29,6 +29,7 @@ struct Args {
   int particles = 10000;
   std::vector<int> threads{1, 2};
   std::filesystem::path plugins;
+  std::filesystem::path cache;  ///< settled packings are kept here between runs
 };
 
 Material ice() {
@@ -82,6 +83,31 @@ double seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// The settled packing is cached (hex floats, exact) so reruns skip the settling.
+void save_packing(const std::filesystem::path& file, const ParticleStore& p) {
+  std::filesystem::create_directories(file.parent_path());
+  const std::filesystem::path tmp = file.string() + ".tmp";
+  FILE* f = std::fopen(tmp.c_str(), "w");
+  if (!f) return;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3 &x = p.position[i], &v = p.velocity[i], &w = p.angular_velocity[i];
+    std::fprintf(f, "%a %a %a %a %a %a %a %a %a %a\n", x.x(), x.y(), x.z(), v.x(), v.y(), v.z(), w.x(), w.y(), w.z(),
+                 p.radius[i]);
+  }
+  if (std::fclose(f) == 0) std::filesystem::rename(tmp, file);
+}
+
+bool load_packing(const std::filesystem::path& file, ParticleStore& p, int expected) {
+  FILE* f = std::fopen(file.c_str(), "r");
+  if (!f) return false;
+  double q[10];
+  while (std::fscanf(f, "%la %la %la %la %la %la %la %la %la %la", &q[0], &q[1], &q[2], &q[3], &q[4], &q[5], &q[6],
+                     &q[7], &q[8], &q[9]) == 10)
+    p.add(Vec3(q[0], q[1], q[2]), q[9], ice().density, 0, Vec3(q[3], q[4], q[5]), Vec3(q[6], q[7], q[8]));
+  std::fclose(f);
+  return static_cast<int>(p.size()) == expected;
+}
+
 int run_granular(const Args& args, PluginRegistry& registry) {
   const double side = 0.025;
   // Settle softened ice (E = 1e8 Pa) with a large step: settling the
@@ -93,8 +119,16 @@ int run_granular(const Args& args, PluginRegistry& registry) {
   const auto t_settle = std::chrono::steady_clock::now();
   ParticleStore state;
   std::vector<Wall> walls;
+  {
+    Simulation box(SimulationConfig{});
+    fill_box(box, 0, side, ice());
+    walls = box.walls();
+  }
+  const std::filesystem::path cache = args.cache / ("granular_" + std::to_string(args.particles) + ".txt");
+  const bool cached = load_packing(cache, state, args.particles);
+  if (cached) std::printf("  using the settled packing cached in %s\n", cache.c_str());
   const std::vector<double> stiffening{1e8, 3e8, 1e9, 3e9, ice().young};
-  for (std::size_t stage = 0; stage < stiffening.size(); ++stage) {
+  for (std::size_t stage = 0; stage < stiffening.size() && !cached; ++stage) {
     const double young = stiffening[stage];
     const double dt = 2e-6 * std::sqrt(stiffening[0] / young);  // same fraction of the Rayleigh step
     SimulationConfig cfg;
@@ -111,7 +145,7 @@ int run_granular(const Args& args, PluginRegistry& registry) {
       for (const auto& w : walls) sim.add_wall(w);
     }
     sim.set_contact_law(hertz(registry));
-    const int chunks = stage == 0 ? 200 : 10;
+    const int chunks = stage == 0 ? 80 : 10;
     for (int chunk = 0; chunk < chunks; ++chunk) {
       sim.run_steps(500);
       if (chunk > 10 && sim.max_speed() < 0.01) break;
@@ -125,6 +159,7 @@ int run_granular(const Args& args, PluginRegistry& registry) {
     state = sim.particles();
     walls = sim.walls();
   }
+  if (!cached) save_packing(cache, state);
   std::printf("settled in %.1f s\n", seconds(t_settle));
   const ParticleStore& settled = state;
 
@@ -177,7 +212,9 @@ std::vector<int> parse_list(const std::string& s) {
 
 int main(int argc, char** argv) {
   Args args;
-  args.plugins = std::filesystem::canonical("/proc/self/exe").parent_path() / "plugins";
+  const std::filesystem::path exe_dir = std::filesystem::canonical("/proc/self/exe").parent_path();
+  args.plugins = exe_dir / "plugins";
+  args.cache = exe_dir.parent_path() / "bench_cache";
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     auto value = [&]() -> std::string {
@@ -191,9 +228,10 @@ int main(int argc, char** argv) {
     else if (a == "--particles") args.particles = std::stoi(value());
     else if (a == "--threads") args.threads = parse_list(value());
     else if (a == "--plugins") args.plugins = value();
+    else if (a == "--cache") args.cache = value();
     else if (a == "granular") args.which = a;
     else {
-      std::fprintf(stderr, "usage: firn-bench [granular] [--steps N] [--particles N] [--threads 1,2] [--plugins DIR]\n");
+      std::fprintf(stderr, "usage: firn-bench [granular] [--steps N] [--particles N] [--threads 1,2] [--plugins DIR] [--cache DIR]\n");
       return 2;
     }
   }

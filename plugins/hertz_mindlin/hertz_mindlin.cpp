@@ -15,8 +15,9 @@ struct HertzMindlinKernel {
   static constexpr int history_size = 6;  // tangential spring (3), rolling spring torque (3)
 
   struct Coefficients {
-    double four_thirds_young, two_young, eight_shear;  // 4/3 E*, 2 E*, 8 G*
-    double damping;                                    // 2 sqrt(5/6) |beta|
+    double four_thirds_young, eight_shear;  // 4/3 E*, 8 G*
+    double normal_damping;                  // 2 sqrt(5/6) |beta| sqrt(2 E*)
+    double tangential_damping;              // 2 sqrt(5/6) |beta| sqrt(8 G*)
     double friction, rolling_friction;
   };
   std::vector<Coefficients> pairs;
@@ -31,12 +32,13 @@ struct HertzMindlinKernel {
     const Coefficients& q = pairs[static_cast<std::size_t>(c.pair)];
     const double root = std::sqrt(c.radius_eff * c.overlap);
     const double kn = q.four_thirds_young * root;  // Fn = kn * overlap = 4/3 E* sqrt(R*) d^1.5
-    const double sn = q.two_young * root;
-    const double st = q.eight_shear * root;
+    const double st = q.eight_shear * root;        // St = 8 G* sqrt(R* d)
+    // gamma = 2 sqrt(5/6) |beta| sqrt(S m*), S = 2 E* root or 8 G* root: one shared sqrt.
+    const double root_m = std::sqrt(root * c.mass_eff);
     const double vn = c.velocity.dot(c.normal);
-    const double fn = kn * c.overlap - q.damping * std::sqrt(sn * c.mass_eff) * vn;
+    const double fn = kn * c.overlap - q.normal_damping * root_m * vn;
     const Vec3 vt = c.velocity - vn * c.normal;
-    const Vec3 ft = tangential_spring(h, c.normal, vt, dt, st, q.damping * std::sqrt(st * c.mass_eff), q.friction, fn);
+    const Vec3 ft = tangential_spring(h, c.normal, vt, dt, st, q.tangential_damping * root_m, q.friction, fn);
     out.force = fn * c.normal + ft;
     if (any_rolling && q.rolling_friction > 0.0)
       out.rolling_torque = rolling_torque(rolling_model, h + 3, c.normal, c.angular_velocity, dt, st, kn,
@@ -64,8 +66,9 @@ class HertzMindlin final : public KernelContactLaw<HertzMindlinKernel> {
     kernel_.any_rolling = false;
     for (const MaterialPair& p : materials.pair_table()) {
       const double beta = restitution_beta(p.restitution);
-      kernel_.pairs.push_back({4.0 / 3.0 * p.young_eff, 2.0 * p.young_eff, 8.0 * p.shear_eff,
-                               2.0 * std::sqrt(5.0 / 6.0) * std::abs(beta), p.friction, p.rolling_friction});
+      const double damping = 2.0 * std::sqrt(5.0 / 6.0) * std::abs(beta);
+      kernel_.pairs.push_back({4.0 / 3.0 * p.young_eff, 8.0 * p.shear_eff, damping * std::sqrt(2.0 * p.young_eff),
+                               damping * std::sqrt(8.0 * p.shear_eff), p.friction, p.rolling_friction});
       kernel_.any_rolling |= kernel_.rolling_model != RollingModel::none && p.rolling_friction > 0.0;
     }
     young_eff_.clear();

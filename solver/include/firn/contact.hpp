@@ -112,13 +112,16 @@ void run_pair_block(const Kernel& kernel, PairBlock& b) {
       continue;
     }
     ++touching;
-    const double dist = std::sqrt(dist2);
+    const double inv_dist = 1.0 / std::sqrt(dist2);
     ContactPoint c;
-    c.normal = d / dist;
-    c.overlap = rsum - dist;
+    c.normal = d * inv_dist;
+    c.overlap = rsum - dist2 * inv_dist;
     const double ai = r[i] - 0.5 * c.overlap, aj = r[j] - 0.5 * c.overlap;
-    c.radius_eff = r[i] * r[j] / rsum;
-    c.mass_eff = m[i] * m[j] / (m[i] + m[j]);
+    // R* = ri rj / (ri + rj) and m* = mi mj / (mi + mj) with one division.
+    const double msum = m[i] + m[j];
+    const double inv = 1.0 / (rsum * msum);
+    c.radius_eff = r[i] * r[j] * msum * inv;
+    c.mass_eff = m[i] * m[j] * rsum * inv;
     c.velocity = v[i] - v[j] - (ai * w[i] + aj * w[j]).cross(c.normal);
     if (kernel.rolling()) c.angular_velocity = w[i] - w[j];
     c.pair = mat[i] * nmat_stride + mat[j];

@@ -19,6 +19,23 @@ inline double restitution_beta(double e) {
 }
 
 
+/// Removes the component of a history vector along the (new) normal and restores
+/// its length, so a spring stays in the tangent plane as the contact turns.
+/// The contact turns little per step, so the length factor 1/sqrt(1 - x) is
+/// taken to second order in x = (s.n)^2 / |s|^2 (error < x^3 ~ 1e-15 per step).
+inline void turn_into_plane(Vec3& s, const Vec3& n) {
+  const double len2 = s.squaredNorm();
+  if (len2 == 0.0) return;
+  const double sn = s.dot(n);
+  s -= sn * n;
+  const double x = sn * sn / len2;
+  if (x > 0.99) {  // turned by more than 84 degrees in one step: nothing tangential is left to keep
+    s.setZero();
+    return;
+  }
+  s *= x < 1e-3 ? 1.0 + x * (0.5 + 0.375 * x) : 1.0 / std::sqrt(1.0 - x);
+}
+
 /// Tangential spring with history (LIGGGHTS "tangential history"): the spring
 /// `s` (3 doubles) is turned into the current tangent plane keeping its length,
 /// grows by vt dt, and is cut back to the Coulomb limit mu |Fn| when it slides.
@@ -26,20 +43,14 @@ inline double restitution_beta(double e) {
 inline Vec3 tangential_spring(double* s_hist, const Vec3& n, const Vec3& vt, double dt, double kt, double gamma_t,
                               double mu, double fn) {
   Vec3 s(s_hist[0], s_hist[1], s_hist[2]);
-  const double len2 = s.squaredNorm();
-  if (len2 > 0.0) {
-    s -= s.dot(n) * n;
-    const double flat2 = s.squaredNorm();
-    if (flat2 > 0.0) s *= std::sqrt(len2 / flat2);
-  }
+  turn_into_plane(s, n);
   s += vt * dt;
   Vec3 ft = -kt * s;
-  const double elastic = kt * s.norm();
   const double limit = mu * std::abs(fn);
-  if (elastic > limit) {
+  const double elastic2 = kt * kt * s.squaredNorm();
+  if (elastic2 > limit * limit) {
     // Sliding: the spring keeps just the Coulomb force; no damping while it slides.
-    const double ratio = elastic > 0.0 ? limit / elastic : 0.0;
-    s *= ratio;
+    s *= limit / std::sqrt(elastic2);
     ft = -kt * s;
   } else {
     ft -= gamma_t * vt;
@@ -69,16 +80,11 @@ inline Vec3 rolling_torque(RollingModel model, double* m_hist, const Vec3& n, co
     return speed > 0.0 ? Vec3(-limit / speed * wr) : Vec3::Zero();
   }
   Vec3 m(m_hist[0], m_hist[1], m_hist[2]);
-  const double len2 = m.squaredNorm();
-  if (len2 > 0.0) {
-    m -= m.dot(n) * n;
-    const double flat2 = m.squaredNorm();
-    if (flat2 > 0.0) m *= std::sqrt(len2 / flat2);
-  }
+  turn_into_plane(m, n);
   const double kr = model == RollingModel::epsd ? kt * reff * reff : 2.25 * kn * mu_r * mu_r * reff * reff;
   m -= kr * dt * wr;
-  const double mag = m.norm();
-  if (mag > limit) m *= limit / mag;
+  const double mag2 = m.squaredNorm();
+  if (mag2 > limit * limit) m *= limit / std::sqrt(mag2);
   m_hist[0] = m.x();
   m_hist[1] = m.y();
   m_hist[2] = m.z();
