@@ -110,9 +110,9 @@ bool load_packing(const std::filesystem::path& file, ParticleStore& p, int expec
 
 int run_granular(const Args& args, PluginRegistry& registry) {
   const double side = 0.025;
-  // Settle softened ice (E = 1e8 Pa) with a large step: settling the
+  // Settle softened ice (E = 1e7 Pa) with a large step: settling the
   // real material at 1e-7 s would take far longer than the measurement. Then
-  // stiffen it in stages (x3 each, step scaled by 1/sqrt(3)) so the overlaps
+  // stiffen it in stages (x3 each, step scaled with the Rayleigh step) so the overlaps
   // relax without blowing the packing apart.
   std::printf("settling %d spheres of 1 mm (ice, hertz_mindlin + epsd2) in a %.0f mm box ...\n", args.particles,
               side * 1e3);
@@ -127,10 +127,10 @@ int run_granular(const Args& args, PluginRegistry& registry) {
   const std::filesystem::path cache = args.cache / ("granular_" + std::to_string(args.particles) + ".txt");
   const bool cached = load_packing(cache, state, args.particles);
   if (cached) std::printf("  using the settled packing cached in %s\n", cache.c_str());
-  const std::vector<double> stiffening{1e8, 3e8, 1e9, 3e9, ice().young};
+  const std::vector<double> stiffening{1e7, 3e7, 1e8, 3e8, 1e9, 3e9, ice().young};
   for (std::size_t stage = 0; stage < stiffening.size() && !cached; ++stage) {
     const double young = stiffening[stage];
-    const double dt = 2e-6 * std::sqrt(stiffening[0] / young);  // same fraction of the Rayleigh step
+    const double dt = 6e-6 * std::sqrt(stiffening[0] / young);  // 0.23 of the Rayleigh step
     SimulationConfig cfg;
     cfg.timestep = dt;
     cfg.gravity = Vec3(0, 0, -9.81);
@@ -145,7 +145,7 @@ int run_granular(const Args& args, PluginRegistry& registry) {
       for (const auto& w : walls) sim.add_wall(w);
     }
     sim.set_contact_law(hertz(registry));
-    const int chunks = stage == 0 ? 80 : 10;
+    const int chunks = stage == 0 ? 120 : 10;
     for (int chunk = 0; chunk < chunks; ++chunk) {
       sim.run_steps(500);
       if (chunk > 10 && sim.max_speed() < 0.01) break;

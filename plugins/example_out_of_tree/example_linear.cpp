@@ -13,7 +13,7 @@ struct ExampleKernel {
 
   firn::Index material_count() const { return materials; }
   bool rolling() const { return false; }
-  void operator()(const firn::ContactPoint& c, double, double*, firn::ContactResult& out) const {
+  FIRN_KERNEL_INLINE void operator()(const firn::ContactPoint& c, double, double*, firn::ContactResult& out) const {
     out.force = stiffness * c.overlap * c.normal;
   }
 };

@@ -28,7 +28,7 @@ struct HertzMindlinKernel {
   Index material_count() const { return materials; }
   bool rolling() const { return any_rolling; }
 
-  void operator()(const ContactPoint& c, double dt, double* h, ContactResult& out) const {
+  FIRN_KERNEL_INLINE void operator()(const ContactPoint& c, double dt, double* h, ContactResult& out) const {
     const Coefficients& q = pairs[static_cast<std::size_t>(c.pair)];
     const double root = std::sqrt(c.radius_eff * c.overlap);
     const double kn = q.four_thirds_young * root;  // Fn = kn * overlap = 4/3 E* sqrt(R*) d^1.5

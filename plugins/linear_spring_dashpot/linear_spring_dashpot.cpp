@@ -27,7 +27,7 @@ struct LinearKernel {
   Index material_count() const { return materials; }
   bool rolling() const { return any_rolling; }
 
-  void operator()(const ContactPoint& c, double dt, double* h, ContactResult& out) const {
+  FIRN_KERNEL_INLINE void operator()(const ContactPoint& c, double dt, double* h, ContactResult& out) const {
     const Coefficients& q = pairs[static_cast<std::size_t>(c.pair)];
     const double kn = q.stiffness_per_radius * c.radius_eff;
     const double kt = tangential_ratio * kn;

@@ -205,10 +205,15 @@ void Simulation::rebuild_neighbors() {
   }
   neighbors_.build(p);
   pair_history_.assign(neighbors_.first.size() * hs, 0.0);
+  // A pair is flagged in contact when it carries history over, so the flag says when to clear it.
+  pair_in_contact_.assign(neighbors_.first.size(), 0);
   if (!live.empty()) {
     for (std::size_t k = 0; k < neighbors_.first.size(); ++k) {
       auto it = live.find(pair_key(p.id[neighbors_.first[k]], p.id[neighbors_.second[k]]));
-      if (it != live.end()) std::copy_n(&old_history[it->second * hs], hs, &pair_history_[k * hs]);
+      if (it != live.end()) {
+        std::copy_n(&old_history[it->second * hs], hs, &pair_history_[k * hs]);
+        pair_in_contact_[k] = 1;
+      }
     }
   }
   candidate_wall_.clear();
@@ -240,23 +245,31 @@ void Simulation::compute_forces() {
   auto t0 = Clock::now();
   // Each thread takes a contiguous slice of the pair list and accumulates into
   // its own buffer (thread 0 into the particle arrays); the buffers are summed after.
+  // The list is sorted by i and j > i, so a slice touches only particles from its
+  // first i on: the buffers are cleared and summed from there.
+  buffer_start_.assign(static_cast<std::size_t>(nthreads), n);
+  for (int t = 1; t < nthreads; ++t) {
+    const std::size_t begin = npairs * static_cast<std::size_t>(t) / static_cast<std::size_t>(nthreads);
+    if (begin < npairs) buffer_start_[static_cast<std::size_t>(t)] = static_cast<std::size_t>(neighbors_.first[begin]);
+    if (thread_force_[static_cast<std::size_t>(t)].size() != n) {
+      thread_force_[static_cast<std::size_t>(t)].resize(n);
+      thread_torque_[static_cast<std::size_t>(t)].resize(n);
+    }
+  }
 #pragma omp parallel num_threads(nthreads) reduction(+ : touching)
   {
     const int t = thread_id();
     Vec3* f = p.force.data();
     Vec3* tq = p.torque.data();
+    std::size_t clear_from = 0;
     if (t > 0) {
-      auto& bf = thread_force_[static_cast<std::size_t>(t)];
-      auto& bt = thread_torque_[static_cast<std::size_t>(t)];
-      bf.assign(n, Vec3::Zero());
-      bt.assign(n, Vec3::Zero());
-      f = bf.data();
-      tq = bt.data();
-    } else {
-      for (std::size_t i = 0; i < n; ++i) {
-        f[i].setZero();
-        tq[i].setZero();
-      }
+      f = thread_force_[static_cast<std::size_t>(t)].data();
+      tq = thread_torque_[static_cast<std::size_t>(t)].data();
+      clear_from = buffer_start_[static_cast<std::size_t>(t)];
+    }
+    for (std::size_t i = clear_from; i < n; ++i) {
+      f[i].setZero();
+      tq[i].setZero();
     }
     const std::size_t begin = npairs * static_cast<std::size_t>(t) / static_cast<std::size_t>(nthreads);
     const std::size_t end = npairs * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nthreads);
@@ -266,6 +279,7 @@ void Simulation::compute_forces() {
                       neighbors_.second.data() + begin,
                       end - begin,
                       pair_history_.data() + begin * hs,
+                      pair_in_contact_.data() + begin,
                       f,
                       tq,
                       config_.timestep};
@@ -277,6 +291,7 @@ void Simulation::compute_forces() {
     for (std::size_t i = 0; i < n; ++i) {
       Vec3 fi = p.force[i], ti = p.torque[i];
       for (int s = 1; s < nthreads; ++s) {
+        if (i < buffer_start_[static_cast<std::size_t>(s)]) continue;
         fi += thread_force_[static_cast<std::size_t>(s)][i];
         ti += thread_torque_[static_cast<std::size_t>(s)][i];
       }

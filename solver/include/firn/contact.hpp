@@ -11,6 +11,10 @@
 #include <string>
 #include <vector>
 
+/// Kernel call operators are forced inline into the block loops: the compiler
+/// otherwise keeps them out of line, a call per contact (measured: about half the pair time).
+#define FIRN_KERNEL_INLINE __attribute__((always_inline)) inline
+
 namespace firn {
 
 /// One contact as a law sees it: geometry and kinematics in the world frame.
@@ -38,6 +42,7 @@ struct PairBlock {
   const Index* second;    ///< particle j of each pair
   std::size_t count;
   double* history;        ///< history_size() doubles per pair, zero for a new contact
+  std::uint8_t* in_contact;  ///< per pair: touching at the last step (its history may be non-zero)
   Vec3* force;
   Vec3* torque;
   double dt;
@@ -85,7 +90,7 @@ class ContactLaw {
 // Block loops shared by every law. `Kernel` provides
 //   static constexpr int history_size;
 //   bool rolling() const;   // false: angular velocity and rolling torque are skipped
-//   void operator()(const ContactPoint&, double dt, double* history, ContactResult&) const;
+//   FIRN_KERNEL_INLINE void operator()(const ContactPoint&, double dt, double* history, ContactResult&) const;
 
 template <class Kernel>
 void run_pair_block(const Kernel& kernel, PairBlock& b) {
@@ -106,11 +111,13 @@ void run_pair_block(const Kernel& kernel, PairBlock& b) {
     const double rsum = r[i] + r[j];
     const double dist2 = d.squaredNorm();
     if (dist2 >= rsum * rsum) {
-      if constexpr (hs > 0) {
-        for (int q = 0; q < hs; ++q) h[q] = 0.0;  // separated: the pair forgets its history
+      if (b.in_contact[k]) {  // just separated: the pair forgets its history
+        for (int q = 0; q < hs; ++q) h[q] = 0.0;
+        b.in_contact[k] = 0;
       }
       continue;
     }
+    b.in_contact[k] = 1;
     ++touching;
     const double inv_dist = 1.0 / std::sqrt(dist2);
     ContactPoint c;

@@ -21,26 +21,26 @@ inline double restitution_beta(double e) {
 
 /// Removes the component of a history vector along the (new) normal and restores
 /// its length, so a spring stays in the tangent plane as the contact turns.
-/// The contact turns little per step, so the length factor 1/sqrt(1 - x) is
-/// taken to second order in x = (s.n)^2 / |s|^2 (error < x^3 ~ 1e-15 per step).
-inline void turn_into_plane(Vec3& s, const Vec3& n) {
+/// Contacts turn little per step: when the normal part is below 1e-5 of the length
+/// the length change (< 5e-11 relative) is not worth a square root and a division.
+FIRN_KERNEL_INLINE void turn_into_plane(Vec3& s, const Vec3& n) {
   const double len2 = s.squaredNorm();
-  if (len2 == 0.0) return;
   const double sn = s.dot(n);
   s -= sn * n;
-  const double x = sn * sn / len2;
-  if (x > 0.99) {  // turned by more than 84 degrees in one step: nothing tangential is left to keep
+  if (sn * sn <= 1e-10 * len2) return;
+  const double flat2 = s.squaredNorm();
+  if (flat2 <= 0.01 * len2) {  // turned by more than 84 degrees in one step: nothing tangential is left
     s.setZero();
     return;
   }
-  s *= x < 1e-3 ? 1.0 + x * (0.5 + 0.375 * x) : 1.0 / std::sqrt(1.0 - x);
+  s *= std::sqrt(len2 / flat2);
 }
 
 /// Tangential spring with history (LIGGGHTS "tangential history"): the spring
 /// `s` (3 doubles) is turned into the current tangent plane keeping its length,
 /// grows by vt dt, and is cut back to the Coulomb limit mu |Fn| when it slides.
 /// Returns the tangential force on i.
-inline Vec3 tangential_spring(double* s_hist, const Vec3& n, const Vec3& vt, double dt, double kt, double gamma_t,
+FIRN_KERNEL_INLINE Vec3 tangential_spring(double* s_hist, const Vec3& n, const Vec3& vt, double dt, double kt, double gamma_t,
                               double mu, double fn) {
   Vec3 s(s_hist[0], s_hist[1], s_hist[2]);
   turn_into_plane(s, n);
@@ -71,7 +71,7 @@ std::string rolling_model_names();
 /// epsd:  kr = kt R*^2 (Iwashita & Oda 1998; stiffness from the tangential stiffness)
 /// epsd2: kr = 2.25 kn mu_r^2 R*^2 (Wensrich & Katterfeld 2012, LIGGGHTS epsd2)
 /// Both limited to mu_r R* |Fn|. cdt: constant torque mu_r R* |Fn| against the rolling direction.
-inline Vec3 rolling_torque(RollingModel model, double* m_hist, const Vec3& n, const Vec3& w, double dt, double kt,
+FIRN_KERNEL_INLINE Vec3 rolling_torque(RollingModel model, double* m_hist, const Vec3& n, const Vec3& w, double dt, double kt,
                            double kn, double mu_r, double reff, double fn) {
   const Vec3 wr = w - w.dot(n) * n;
   const double limit = mu_r * reff * std::abs(fn);

@@ -81,8 +81,10 @@ class Simulation {
   std::vector<Wall> walls_;
   NeighborList neighbors_;
   std::vector<double> pair_history_;          ///< aligned with neighbors_
+  std::vector<std::uint8_t> pair_in_contact_;  ///< aligned with neighbors_
   std::vector<std::vector<double>> wall_history_;  ///< per wall, per particle
   std::vector<std::vector<Vec3>> thread_force_, thread_torque_;
+  std::vector<std::size_t> buffer_start_;  ///< first particle a thread's buffer covers
   // Wall candidates: (wall, particle) within reach + skin at the last list build,
   // so a step tests only those. Walls that move count toward the rebuild trigger.
   std::vector<Index> candidate_wall_, candidate_particle_;
