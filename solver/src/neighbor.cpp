@@ -59,7 +59,7 @@ bool NeighborList::needs_rebuild(const ParticleStore& p) const {
   if (n != built_at_.size() || builds_ == 0) return true;
   const double limit2 = 0.25 * skin * skin;
   int moved = 0;
-#pragma omp parallel for reduction(| : moved) schedule(static)
+#pragma omp parallel for reduction(| : moved) schedule(static) num_threads(threads > 0 ? threads : omp_get_max_threads())
   for (std::size_t i = 0; i < n; ++i) moved |= (p.position[i] - built_at_[i]).squaredNorm() > limit2;
   return moved != 0;
 }
@@ -92,7 +92,7 @@ void NeighborList::build(const ParticleStore& p) {
   // thread order gives the same list for any thread count.
   int nthreads = 1;
 #ifdef FIRN_WITH_OPENMP
-  nthreads = omp_get_max_threads();
+  nthreads = threads > 0 ? threads : omp_get_max_threads();
 #endif
   std::vector<std::vector<Index>> tf(static_cast<std::size_t>(nthreads)), ts(static_cast<std::size_t>(nthreads));
 #pragma omp parallel num_threads(nthreads)

@@ -51,12 +51,13 @@ void PluginRegistry::load_file(const fs::path& path) {
   if (!info || info->abi != FIRN_PLUGIN_ABI)
     throw Error("plugin " + path.string() + " was built for plugin ABI " + std::to_string(info ? info->abi : -1) +
                 ", this firn uses ABI " + std::to_string(FIRN_PLUGIN_ABI) + ": rebuild it against these headers");
-  if (!info->create || !info->name) throw Error("plugin " + path.string() + " returned an incomplete FirnPluginInfo");
+  if (!info->name || (!info->create && !info->create_bond))
+    throw Error("plugin " + path.string() + " returned an incomplete FirnPluginInfo");
   handles_.push_back(handle);
   infos_[info->name] = info;
 }
 
-const FirnPluginInfo* PluginRegistry::ensure_loaded(const std::string& name) {
+const FirnPluginInfo* PluginRegistry::ensure_loaded(const std::string& name, const std::string& kind) {
   if (auto it = infos_.find(name); it != infos_.end()) return it->second;
   for (const auto& dir : dirs_) {
     const fs::path candidate = dir / file_name_of(name);
@@ -68,15 +69,23 @@ const FirnPluginInfo* PluginRegistry::ensure_loaded(const std::string& name) {
       throw Error("plugin file " + candidate.string() + " registers a law with another name; expected '" + name + "'");
     return it->second;
   }
-  throw Error("contact law plugin '" + name + "' not found: looked for " + file_name_of(name) + " in" +
+  throw Error(kind + " plugin '" + name + "' not found: looked for " + file_name_of(name) + " in" +
               list_dirs(dirs_) + "\n(set FIRN_PLUGIN_PATH to add a directory; `firn info` lists the plugins found)");
 }
 
 std::unique_ptr<ContactLaw> PluginRegistry::create(const std::string& name) {
-  return std::unique_ptr<ContactLaw>(ensure_loaded(name)->create());
+  const FirnPluginInfo* info = ensure_loaded(name, "contact law");
+  if (!info->create) throw Error("plugin '" + name + "' is a bond law, not a contact law");
+  return std::unique_ptr<ContactLaw>(info->create());
 }
 
-std::string PluginRegistry::summary(const std::string& name) { return ensure_loaded(name)->summary; }
+std::unique_ptr<BondLaw> PluginRegistry::create_bond(const std::string& name) {
+  const FirnPluginInfo* info = ensure_loaded(name, "bond law");
+  if (!info->create_bond) throw Error("plugin '" + name + "' is a contact law, not a bond law");
+  return std::unique_ptr<BondLaw>(info->create_bond());
+}
+
+std::string PluginRegistry::summary(const std::string& name) { return ensure_loaded(name, "law")->summary; }
 
 std::vector<std::string> PluginRegistry::loaded() const {
   std::vector<std::string> names;

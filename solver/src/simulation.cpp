@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <sstream>
 #include <unordered_map>
 
@@ -45,19 +46,59 @@ Simulation::Simulation(SimulationConfig config) : config_(std::move(config)) {
     throw Error("timestep must be > 0 s, got " + std::to_string(config_.timestep));
   if (!config_.gravity.allFinite()) throw Error("gravity is not finite");
   if (config_.skin < 0.0) throw Error("skin must be >= 0 m");
-#ifdef FIRN_WITH_OPENMP
-  if (config_.threads > 0) omp_set_num_threads(config_.threads);
-#endif
+  threads_ = config_.threads > 0 ? config_.threads : thread_count();
+  neighbors_.threads = threads_;
 }
 
 Simulation::~Simulation() = default;
 
-int Simulation::threads() const { return thread_count(); }
+int Simulation::threads() const { return threads_; }
 
 void Simulation::set_contact_law(std::unique_ptr<ContactLaw> law) {
   law_ = std::move(law);
   prepared_ = false;
   law_ready_ = false;
+}
+
+void Simulation::set_bond_law(std::unique_ptr<BondLaw> law) { bond_law_ = std::move(law); }
+
+std::size_t Simulation::add_bonds(const std::vector<Index>& group, double distance, const BondParameters& parameters) {
+  parameters.validate();
+  const ParticleStore& p = particles_;
+  if (group.empty() || !(distance > 0)) return 0;
+  std::vector<char> member(p.size(), 0);
+  for (Index i : group) member.at(static_cast<std::size_t>(i)) = 1;
+  double rmin = std::numeric_limits<double>::infinity();
+  for (Index i : group) rmin = std::min(rmin, p.radius[static_cast<std::size_t>(i)]);
+  // A list with skin = distance - 2 rmin holds every pair closer than `distance`.
+  NeighborList candidates;
+  candidates.skin = std::max(0.0, distance - 2.0 * rmin);
+  candidates.build(p);
+  std::size_t made = 0;
+  for (std::size_t k = 0; k < candidates.first.size(); ++k) {
+    const Index i = candidates.first[k], j = candidates.second[k];
+    if (!member[static_cast<std::size_t>(i)] || !member[static_cast<std::size_t>(j)]) continue;
+    const double length = (p.position[i] - p.position[j]).norm();
+    if (length >= distance) continue;
+    bonds_.add(i, j, length, std::min(p.radius[i], p.radius[j]), parameters);
+    ++made;
+  }
+  // Keep the store ordered by first particle (threads take slices of it).
+  std::vector<Index> identity(p.size());
+  std::iota(identity.begin(), identity.end(), 0);
+  bonds_.renumber(identity);
+  prepared_ = false;
+  return made;
+}
+
+std::vector<int> Simulation::intact_bond_count() const {
+  std::vector<int> count(particles_.size(), 0);
+  for (std::size_t b = 0; b < bonds_.size(); ++b)
+    if (!bonds_.broken[b]) {
+      ++count[static_cast<std::size_t>(bonds_.first[b])];
+      ++count[static_cast<std::size_t>(bonds_.second[b])];
+    }
+  return count;
 }
 
 Index Simulation::add_wall(Wall wall) {
@@ -132,8 +173,29 @@ TimeStepReport Simulation::time_step_report() const {
                                           materials_.pair_index(static_cast<Index>(a), w.material), rmin[a], mass,
                                           speed)));
   }
-  r.critical = std::min(r.rayleigh, r.contact);
-  r.limited_by = r.rayleigh <= r.contact ? "rayleigh" : "contact";
+  // Bonds: each particle is a mass on the springs of its intact bonds, in
+  // translation (kn A, ks A) and rotation (kn I, ks J, and the shear spring's lever).
+  r.bond = inf;
+  if (bonds_.size() > 0) {
+    std::vector<double> k_trans(p.size(), 0.0), k_rot(p.size(), 0.0);
+    for (std::size_t b = 0; b < bonds_.size(); ++b) {
+      if (bonds_.broken[b]) continue;
+      const double rb = bonds_.radius[b], area = pi * rb * rb, inertia = 0.25 * pi * rb * rb * rb * rb;
+      const double kt = std::max(bonds_.kn[b], bonds_.ks[b]) * area;
+      const double kr = std::max(bonds_.kn[b] * inertia, bonds_.ks[b] * 2.0 * inertia);
+      for (Index i : {bonds_.first[b], bonds_.second[b]}) {
+        const double lever = p.radius[static_cast<std::size_t>(i)];
+        k_trans[static_cast<std::size_t>(i)] += kt;
+        k_rot[static_cast<std::size_t>(i)] += kr + bonds_.ks[b] * area * lever * lever;
+      }
+    }
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const double omega2 = std::max(k_trans[i] * p.inv_mass[i], k_rot[i] * p.inv_inertia[i]);
+      if (omega2 > 0) r.bond = std::min(r.bond, 2.0 / std::sqrt(omega2));
+    }
+  }
+  r.critical = std::min({r.rayleigh, r.contact, r.bond});
+  r.limited_by = r.critical == r.rayleigh ? "rayleigh" : r.critical == r.contact ? "contact" : "bond";
   return r;
 }
 
@@ -147,6 +209,8 @@ void Simulation::prepare() {
   for (const auto& w : walls_)
     if (w.material < 0 || w.material >= nmat) throw Error("wall '" + w.name + "' has an undefined material");
   if (p.size() > 0 && !law_) throw Error("no contact law set: the scene must name one (e.g. contact = \"hertz_mindlin\")");
+  if (bonds_.size() > 0 && !bond_law_)
+    throw Error("the scene has bonds but no bond law (e.g. \"parallel_bond\")");
   if (law_) law_->prepare(materials_);
   law_ready_ = law_ != nullptr;
   hist_ = law_ ? law_->history_size() : 0;
@@ -156,7 +220,7 @@ void Simulation::prepare() {
     std::ostringstream o;
     o << "time step " << r.chosen << " s is " << r.fraction() << " x the critical step " << r.critical
       << " s (limited by the " << r.limited_by << " limit; Rayleigh " << r.rayleigh << " s, contact "
-      << r.contact << " s at " << r.speed << " m/s): the run would be unstable. "
+      << r.contact << " s at " << r.speed << " m/s, bonds " << r.bond << " s): the run would be unstable. "
       << "Reduce the time step, or set unsafe_timestep = true to force it";
     throw Error(o.str());
   }
@@ -171,6 +235,10 @@ void Simulation::prepare() {
   prepared_ = true;
   rebuild_neighbors();
   compute_forces();
+  // That pass only gives the forces for the first half kick: its spring
+  // increments would count the first step twice.
+  std::fill(pair_history_.begin(), pair_history_.end(), 0.0);
+  for (auto& wh : wall_history_) std::fill(wh.begin(), wh.end(), 0.0);
 }
 
 void Simulation::rebuild_neighbors() {
@@ -195,6 +263,11 @@ void Simulation::rebuild_neighbors() {
     const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
     const std::vector<Index> order = NeighborList::morton_order(p, 2.0 * rmax + config_.skin);
     p.permute(order);
+    if (bonds_.size() > 0) {
+      std::vector<Index> new_index(order.size());
+      for (std::size_t k = 0; k < order.size(); ++k) new_index[static_cast<std::size_t>(order[k])] = static_cast<Index>(k);
+      bonds_.renumber(new_index);
+    }
     for (auto& wh : wall_history_) {
       std::vector<double> moved(wh.size());
       for (std::size_t k = 0; k < order.size(); ++k)
@@ -216,6 +289,8 @@ void Simulation::rebuild_neighbors() {
       }
     }
   }
+  index_by_particle();
+  for (auto& wh : wall_history_) wh.resize(p.size() * hs, 0.0);  // particles may have been added
   candidate_wall_.clear();
   candidate_particle_.clear();
   for (std::size_t w = 0; w < walls_.size(); ++w) {
@@ -231,48 +306,59 @@ void Simulation::rebuild_neighbors() {
   stats_.neighbor += seconds_since(t0);
 }
 
+void Simulation::index_by_particle() {
+  const std::size_t n = particles_.size();
+  // Pairs are sorted by first: i's pairs as first are a contiguous range.
+  pair_first_start_.assign(n + 1, 0);
+  pair_second_start_.assign(n + 1, 0);
+  for (Index i : neighbors_.first) ++pair_first_start_[static_cast<std::size_t>(i) + 1];
+  for (Index j : neighbors_.second) ++pair_second_start_[static_cast<std::size_t>(j) + 1];
+  std::partial_sum(pair_first_start_.begin(), pair_first_start_.end(), pair_first_start_.begin());
+  std::partial_sum(pair_second_start_.begin(), pair_second_start_.end(), pair_second_start_.begin());
+  pair_second_index_.resize(neighbors_.second.size());
+  {
+    std::vector<std::size_t> fill(pair_second_start_.begin(), pair_second_start_.end() - 1);
+    for (std::size_t k = 0; k < neighbors_.second.size(); ++k)
+      pair_second_index_[fill[static_cast<std::size_t>(neighbors_.second[k])]++] = k;
+  }
+  bond_start_.assign(n + 1, 0);
+  for (std::size_t b = 0; b < bonds_.size(); ++b) {
+    ++bond_start_[static_cast<std::size_t>(bonds_.first[b]) + 1];
+    ++bond_start_[static_cast<std::size_t>(bonds_.second[b]) + 1];
+  }
+  std::partial_sum(bond_start_.begin(), bond_start_.end(), bond_start_.begin());
+  bond_index_.resize(2 * bonds_.size());
+  {
+    std::vector<std::size_t> fill(bond_start_.begin(), bond_start_.end() - 1);
+    for (std::size_t b = 0; b < bonds_.size(); ++b) {
+      bond_index_[fill[static_cast<std::size_t>(bonds_.first[b])]++] = b;
+      bond_index_[fill[static_cast<std::size_t>(bonds_.second[b])]++] = b;
+    }
+  }
+}
+
 void Simulation::compute_forces() {
   ParticleStore& p = particles_;
   const std::size_t n = p.size();
-  const int nthreads = thread_count();
-  if (thread_force_.size() != static_cast<std::size_t>(nthreads)) {
-    thread_force_.assign(static_cast<std::size_t>(nthreads), {});
-    thread_torque_.assign(static_cast<std::size_t>(nthreads), {});
-  }
   const std::size_t npairs = neighbors_.first.size();
+  const std::size_t nbonds = bond_law_ ? bonds_.size() : 0;
   const std::size_t hs = static_cast<std::size_t>(hist_);
-  std::size_t touching = 0;
+  pair_out_.resize(npairs);
+  bond_out_.resize(nbonds);
+  std::size_t touching = 0, broken = 0;
+  double bond_seconds = 0.0;
   auto t0 = Clock::now();
-  // Each thread takes a contiguous slice of the pair list and accumulates into
-  // its own buffer (thread 0 into the particle arrays); the buffers are summed after.
-  // The list is sorted by i and j > i, so a slice touches only particles from its
-  // first i on: the buffers are cleared and summed from there.
-  buffer_start_.assign(static_cast<std::size_t>(nthreads), n);
-  for (int t = 1; t < nthreads; ++t) {
-    const std::size_t begin = npairs * static_cast<std::size_t>(t) / static_cast<std::size_t>(nthreads);
-    if (begin < npairs) buffer_start_[static_cast<std::size_t>(t)] = static_cast<std::size_t>(neighbors_.first[begin]);
-    if (thread_force_[static_cast<std::size_t>(t)].size() != n) {
-      thread_force_[static_cast<std::size_t>(t)].resize(n);
-      thread_torque_[static_cast<std::size_t>(t)].resize(n);
-    }
-  }
-#pragma omp parallel num_threads(nthreads) reduction(+ : touching)
+  // Each pair and bond writes its own result; every particle then sums its
+  // results in list order. No thread writes where another does, and the sums
+  // do not depend on the number of threads.
+#pragma omp parallel num_threads(threads_) reduction(+ : touching, broken)
   {
-    const int t = thread_id();
-    Vec3* f = p.force.data();
-    Vec3* tq = p.torque.data();
-    std::size_t clear_from = 0;
-    if (t > 0) {
-      f = thread_force_[static_cast<std::size_t>(t)].data();
-      tq = thread_torque_[static_cast<std::size_t>(t)].data();
-      clear_from = buffer_start_[static_cast<std::size_t>(t)];
-    }
-    for (std::size_t i = clear_from; i < n; ++i) {
-      f[i].setZero();
-      tq[i].setZero();
-    }
-    const std::size_t begin = npairs * static_cast<std::size_t>(t) / static_cast<std::size_t>(nthreads);
-    const std::size_t end = npairs * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nthreads);
+    const std::size_t t = static_cast<std::size_t>(thread_id());
+    std::size_t nt = 1;
+#ifdef FIRN_WITH_OPENMP
+    nt = static_cast<std::size_t>(omp_get_num_threads());
+#endif
+    const std::size_t begin = npairs * t / nt, end = npairs * (t + 1) / nt;
     if (law_ && end > begin) {
       PairBlock block{&p,
                       neighbors_.first.data() + begin,
@@ -280,26 +366,48 @@ void Simulation::compute_forces() {
                       end - begin,
                       pair_history_.data() + begin * hs,
                       pair_in_contact_.data() + begin,
-                      f,
-                      tq,
+                      pair_out_.data() + begin,
                       config_.timestep};
       law_->particle_pairs(block);
       touching += block.touching;
     }
+    if (nbonds > 0) {
+      const auto tb = Clock::now();
+      BondBlock block{&p, &bonds_, nbonds * t / nt, nbonds * (t + 1) / nt, bond_out_.data(), config_.timestep,
+                      time_ + config_.timestep};
+      bond_law_->bonds(block);
+      broken += block.newly_broken;
+      if (t == 0) bond_seconds = seconds_since(tb);
+    }
 #pragma omp barrier
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
-      Vec3 fi = p.force[i], ti = p.torque[i];
-      for (int s = 1; s < nthreads; ++s) {
-        if (i < buffer_start_[static_cast<std::size_t>(s)]) continue;
-        fi += thread_force_[static_cast<std::size_t>(s)][i];
-        ti += thread_torque_[static_cast<std::size_t>(s)][i];
+      Vec3 f = p.mass[i] * config_.gravity, tq = Vec3::Zero();
+      for (std::size_t k = pair_first_start_[i]; k < pair_first_start_[i + 1]; ++k) {
+        if (!pair_in_contact_[k]) continue;
+        f += pair_out_[k].force;
+        tq += pair_out_[k].torque_i;
       }
-      p.force[i] = fi + p.mass[i] * config_.gravity;
-      p.torque[i] = ti;
+      for (std::size_t q = pair_second_start_[i]; q < pair_second_start_[i + 1]; ++q) {
+        const std::size_t k = pair_second_index_[q];
+        if (!pair_in_contact_[k]) continue;
+        f -= pair_out_[k].force;
+        tq += pair_out_[k].torque_j;
+      }
+      for (std::size_t q = bond_start_[i]; nbonds > 0 && q < bond_start_[i + 1]; ++q) {
+        const std::size_t b = bond_index_[q];
+        if (bonds_.broken[b]) continue;
+        const bool is_first = static_cast<std::size_t>(bonds_.first[b]) == i;
+        f += is_first ? bond_out_[b].force : Vec3(-bond_out_[b].force);
+        tq += is_first ? bond_out_[b].torque_i : bond_out_[b].torque_j;
+      }
+      p.force[i] = f;
+      p.torque[i] = tq;
     }
   }
   stats_.pairs_touching = touching;
+  stats_.bonds_broken += broken;
+  stats_.bonds += bond_seconds;
   stats_.pairs += seconds_since(t0);
   if (!walls_.empty()) {
     t0 = Clock::now();
@@ -314,7 +422,7 @@ void Simulation::compute_wall_contacts() {
   const std::size_t ncand = candidate_particle_.size();
   candidate_hit_.resize(ncand);
   candidate_geometry_.resize(ncand);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) num_threads(threads_)
   for (std::size_t k = 0; k < ncand; ++k) {
     const std::size_t i = static_cast<std::size_t>(candidate_particle_[k]);
     const auto hit = walls_[static_cast<std::size_t>(candidate_wall_[k])].hit(p.position[i], p.radius[i]);
@@ -340,7 +448,7 @@ void Simulation::compute_wall_contacts() {
   const std::size_t count = wall_contacts_.size();
   wall_results_.resize(count);
   if (count > 0) {
-#pragma omp parallel
+#pragma omp parallel num_threads(threads_)
     {
       int t = thread_id(), nt = 1;
 #ifdef FIRN_WITH_OPENMP
@@ -369,7 +477,7 @@ void Simulation::step() {
   const double dt = config_.timestep, half = 0.5 * dt;
   auto t0 = Clock::now();
   // Velocity Verlet, first half: kick with the forces of the last step, then drift.
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) num_threads(threads_)
   for (std::size_t i = 0; i < n; ++i) {
     if (p.flags[i] & ParticleStore::fixed) continue;
     p.velocity[i] += half * p.inv_mass[i] * p.force[i];
@@ -388,7 +496,7 @@ void Simulation::step() {
   compute_forces();
 
   t0 = Clock::now();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) num_threads(threads_)
   for (std::size_t i = 0; i < n; ++i) {
     if (p.flags[i] & ParticleStore::fixed) continue;
     p.velocity[i] += half * p.inv_mass[i] * p.force[i];

@@ -34,8 +34,14 @@ struct ContactResult {
   Vec3 rolling_torque = Vec3::Zero();  ///< torque on i besides the lever-arm torque of `force`
 };
 
+/// Force of one pair on i (-force on j) and the torques on both: written per pair
+/// so the solver can sum them per particle in a fixed order, whatever the threads.
+struct PairForce {
+  Vec3 force, torque_i, torque_j;
+};
+
 /// A block of particle-particle pairs from the neighbour list (half list: i < j once).
-/// Forces and torques go into `force`/`torque`, which may be a thread's private buffer.
+/// The law writes out[k] for each touching pair and sets in_contact[k] to whether it touches.
 struct PairBlock {
   const ParticleStore* particles;
   const Index* first;     ///< particle i of each pair
@@ -43,8 +49,7 @@ struct PairBlock {
   std::size_t count;
   double* history;        ///< history_size() doubles per pair, zero for a new contact
   std::uint8_t* in_contact;  ///< per pair: touching at the last step (its history may be non-zero)
-  Vec3* force;
-  Vec3* torque;
+  PairForce* out;
   double dt;
   std::size_t touching = 0;  ///< out: pairs in contact in this block
 };
@@ -135,10 +140,10 @@ void run_pair_block(const Kernel& kernel, PairBlock& b) {
     ContactResult res;
     kernel(c, b.dt, h, res);
     const Vec3 nxf = c.normal.cross(res.force);
-    b.force[i] += res.force;
-    b.force[j] -= res.force;
-    b.torque[i] += -ai * nxf + res.rolling_torque;
-    b.torque[j] += -aj * nxf - res.rolling_torque;
+    PairForce& o = b.out[k];
+    o.force = res.force;
+    o.torque_i = -ai * nxf + res.rolling_torque;
+    o.torque_j = -aj * nxf - res.rolling_torque;
   }
   b.touching = touching;
 }

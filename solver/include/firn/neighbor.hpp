@@ -16,6 +16,7 @@ class NeighborList {
   std::vector<Index> first, second;
 
   double skin = 0.0;
+  int threads = 0;  ///< OpenMP threads for the build; 0: the default
 
   /// True when a particle has moved more than skin/2 since the last build
   /// (or the particle count changed).

@@ -3,6 +3,7 @@
 //
 // A plugin is a shared module firn_NAME.so that exports one C function,
 // firn_plugin_entry, returning a FirnPluginInfo. Write it with FIRN_PLUGIN(...).
+#include <firn/bond.hpp>
 #include <firn/contact.hpp>
 
 #include <filesystem>
@@ -13,24 +14,34 @@
 #include <vector>
 
 /// Bumped whenever a public header changes a class layout or virtual table.
-#define FIRN_PLUGIN_ABI 1
+#define FIRN_PLUGIN_ABI 2
 
 extern "C" {
 struct FirnPluginInfo {
   int abi;                 ///< FIRN_PLUGIN_ABI the plugin was built against
   const char* name;        ///< law name a scene uses, equal to the file's NAME
   const char* summary;     ///< one line for `firn info`
-  firn::ContactLaw* (*create)();
+  firn::ContactLaw* (*create)();     ///< a contact law, or null
+  firn::BondLaw* (*create_bond)();   ///< a bond law, or null
 };
 }
 
-/// Defines the exported entry point of a plugin whose law class is LawClass.
-#define FIRN_PLUGIN(LawClass, law_name, law_summary)                                   \
-  extern "C" __attribute__((visibility("default"))) const FirnPluginInfo*               \
-  firn_plugin_entry() {                                                                 \
-    static const FirnPluginInfo info{FIRN_PLUGIN_ABI, law_name, law_summary,            \
-                                     []() -> firn::ContactLaw* { return new LawClass; }}; \
-    return &info;                                                                       \
+/// Defines the exported entry point of a plugin whose contact law class is LawClass.
+#define FIRN_PLUGIN(LawClass, law_name, law_summary)                                       \
+  extern "C" __attribute__((visibility("default"))) const FirnPluginInfo*                   \
+  firn_plugin_entry() {                                                                     \
+    static const FirnPluginInfo info{FIRN_PLUGIN_ABI, law_name, law_summary,                \
+                                     []() -> firn::ContactLaw* { return new LawClass; }, nullptr}; \
+    return &info;                                                                           \
+  }
+
+/// The same for a bond law class.
+#define FIRN_BOND_PLUGIN(LawClass, law_name, law_summary)                                  \
+  extern "C" __attribute__((visibility("default"))) const FirnPluginInfo*                   \
+  firn_plugin_entry() {                                                                     \
+    static const FirnPluginInfo info{FIRN_PLUGIN_ABI, law_name, law_summary, nullptr,       \
+                                     []() -> firn::BondLaw* { return new LawClass; }};      \
+    return &info;                                                                           \
   }
 
 namespace firn {
@@ -53,6 +64,8 @@ class PluginRegistry {
   /// Loads (once) and instantiates the named law. Throws firn::Error naming the
   /// plugin and every directory searched when it is missing or broken.
   std::unique_ptr<ContactLaw> create(const std::string& name);
+  /// The same for a bond law.
+  std::unique_ptr<BondLaw> create_bond(const std::string& name);
   /// Summary line of a loaded plugin.
   std::string summary(const std::string& name);
   /// Loads a module from an explicit path (tests, out-of-tree development).
@@ -63,7 +76,7 @@ class PluginRegistry {
   void add_builtin(const FirnPluginInfo* info);
 
  private:
-  const FirnPluginInfo* ensure_loaded(const std::string& name);
+  const FirnPluginInfo* ensure_loaded(const std::string& name, const std::string& kind);
   std::vector<std::filesystem::path> dirs_;
   std::map<std::string, const FirnPluginInfo*> infos_;
   std::vector<void*> handles_;  // dlopen handles, never closed: laws live as long as the process

@@ -2,6 +2,7 @@
 // The Simulation owns the state (particles, materials, walls, contact history)
 // and advances it with velocity Verlet. It knows nothing of scenes or files:
 // callers step it and read it.
+#include <firn/bond.hpp>
 #include <firn/contact.hpp>
 #include <firn/neighbor.hpp>
 #include <firn/timestep.hpp>
@@ -28,6 +29,8 @@ struct StepStats {
   double neighbor = 0, pairs = 0, walls = 0, integrate = 0;
   std::size_t steps = 0, rebuilds = 0, sorts = 0;
   std::size_t pairs_listed = 0, pairs_touching = 0, wall_touching = 0;
+  double bonds = 0;            ///< seconds in the bond pass (inside `pairs`' parallel region)
+  std::size_t bonds_broken = 0;  ///< bonds broken since the start
 };
 
 class Simulation {
@@ -45,6 +48,15 @@ class Simulation {
 
   void set_contact_law(std::unique_ptr<ContactLaw> law);
   const ContactLaw* contact_law() const { return law_.get(); }
+
+  void set_bond_law(std::unique_ptr<BondLaw> law);
+  const BondLaw* bond_law() const { return bond_law_.get(); }
+  /// Bonds every pair of `group` particles whose centres are closer than `distance` (m);
+  /// returns the number of bonds made.
+  std::size_t add_bonds(const std::vector<Index>& group, double distance, const BondParameters& parameters);
+  const BondStore& bonds() const { return bonds_; }
+  /// Intact bonds per particle (for output).
+  std::vector<int> intact_bond_count() const;
 
   Index add_wall(Wall wall);
   std::vector<Wall>& walls() { return walls_; }
@@ -71,6 +83,7 @@ class Simulation {
 
  private:
   void compute_forces();
+  void index_by_particle();
   void rebuild_neighbors();
   void compute_wall_contacts();
 
@@ -78,13 +91,20 @@ class Simulation {
   ParticleStore particles_;
   MaterialTable materials_;
   std::unique_ptr<ContactLaw> law_;
+  std::unique_ptr<BondLaw> bond_law_;
+  BondStore bonds_;
   std::vector<Wall> walls_;
   NeighborList neighbors_;
   std::vector<double> pair_history_;          ///< aligned with neighbors_
   std::vector<std::uint8_t> pair_in_contact_;  ///< aligned with neighbors_
   std::vector<std::vector<double>> wall_history_;  ///< per wall, per particle
-  std::vector<std::vector<Vec3>> thread_force_, thread_torque_;
-  std::vector<std::size_t> buffer_start_;  ///< first particle a thread's buffer covers
+  // Per-pair and per-bond results, and each particle's pairs and bonds, so the
+  // forces are summed per particle in a fixed order.
+  std::vector<PairForce> pair_out_;
+  std::vector<BondForce> bond_out_;
+  std::vector<std::size_t> pair_first_start_, pair_second_start_, pair_second_index_;
+  std::vector<std::size_t> bond_start_, bond_index_;
+  int threads_ = 1;
   // Wall candidates: (wall, particle) within reach + skin at the last list build,
   // so a step tests only those. Walls that move count toward the rebuild trigger.
   std::vector<Index> candidate_wall_, candidate_particle_;

@@ -17,9 +17,10 @@ struct TimeStepReport {
   double chosen = 0.0;
   double rayleigh = 0.0;        ///< smallest over materials in use and the smallest radius
   double contact = 0.0;         ///< stability limit of the stiffest contact at `speed`
+  double bond = 0.0;            ///< stability limit of the stiffest bonded particle (translation and rotation)
   double speed = 0.0;           ///< impact speed the contact limit assumes, m/s
   double critical = 0.0;        ///< min of the limits above
-  std::string limited_by;       ///< "rayleigh" or "contact"
+  std::string limited_by;       ///< "rayleigh", "contact" or "bond"
   double fraction() const { return critical > 0 ? chosen / critical : 0.0; }
 };
 

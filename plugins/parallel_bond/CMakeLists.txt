@@ -1,0 +1,1 @@
+firn_add_plugin(parallel_bond parallel_bond.cpp)

@@ -1,0 +1,76 @@
+#pragma once
+// Bonds between particles (sintered snow) and the bond-law plugin interface.
+// A bond law is a plugin like a contact law; the solver hands it whole blocks
+// of bonds. Bonds that break stay in the store (state broken) for the output.
+#include <firn/options.hpp>
+#include <firn/particles.hpp>
+
+#include <string>
+#include <vector>
+
+namespace firn {
+
+/// Parameters shared by a set of bonds (one `sim:bond` call).
+struct BondParameters {
+  double radius_ratio = 0.2;        ///< bond radius / min(Ri, Rj), -
+  double normal_stiffness = 9e10;   ///< kn, stiffness per area, N/m^3 (= Eb / L)
+  double young = 0.0;               ///< Eb, Pa; when > 0 it sets kn = Eb / L per bond instead
+  double shear_stiffness = 0.0;     ///< ks, N/m^3; 0 means kn / (2 (1 + poisson))
+  double poisson = 0.3;             ///< used for ks when shear_stiffness is 0
+  double normal_strength = 2e6;     ///< Pa
+  double shear_strength = 2e6;      ///< Pa
+  double damping = 0.0;             ///< fraction of critical damping of the bond's normal and shear springs
+  void validate() const;            ///< throws firn::Error naming the field
+};
+
+/// Structure of arrays, one entry per bond. Particle indices follow the
+/// particle store (the solver renumbers them when it re-sorts particles).
+struct BondStore {
+  std::vector<Index> first, second;        ///< particles i and j
+  std::vector<double> radius;              ///< Rb, m
+  std::vector<double> rest_length;         ///< centre distance at creation, m
+  std::vector<double> kn, ks;              ///< stiffness per area, N/m^3
+  std::vector<double> normal_strength, shear_strength, damping;
+  std::vector<double> normal_force;        ///< on i along n (> 0 compression, < 0 tension), N
+  std::vector<Vec3> shear_force;           ///< on i, in the tangent plane, N
+  std::vector<double> twist_moment;        ///< on i about n, N m
+  std::vector<Vec3> bend_moment;           ///< on i, in the tangent plane, N m
+  std::vector<double> stress_ratio;        ///< max(sigma / sigma_c, tau / tau_c) at the last step
+  std::vector<std::uint8_t> broken;        ///< 1 once broken
+  std::vector<double> break_time;          ///< s; -1 while intact
+
+  std::size_t size() const { return first.size(); }
+  std::size_t intact() const;
+  /// Adds an unloaded bond between particles i and j at distance `length`.
+  void add(Index i, Index j, double length, double min_radius, const BondParameters& p);
+  /// Follows a re-sort of the particles (new index of each old one), keeping
+  /// first < second and the bonds ordered by first (the solver's threads rely on it).
+  void renumber(const std::vector<Index>& new_index_of_old);
+};
+
+/// Force of one bond on i (-force on j) and the torques on both.
+struct BondForce {
+  Vec3 force, torque_i, torque_j;
+};
+
+/// A slice [begin, end) of the bond store; the law writes out[b] for each intact bond.
+struct BondBlock {
+  const ParticleStore* particles;
+  BondStore* bonds;
+  std::size_t begin, end;
+  BondForce* out;
+  double dt;
+  double time;              ///< time at the end of this step (break times)
+  std::size_t newly_broken = 0;  ///< out
+};
+
+class BondLaw {
+ public:
+  virtual ~BondLaw() = default;
+  virtual std::string name() const = 0;
+  virtual std::vector<OptionSpec> option_specs() const = 0;
+  virtual void configure(const Options& options) = 0;
+  virtual void bonds(BondBlock& block) const = 0;
+};
+
+}  // namespace firn
