@@ -33,6 +33,8 @@ if(FIRN_OPENMP)
 endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# sqrt may then compile to one instruction: no branch to set errno for a negative argument.
+add_compile_options(-fno-math-errno)
 if(FIRN_NATIVE)
   add_compile_options(-march=native)
 endif()

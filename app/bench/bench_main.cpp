@@ -2,7 +2,7 @@
 // it measures, it does not assert. Each benchmark ends with one machine-readable
 // line per thread count, e.g.
 //   bench granular threads=1 particles=10000 steps=20000 particle_steps_per_s=2.1e+07
-// Usage: firn-bench [granular] [--steps N] [--particles N] [--threads 1,2] [--plugins DIR] [--cache DIR]
+// Usage: firn-bench [granular] [--steps N] [--particles N] [--threads 1,2] [--relax N] [--plugins DIR] [--cache DIR]
 #include <firn/build_info.hpp>
 #include <firn/plugin.hpp>
 #include <firn/simulation.hpp>
@@ -26,6 +26,7 @@ using namespace firn;
 struct Args {
   std::string which = "granular";
   std::int64_t steps = 20000;
+  std::int64_t relax = 2000;  ///< untimed steps at the paper's step before timing
   int particles = 10000;
   std::vector<int> threads{1, 2};
   std::filesystem::path plugins;
@@ -174,7 +175,7 @@ int run_granular(const Args& args, PluginRegistry& registry) {
     sim.particles() = settled;
     for (const auto& w : walls) sim.add_wall(w);
     sim.set_contact_law(hertz(registry));
-    sim.run_steps(2000);  // relax to 1 g and warm caches
+    sim.run_steps(args.relax);  // relax to the paper's step and warm the caches
     const StepStats before = sim.stats();
     const auto t0 = std::chrono::steady_clock::now();
     sim.run_steps(args.steps);
@@ -211,6 +212,7 @@ std::vector<int> parse_list(const std::string& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress shows even when piped to a file
   Args args;
   const std::filesystem::path exe_dir = std::filesystem::canonical("/proc/self/exe").parent_path();
   args.plugins = exe_dir / "plugins";
@@ -226,12 +228,13 @@ int main(int argc, char** argv) {
     };
     if (a == "--steps") args.steps = std::stoll(value());
     else if (a == "--particles") args.particles = std::stoi(value());
+    else if (a == "--relax") args.relax = std::stoll(value());
     else if (a == "--threads") args.threads = parse_list(value());
     else if (a == "--plugins") args.plugins = value();
     else if (a == "--cache") args.cache = value();
     else if (a == "granular") args.which = a;
     else {
-      std::fprintf(stderr, "usage: firn-bench [granular] [--steps N] [--particles N] [--threads 1,2] [--plugins DIR] [--cache DIR]\n");
+      std::fprintf(stderr, "usage: firn-bench [granular] [--steps N] [--particles N] [--threads 1,2] [--relax N] [--plugins DIR] [--cache DIR]\n");
       return 2;
     }
   }
