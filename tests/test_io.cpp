@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <vtkCellArray.h>
+#include <vtkCellData.h>
 #include <vtkDataArray.h>
 #include <vtkNew.h>
 #include <vtkObject.h>
@@ -291,4 +292,52 @@ TEST_CASE("a full disk is reported, not ignored", "[io]") {
   CHECK(w.frames() == 0);
   CHECK_FALSE(fs::exists(tmp.path / "p_000000.vtp"));
   CHECK_FALSE(fs::exists(tmp.path / "p.pvd"));
+}
+
+TEST_CASE("bond frames are lines with their state, broken bonds kept", "[io][bonds]") {
+  TempDir tmp;
+  firn::ParticleStore p = make_store(4, 0);
+  firn::BondStore bonds;
+  firn::BondParameters params;
+  bonds.add(0, 1, 1e-3, 0.01, params);
+  bonds.add(2, 1, 1e-3, 0.01, params);  // stored with first < second
+  bonds.add(3, 2, 1e-3, 0.01, params);
+  bonds.broken[1] = 1;
+  bonds.break_time[1] = 0.25;
+  bonds.normal_force[0] = -3.5;
+  bonds.shear_force[2] = Vec3(3, 4, 0);
+  const std::vector<int> intact{1, 1, 1, 1};
+
+  firn::io::BondSeriesWriter bw(tmp.path, "bonds");
+  const fs::path frame = bw.write(p, bonds, 0.5);
+  firn::io::ParticleSeriesWriter pw(tmp.path, "particles");
+  const fs::path pframe = pw.write(p, 0.5, &intact);
+  CHECK_FALSE(any_tmp_file(tmp.path));
+  CHECK(count(slurp(tmp.path / "bonds.pvd"), "<DataSet") == 1);
+
+  vtkNew<vtkXMLPolyDataReader> reader;
+  reader->SetFileName(frame.c_str());
+  reader->Update();
+  vtkPolyData* pd = reader->GetOutput();
+  REQUIRE(pd->GetNumberOfLines() == 3);
+  REQUIRE(pd->GetNumberOfPoints() == 6);
+  double end[3];
+  pd->GetPoint(2, end);  // bond 1's first end is particle 1 (the smaller index)
+  CHECK(Vec3(end[0], end[1], end[2]) == p.position[1]);
+  vtkCellData* cd = pd->GetCellData();
+  for (const char* name : {"broken", "break_time", "stress_ratio", "normal_force", "shear_force", "twist_moment",
+                           "bend_moment", "radius"})
+    CHECK(cd->GetArray(name) != nullptr);
+  CHECK(cd->GetArray("broken")->GetComponent(1, 0) == 1.0);
+  CHECK(cd->GetArray("broken")->GetComponent(0, 0) == 0.0);
+  CHECK(cd->GetArray("break_time")->GetComponent(1, 0) == 0.25);
+  CHECK(cd->GetArray("normal_force")->GetComponent(0, 0) == -3.5);
+  CHECK(cd->GetArray("shear_force")->GetComponent(2, 0) == 5.0);
+  CHECK(cd->GetArray("radius")->GetComponent(0, 0) == params.radius_ratio * 0.01);
+
+  vtkNew<vtkXMLPolyDataReader> preader;
+  preader->SetFileName(pframe.c_str());
+  preader->Update();
+  REQUIRE(preader->GetOutput()->GetPointData()->GetArray("intact_bonds") != nullptr);
+  CHECK(preader->GetOutput()->GetPointData()->GetArray("intact_bonds")->GetComponent(3, 0) == 1.0);
 }

@@ -2,6 +2,7 @@
 // Output the solver owns: VTK XML series for ParaView (written with the VTK
 // library, binary data mode: see docs/output.md) and CSV tables. Every file is
 // written under a temporary name and renamed, so a crash never leaves half a file.
+#include <firn/bond.hpp>
 #include <firn/particles.hpp>
 #include <firn/wall.hpp>
 
@@ -42,7 +43,9 @@ class ParticleSeriesWriter {
   ParticleSeriesWriter(std::filesystem::path dir, std::string name = "particles",
                        ParticleFields fields = {});
   /// Writes one frame at simulated time `time`; returns the frame's path.
-  std::filesystem::path write(const ParticleStore& particles, double time);
+  /// With `intact_bonds` (one count per particle) an "intact_bonds" array is added.
+  std::filesystem::path write(const ParticleStore& particles, double time,
+                              const std::vector<int>* intact_bonds = nullptr);
   std::size_t frames() const { return index_.size(); }
   const std::filesystem::path& dir() const { return dir_; }
 
@@ -50,6 +53,21 @@ class ParticleSeriesWriter {
   std::filesystem::path dir_;
   std::string name_;
   ParticleFields fields_;
+  PvdIndex index_;
+};
+
+/// Writes bonds as lines, DIR/NAME_000000.vtp, ... and DIR/NAME.pvd, with cell arrays
+/// broken (0/1), break_time, stress_ratio, normal_force, shear_force, twist_moment,
+/// bend_moment and radius. Broken bonds are kept, so ParaView shows where snow failed.
+class BondSeriesWriter {
+ public:
+  BondSeriesWriter(std::filesystem::path dir, std::string name = "bonds");
+  std::filesystem::path write(const ParticleStore& particles, const BondStore& bonds, double time);
+  std::size_t frames() const { return index_.size(); }
+
+ private:
+  std::filesystem::path dir_;
+  std::string name_;
   PvdIndex index_;
 };
 

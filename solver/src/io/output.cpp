@@ -2,6 +2,7 @@
 #include <firn/io.hpp>
 
 #include <vtkCellArray.h>
+#include <vtkCellData.h>
 #include <vtkDoubleArray.h>
 #include <vtkErrorCode.h>  // only the enum (header-only); CommonMisc is not linked
 #include <vtkNew.h>
@@ -124,13 +125,6 @@ void PvdIndex::add(double time, const std::string& file) {
 
 // ---------------------------------------------------------------------------
 
-ParticleSeriesWriter::ParticleSeriesWriter(fs::path dir, std::string name, ParticleFields fields)
-    : dir_(std::move(dir)), name_(std::move(name)), fields_(fields), index_(dir_ / (name_ + ".pvd")) {
-  std::error_code ec;
-  fs::create_directories(dir_, ec);
-  if (ec) throw Error("cannot create output directory " + dir_.string() + ": " + ec.message());
-}
-
 namespace {
 
 vtkNew<vtkDoubleArray> vector_array(const char* name, const std::vector<Vec3>& v) {
@@ -151,18 +145,52 @@ vtkNew<VtkArray> scalar_array(const char* name, const std::vector<T>& v) {
   return a;
 }
 
+void write_polydata(vtkPolyData* pd, const fs::path& path, const std::string& what) {
+  // VTK opens exactly the name it is given (no extension added or required), so
+  // the frame is written as NAME_000001.vtp.tmp and renamed once complete.
+  const fs::path tmp = tmp_name(path);
+  vtkNew<vtkXMLPolyDataWriter> writer;
+  writer->SetFileName(tmp.c_str());
+  writer->SetInputData(pd);
+  writer->SetDataModeToBinary();  // never appended mode: ParaView 5.11 + new expat reads 0 points
+  // Write() alone is not enough: VTK 9.2's vtkXMLWriter::Write() returns 1 even when
+  // writing failed (e.g. ENOSPC); the failure only shows in the error code.
+  const int ok = writer->Write();
+  if (ok != 1 || writer->GetErrorCode() != vtkErrorCode::NoError) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw Error("cannot write " + what + " " + path.string() + ": " + describe_vtk_error(writer->GetErrorCode()));
+  }
+  rename_into_place(tmp, path);
+}
+
+std::string frame_file(const std::string& name, std::size_t frame) {
+  char suffix[32];
+  std::snprintf(suffix, sizeof suffix, "_%06zu.vtp", frame);
+  return name + suffix;
+}
+
+void make_output_dir(const fs::path& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw Error("cannot create output directory " + dir.string() + ": " + ec.message());
+}
+
 }  // namespace
 
-fs::path ParticleSeriesWriter::write(const ParticleStore& p, double time) {
+ParticleSeriesWriter::ParticleSeriesWriter(fs::path dir, std::string name, ParticleFields fields)
+    : dir_(std::move(dir)), name_(std::move(name)), fields_(fields), index_(dir_ / (name_ + ".pvd")) {
+  make_output_dir(dir_);
+}
+
+fs::path ParticleSeriesWriter::write(const ParticleStore& p, double time, const std::vector<int>* intact_bonds) {
   const std::size_t n = p.size();
   if (p.position.size() != n || p.id.size() != n || (fields_.velocity && p.velocity.size() != n) ||
       (fields_.angular_velocity && p.angular_velocity.size() != n) || (fields_.force && p.force.size() != n) ||
       (fields_.material && p.material.size() != n))
     throw Error("ParticleSeriesWriter: particle arrays have inconsistent sizes");
 
-  char frame_name[32];
-  std::snprintf(frame_name, sizeof frame_name, "_%06zu.vtp", index_.size());
-  const std::string file = name_ + frame_name;
+  const std::string file = frame_file(name_, index_.size());
   const fs::path path = dir_ / file;
 
   vtkNew<vtkPoints> points;
@@ -186,23 +214,58 @@ fs::path ParticleSeriesWriter::write(const ParticleStore& p, double time) {
   if (fields_.angular_velocity) pdata->AddArray(vector_array("angular_velocity", p.angular_velocity));
   if (fields_.force) pdata->AddArray(vector_array("force", p.force));
   if (fields_.material) pdata->AddArray(scalar_array<vtkTypeInt32Array>("material", p.material));
-
-  // VTK opens exactly the name it is given (no extension added or required), so
-  // the frame is written as NAME_000001.vtp.tmp and renamed once complete.
-  const fs::path tmp = tmp_name(path);
-  vtkNew<vtkXMLPolyDataWriter> writer;
-  writer->SetFileName(tmp.c_str());
-  writer->SetInputData(pd);
-  writer->SetDataModeToBinary();  // never appended mode: ParaView 5.11 + new expat reads 0 points
-  // Write() alone is not enough: VTK 9.2's vtkXMLWriter::Write() returns 1 even when
-  // writing failed (e.g. ENOSPC); the failure only shows in the error code.
-  const int ok = writer->Write();
-  if (ok != 1 || writer->GetErrorCode() != vtkErrorCode::NoError) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw Error("cannot write particle frame " + path.string() + ": " + describe_vtk_error(writer->GetErrorCode()));
+  if (intact_bonds) {
+    if (intact_bonds->size() != n) throw Error("ParticleSeriesWriter: bond counts do not match the particles");
+    pdata->AddArray(scalar_array<vtkTypeInt32Array>("intact_bonds", *intact_bonds));
   }
-  rename_into_place(tmp, path);
+
+  write_polydata(pd, path, "particle frame");
+  index_.add(time, file);
+  return path;
+}
+
+// ---------------------------------------------------------------------------
+
+BondSeriesWriter::BondSeriesWriter(fs::path dir, std::string name)
+    : dir_(std::move(dir)), name_(std::move(name)), index_(dir_ / (name_ + ".pvd")) {
+  make_output_dir(dir_);
+}
+
+fs::path BondSeriesWriter::write(const ParticleStore& p, const BondStore& bonds, double time) {
+  const std::size_t nb = bonds.size();
+  const std::string file = frame_file(name_, index_.size());
+  const fs::path path = dir_ / file;
+  // Each bond is a line between its particles' centres, with its own two points,
+  // so broken bonds stay where they broke in the picture as the particles move on.
+  vtkNew<vtkPoints> points;
+  points->SetDataTypeToDouble();
+  points->SetNumberOfPoints(static_cast<vtkIdType>(2 * nb));
+  vtkNew<vtkCellArray> lines;
+  lines->AllocateExact(static_cast<vtkIdType>(nb), static_cast<vtkIdType>(2 * nb));
+  std::vector<double> shear(nb), bend(nb);
+  std::vector<int> broken(nb);
+  for (std::size_t b = 0; b < nb; ++b) {
+    const vtkIdType ends[2] = {static_cast<vtkIdType>(2 * b), static_cast<vtkIdType>(2 * b + 1)};
+    points->SetPoint(ends[0], p.position[static_cast<std::size_t>(bonds.first[b])].data());
+    points->SetPoint(ends[1], p.position[static_cast<std::size_t>(bonds.second[b])].data());
+    lines->InsertNextCell(2, ends);
+    shear[b] = bonds.shear_force[b].norm();
+    bend[b] = bonds.bend_moment[b].norm();
+    broken[b] = bonds.broken[b];
+  }
+  vtkNew<vtkPolyData> pd;
+  pd->SetPoints(points);
+  pd->SetLines(lines);
+  vtkCellData* cd = pd->GetCellData();
+  cd->AddArray(scalar_array<vtkTypeInt32Array>("broken", broken));
+  cd->AddArray(scalar_array<vtkDoubleArray>("break_time", bonds.break_time));
+  cd->AddArray(scalar_array<vtkDoubleArray>("stress_ratio", bonds.stress_ratio));
+  cd->AddArray(scalar_array<vtkDoubleArray>("normal_force", bonds.normal_force));
+  cd->AddArray(scalar_array<vtkDoubleArray>("shear_force", shear));
+  cd->AddArray(scalar_array<vtkDoubleArray>("twist_moment", bonds.twist_moment));
+  cd->AddArray(scalar_array<vtkDoubleArray>("bend_moment", bend));
+  cd->AddArray(scalar_array<vtkDoubleArray>("radius", bonds.radius));
+  write_polydata(pd, path, "bond frame");
   index_.add(time, file);
   return path;
 }
