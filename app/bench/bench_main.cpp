@@ -2,8 +2,9 @@
 // it measures, it does not assert. Each benchmark ends with one machine-readable
 // line per thread count, e.g.
 //   bench granular threads=1 particles=10000 steps=20000 particle_steps_per_s=2.1e+07
-// Usage: firn-bench [granular] [--steps N] [--particles N] [--threads 1,2] [--relax N] [--plugins DIR] [--cache DIR]
+// Usage: firn-bench [granular|bonded|all] [--steps N] [--particles N] [--threads 1,2] [--relax N] [--plugins DIR] [--cache DIR]
 #include <firn/build_info.hpp>
+#include <firn/packing.hpp>
 #include <firn/plugin.hpp>
 #include <firn/simulation.hpp>
 
@@ -201,6 +202,59 @@ int run_granular(const Args& args, PluginRegistry& registry) {
   return 0;
 }
 
+// The paper's unconfined compression sample: a cylinder 40 mm across and 10 mm high
+// of 1 mm ice spheres at 400 kg/m^3, bonded within 1.1 d (ratio 0.2, kn 9e10 N/m^3,
+// 2 MPa), between a floor and a plate moving down at 10 mm/s.
+int run_bonded(const Args& args, PluginRegistry& registry) {
+  const auto t_pack = std::chrono::steady_clock::now();
+  PackingRequest request;
+  request.region = PackingRegion::cylinder(Vec3::Zero(), 0.02, 0.01);
+  request.diameter = 1e-3;
+  request.target_density = 400;
+  request.seed = 1;
+  const PackingResult packing = generate_packing(request);
+  std::printf("packed %zu spheres at %.1f kg/m^3 in %.1f s\n", packing.centres.size(), packing.achieved_density,
+              seconds(t_pack));
+  std::ostringstream summary;
+  for (int threads : args.threads) {
+    SimulationConfig cfg;
+    cfg.timestep = 1e-7;
+    cfg.gravity = Vec3(0, 0, -9.81);
+    cfg.threads = threads;
+    Simulation sim(cfg);
+    const Index mat = sim.materials().add(ice());
+    std::vector<Index> all;
+    for (const Vec3& x : packing.centres) all.push_back(sim.particles().add(x, packing.radius, 917, mat));
+    BondParameters bond;
+    bond.radius_ratio = 0.2;
+    bond.normal_stiffness = 9e10;
+    bond.normal_strength = bond.shear_strength = 2e6;
+    sim.add_bonds(all, 1.1e-3, bond);
+    sim.add_wall(plane("floor", Vec3::Zero(), Vec3::UnitZ()));
+    Wall plate = plane("plate", Vec3(0, 0, 0.01), -Vec3::UnitZ());
+    plate.velocity = Vec3(0, 0, -0.01);
+    sim.add_wall(plate);
+    sim.set_contact_law(hertz(registry));
+    sim.set_bond_law(registry.create_bond("parallel_bond"));
+    sim.run_steps(args.relax);
+    const StepStats before = sim.stats();
+    const auto t0 = std::chrono::steady_clock::now();
+    sim.run_steps(args.steps);
+    const double wall = seconds(t0);
+    const StepStats& st = sim.stats();
+    const double n = static_cast<double>(sim.particles().size());
+    const double rate = n * static_cast<double>(args.steps) / wall;
+    std::printf("threads=%d: %.3f s for %lld steps, %.3g particle-steps/s; %zu bonds (%zu broken), bond pass %.0f%% "
+                "of the time, touching %.2f pairs/particle\n",
+                threads, wall, static_cast<long long>(args.steps), rate, sim.bonds().size(), st.bonds_broken,
+                100.0 * (st.bonds - before.bonds) / wall, static_cast<double>(st.pairs_touching) / n);
+    summary << "bench bonded threads=" << threads << " particles=" << sim.particles().size()
+            << " bonds=" << sim.bonds().size() << " steps=" << args.steps << " particle_steps_per_s=" << rate << "\n";
+  }
+  std::fputs(summary.str().c_str(), stdout);
+  return 0;
+}
+
 std::vector<int> parse_list(const std::string& s) {
   std::vector<int> out;
   std::stringstream in(s);
@@ -232,9 +286,9 @@ int main(int argc, char** argv) {
     else if (a == "--threads") args.threads = parse_list(value());
     else if (a == "--plugins") args.plugins = value();
     else if (a == "--cache") args.cache = value();
-    else if (a == "granular") args.which = a;
+    else if (a == "granular" || a == "bonded" || a == "all") args.which = a;
     else {
-      std::fprintf(stderr, "usage: firn-bench [granular] [--steps N] [--particles N] [--threads 1,2] [--relax N] [--plugins DIR] [--cache DIR]\n");
+      std::fprintf(stderr, "usage: firn-bench [granular|bonded|all] [--steps N] [--particles N] [--threads 1,2] [--relax N] [--plugins DIR] [--cache DIR]\n");
       return 2;
     }
   }
@@ -243,7 +297,10 @@ int main(int argc, char** argv) {
               info.openmp ? "on" : "off", info.max_threads);
   try {
     PluginRegistry registry({args.plugins});
-    return run_granular(args, registry);
+    int rc = 0;
+    if (args.which == "granular" || args.which == "all") rc |= run_granular(args, registry);
+    if (args.which == "bonded" || args.which == "all") rc |= run_bonded(args, registry);
+    return rc;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "firn-bench: %s\n", e.what());
     return 1;
