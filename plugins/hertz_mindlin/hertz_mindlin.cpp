@@ -37,12 +37,8 @@ struct HertzMindlinKernel {
     const double root_m = std::sqrt(root * c.mass_eff);
     const double vn = c.velocity.dot(c.normal);
     const double fn = kn * c.overlap - q.normal_damping * root_m * vn;
-    const Vec3 vt = c.velocity - vn * c.normal;
-    const Vec3 ft = tangential_spring(h, c.normal, vt, dt, st, q.tangential_damping * root_m, q.friction, fn);
-    out.force = fn * c.normal + ft;
-    if (any_rolling && q.rolling_friction > 0.0)
-      out.rolling_torque = rolling_torque(rolling_model, h + 3, c.normal, c.angular_velocity, dt, st, kn,
-                                          q.rolling_friction, c.radius_eff, fn);
+    apply_friction(c, dt, h, fn, vn, rolling_model,
+                   {st, q.tangential_damping * root_m, kn, q.friction, q.rolling_friction}, out);
   }
 };
 
@@ -51,8 +47,7 @@ class HertzMindlin final : public KernelContactLaw<HertzMindlinKernel> {
   std::string name() const override { return "hertz_mindlin"; }
 
   std::vector<OptionSpec> option_specs() const override {
-    return {{"rolling", "string", "-", "none",
-             "rolling resistance model: " + rolling_model_names() + " (docs/model.md)"}};
+    return {rolling_option_spec()};
   }
 
   void configure(const Options& options) override {

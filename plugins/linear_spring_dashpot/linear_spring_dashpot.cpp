@@ -33,12 +33,8 @@ struct LinearKernel {
     const double kt = tangential_ratio * kn;
     const double vn = c.velocity.dot(c.normal);
     const double fn = kn * c.overlap - q.damping * std::sqrt(kn * c.mass_eff) * vn;
-    const Vec3 vt = c.velocity - vn * c.normal;
-    const Vec3 ft = tangential_spring(h, c.normal, vt, dt, kt, q.damping * std::sqrt(kt * c.mass_eff), q.friction, fn);
-    out.force = fn * c.normal + ft;
-    if (any_rolling && q.rolling_friction > 0.0)
-      out.rolling_torque = rolling_torque(rolling_model, h + 3, c.normal, c.angular_velocity, dt, kt, kn,
-                                          q.rolling_friction, c.radius_eff, fn);
+    apply_friction(c, dt, h, fn, vn, rolling_model,
+                   {kt, q.damping * std::sqrt(kt * c.mass_eff), kn, q.friction, q.rolling_friction}, out);
   }
 };
 
@@ -50,7 +46,7 @@ class LinearSpringDashpot final : public KernelContactLaw<LinearKernel> {
     return {{"reference_overlap", "number", "-", "0.01",
              "kn = 2 E* sqrt(R* d_ref) with d_ref = this x R*: Hertz's stiffness at that relative overlap"},
             {"tangential_ratio", "number", "-", "0.2857", "kt / kn (2/7 by default)"},
-            {"rolling", "string", "-", "none", "rolling resistance model: " + rolling_model_names()}};
+            rolling_option_spec()};
   }
 
   void configure(const Options& options) override {

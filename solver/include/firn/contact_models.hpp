@@ -91,4 +91,27 @@ FIRN_KERNEL_INLINE Vec3 rolling_torque(RollingModel model, double* m_hist, const
   return m;
 }
 
+/// What both laws do once the normal force fn is known: the tangential spring with its
+/// Coulomb limit, then rolling resistance where the model and the pair have it.
+/// `h` holds 6 doubles: the tangential spring (3) and the rolling spring torque (3).
+struct FrictionCoefficients {
+  double kt, gamma_t;  ///< tangential stiffness N/m and damping N s/m
+  double kn;           ///< normal spring stiffness, N/m (epsd2's rolling stiffness)
+  double mu, mu_r;     ///< Coulomb and rolling friction
+};
+
+FIRN_KERNEL_INLINE void apply_friction(const ContactPoint& c, double dt, double* h, double fn, double vn,
+                                       RollingModel model, const FrictionCoefficients& k, ContactResult& out) {
+  const Vec3 vt = c.velocity - vn * c.normal;
+  out.force = fn * c.normal + tangential_spring(h, c.normal, vt, dt, k.kt, k.gamma_t, k.mu, fn);
+  if (model != RollingModel::none && k.mu_r > 0.0)
+    out.rolling_torque =
+        rolling_torque(model, h + 3, c.normal, c.angular_velocity, dt, k.kt, k.kn, k.mu_r, c.radius_eff, fn);
+}
+
+/// The `rolling` option every law with rolling resistance takes.
+inline OptionSpec rolling_option_spec() {
+  return {"rolling", "string", "-", "none", "rolling resistance model: " + rolling_model_names() + " (docs/model.md)"};
+}
+
 }  // namespace firn
