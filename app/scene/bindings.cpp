@@ -4,11 +4,13 @@
 #include "scene/context.hpp"
 #include "scene/lua_args.hpp"
 
+#include <firn/packing.hpp>
 #include <firn/plugin.hpp>
 
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <set>
 
@@ -162,6 +164,51 @@ int material_field(lua_State* L) {
 
 int material_tostring(lua_State* L) {
   lua_pushstring(L, ("firn material '" + material_at(L, 1).name + "'").c_str());
+  return 1;
+}
+
+// ------------------------------------------------------ firn.box, firn.cylinder
+
+int firn_box(lua_State* L) {
+  Args args(L, 1, schema_of("firn.box"));
+  const Vec3 lo = args.vec3("min"), hi = args.vec3("max");
+  if (!(hi.array() > lo.array()).all()) throw ArgError("key 'max' must be greater than key 'min' in every coordinate");
+  new_userdata(L, region_metatable, PackingRegion::box(lo, hi));
+  return 1;
+}
+
+int firn_cylinder(lua_State* L) {
+  Args args(L, 1, schema_of("firn.cylinder"));
+  new_userdata(L, region_metatable,
+               PackingRegion::cylinder(args.vec3("base"), args.number("radius"), args.number("height")));
+  return 1;
+}
+
+int region_field(lua_State* L) {
+  const PackingRegion& r = *region_at(L, 1);  // only a region's metatable calls it
+  const std::string key = lua_type(L, 2) == LUA_TSTRING ? lua_tostring(L, 2) : "";
+  const bool box = r.kind == PackingRegion::Kind::box;
+  if (key == "kind") {
+    lua_pushstring(L, box ? "box" : "cylinder");
+  } else if (key == "volume") {
+    lua_pushnumber(L, r.volume());
+  } else if (box && (key == "min" || key == "max")) {
+    push_vec3(L, key == "min" ? r.min : r.max);
+  } else if (!box && key == "base") {
+    push_vec3(L, r.base);
+  } else if (!box && (key == "radius" || key == "height")) {
+    lua_pushnumber(L, key == "radius" ? r.radius : r.height);
+  } else {
+    const std::vector<std::string> fields = box ? std::vector<std::string>{"kind", "volume", "min", "max"}
+                                                : std::vector<std::string>{"kind", "volume", "base", "radius", "height"};
+    throw ArgError(std::string("a ") + (box ? "box" : "cylinder") + " region has no field '" + key + "'" +
+                   unknown_name_hint(key, fields));
+  }
+  return 1;
+}
+
+int region_tostring(lua_State* L) {
+  lua_pushstring(L, ("firn region: " + region_at(L, 1)->describe()).c_str());
   return 1;
 }
 
@@ -319,6 +366,57 @@ int sim_lattice(lua_State* L) {
         store.add(x, kind.radius, kind.density, kind.material, kind.velocity, kind.angular_velocity);
       }
   push_group(L, first, static_cast<std::int64_t>(total));
+  return 1;
+}
+
+int sim_pack(lua_State* L) {
+  SceneSim& sim = self_sim(L);
+  Args args(L, 2, schema_of("sim:pack"));
+  const int material = args.material("material");
+  PackingRequest request;
+  request.region = args.region("region");
+  request.diameter = args.number("diameter");
+  request.target_density = args.number("density");
+  request.particle_density = sim.context.materials[static_cast<std::size_t>(material)].density;
+  request.bond_distance = args.number("bond_distance");
+  request.seed = static_cast<std::uint64_t>(args.integer("seed"));
+  const PackingResult packing = generate_packing(request);
+
+  const Index material_id = sim.material_id(material);
+  ParticleStore& store = sim.simulation->particles();
+  const std::int64_t first = store.next_id + 1;
+  for (const Vec3& x : packing.centres) store.add(x, packing.radius, request.particle_density, material_id);
+  const auto count = static_cast<std::int64_t>(packing.centres.size());
+  char line[160];
+  std::snprintf(line, sizeof line,
+                "pack: %lld particles, density %.1f kg/m3 (target %s), solid fraction %.3f, coordination %.2f",
+                static_cast<long long>(count), packing.achieved_density, format_number(request.target_density).c_str(),
+                packing.solid_fraction, packing.coordination_number);
+  sim.context.out << line << "\n" << std::flush;
+
+  push_group(L, first, count);
+  set_field(L, "density", packing.achieved_density);
+  set_field(L, "target_density", request.target_density);
+  set_field(L, "solid_fraction", packing.solid_fraction);
+  set_field(L, "coordination", packing.coordination_number);
+  lua_pushinteger(L, static_cast<lua_Integer>(packing.deposited));
+  lua_setfield(L, -2, "deposited");
+  lua_pushinteger(L, static_cast<lua_Integer>(packing.removed));
+  lua_setfield(L, -2, "removed");
+  return 1;
+}
+
+int sim_read_packing(lua_State* L) {
+  SceneSim& sim = self_sim(L);
+  Args args(L, 2, schema_of("sim:read_packing"));
+  const int material = args.material("material");
+  const PackingFile file = read_packing_csv(args.string("file"));
+  const double density = sim.context.materials[static_cast<std::size_t>(material)].density;
+  const Index material_id = sim.material_id(material);
+  ParticleStore& store = sim.simulation->particles();
+  const std::int64_t first = store.next_id + 1;
+  for (std::size_t k = 0; k < file.centres.size(); ++k) store.add(file.centres[k], file.radii[k], density, material_id);
+  push_group(L, first, static_cast<std::int64_t>(file.centres.size()));
   return 1;
 }
 
@@ -594,6 +692,8 @@ void install_bindings(lua_State* L) {
   new_class(L, simulation_metatable,
             {{"sim:particles", "particles", sim_particles},
              {"sim:lattice", "lattice", sim_lattice},
+             {"sim:pack", "pack", sim_pack},
+             {"sim:read_packing", "read_packing", sim_read_packing},
              {"sim:plane", "plane", sim_plane},
              {"sim:cylinder", "cylinder", sim_cylinder},
              {"sim:output", "output", sim_output},
@@ -615,10 +715,15 @@ void install_bindings(lua_State* L) {
   luaL_newmetatable(L, material_metatable);
   set_functions(L, {{"material", "__index", material_field}, {"tostring", "__tostring", material_tostring}});
   lua_pop(L, 1);
+  luaL_newmetatable(L, region_metatable);
+  set_functions(L, {{"region", "__index", region_field}, {"tostring", "__tostring", region_tostring}});
+  lua_pop(L, 1);
 
   lua_newtable(L);
   set_functions(L, {{"firn.params", "params", firn_params},
                     {"firn.material", "material", firn_material},
+                    {"firn.box", "box", firn_box},
+                    {"firn.cylinder", "cylinder", firn_cylinder},
                     {"firn.simulation", "simulation", firn_simulation},
                     {"firn.result", "result", firn_result}});
   lua_setglobal(L, "firn");

@@ -46,10 +46,11 @@ struct ParticleOutput {
   Schedule schedule;
   std::string where;  ///< "file:line:" of the sim:output call
   std::unique_ptr<io::ParticleSeriesWriter> writer;  ///< opened when it first fires
+  std::unique_ptr<io::BondSeriesWriter> bond_writer;  ///< opened when a frame has bonds to show
 };
 
 struct RecordColumn {
-  enum class Source { time, step, kinetic_energy, max_speed, particles, contacts, function };
+  enum class Source { time, step, kinetic_energy, max_speed, particles, contacts, bonds_intact, bonds_broken, function };
   Source source;
   std::string name;
   int function_ref = LUA_NOREF;  ///< Source::function: the Lua function in the registry

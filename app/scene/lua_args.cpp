@@ -106,6 +106,10 @@ int material_index_at(lua_State* L, int index) {
   return p ? *static_cast<const int*>(p) : -1;
 }
 
+const PackingRegion* region_at(lua_State* L, int index) {
+  return static_cast<const PackingRegion*>(luaL_testudata(L, index, region_metatable));
+}
+
 Args::Args(lua_State* L, int index, const FunctionSchema& schema)
     : L_(L), index_(lua_absindex(L, index)), schema_(schema) {
   if (schema.positional) {
@@ -188,6 +192,10 @@ void Args::check_value(const KeySpec& key) const {
     case ValueType::material:
       if (material_index_at(L_, -1) < 0)
         throw ArgError(what + " must be a material (made by firn.material), got " + describe_value(L_, -1));
+      break;
+    case ValueType::region:
+      if (!region_at(L_, -1))
+        throw ArgError(what + " must be a region (made by firn.box or firn.cylinder), got " + describe_value(L_, -1));
       break;
     case ValueType::list: {
       if (lua_type(L_, -1) != LUA_TTABLE) throw wrong_type("list");
@@ -298,6 +306,14 @@ int Args::material(std::string_view key) const {
   const int index = material_index_at(L_, -1);
   lua_pop(L_, 1);
   return index;
+}
+
+PackingRegion Args::region(std::string_view key) const {
+  spec(key);
+  if (!push_given(key)) throw std::logic_error(schema_.name + ": region key '" + std::string(key) + "' not given");
+  const PackingRegion region = *region_at(L_, -1);  // check_value accepted only regions
+  lua_pop(L_, 1);
+  return region;
 }
 
 void Args::push(std::string_view key) const {

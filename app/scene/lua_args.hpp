@@ -5,6 +5,7 @@
 // the calling line, "file:line: function: message".
 #include "scene/schema.hpp"
 
+#include <firn/packing.hpp>
 #include <firn/types.hpp>
 
 #include <lua.hpp>
@@ -20,6 +21,7 @@ namespace firn::scene {
 inline constexpr const char* material_metatable = "firn.material";
 inline constexpr const char* simulation_metatable = "firn.simulation";
 inline constexpr const char* wall_metatable = "firn.wall";
+inline constexpr const char* region_metatable = "firn.region";
 
 /// A bad argument or call; lua_function() prefixes the location and the function name.
 class ArgError : public Error {
@@ -69,6 +71,8 @@ class Args {
   Vec3 vec3(std::string_view key) const;
   /// Index of the scene material a material key holds (the key must be given).
   int material(std::string_view key) const;
+  /// The region a region key holds (the key must be given).
+  PackingRegion region(std::string_view key) const;
   /// Pushes the raw value (nil when absent) for keys read by hand: functions, tables, lists.
   void push(std::string_view key) const;
 
@@ -90,5 +94,7 @@ class Args {
 
 /// The scene material index inside a material userdata at `index`, or -1 when it is not one.
 int material_index_at(lua_State* L, int index);
+/// The region inside a region userdata (firn.box, firn.cylinder) at `index`, or nullptr.
+const PackingRegion* region_at(lua_State* L, int index);
 
 }  // namespace firn::scene

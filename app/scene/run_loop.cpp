@@ -110,6 +110,8 @@ double column_value(SceneSim& sim, const Record& record, const RecordColumn& col
     case Source::time: return s.time();
     case Source::step: return static_cast<double>(s.step_count());
     case Source::kinetic_energy: return s.kinetic_energy();
+    case Source::bonds_intact: return static_cast<double>(s.bonds().intact());
+    case Source::bonds_broken: return static_cast<double>(s.bonds().size() - s.bonds().intact());
     case Source::max_speed: return s.max_speed();
     case Source::particles: return static_cast<double>(s.particles().size());
     case Source::contacts: return static_cast<double>(s.stats().pairs_touching + s.stats().wall_touching);
@@ -161,7 +163,14 @@ void fire_due_events(SceneSim& sim) {
     ParticleOutput& output = *sim.output;
     output.schedule.fired(now);
     if (!output.writer) output.writer = std::make_unique<io::ParticleSeriesWriter>(prepare_dir(sim), "particles", output.fields);
-    output.writer->write(s.particles(), now);
+    if (s.bonds().size() > 0) {
+      const std::vector<int> intact = s.intact_bond_count();
+      output.writer->write(s.particles(), now, &intact);
+      if (!output.bond_writer) output.bond_writer = std::make_unique<io::BondSeriesWriter>(prepare_dir(sim), "bonds");
+      output.bond_writer->write(s.particles(), s.bonds(), now);
+    } else {
+      output.writer->write(s.particles(), now);
+    }
     flush_records(sim);
   }
   lua_State* L = sim.context.L;
@@ -215,14 +224,15 @@ void report_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
   const TimeStepReport ts = s.time_step_report();
 
   out << "check: " << where << ": sim:run, simulation " << sim.number << ", run " << sim.runs << "\n"
-      << "  particles: " << s.particles().size() << " (materials: " << join(materials) << "), bonds: 0\n"
+      << "  particles: " << s.particles().size() << " (materials: " << join(materials) << "), bonds: "
+      << s.bonds().size() << (s.bond_law() ? " (" + s.bond_law()->name() + ")" : std::string()) << "\n"
       << "  walls: " << s.walls().size() << " (" << join(walls) << "), tools: 0\n"
       << "  contact law: " << sim.contact << (options.empty() ? "" : " with ") << (options.empty() ? "" : join(options))
       << "\n"
       << "  time step: " << format_quantity(ts.chosen) << " s = " << format_quantity(ts.fraction())
       << " x critical " << format_quantity(ts.critical) << " s, limited by " << ts.limited_by << " (rayleigh "
       << format_quantity(ts.rayleigh) << " s, contact " << format_quantity(ts.contact) << " s at "
-      << format_quantity(ts.speed) << " m/s)\n"
+      << format_quantity(ts.speed) << " m/s, bonds " << format_quantity(ts.bond) << " s)\n"
       << "  run: " << format_quantity(static_cast<double>(steps) * dt) << " s = " << steps << " steps, t = "
       << format_quantity(start) << " to " << format_quantity(end) << " s\n";
   if (sim.output) {
@@ -269,6 +279,12 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
   RunningFlag running(sim.running);
   const std::int64_t first_step = s.step_count(), last_step = first_step + steps;
   const double dt = s.config().timestep;
+  if (sim.runs == 1) {
+    const TimeStepReport ts = s.time_step_report();
+    context.progress << "firn: " << s.particles().size() << " particles, " << s.bonds().size() << " bonds; time step "
+                     << format_quantity(ts.chosen) << " s = " << format_quantity(ts.fraction()) << " x critical "
+                     << format_quantity(ts.critical) << " s (limited by " << ts.limited_by << ")\n";
+  }
   fire_due_events(sim);
   ProgressLine progress(context.progress, steps, s.time() + static_cast<double>(steps) * dt, s.particles().size());
   // Chunks of about 0.2 s of wall time keep the progress line and the clock checks cheap.

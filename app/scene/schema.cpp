@@ -17,6 +17,7 @@ std::string_view type_name(ValueType type) {
     case ValueType::function: return "function";
     case ValueType::table: return "table";
     case ValueType::material: return "material";
+    case ValueType::region: return "region";
     case ValueType::list: return "list";
     case ValueType::any: return "value";
   }
@@ -60,6 +61,7 @@ constexpr auto vec3 = ValueType::vec3;
 constexpr auto function = ValueType::function;
 constexpr auto table = ValueType::table;
 constexpr auto material = ValueType::material;
+constexpr auto region = ValueType::region;
 constexpr auto list = ValueType::list;
 
 const std::string required;  // an empty default marks a required key
@@ -113,6 +115,19 @@ std::vector<FunctionSchema> build_schema() {
                 key("rolling_friction", number, "-", "0", at_least(0), "rolling friction coefficient")},
                "a material handle; its fields read back (ice.density)"});
 
+  s.push_back({"firn.box",
+               "A region for sim:pack: the axis-aligned box [min, max].",
+               {key("min", vec3, "m", required, {}, "lower corner"),
+                key("max", vec3, "m", required, {}, "upper corner, above min in every coordinate")},
+               "a region handle; its fields read back (kind = \"box\", volume, min, max)"});
+
+  s.push_back({"firn.cylinder",
+               "A region for sim:pack: an upright cylinder, its axis along z.",
+               {key("base", vec3, "m", "{0, 0, 0}", {}, "centre of the bottom face"),
+                key("radius", number, "m", required, above(0), "cylinder radius"),
+                key("height", number, "m", required, above(0), "height along z, up from base")},
+               "a region handle; its fields read back (kind = \"cylinder\", volume, base, radius, height)"});
+
   s.push_back({"firn.simulation",
                "Creates a simulation with one contact law (loaded from its plugin).",
                {key("timestep", number, "s", required, above(0), "integration time step"),
@@ -150,6 +165,30 @@ std::vector<FunctionSchema> build_schema() {
                 key("jitter", number, "-", "0", between(0, true, 0.5, false),
                     "random offset of each coordinate, as a fraction of spacing"),
                 key("seed", integer, "-", "1", at_least(0), "random seed of the jitter")},
+               "a group {first, count}"});
+
+  s.push_back({"sim:pack",
+               "Packs equal spheres into a region as snow: ballistic deposition (drop and roll), then random "
+               "removal that keeps the packing connected, until the density is within 1% of the target. "
+               "Prints `pack: N particles, density X kg/m3 (target Y), solid fraction F, coordination C`.",
+               {key("region", region, "", required, {}, "a firn.box or firn.cylinder; every sphere lies inside it"),
+                key("diameter", number, "m", required, above(0), "sphere diameter"),
+                key("density", number, "kg/m^3", required, above(0),
+                    "target snow density (particles' mass / region volume), met within 1%"),
+                particle_material_key(),
+                key("seed", integer, "-", "1", at_least(0), "random seed of the deposition and the removal"),
+                key("bond_distance", number, "-", "1.1", between(1, true, 2, true),
+                    "bonding distance in diameters: centres closer than this are neighbours, and the "
+                    "neighbour graph stays connected")},
+               "a group {first, count, density, target_density, solid_fraction, coordination, deposited, removed} "
+               "(kg/m^3; coordination: mean neighbours within bond_distance; deposited: spheres before removal)"});
+
+  s.push_back({"sim:read_packing",
+               "Adds the spheres of a CSV packing file (from micro-tomography, another generator, ...).",
+               {key("file", string, "", required, {},
+                    "CSV with a header naming x, y, z, radius (m; other columns ignored), one sphere per line; "
+                    "relative to the working directory"),
+                particle_material_key()},
                "a group {first, count}"});
 
   s.push_back({"sim:plane",

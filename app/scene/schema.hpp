@@ -11,7 +11,7 @@
 
 namespace firn::scene {
 
-enum class ValueType { number, integer, string, boolean, vec3, function, table, material, list, any };
+enum class ValueType { number, integer, string, boolean, vec3, function, table, material, region, list, any };
 
 /// "number", "vec3", ... as the documentation and the error messages write it.
 std::string_view type_name(ValueType type);

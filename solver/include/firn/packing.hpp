@@ -1,0 +1,98 @@
+#pragma once
+// Snow packings of monodisperse ice spheres (the paper's Methods, "Particle packing
+// and microstructure approximation"): ballistic deposition gives a random dense
+// packing; random particles are then removed, never one whose removal would
+// disconnect the packing, until the target snow density is reached. Pairs closer
+// than the bonding distance (1.1 diameters) form the connectivity graph, and later
+// the bonds. Also: reading a packing someone else made (micro-tomography, ...).
+#include <firn/types.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace firn {
+
+/// Where spheres are packed: every sphere lies wholly inside it.
+struct PackingRegion {
+  enum class Kind { box, cylinder };
+  Kind kind = Kind::box;
+  Vec3 min = Vec3::Zero(), max = Vec3::Zero();  ///< box: lower and upper corners
+  Vec3 base = Vec3::Zero();                     ///< cylinder: centre of the bottom face; axis along +z
+  double radius = 0.0, height = 0.0;            ///< cylinder
+
+  static PackingRegion box(const Vec3& min, const Vec3& max);
+  static PackingRegion cylinder(const Vec3& base, double radius, double height);
+
+  double volume() const;
+  double bottom() const;  ///< lowest z
+  double top() const;     ///< highest z
+  /// Whether a sphere of radius `r` centred at `x` lies inside, up to `tolerance` (m).
+  bool contains_sphere(const Vec3& x, double r, double tolerance = 0.0) const;
+  /// Throws Error for non-finite or non-positive sizes.
+  void validate() const;
+  /// "box [0, 0, 0] to [1, 1, 1] m", "cylinder base [0, 0, 0] m, radius 1 m, height 2 m".
+  std::string describe() const;
+};
+
+struct PackingRequest {
+  PackingRegion region;
+  double diameter = 0.0;           ///< sphere diameter, m
+  double target_density = 0.0;     ///< snow density: particles' mass / region volume, kg/m^3
+  double particle_density = 917;   ///< ice, kg/m^3
+  double bond_distance = 1.1;      ///< connectivity distance in diameters (>= 1)
+  std::uint64_t seed = 1;
+};
+
+struct PackingResult {
+  std::vector<Vec3> centres;           ///< in deposition order (roughly bottom to top)
+  double radius = 0.0;                 ///< of every sphere, m
+  double achieved_density = 0.0;       ///< kg/m^3, within 1% of the target
+  double solid_fraction = 0.0;         ///< sphere volume / region volume
+  double coordination_number = 0.0;    ///< mean number of neighbours closer than bond_distance diameters
+  double deposited_density = 0.0;      ///< kg/m^3 of the deposited packing, before removal
+  double deposited_solid_fraction = 0.0;
+  std::size_t deposited = 0;           ///< spheres the deposition left inside the region
+  std::size_t removed = 0;             ///< of those, removed to reach the target
+};
+
+/// Ballistic deposition ("drop and roll", Visscher & Bolsterli 1972): spheres fall
+/// one at a time at a random horizontal position, roll down over the spheres and
+/// walls below them (steepest descent, geometric, frictionless) until they rest on
+/// the floor or on three supports, until the region is full to its top. Returns the
+/// centres of the spheres wholly inside the region, in deposition order. Walls are
+/// the region's sides (a cylinder's wall is a polygon inscribed within 1e-3
+/// diameters of it). Deterministic for a seed. Throws Error for a region too small
+/// for one sphere or non-positive sizes.
+std::vector<Vec3> deposit_spheres(const PackingRegion& region, double diameter, std::uint64_t seed);
+
+/// Deposition, then seeded random removal that keeps the graph of pairs closer than
+/// bond_distance x diameter connected (it never removes an articulation point), until
+/// the density is within 1% of the target. Deterministic for a seed (bit-identical
+/// centres on a given build; no threads). Throws Error naming the limit when the
+/// target is out of reach: above what the deposition reached in the region (walls
+/// lower it: a 24 d cube reaches about 505 kg/m3, the bulk about 535), below one
+/// particle in the region, or between two particle counts neither within 1%.
+/// Connectivity itself never stops the removal: a connected graph of two or more
+/// particles always has two whose removal keeps it connected.
+PackingResult generate_packing(const PackingRequest& request);
+
+/// Pairs (i, j), i < j, whose centres are closer than `distance` (up to a relative
+/// 1e-9, so that spheres touching at exactly `distance` count), in increasing order.
+std::vector<std::pair<Index, Index>> pairs_within(const std::vector<Vec3>& centres, double distance);
+
+/// A packing read from a file.
+struct PackingFile {
+  std::vector<Vec3> centres;
+  std::vector<double> radii;
+};
+
+/// Reads a CSV packing: a header line naming the columns x, y, z and radius (any
+/// order; other columns are ignored), then one sphere per line, in metres. Blank
+/// lines and lines starting with '#' are skipped. Throws Error naming the file and
+/// the line for anything else.
+PackingFile read_packing_csv(const std::filesystem::path& path);
+
+}  // namespace firn
