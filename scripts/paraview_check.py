@@ -1,8 +1,10 @@
-"""Checks that ParaView itself reads a Firn particle series, and renders it.
+"""Checks that ParaView itself reads a Firn particle or bond series, and renders it.
 
 Usage (rendering needs an X server, so run it under Xvfb):
   xvfb-run -a -s "-screen 0 1280x1024x24" pvpython paraview_check.py PVD EXPECTED_POINTS ARRAY1,ARRAY2,... OUT.png
 
+Expected arrays may be point or cell arrays. A series of lines (bonds) is drawn as
+lines coloured by its "broken" array, particles as spheres.
 Prints "points: N", "arrays: a,b,c" and "png bytes: N". Exits 1 if the point
 count at the last timestep differs or an expected array is missing: ParaView
 itself exits 0 with 0 points on a file it cannot parse, so the counts are the check.
@@ -32,7 +34,8 @@ def main(argv):
     last = times[-1]
     reader.UpdatePipeline(time=last)
     points = reader.GetDataInformation().GetNumberOfPoints()
-    arrays = sorted(reader.PointData.keys())
+    arrays = sorted(set(reader.PointData.keys()) | set(reader.CellData.keys()))
+    lines = "broken" in reader.CellData.keys()  # a bond series: lines with a broken flag
     print("timesteps:", times)
     print("points:", points)
     print("arrays:", ",".join(arrays))
@@ -48,20 +51,25 @@ def main(argv):
     if not ok:
         return 1
 
-    glyph = Glyph(Input=reader, GlyphType="Sphere")
-    if "radius" in arrays:
-        glyph.ScaleArray = ["POINTS", "radius"]
-        glyph.ScaleFactor = 2.0  # the sphere source has radius 0.5: scale by diameter
-    glyph.OrientationArray = ["POINTS", "No orientation array"]
-    glyph.GlyphMode = "All Points"
-    glyph.UpdatePipeline(time=last)
-
     view = GetActiveViewOrCreate("RenderView")
     view.ViewSize = [800, 600]
     view.ViewTime = last
-    display = Show(glyph, view)
-    if "velocity" in arrays:
-        ColorBy(display, ("POINTS", "velocity", "Magnitude"))
+    if lines:
+        display = Show(reader, view)
+        if "broken" in arrays:
+            ColorBy(display, ("CELLS", "broken"))
+    else:
+        glyph = Glyph(Input=reader, GlyphType="Sphere")
+        if "radius" in arrays:
+            glyph.ScaleArray = ["POINTS", "radius"]
+            glyph.ScaleFactor = 2.0  # the sphere source has radius 0.5: scale by diameter
+        glyph.OrientationArray = ["POINTS", "No orientation array"]
+        glyph.GlyphMode = "All Points"
+        glyph.UpdatePipeline(time=last)
+        display = Show(glyph, view)
+        if "velocity" in arrays:
+            ColorBy(display, ("POINTS", "velocity", "Magnitude"))
+    if display.ColorArrayName[1]:
         display.RescaleTransferFunctionToDataRange(True)
         display.SetScalarBarVisibility(view, True)
     ResetCamera(view)

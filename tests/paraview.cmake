@@ -27,3 +27,25 @@ if(PVPYTHON AND XVFB_RUN)
 else()
   message(STATUS "pvpython or xvfb-run not found: the ParaView test is left out")
 endif()
+
+# Bonds: a crushed bonded sample writes a bond series that ParaView reads as lines.
+set(FIRN_BONDED_OUT ${CMAKE_CURRENT_BINARY_DIR}/bonded_out)
+add_test(NAME bonded_scene_short
+         COMMAND $<TARGET_FILE:firn> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/bonded.lua --threads 1 --out ${FIRN_BONDED_OUT}
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(bonded_scene_short PROPERTIES FIXTURES_SETUP firn_bonded_out TIMEOUT 300
+                     PASS_REGULAR_EXPRESSION "bond: 733 bonds")
+if(PVPYTHON AND XVFB_RUN)
+  add_test(NAME paraview_reads_bonds
+           COMMAND ${XVFB_RUN} -a -n 88 -s "-screen 0 1280x1024x24" ${PVPYTHON}
+                   ${PROJECT_SOURCE_DIR}/scripts/paraview_check.py ${FIRN_BONDED_OUT}/bonds.pvd 1466
+                   broken,break_time,stress_ratio,normal_force,shear_force ${FIRN_BONDED_OUT}/bonds.png)
+  set_tests_properties(paraview_reads_bonds PROPERTIES FIXTURES_REQUIRED firn_bonded_out TIMEOUT 180
+                       PASS_REGULAR_EXPRESSION "points: 1466\n.*png bytes: [1-9]" FAIL_REGULAR_EXPRESSION "error:")
+  add_test(NAME paraview_reads_bonded_particles
+           COMMAND ${XVFB_RUN} -a -n 89 -s "-screen 0 1280x1024x24" ${PVPYTHON}
+                   ${PROJECT_SOURCE_DIR}/scripts/paraview_check.py ${FIRN_BONDED_OUT}/particles.pvd 262
+                   id,radius,intact_bonds ${FIRN_BONDED_OUT}/particles.png)
+  set_tests_properties(paraview_reads_bonded_particles PROPERTIES FIXTURES_REQUIRED firn_bonded_out TIMEOUT 180
+                       PASS_REGULAR_EXPRESSION "points: 262\n.*png bytes: [1-9]" FAIL_REGULAR_EXPRESSION "error:")
+endif()

@@ -11,6 +11,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 #include <set>
 
@@ -420,6 +421,53 @@ int sim_read_packing(lua_State* L) {
   return 1;
 }
 
+int sim_bond(lua_State* L) {
+  SceneSim& sim = self_sim(L);
+  Args args(L, 2, schema_of("sim:bond"));
+  Simulation& s = *sim.simulation;
+  args.push("particles");
+  lua_getfield(L, -1, "first");
+  lua_getfield(L, -2, "count");
+  if (!lua_isinteger(L, -2) || !lua_isinteger(L, -1))
+    throw ArgError("key 'particles' must be a particle group {first, count} (from sim:pack, sim:lattice, ...)");
+  const std::int64_t first = lua_tointeger(L, -2), count = lua_tointeger(L, -1);
+  lua_pop(L, 3);
+  std::vector<Index> members;
+  double rmin = std::numeric_limits<double>::infinity();
+  for (std::int64_t number = first; number < first + count; ++number) {
+    members.push_back(sim.particle_index(number));
+    rmin = std::min(rmin, s.particles().radius[static_cast<std::size_t>(members.back())]);
+  }
+  const std::string law = args.string("law");
+  const bool compression_breaks = args.boolean("compression_breaks");
+  if (!s.bond_law()) {
+    auto bond_law = sim.context.plugins.create_bond(law);
+    bond_law->configure(Options{{"compression_breaks", compression_breaks}});
+    s.set_bond_law(std::move(bond_law));
+    sim.bond_compression_breaks = compression_breaks;
+  } else if (s.bond_law()->name() != law || sim.bond_compression_breaks != compression_breaks) {
+    throw ArgError("all bonds of a simulation share one bond law and its options: this sim already uses '" +
+                   s.bond_law()->name() + "' with compression_breaks = " +
+                   (*sim.bond_compression_breaks ? "true" : "false"));
+  }
+  BondParameters p;
+  p.radius_ratio = args.number("ratio");
+  p.normal_stiffness = args.number("stiffness");
+  p.young = args.number("young");
+  p.poisson = args.number("poisson");
+  p.normal_strength = args.number("strength");
+  p.shear_strength = args.number("shear_strength");
+  p.damping = args.number("damping");
+  const std::size_t made = members.empty() ? 0 : s.add_bonds(members, args.number("distance") * 2.0 * rmin, p);
+  char line[160];
+  std::snprintf(line, sizeof line, "bond: %zu bonds among %lld particles (%.2f per particle), radius ratio %s",
+                made, static_cast<long long>(count), count > 0 ? 2.0 * static_cast<double>(made) / static_cast<double>(count) : 0.0,
+                format_number(p.radius_ratio).c_str());
+  sim.context.out << line << "\n" << std::flush;
+  lua_pushinteger(L, static_cast<lua_Integer>(made));
+  return 1;
+}
+
 Vec3 unit_vector(const Args& args, const char* key) {
   const Vec3 v = args.vec3(key);
   if (!(v.norm() > 0)) throw ArgError(std::string("key '") + key + "' must not be the zero vector");
@@ -530,6 +578,7 @@ RecordColumn builtin_column(const std::string& name, const std::vector<std::stri
   using Source = RecordColumn::Source;
   static const std::pair<const char*, Source> sources[] = {
       {"time", Source::time},           {"step", Source::step},           {"kinetic_energy", Source::kinetic_energy},
+      {"bonds_intact", Source::bonds_intact}, {"bonds_broken", Source::bonds_broken},
       {"max_speed", Source::max_speed}, {"particles", Source::particles}, {"contacts", Source::contacts}};
   for (const auto& [builtin, source] : sources)
     if (name == builtin) return {source, name, LUA_NOREF};
@@ -694,6 +743,7 @@ void install_bindings(lua_State* L) {
              {"sim:lattice", "lattice", sim_lattice},
              {"sim:pack", "pack", sim_pack},
              {"sim:read_packing", "read_packing", sim_read_packing},
+             {"sim:bond", "bond", sim_bond},
              {"sim:plane", "plane", sim_plane},
              {"sim:cylinder", "cylinder", sim_cylinder},
              {"sim:output", "output", sim_output},

@@ -183,6 +183,29 @@ std::vector<FunctionSchema> build_schema() {
                "a group {first, count, density, target_density, solid_fraction, coordination, deposited, removed} "
                "(kg/m^3; coordination: mean neighbours within bond_distance; deposited: spheres before removal)"});
 
+  s.push_back({"sim:bond",
+               "Bonds every pair of the group's particles closer than `distance` diameters (sintered snow): "
+               "Potyondy-Cundall parallel bonds that break when the normal or shear stress reaches its "
+               "strength (docs/model.md). Prints `bond: N bonds, ...`.",
+               {key("particles", table, "", required, {}, "a particle group {first, count} (sim:pack, sim:lattice, ...)"),
+                key("distance", number, "-", "1.1", between(1, false, 3, true),
+                    "bonding distance in diameters of the group's smallest particle (the paper: 1.1)"),
+                key("ratio", number, "-", required, between(0, false, 1, true),
+                    "bond radius / the smaller particle's radius (the paper: 0.05 - 0.5)"),
+                key("stiffness", number, "N/m^3", "9e10", above(0),
+                    "normal stiffness per area kn (the paper's \"90 GPa\", read as kn: docs/model.md); "
+                    "unused when young is given"),
+                key("young", number, "Pa", "0", at_least(0), "bond Young's modulus Eb; > 0 sets kn = Eb / L per bond"),
+                key("poisson", number, "-", "0.3", between(-1, false, 0.5, false), "sets ks = kn / (2 (1 + poisson))"),
+                key("strength", number, "Pa", "2e6", above(0), "normal (tensile) strength (the paper: 2 MPa, ice)"),
+                key("shear_strength", number, "Pa", "2e6", above(0), "shear strength"),
+                key("damping", number, "-", "0", between(0, true, 1, true),
+                    "viscous damping of the bond springs, fraction of critical"),
+                key("compression_breaks", boolean, "-", "false", {},
+                    "count compressive normal stress toward failure (|Fn|, as the paper's code did)"),
+                key("law", string, "", "\"parallel_bond\"", {}, "bond law plugin")},
+               "the number of bonds made"});
+
   s.push_back({"sim:read_packing",
                "Adds the spheres of a CSV packing file (from micro-tomography, another generator, ...).",
                {key("file", string, "", required, {},
@@ -230,7 +253,8 @@ std::vector<FunctionSchema> build_schema() {
                 key("every", number, "s", required, above(0), "simulated time between rows"),
                 list_key("columns", ValueType::any, "", required,
                          "built-in column names, or {\"name\", function() return number end}",
-                         {"time", "step", "kinetic_energy", "max_speed", "particles", "contacts"})},
+                         {"time", "step", "kinetic_energy", "max_speed", "particles", "contacts", "bonds_intact",
+                          "bonds_broken"})},
                ""});
 
   s.push_back({"sim:every",
