@@ -7,6 +7,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "passive_wait.hpp"
+
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
@@ -103,6 +105,7 @@ CLI::App* add_scene_command(CLI::App& app, const char* name, const char* descrip
 }  // namespace
 
 int main(int argc, char** argv) {
+  firn::app::prefer_passive_openmp_wait(argv);
   CLI::App app{"Firn: discrete element simulation of snow and tools.", "firn"};
   app.set_version_flag("--version", firn::build_info().version);
   app.require_subcommand(1);

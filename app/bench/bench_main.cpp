@@ -8,6 +8,8 @@
 #include <firn/plugin.hpp>
 #include <firn/simulation.hpp>
 
+#include "passive_wait.hpp"
+
 #include <omp.h>
 
 #include <chrono>
@@ -266,6 +268,7 @@ std::vector<int> parse_list(const std::string& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  firn::app::prefer_passive_openmp_wait(argv);
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress shows even when piped to a file
   Args args;
   const std::filesystem::path exe_dir = std::filesystem::canonical("/proc/self/exe").parent_path();
