@@ -10,7 +10,7 @@ target_compile_definitions(firn_tests PRIVATE
   FIRN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   FIRN_TEST_PLUGIN_DIR="${FIRN_PLUGIN_BUILD_DIR}"
   FIRN_EXE="$<TARGET_FILE:firn>")
-add_dependencies(firn_tests firn firn_hertz_mindlin firn_linear_spring_dashpot)
+add_dependencies(firn_tests firn firn_hertz_mindlin firn_linear_spring_dashpot firn_parallel_bond)
 # ctest -j runs test processes side by side on few cores: OpenMP threads that
 # spin at barriers then starve each other, so they wait passively in tests.
 catch_discover_tests(firn_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}

@@ -13,7 +13,8 @@ set_tests_properties(default_scene_short PROPERTIES FIXTURES_SETUP firn_default_
 find_program(PVPYTHON pvpython)
 find_program(XVFB_RUN xvfb-run)
 if(PVPYTHON AND XVFB_RUN)
-  # Its own display number (-n 87): two xvfb-run -a started together pick the same one.
+  # Its own display number (-n 87) and one X test at a time (RESOURCE_LOCK x_display):
+  # two xvfb-run -a started together pick the same display and one of them aborts.
   add_test(NAME paraview_reads_default_scene
            COMMAND ${XVFB_RUN} -a -n 87 -s "-screen 0 1280x1024x24" ${PVPYTHON}
                    ${PROJECT_SOURCE_DIR}/scripts/paraview_check.py ${FIRN_DEFAULT_OUT}/particles.pvd
@@ -21,7 +22,7 @@ if(PVPYTHON AND XVFB_RUN)
   # A pass expression makes ctest ignore the exit status, so it also asks for the
   # rendered PNG (a pvpython that aborts on the X display prints the points but no
   # "png bytes"), and the script's "error: ..." lines (wrong count, missing array) fail it.
-  set_tests_properties(paraview_reads_default_scene PROPERTIES FIXTURES_REQUIRED firn_default_out TIMEOUT 180
+  set_tests_properties(paraview_reads_default_scene PROPERTIES FIXTURES_REQUIRED firn_default_out TIMEOUT 180 RESOURCE_LOCK x_display
                        PASS_REGULAR_EXPRESSION "points: ${FIRN_DEFAULT_PARTICLES}\n.*png bytes: [1-9]"
                        FAIL_REGULAR_EXPRESSION "error:")
 else()
@@ -40,12 +41,12 @@ if(PVPYTHON AND XVFB_RUN)
            COMMAND ${XVFB_RUN} -a -n 88 -s "-screen 0 1280x1024x24" ${PVPYTHON}
                    ${PROJECT_SOURCE_DIR}/scripts/paraview_check.py ${FIRN_BONDED_OUT}/bonds.pvd 1466
                    broken,break_time,stress_ratio,normal_force,shear_force ${FIRN_BONDED_OUT}/bonds.png)
-  set_tests_properties(paraview_reads_bonds PROPERTIES FIXTURES_REQUIRED firn_bonded_out TIMEOUT 180
+  set_tests_properties(paraview_reads_bonds PROPERTIES FIXTURES_REQUIRED firn_bonded_out TIMEOUT 180 RESOURCE_LOCK x_display
                        PASS_REGULAR_EXPRESSION "points: 1466\n.*png bytes: [1-9]" FAIL_REGULAR_EXPRESSION "error:")
   add_test(NAME paraview_reads_bonded_particles
            COMMAND ${XVFB_RUN} -a -n 89 -s "-screen 0 1280x1024x24" ${PVPYTHON}
                    ${PROJECT_SOURCE_DIR}/scripts/paraview_check.py ${FIRN_BONDED_OUT}/particles.pvd 262
                    id,radius,intact_bonds ${FIRN_BONDED_OUT}/particles.png)
-  set_tests_properties(paraview_reads_bonded_particles PROPERTIES FIXTURES_REQUIRED firn_bonded_out TIMEOUT 180
+  set_tests_properties(paraview_reads_bonded_particles PROPERTIES FIXTURES_REQUIRED firn_bonded_out TIMEOUT 180 RESOURCE_LOCK x_display
                        PASS_REGULAR_EXPRESSION "points: 262\n.*png bytes: [1-9]" FAIL_REGULAR_EXPRESSION "error:")
 endif()
