@@ -52,10 +52,15 @@ class ParallelBond final : public BondLaw {
       const double ks = s.ks[b];
       // Incremental update in the bond's current frame.
       s.normal_force[b] -= kn * area * vn * dt;
+      // The bond also turns about its own axis with the mean spin of its spheres (PFC).
+      const double spin = 0.5 * (p.angular_velocity[i] + p.angular_velocity[j]).dot(n) * dt;
+      const double cs = std::cos(spin), sn = std::sin(spin);
       turn_into_plane(s.shear_force[b], n);
+      s.shear_force[b] = cs * s.shear_force[b] + sn * n.cross(s.shear_force[b]);
       s.shear_force[b] -= ks * area * vt * dt;
       s.twist_moment[b] -= ks * polar * wn * dt;
       turn_into_plane(s.bend_moment[b], n);
+      s.bend_moment[b] = cs * s.bend_moment[b] + sn * n.cross(s.bend_moment[b]);
       s.bend_moment[b] -= kn * inertia * wb * dt;
 
       const double fn = s.normal_force[b];

@@ -173,24 +173,32 @@ TimeStepReport Simulation::time_step_report() const {
                                           materials_.pair_index(static_cast<Index>(a), w.material), rmin[a], mass,
                                           speed)));
   }
-  // Bonds: each particle is a mass on the springs of its intact bonds, in
-  // translation (kn A, ks A) and rotation (kn I, ks J, and the shear spring's lever).
+  // Bonds: the largest w^2 of M^-1/2 K M^-1/2 (K the linearised bond springs) is at
+  // most the largest row sum of the norms of its 3x3 blocks (block Gershgorin). Per
+  // particle, a translation row and a rotation row; a, the lever of the contact point.
   r.bond = inf;
   if (bonds_.size() > 0) {
-    std::vector<double> k_trans(p.size(), 0.0), k_rot(p.size(), 0.0);
+    std::vector<double> row_t(p.size(), 0.0), row_r(p.size(), 0.0);
     for (std::size_t b = 0; b < bonds_.size(); ++b) {
       if (bonds_.broken[b]) continue;
+      const std::size_t i = static_cast<std::size_t>(bonds_.first[b]), j = static_cast<std::size_t>(bonds_.second[b]);
       const double rb = bonds_.radius[b], area = pi * rb * rb, inertia = 0.25 * pi * rb * rb * rb * rb;
-      const double kt = std::max(bonds_.kn[b], bonds_.ks[b]) * area;
-      const double kr = std::max(bonds_.kn[b] * inertia, bonds_.ks[b] * 2.0 * inertia);
-      for (Index i : {bonds_.first[b], bonds_.second[b]}) {
-        const double lever = p.radius[static_cast<std::size_t>(i)];
-        k_trans[static_cast<std::size_t>(i)] += kt;
-        k_rot[static_cast<std::size_t>(i)] += kr + bonds_.ks[b] * area * lever * lever;
+      const double polar = 2.0 * inertia, kn = bonds_.kn[b], ks = bonds_.ks[b], len = bonds_.rest_length[b];
+      const double kt = std::max(kn, ks) * area, ksa = ks * area;
+      const double a[2] = {0.5 * (len + p.radius[i] - p.radius[j]), 0.5 * (len + p.radius[j] - p.radius[i])};
+      const std::size_t ix[2] = {i, j};
+      const double sm[2] = {std::sqrt(p.inv_mass[i]), std::sqrt(p.inv_mass[j])};
+      const double si[2] = {std::sqrt(p.inv_inertia[i]), std::sqrt(p.inv_inertia[j])};
+      const double cross = std::max(ks * polar, std::abs(ksa * a[0] * a[1] - kn * inertia));
+      for (int s = 0; s < 2; ++s) {
+        const int o = 1 - s;
+        row_t[ix[s]] += kt * sm[s] * (sm[s] + sm[o]) + ksa * sm[s] * (a[s] * si[s] + a[o] * si[o]);
+        row_r[ix[s]] += std::max(ks * polar, ksa * a[s] * a[s] + kn * inertia) * si[s] * si[s] +
+                        cross * si[s] * si[o] + ksa * a[s] * si[s] * (sm[s] + sm[o]);
       }
     }
     for (std::size_t i = 0; i < p.size(); ++i) {
-      const double omega2 = std::max(k_trans[i] * p.inv_mass[i], k_rot[i] * p.inv_inertia[i]);
+      const double omega2 = std::max(row_t[i], row_r[i]);
       if (omega2 > 0) r.bond = std::min(r.bond, 2.0 / std::sqrt(omega2));
     }
   }
@@ -234,7 +242,7 @@ void Simulation::prepare() {
   neighbors_.second.clear();
   prepared_ = true;
   rebuild_neighbors();
-  compute_forces();
+  compute_forces(/*advance_bonds=*/false);
   // That pass only gives the forces for the first half kick: its spring
   // increments would count the first step twice.
   std::fill(pair_history_.begin(), pair_history_.end(), 0.0);
@@ -337,7 +345,7 @@ void Simulation::index_by_particle() {
   }
 }
 
-void Simulation::compute_forces() {
+void Simulation::compute_forces(bool advance_bonds) {
   ParticleStore& p = particles_;
   const std::size_t n = p.size();
   const std::size_t npairs = neighbors_.first.size();
@@ -373,8 +381,10 @@ void Simulation::compute_forces() {
     }
     if (nbonds > 0) {
       const auto tb = Clock::now();
-      BondBlock block{&p, &bonds_, nbonds * t / nt, nbonds * (t + 1) / nt, bond_out_.data(), config_.timestep,
-                      time_ + config_.timestep};
+      // prepare()'s pass gives the forces of the bonds' present state: no increment.
+      const double bond_dt = advance_bonds ? config_.timestep : 0.0;
+      BondBlock block{&p, &bonds_, nbonds * t / nt, nbonds * (t + 1) / nt, bond_out_.data(), bond_dt,
+                      time_ + bond_dt};
       bond_law_->bonds(block);
       broken += block.newly_broken;
       if (t == 0) bond_seconds = seconds_since(tb);

@@ -82,7 +82,7 @@ class Simulation {
   const double* pair_history(std::size_t k) const;
 
  private:
-  void compute_forces();
+  void compute_forces(bool advance_bonds = true);
   void index_by_particle();
   void rebuild_neighbors();
   void compute_wall_contacts();
