@@ -1,7 +1,7 @@
 // The scene layer: Lua scenes in tests/scenes run, write their files, report
 // results; bad scenes stop with a message naming file, line and key.
-#include "scene/scene.hpp"
 #include "scene/schema.hpp"
+#include "scene_helpers.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -21,61 +21,9 @@ using firn::scene::SceneError;
 using firn::scene::SceneOptions;
 using firn::scene::SceneOutcome;
 
+using namespace firn_scene_test;
+
 namespace {
-
-struct SceneTempDir {
-  fs::path path;
-  SceneTempDir() {
-    std::random_device rd;
-    path = fs::temp_directory_path() / ("firn_test_scene_" + std::to_string(rd()) + std::to_string(rd()));
-  }
-  ~SceneTempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
-
-fs::path scene_file(const std::string& name) { return fs::path(FIRN_SOURCE_DIR) / "tests" / "scenes" / name; }
-
-firn::PluginRegistry& test_plugins() {
-  static firn::PluginRegistry registry({FIRN_TEST_PLUGIN_DIR});
-  return registry;
-}
-
-/// Runs a scene with its output in `out_dir`, one thread (the test machines are
-/// shared), and the printed text captured in `printed`/`progress`.
-struct SceneRun {
-  SceneOptions options;
-  std::ostringstream printed, progress;
-
-  SceneRun(const std::string& name, const fs::path& out_dir, std::map<std::string, std::string> sets = {},
-           bool check_only = false) {
-    options.path = scene_file(name);
-    options.sets = std::move(sets);
-    options.out_dir = out_dir;
-    options.threads = 1;
-    options.check_only = check_only;
-    options.out = &printed;
-    options.progress = &progress;
-  }
-  SceneOutcome run() { return firn::scene::run_scene(options, test_plugins()); }
-  std::string error() {
-    try {
-      run();
-    } catch (const SceneError& e) {
-      return e.what();
-    }
-    FAIL("scene " << options.path << " did not fail");
-    return "";
-  }
-};
-
-double result(const SceneOutcome& outcome, const std::string& name) {
-  for (const auto& r : outcome.results)
-    if (r.name == name) return r.value;
-  FAIL("no result " << name);
-  return 0;
-}
 
 std::vector<std::string> lines_of(const fs::path& file) {
   std::ifstream in(file);

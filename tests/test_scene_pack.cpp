@@ -1,6 +1,6 @@
 // sim:pack, firn.box, firn.cylinder and sim:read_packing through the scene layer
 // (tests/scenes/pack.lua): the printed line, the returned group, located errors.
-#include "scene/scene.hpp"
+#include "scene_helpers.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -15,57 +15,9 @@ using firn::scene::SceneError;
 using firn::scene::SceneOptions;
 using firn::scene::SceneOutcome;
 
+using namespace firn_scene_test;
+
 namespace {
-
-firn::PluginRegistry& pack_test_plugins() {
-  static firn::PluginRegistry registry({FIRN_TEST_PLUGIN_DIR});
-  return registry;
-}
-
-struct PackTempDir {
-  fs::path path;
-  PackTempDir() {
-    std::random_device rd;
-    path = fs::temp_directory_path() / ("firn_test_pack_" + std::to_string(rd()) + std::to_string(rd()));
-  }
-  ~PackTempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
-
-/// Runs tests/scenes/pack.lua on one thread with its printed text captured.
-struct PackScene {
-  SceneOptions options;
-  std::ostringstream printed, progress;
-
-  PackScene(const fs::path& out_dir, std::map<std::string, std::string> sets = {}, bool check_only = false) {
-    options.path = fs::path(FIRN_SOURCE_DIR) / "tests" / "scenes" / "pack.lua";
-    options.sets = std::move(sets);
-    options.out_dir = out_dir;
-    options.threads = 1;
-    options.check_only = check_only;
-    options.out = &printed;
-    options.progress = &progress;
-  }
-  SceneOutcome run() { return firn::scene::run_scene(options, pack_test_plugins()); }
-  std::string error() {
-    try {
-      run();
-    } catch (const SceneError& e) {
-      return e.what();
-    }
-    FAIL("pack.lua did not fail");
-    return "";
-  }
-};
-
-double result(const SceneOutcome& outcome, const std::string& name) {
-  for (const auto& r : outcome.results)
-    if (r.name == name) return r.value;
-  FAIL("no result " << name);
-  return 0;
-}
 
 struct PackLine {
   long long particles = -1;
@@ -88,11 +40,11 @@ std::vector<PackLine> pack_lines(const std::string& text) {
 }  // namespace
 
 TEST_CASE("sim:pack packs a box and a cylinder, prints and returns the numbers", "[scene][packing]") {
-  PackTempDir out;
+  SceneTempDir out;
   fs::create_directories(out.path);
   const fs::path csv = out.path / "spheres.csv";
   std::ofstream(csv) << "x,y,z,radius\n0.1,0,0,0.4e-3\n0.1,0,0.001,0.4e-3\n0.1,0,0.002,0.4e-3\n";
-  PackScene scene(out.path, {{"file", csv.string()}});
+  SceneRun scene("pack.lua", out.path, {{"file", csv.string()}});
   const SceneOutcome outcome = scene.run();
   const std::string text = scene.printed.str();
   INFO(text);
@@ -121,15 +73,15 @@ TEST_CASE("sim:pack packs a box and a cylinder, prints and returns the numbers",
   CHECK(result(outcome, "max_speed") < 1e-9);  // contacts touch to within 1e-12 d
 
   SECTION("the same seed gives the same packing, another seed another one") {
-    PackScene again(out.path, {{"file", csv.string()}});
+    SceneRun again("pack.lua", out.path, {{"file", csv.string()}});
     CHECK(again.run().results.size() == outcome.results.size());
     CHECK(again.printed.str() == text);
-    PackScene other(out.path, {{"seed", "4"}});
+    SceneRun other("pack.lua", out.path, {{"seed", "4"}});
     other.run();
     CHECK(pack_lines(other.printed.str())[0].coordination != lines[0].coordination);
   }
   SECTION("firn check packs too and counts the particles") {
-    PackScene check(out.path, {}, true);
+    SceneRun check("pack.lua", out.path, {}, true);
     check.run();
     const auto checked = pack_lines(check.printed.str());
     REQUIRE(checked.size() == 2);
@@ -139,23 +91,23 @@ TEST_CASE("sim:pack packs a box and a cylinder, prints and returns the numbers",
 }
 
 TEST_CASE("sim:pack and sim:read_packing errors name the line and the limit", "[scene][packing]") {
-  PackTempDir out;
-  CHECK_THAT(PackScene(out.path, {{"case", "too_dense"}}).error(),
+  SceneTempDir out;
+  CHECK_THAT(SceneRun("pack.lua", out.path, {{"case", "too_dense"}}).error(),
              Contains("pack.lua:14: sim:pack: target 600 kg/m3 is above the"));
-  CHECK_THAT(PackScene(out.path, {{"case", "too_dense"}}).error(), Contains("kg/m3 the deposition reached in this region"));
-  CHECK_THAT(PackScene(out.path, {{"case", "not_a_region"}}).error(),
+  CHECK_THAT(SceneRun("pack.lua", out.path, {{"case", "too_dense"}}).error(), Contains("kg/m3 the deposition reached in this region"));
+  CHECK_THAT(SceneRun("pack.lua", out.path, {{"case", "not_a_region"}}).error(),
              Contains("pack.lua:15: sim:pack: key 'region' must be a region (made by firn.box or firn.cylinder)"));
-  CHECK_THAT(PackScene(out.path, {{"case", "typo"}}).error(),
+  CHECK_THAT(SceneRun("pack.lua", out.path, {{"case", "typo"}}).error(),
              Contains("pack.lua:16: sim:pack: unknown key 'densty' (did you mean 'density'?)"));
-  CHECK_THAT(PackScene(out.path, {{"case", "flat_box"}}).error(),
+  CHECK_THAT(SceneRun("pack.lua", out.path, {{"case", "flat_box"}}).error(),
              Contains("pack.lua:17: firn.box: key 'max' must be greater than key 'min' in every coordinate"));
-  CHECK_THAT(PackScene(out.path, {{"case", "region_field"}}).error(), Contains("a box region has no field 'radius'"));
-  CHECK_THAT(PackScene(out.path, {{"density", "2000"}}).error(), Contains("pack.lua:20: sim:pack: target 2000 kg/m3"));
-  CHECK_THAT(PackScene(out.path, {{"file", "/no/such/spheres.csv"}}).error(),
+  CHECK_THAT(SceneRun("pack.lua", out.path, {{"case", "region_field"}}).error(), Contains("a box region has no field 'radius'"));
+  CHECK_THAT(SceneRun("pack.lua", out.path, {{"density", "2000"}}).error(), Contains("pack.lua:20: sim:pack: target 2000 kg/m3"));
+  CHECK_THAT(SceneRun("pack.lua", out.path, {{"file", "/no/such/spheres.csv"}}).error(),
              Contains("sim:read_packing: packing file '/no/such/spheres.csv': cannot open it"));
   fs::create_directories(out.path);
   const fs::path bad = out.path / "bad.csv";
   std::ofstream(bad) << "x,y,z,radius\n0,0,0,1e-3\n0,0,oops,1e-3\n";
-  CHECK_THAT(PackScene(out.path, {{"file", bad.string()}}).error(),
+  CHECK_THAT(SceneRun("pack.lua", out.path, {{"file", bad.string()}}).error(),
              Contains("sim:read_packing: " + bad.string() + ":3: column 3 is not a finite number: 'oops'"));
 }
