@@ -22,6 +22,7 @@
 #include <cmath>
 #include <iostream>
 #include <map>
+#include <limits>
 #include <random>
 
 #ifdef _OPENMP
@@ -834,9 +835,13 @@ double pair_energy_growth(const firn::BondParameters& bp, double dt, int steps) 
   sim->prepare();
   const double e0 = sim->kinetic_energy();
   double emax = 0;
-  for (int k = 0; k < steps; ++k) {
-    sim->step();
-    emax = std::max(emax, sim->kinetic_energy());
+  try {
+    for (int k = 0; k < steps; ++k) {
+      sim->step();
+      emax = std::max(emax, sim->kinetic_energy());
+    }
+  } catch (const firn::Error&) {
+    return std::numeric_limits<double>::infinity();  // the watchdog stopped a run that blew up
   }
   return emax / e0;
 }

@@ -60,7 +60,7 @@ bool NeighborList::needs_rebuild(const ParticleStore& p) const {
   const double limit2 = 0.25 * skin * skin;
   int moved = 0;
 #pragma omp parallel for reduction(| : moved) schedule(static) num_threads(threads > 0 ? threads : omp_get_max_threads())
-  for (std::size_t i = 0; i < n; ++i) moved |= (p.position[i] - built_at_[i]).squaredNorm() > limit2;
+  for (std::size_t i = 0; i < n; ++i) moved |= !((p.position[i] - built_at_[i]).squaredNorm() <= limit2);  // NaN too
   return moved != 0;
 }
 

@@ -224,6 +224,7 @@ void Simulation::prepare() {
   hist_ = law_ ? law_->history_size() : 0;
 
   const TimeStepReport r = time_step_report();
+  checked_speed_ = r.speed;
   if (r.fraction() > 1.0 && !config_.unsafe_timestep) {
     std::ostringstream o;
     o << "time step " << r.chosen << " s is " << r.fraction() << " x the critical step " << r.critical
@@ -249,9 +250,40 @@ void Simulation::prepare() {
   for (auto& wh : wall_history_) std::fill(wh.begin(), wh.end(), 0.0);
 }
 
+void Simulation::blow_up(std::size_t i, const std::string& what) const {
+  const ParticleStore& p = particles_;
+  const TimeStepReport r = time_step_report();
+  std::ostringstream o;
+  o << "step " << step_ << " (t = " << time_ << " s): particle id " << p.id[i] << " at (" << p.position[i].x() << ", "
+    << p.position[i].y() << ", " << p.position[i].z() << ") m " << what << ": the simulation blew up. Likely cause: "
+    << "the time step " << r.chosen << " s (" << r.fraction() << " x the critical " << r.critical << " s, limited by "
+    << r.limited_by << ") is too large for the stiffest contact or bond, or a tool moves too fast; reduce the step "
+    << "or soften the particles";
+  throw Error(o.str());
+}
+
+void Simulation::check_state() const {
+  const ParticleStore& p = particles_;
+  const double limit = std::max(runaway_factor * checked_speed_, runaway_floor);
+  const double limit2 = limit * limit;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (!p.position[i].allFinite() || !p.velocity[i].allFinite() || !p.angular_velocity[i].allFinite())
+      blow_up(i, "has a position or velocity that is not a number");
+    if (p.velocity[i].squaredNorm() > limit2) {
+      std::ostringstream o;
+      o << "moves at " << p.velocity[i].norm() << " m/s, more than " << limit << " m/s (" << runaway_factor
+        << " x the " << checked_speed_ << " m/s the time step was checked for, at least " << runaway_floor
+        << " m/s): energy created by the integration";
+      blow_up(i, o.str());
+    }
+  }
+}
+
 void Simulation::rebuild_neighbors() {
   const auto t0 = Clock::now();
   ParticleStore& p = particles_;
+  // NaN positions always trigger a rebuild (needs_rebuild), so this is where they show first.
+  check_state();
   const std::size_t hs = static_cast<std::size_t>(hist_);
   // Remember the history of live contacts by particle identity: it must survive
   // the re-sort and the new list's different pair order.
@@ -516,6 +548,7 @@ void Simulation::step() {
   time_ += dt;
   ++step_;
   ++stats_.steps;
+  if (step_ % 1000 == 0) check_state();  // a pass over the particles: cheap every 1000 steps
 }
 
 void Simulation::run_steps(std::int64_t count) {

@@ -22,6 +22,7 @@ class NeighborList {
   /// (or the particle count changed).
   bool needs_rebuild(const ParticleStore& p) const;
   void build(const ParticleStore& p);
+
   std::size_t builds() const { return builds_; }
 
   /// Brute-force reference used by the tests.

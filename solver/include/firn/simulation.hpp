@@ -83,6 +83,13 @@ class Simulation {
 
  private:
   void compute_forces(bool advance_bonds = true);
+  /// The watchdog: throws firn::Error naming the step, the particle and the likely
+  /// cause when a position or velocity is not finite, or a particle runs away at
+  /// more than runaway_factor x the speed the time step was checked for (and more
+  /// than runaway_floor: nothing in snow-tool work moves at 100 m/s).
+  static constexpr double runaway_factor = 100.0, runaway_floor = 100.0;
+  void check_state() const;
+  [[noreturn]] void blow_up(std::size_t particle, const std::string& what) const;
   void index_by_particle();
   void rebuild_neighbors();
   void compute_wall_contacts();
@@ -118,7 +125,8 @@ class Simulation {
   double time_ = 0.0;
   std::int64_t step_ = 0;
   bool prepared_ = false;
-  bool law_ready_ = false;  ///< law_->prepare() has seen the current materials
+  bool law_ready_ = false;
+  double checked_speed_ = 0.0;  ///< the speed prepare() checked the time step for, m/s  ///< law_->prepare() has seen the current materials
   int hist_ = 0;
 };
 
