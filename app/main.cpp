@@ -1,5 +1,6 @@
-// The `firn` command line program: run, check and info.
-// Exit codes: 0 ok, 1 the scene failed, 2 bad usage.
+// The `firn` command line program: run, check, info and doc.
+// Exit codes: 0 ok, 1 the scene failed (doc: the output could not be written), 2 bad usage.
+#include "scene/doc.hpp"
 #include "scene/scene.hpp"
 
 #include <firn/build_info.hpp>
@@ -116,6 +117,7 @@ int main(int argc, char** argv) {
   run->add_option("--out", command.out, "output folder, replacing the one the scene names");
   CLI::App* check = add_scene_command(app, "check", "Check a scene: report what it would run, step nothing.", command);
   CLI::App* info = app.add_subcommand("info", "Version, build options, plugin directories and plugins found.");
+  CLI::App* doc = app.add_subcommand("doc", "Print the scene reference (Markdown) generated from the schema");
 
   firn::scene::SceneOptions options;
   try {
@@ -126,6 +128,14 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : exit_bad_usage;
   }
 
+  if (doc->parsed()) {
+    std::cout << firn::scene::scene_reference_markdown() << std::flush;
+    if (!std::cout) {
+      std::cerr << "firn: doc: cannot write the output" << std::endl;
+      return exit_scene_failed;
+    }
+    return 0;
+  }
   firn::PluginRegistry registry(plugin_search_dirs());
   if (info->parsed()) {
     print_info(registry);
