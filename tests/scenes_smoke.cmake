@@ -1,0 +1,7 @@
+# The paper's experiments at smoke fidelity: each runs, writes its CSV and VTK
+# series, and its measured quantity is finite and within broad physical bounds.
+set(FIRN_UC_OUT ${CMAKE_CURRENT_BINARY_DIR}/unconfined_compression_smoke)
+add_test(NAME scene_unconfined_compression_smoke
+         COMMAND ${CMAKE_COMMAND} -DFIRN=$<TARGET_FILE:firn> -DSCENE=${PROJECT_SOURCE_DIR}/scenes/unconfined_compression.lua
+                 -DOUT=${FIRN_UC_OUT} -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/scene_smoke.cmake)
+set_tests_properties(scene_unconfined_compression_smoke PROPERTIES TIMEOUT 300)
