@@ -15,9 +15,10 @@
 --   ratio = 0.2: bond diameter / particle diameter (the paper fits 0.1, 0.2, 0.3 to its samples)
 --   rolling = 0.3: rolling friction (the paper: 0.3 rounded, 0.2 faceted)
 --   seed = 1: packing seed
+--   speed = 0: plate speed in m/s (0: the fidelity's; e.g. fast at the paper's 0.01 to see the rate effect)
 -- Prints: result compressive_strength (kPa), next to the paper's measured range.
 local p = firn.params { fidelity = "smoke", snow = "rounded", ratio = 0.2, rolling = 0.3, seed = 1,
-                        every = 0 }
+                        every = 0.0, speed = 0.0 }
 
 local levels = {
   smoke = { radius = 0.004, height = 0.004, speed = 0.5, strain = 0.12 },
@@ -26,6 +27,7 @@ local levels = {
 }
 local level = levels[p.fidelity]
 if not level then error("fidelity must be smoke, fast or paper, got '" .. p.fidelity .. "'") end
+if p.speed > 0 then level.speed = p.speed end
 local densities = { rounded = 350, faceted = 400 }
 local density = densities[p.snow]
 if not density then error("snow must be rounded or faceted, got '" .. p.snow .. "'") end
