@@ -16,7 +16,7 @@ if(PVPYTHON AND XVFB_RUN)
   # Its own display number (-n 87) and one X test at a time (RESOURCE_LOCK x_display):
   # two xvfb-run -a started together pick the same display and one of them aborts.
   add_test(NAME paraview_reads_default_scene
-           COMMAND ${XVFB_RUN} -a -n 87 -s "-screen 0 1280x1024x24" ${PVPYTHON}
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scripts/xvfb_retry.sh ${XVFB_RUN} -a -n 87 -s "-screen 0 1280x1024x24" ${PVPYTHON}
                    ${PROJECT_SOURCE_DIR}/scripts/paraview_check.py ${FIRN_DEFAULT_OUT}/particles.pvd
                    ${FIRN_DEFAULT_PARTICLES} id,radius,velocity,angular_velocity,force ${FIRN_DEFAULT_OUT}/default.png)
   # A pass expression makes ctest ignore the exit status, so it also asks for the
@@ -38,13 +38,13 @@ set_tests_properties(bonded_scene_short PROPERTIES FIXTURES_SETUP firn_bonded_ou
                      PASS_REGULAR_EXPRESSION "bond: 733 bonds")
 if(PVPYTHON AND XVFB_RUN)
   add_test(NAME paraview_reads_bonds
-           COMMAND ${XVFB_RUN} -a -n 88 -s "-screen 0 1280x1024x24" ${PVPYTHON}
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scripts/xvfb_retry.sh ${XVFB_RUN} -a -n 88 -s "-screen 0 1280x1024x24" ${PVPYTHON}
                    ${PROJECT_SOURCE_DIR}/scripts/paraview_check.py ${FIRN_BONDED_OUT}/bonds.pvd 1466
                    broken,break_time,stress_ratio,normal_force,shear_force ${FIRN_BONDED_OUT}/bonds.png)
   set_tests_properties(paraview_reads_bonds PROPERTIES FIXTURES_REQUIRED firn_bonded_out TIMEOUT 180 RESOURCE_LOCK x_display
                        PASS_REGULAR_EXPRESSION "points: 1466\n.*png bytes: [1-9]" FAIL_REGULAR_EXPRESSION "error:")
   add_test(NAME paraview_reads_bonded_particles
-           COMMAND ${XVFB_RUN} -a -n 89 -s "-screen 0 1280x1024x24" ${PVPYTHON}
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scripts/xvfb_retry.sh ${XVFB_RUN} -a -n 89 -s "-screen 0 1280x1024x24" ${PVPYTHON}
                    ${PROJECT_SOURCE_DIR}/scripts/paraview_check.py ${FIRN_BONDED_OUT}/particles.pvd 262
                    id,radius,intact_bonds ${FIRN_BONDED_OUT}/particles.png)
   set_tests_properties(paraview_reads_bonded_particles PROPERTIES FIXTURES_REQUIRED firn_bonded_out TIMEOUT 180 RESOURCE_LOCK x_display
