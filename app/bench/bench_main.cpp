@@ -2,7 +2,7 @@
 // it measures, it does not assert. Each benchmark ends with one machine-readable
 // line per thread count, e.g.
 //   bench granular threads=1 particles=10000 steps=20000 particle_steps_per_s=2.1e+07
-// Usage: firn-bench [granular|bonded|all] [--steps N] [--particles N] [--threads 1,2] [--relax N] [--plugins DIR] [--cache DIR]
+// Usage: firn-bench [granular|bonded|all|features] [--steps N] [--particles N] [--threads 1,2] [--relax N] [--plugins DIR] [--cache DIR]
 #include <firn/build_info.hpp>
 #include <firn/packing.hpp>
 #include <firn/plugin.hpp>
@@ -112,6 +112,53 @@ bool load_packing(const std::filesystem::path& file, ParticleStore& p, int expec
   return static_cast<int>(p.size()) == expected;
 }
 
+// The cost of each feature: the same settled packing on one thread with one thing
+// changed, as a ratio to the baseline (hertz_mindlin + epsd2, mu_r = 0.2, 5 walls).
+// A 1e-12 s step freezes the packing, so every variant computes the same contacts
+// (with the real step, no walls or another law's stiffness would change the packing).
+void run_features(const Args& args, PluginRegistry& registry, const ParticleStore& settled,
+                  const std::vector<Wall>& walls) {
+  struct Variant {
+    std::string name, law, rolling;
+    double rolling_friction;
+    bool walls;
+  };
+  const std::vector<Variant> variants{
+      {"baseline_hertz_epsd2", "hertz_mindlin", "epsd2", 0.2, true},
+      {"rolling_model_none", "hertz_mindlin", "none", 0.2, true},
+      {"rolling_friction_zero", "hertz_mindlin", "epsd2", 0.0, true},
+      {"rolling_cdt", "hertz_mindlin", "cdt", 0.2, true},
+      {"linear_spring_dashpot_epsd2", "linear_spring_dashpot", "epsd2", 0.2, true},
+      {"no_walls", "hertz_mindlin", "epsd2", 0.2, false},
+  };
+  double baseline = 0;
+  for (const auto& v : variants) {
+    SimulationConfig cfg;
+    cfg.timestep = 1e-12;
+    cfg.gravity = Vec3(0, 0, -9.81);
+    cfg.threads = 1;
+    Simulation sim(cfg);
+    Material m = ice();
+    m.rolling_friction = v.rolling_friction;
+    sim.materials().add(m);
+    sim.particles() = settled;
+    if (v.walls)
+      for (const auto& w : walls) sim.add_wall(w);
+    auto law = registry.create(v.law);
+    law->configure(Options{{"rolling", v.rolling}});
+    sim.set_contact_law(std::move(law));
+    sim.run_steps(args.relax);
+    const auto t0 = std::chrono::steady_clock::now();
+    sim.run_steps(args.steps);
+    const double rate = static_cast<double>(sim.particles().size()) * static_cast<double>(args.steps) / seconds(t0);
+    if (baseline == 0) baseline = rate;
+    std::printf("bench feature=%s threads=1 particles=%zu steps=%lld particle_steps_per_s=%.4g ratio=%.3f "
+                "touching_per_particle=%.2f\n",
+                v.name.c_str(), sim.particles().size(), static_cast<long long>(args.steps), rate, rate / baseline,
+                static_cast<double>(sim.stats().pairs_touching) / static_cast<double>(sim.particles().size()));
+  }
+}
+
 int run_granular(const Args& args, PluginRegistry& registry) {
   const double side = 0.025;
   // Settle softened ice (E = 1e7 Pa) with a large step: settling the
@@ -201,6 +248,7 @@ int run_granular(const Args& args, PluginRegistry& registry) {
             << " steps=" << args.steps << " particle_steps_per_s=" << rate << "\n";
   }
   std::fputs(summary.str().c_str(), stdout);
+  if (args.which == "features") run_features(args, registry, settled, walls);
   return 0;
 }
 
@@ -289,9 +337,9 @@ int main(int argc, char** argv) {
     else if (a == "--threads") args.threads = parse_list(value());
     else if (a == "--plugins") args.plugins = value();
     else if (a == "--cache") args.cache = value();
-    else if (a == "granular" || a == "bonded" || a == "all") args.which = a;
+    else if (a == "granular" || a == "bonded" || a == "all" || a == "features") args.which = a;
     else {
-      std::fprintf(stderr, "usage: firn-bench [granular|bonded|all] [--steps N] [--particles N] [--threads 1,2] [--relax N] [--plugins DIR] [--cache DIR]\n");
+      std::fprintf(stderr, "usage: firn-bench [granular|bonded|all|features] [--steps N] [--particles N] [--threads 1,2] [--relax N] [--plugins DIR] [--cache DIR]\n");
       return 2;
     }
   }
@@ -301,7 +349,7 @@ int main(int argc, char** argv) {
   try {
     PluginRegistry registry({args.plugins});
     int rc = 0;
-    if (args.which == "granular" || args.which == "all") rc |= run_granular(args, registry);
+    if (args.which == "granular" || args.which == "all" || args.which == "features") rc |= run_granular(args, registry);
     if (args.which == "bonded" || args.which == "all") rc |= run_bonded(args, registry);
     return rc;
   } catch (const std::exception& e) {
