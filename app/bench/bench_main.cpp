@@ -48,6 +48,15 @@ Material ice() {
   return m;
 }
 
+/// The timed runs' set-up: the paper's step (unless told otherwise) and 1 g.
+SimulationConfig bench_config(int threads, double dt = 1e-7) {
+  SimulationConfig cfg;
+  cfg.timestep = dt;
+  cfg.gravity = Vec3(0, 0, -9.81);
+  cfg.threads = threads;
+  return cfg;
+}
+
 Wall plane(const std::string& name, Vec3 point, Vec3 normal) {
   Wall w;
   w.name = name;
@@ -133,11 +142,7 @@ void run_features(const Args& args, PluginRegistry& registry, const ParticleStor
   };
   double baseline = 0;
   for (const auto& v : variants) {
-    SimulationConfig cfg;
-    cfg.timestep = 1e-12;
-    cfg.gravity = Vec3(0, 0, -9.81);
-    cfg.threads = 1;
-    Simulation sim(cfg);
+    Simulation sim(bench_config(1, 1e-12));
     Material m = ice();
     m.rolling_friction = v.rolling_friction;
     sim.materials().add(m);
@@ -216,11 +221,7 @@ int run_granular(const Args& args, PluginRegistry& registry) {
 
   std::ostringstream summary;
   for (int threads : args.threads) {
-    SimulationConfig cfg;
-    cfg.timestep = 1e-7;  // the paper's step
-    cfg.gravity = Vec3(0, 0, -9.81);
-    cfg.threads = threads;
-    Simulation sim(cfg);
+    Simulation sim(bench_config(threads));
     sim.materials().add(ice());
     sim.particles() = settled;
     for (const auto& w : walls) sim.add_wall(w);
@@ -267,11 +268,7 @@ int run_bonded(const Args& args, PluginRegistry& registry) {
               seconds(t_pack));
   std::ostringstream summary;
   for (int threads : args.threads) {
-    SimulationConfig cfg;
-    cfg.timestep = 1e-7;
-    cfg.gravity = Vec3(0, 0, -9.81);
-    cfg.threads = threads;
-    Simulation sim(cfg);
+    Simulation sim(bench_config(threads));
     const Index mat = sim.materials().add(ice());
     std::vector<Index> all;
     for (const Vec3& x : packing.centres) all.push_back(sim.particles().add(x, packing.radius, 917, mat));
