@@ -187,10 +187,7 @@ int run_granular(const Args& args, PluginRegistry& registry) {
   for (std::size_t stage = 0; stage < stiffening.size() && !cached; ++stage) {
     const double young = stiffening[stage];
     const double dt = 6e-6 * std::sqrt(stiffening[0] / young);  // 0.23 of the Rayleigh step
-    SimulationConfig cfg;
-    cfg.timestep = dt;
-    cfg.gravity = Vec3(0, 0, -9.81);
-    Simulation sim(cfg);
+    Simulation sim(bench_config(0, dt));  // 0: OpenMP's default thread count
     Material m = ice();
     m.young = young;
     if (stage == 0) {
