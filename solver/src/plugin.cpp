@@ -39,8 +39,6 @@ std::vector<PluginFile> PluginRegistry::discover() const {
   return found;
 }
 
-void PluginRegistry::add_builtin(const FirnPluginInfo* info) { infos_[info->name] = info; }
-
 void PluginRegistry::load_file(const fs::path& path) {
   void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (!handle) throw Error("plugin " + path.string() + " could not be loaded: " + dlerror());

@@ -72,9 +72,6 @@ class PluginRegistry {
   void load_file(const std::filesystem::path& path);
   std::vector<std::string> loaded() const;
 
-  /// Laws compiled into the program itself register here (tests use this).
-  void add_builtin(const FirnPluginInfo* info);
-
  private:
   const FirnPluginInfo* ensure_loaded(const std::string& name, const std::string& kind);
   std::vector<std::filesystem::path> dirs_;
