@@ -28,6 +28,7 @@ find_package(Lua 5.4 EXACT REQUIRED)
 find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML
              HINTS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/paraview-5.11/vtk)
 find_package(CLI11 REQUIRED)
+find_package(assimp REQUIRED)
 if(FIRN_OPENMP)
   find_package(OpenMP REQUIRED)
 endif()

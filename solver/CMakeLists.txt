@@ -8,7 +8,7 @@ target_include_directories(firn_solver PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(firn_solver PUBLIC cxx_std_20)
 target_link_libraries(firn_solver PUBLIC Eigen3::Eigen PRIVATE ${CMAKE_DL_LIBS}
-                      VTK::CommonCore VTK::CommonDataModel VTK::IOXML)
+                      VTK::CommonCore VTK::CommonDataModel VTK::IOXML assimp::assimp)
 if(FIRN_OPENMP)
   target_link_libraries(firn_solver PRIVATE OpenMP::OpenMP_CXX)
   target_compile_definitions(firn_solver PRIVATE FIRN_WITH_OPENMP=1)

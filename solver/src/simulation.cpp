@@ -119,6 +119,17 @@ Index Simulation::add_wall(Wall wall) {
   return static_cast<Index>(walls_.size() - 1);
 }
 
+Index Simulation::add_tool(Tool tool) {
+  if (tool.name.empty()) tool.name = "tool " + std::to_string(tools_.size() + 1);
+  if (tool.mesh.triangle_count() == 0) throw Error("tool '" + tool.name + "' has no triangles");
+  if (!tool.position.allFinite() || !tool.orientation.coeffs().allFinite())
+    throw Error("tool '" + tool.name + "': its placement is not finite");
+  tool.orientation.normalize();
+  tools_.push_back(std::move(tool));
+  prepared_ = false;
+  return static_cast<Index>(tools_.size() - 1);
+}
+
 TimeStepReport Simulation::time_step_report() const {
   TimeStepReport r;
   r.chosen = config_.timestep;
@@ -150,6 +161,7 @@ TimeStepReport Simulation::time_step_report() const {
     }
     speed = std::max(max_speed(), std::sqrt(2.0 * g * (hi - lo)));
     for (const auto& w : walls_) speed = std::max(speed, w.velocity.norm());
+    for (const auto& t : tools_) speed = std::max(speed, t.top_speed(time_));
     speed = std::max(speed, 0.01);
   }
   r.speed = speed;
@@ -168,10 +180,12 @@ TimeStepReport Simulation::time_step_report() const {
                                           materials_.pair_index(static_cast<Index>(a), static_cast<Index>(b)), reff,
                                           meff, speed)));
     }
-    for (const auto& w : walls_)
+    auto against_body = [&](Index material) {
       r.contact = std::min(r.contact, contact_stability_limit(law_->contact_duration(
-                                          materials_.pair_index(static_cast<Index>(a), w.material), rmin[a], mass,
-                                          speed)));
+                                          materials_.pair_index(static_cast<Index>(a), material), rmin[a], mass, speed)));
+    };
+    for (const auto& w : walls_) against_body(w.material);
+    for (const auto& t : tools_) against_body(t.material);
   }
   // Bonds: the largest w^2 of M^-1/2 K M^-1/2 (K the linearised bond springs) is at
   // most the largest row sum of the norms of its 3x3 blocks (block Gershgorin). Per
@@ -216,6 +230,8 @@ void Simulation::prepare() {
                   " but only " + std::to_string(nmat) + " materials are defined");
   for (const auto& w : walls_)
     if (w.material < 0 || w.material >= nmat) throw Error("wall '" + w.name + "' has an undefined material");
+  for (const auto& t : tools_)
+    if (t.material < 0 || t.material >= nmat) throw Error("tool '" + t.name + "' has an undefined material");
   if (p.size() > 0 && !law_) throw Error("no contact law set: the scene must name one (e.g. contact = \"hertz_mindlin\")");
   if (bonds_.size() > 0 && !bond_law_)
     throw Error("the scene has bonds but no bond law (e.g. \"parallel_bond\")");
@@ -238,6 +254,12 @@ void Simulation::prepare() {
   neighbors_.skin = config_.skin;
 
   wall_history_.assign(walls_.size(), std::vector<double>(p.size() * static_cast<std::size_t>(hist_), 0.0));
+  tool_candidates_.assign(tools_.size(), ToolCandidates{});
+  if (!tools_.empty() && p.size() > 0) {
+    // Cells about a particle's reach: a query then visits a few cells.
+    const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
+    for (auto& t : tools_) t.mesh.build_index(2.0 * (rmax + config_.skin));
+  }
   pair_history_.clear();
   neighbors_.first.clear();
   neighbors_.second.clear();
@@ -248,6 +270,12 @@ void Simulation::prepare() {
   // increments would count the first step twice.
   std::fill(pair_history_.begin(), pair_history_.end(), 0.0);
   for (auto& wh : wall_history_) std::fill(wh.begin(), wh.end(), 0.0);
+  for (auto& tc : tool_candidates_)
+    for (auto& st : tc.state) std::fill(st.history.begin(), st.history.end(), 0.0);
+  for (auto& t : tools_) {
+    t.reset_means();
+    t.reset_triangle_forces();
+  }
 }
 
 void Simulation::blow_up(std::size_t i, const std::string& what) const {
@@ -298,16 +326,15 @@ void Simulation::rebuild_neighbors() {
   std::vector<double> old_history;
   old_history.swap(pair_history_);
 
+  std::vector<Index> new_index;  // new position of each particle when re-sorted; empty: unchanged
   if (config_.sort_every > 0 && neighbors_.builds() % static_cast<std::size_t>(config_.sort_every) == 0 &&
       p.size() > 1) {
     const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
     const std::vector<Index> order = NeighborList::morton_order(p, 2.0 * rmax + config_.skin);
     p.permute(order);
-    if (bonds_.size() > 0) {
-      std::vector<Index> new_index(order.size());
-      for (std::size_t k = 0; k < order.size(); ++k) new_index[static_cast<std::size_t>(order[k])] = static_cast<Index>(k);
-      bonds_.renumber(new_index);
-    }
+    new_index.resize(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k) new_index[static_cast<std::size_t>(order[k])] = static_cast<Index>(k);
+    if (bonds_.size() > 0) bonds_.renumber(new_index);
     for (auto& wh : wall_history_) {
       std::vector<double> moved(wh.size());
       for (std::size_t k = 0; k < order.size(); ++k)
@@ -341,6 +368,7 @@ void Simulation::rebuild_neighbors() {
       }
   }
   wall_travel_.assign(walls_.size(), 0.0);
+  find_tool_candidates(new_index);
   ++stats_.rebuilds;
   stats_.pairs_listed = neighbors_.first.size();
   stats_.neighbor += seconds_since(t0);
@@ -456,6 +484,170 @@ void Simulation::compute_forces(bool advance_bonds) {
     compute_wall_contacts();
     stats_.walls += seconds_since(t0);
   }
+  if (!tools_.empty()) {
+    t0 = Clock::now();
+    compute_tool_contacts();
+    stats_.tools += seconds_since(t0);
+  }
+}
+
+void Simulation::find_tool_candidates(const std::vector<Index>& new_index) {
+  const ParticleStore& p = particles_;
+  const std::size_t n = p.size();
+  std::size_t listed = 0;
+  for (std::size_t t = 0; t < tools_.size(); ++t) {
+    const Tool& tool = tools_[t];
+    ToolCandidates& old = tool_candidates_[t];
+    // Where each particle's contact state was, in the new particle order.
+    std::vector<std::int64_t> slot(n, -1);
+    for (std::size_t c = 0; c < old.particle.size(); ++c) {
+      if (old.state[c].contacts.empty()) continue;
+      auto i = static_cast<std::size_t>(old.particle[c]);
+      if (!new_index.empty()) i = static_cast<std::size_t>(new_index[i]);
+      if (i < n) slot[i] = static_cast<std::int64_t>(c);
+    }
+    ToolCandidates fresh;
+    fresh.start.push_back(0);
+    // The tool's bounding box in the world, grown by the reach: most particles skip the grid.
+    const Vec3 lo = tool.mesh.lower(), hi = tool.mesh.upper();
+    const Vec3 centre_body = 0.5 * (lo + hi);
+    const double half_diagonal = 0.5 * (hi - lo).norm();
+    const Vec3 centre = tool.to_world(centre_body);
+    std::vector<Index> near;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double reach = p.radius[i] + config_.skin;
+      if ((p.position[i] - centre).squaredNorm() > (half_diagonal + reach) * (half_diagonal + reach)) continue;
+      near.clear();
+      tool.mesh.triangles_near(tool.to_body(p.position[i]), reach, near);
+      if (near.empty()) continue;
+      fresh.particle.push_back(static_cast<Index>(i));
+      fresh.triangle.insert(fresh.triangle.end(), near.begin(), near.end());
+      fresh.start.push_back(fresh.triangle.size());
+      fresh.state.emplace_back();
+      if (slot[i] >= 0) fresh.state.back() = std::move(old.state[static_cast<std::size_t>(slot[i])]);
+    }
+    listed += fresh.triangle.size();
+    tool_candidates_[t] = std::move(fresh);
+  }
+  stats_.tool_candidates = listed;
+}
+
+void Simulation::compute_tool_contacts() {
+  ParticleStore& p = particles_;
+  const std::size_t hs = static_cast<std::size_t>(hist_);
+  // Geometry and history matching, per candidate particle: each writes only its own state.
+  for (std::size_t t = 0; t < tools_.size(); ++t) {
+    const Tool& tool = tools_[t];
+    ToolCandidates& tc = tool_candidates_[t];
+    const std::size_t ncand = tc.particle.size();
+#pragma omp parallel for schedule(dynamic, 64) num_threads(threads_)
+    for (std::size_t c = 0; c < ncand; ++c) {
+      const auto i = static_cast<std::size_t>(tc.particle[c]);
+      ToolContactState& st = tc.state[c];
+      thread_local std::vector<MeshContact> found;
+      thread_local std::vector<double> history;
+      thread_local std::vector<char> taken;
+      found.clear();
+      const std::span<const Index> candidates(tc.triangle.data() + tc.start[c], tc.start[c + 1] - tc.start[c]);
+      sphere_mesh_contacts(tool.mesh, tool.to_body(p.position[i]), p.radius[i], candidates, found);
+      if (found.empty() && st.contacts.empty()) continue;
+      // Carry each contact's history: same feature, else the old contact with the
+      // nearest normal (the contact slid onto a neighbouring triangle).
+      history.assign(found.size() * hs, 0.0);
+      taken.assign(st.contacts.size(), 0);
+      for (std::size_t k = 0; k < found.size() && hs > 0; ++k) {
+        std::int64_t match = -1;
+        for (std::size_t o = 0; o < st.contacts.size(); ++o)
+          if (!taken[o] && st.contacts[o].feature == found[k].feature) match = static_cast<std::int64_t>(o);
+        if (match < 0) {
+          double best = 0.8;  // within about 37 degrees
+          for (std::size_t o = 0; o < st.contacts.size(); ++o) {
+            const double cosine = st.contacts[o].normal.dot(found[k].normal);
+            if (!taken[o] && cosine > best) {
+              best = cosine;
+              match = static_cast<std::int64_t>(o);
+            }
+          }
+        }
+        if (match >= 0) {
+          taken[static_cast<std::size_t>(match)] = 1;
+          std::copy_n(&st.history[static_cast<std::size_t>(match) * hs], hs, &history[k * hs]);
+        }
+      }
+      st.contacts.assign(found.begin(), found.end());
+      st.history.assign(history.begin(), history.end());
+    }
+  }
+  // Gather in a fixed order (tool, particle, contact): the sums do not depend on threads.
+  tool_contacts_.clear();
+  for (std::size_t t = 0; t < tools_.size(); ++t) {
+    const Tool& tool = tools_[t];
+    ToolCandidates& tc = tool_candidates_[t];
+    const Eigen::Matrix3d rotation = tool.orientation.toRotationMatrix();
+    for (std::size_t c = 0; c < tc.particle.size(); ++c) {
+      ToolContactState& st = tc.state[c];
+      const Index i = tc.particle[c];
+      for (std::size_t k = 0; k < st.contacts.size(); ++k) {
+        const MeshContact& mc = st.contacts[k];
+        tool_contacts_.push_back(WallContact{i, rotation * mc.normal, mc.overlap,
+                                             tool.surface_velocity(tool.to_world(mc.point)),
+                                             materials_.pair_index(p.material[i], tool.material),
+                                             hs > 0 ? &st.history[k * hs] : nullptr});
+      }
+    }
+  }
+  const std::size_t count = tool_contacts_.size();
+  tool_results_.resize(count);
+  if (count > 0) {
+#pragma omp parallel num_threads(threads_)
+    {
+      int th = thread_id(), nt = 1;
+#ifdef FIRN_WITH_OPENMP
+      nt = omp_get_num_threads();
+#endif
+      const std::size_t begin = count * static_cast<std::size_t>(th) / static_cast<std::size_t>(nt);
+      const std::size_t end = count * static_cast<std::size_t>(th + 1) / static_cast<std::size_t>(nt);
+      WallBlock block{&p, tool_contacts_.data() + begin, end - begin, tool_results_.data() + begin, config_.timestep};
+      if (block.count > 0) law_->wall_contacts(block);
+    }
+  }
+  for (auto& tool : tools_) {
+    tool.force.setZero();
+    tool.torque.setZero();
+    if (tool.track_triangle_forces && tool.triangle_force_sum.size() != tool.mesh.triangle_count())
+      tool.reset_triangle_forces();
+  }
+  // Walk the contacts again in gather order to find each one's triangle.
+  std::size_t q = 0;
+  for (std::size_t t = 0; t < tools_.size(); ++t) {
+    Tool& tool = tools_[t];
+    const ToolCandidates& tc = tool_candidates_[t];
+    const Vec3 pivot = tool.pivot();
+    for (std::size_t c = 0; c < tc.particle.size(); ++c) {
+      for (const MeshContact& mc : tc.state[c].contacts) {
+        const WallContact& wc = tool_contacts_[q];
+        const ContactResult& res = tool_results_[q];
+        ++q;
+        const auto i = static_cast<std::size_t>(wc.particle);
+        p.force[i] += res.force;
+        p.torque[i] += res.rolling_torque;
+        // On the tool: -force at the contact point, and minus the rolling part of i's torque.
+        const double lever = p.radius[i] - wc.overlap;
+        const Vec3 rolling = res.rolling_torque + lever * wc.normal.cross(res.force);
+        const Vec3 point = p.position[i] - lever * wc.normal;
+        tool.force -= res.force;
+        tool.torque -= (point - pivot).cross(res.force) + rolling;
+        if (tool.track_triangle_forces) tool.triangle_force_sum[static_cast<std::size_t>(mc.triangle)] -= res.force;
+      }
+    }
+  }
+  for (auto& tool : tools_) {
+    tool.force_sum += tool.force;
+    tool.torque_sum += tool.torque;
+    ++tool.summed_steps;
+    if (tool.track_triangle_forces) ++tool.triangle_steps;
+  }
+  stats_.tool_touching = count;
 }
 
 void Simulation::compute_wall_contacts() {
@@ -531,6 +723,11 @@ void Simulation::step() {
     walls_[w].translate(dt * walls_[w].velocity);
     wall_travel_[w] += dt * walls_[w].velocity.norm();
     wall_moved_far |= wall_travel_[w] > 0.5 * config_.skin;
+  }
+  for (std::size_t t = 0; t < tools_.size(); ++t) {
+    tools_[t].update_velocity(time_);
+    tool_candidates_[t].travel += tools_[t].advance(dt);
+    wall_moved_far |= tool_candidates_[t].travel > 0.5 * config_.skin;
   }
   stats_.integrate += seconds_since(t0);
 

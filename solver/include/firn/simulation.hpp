@@ -6,6 +6,7 @@
 #include <firn/contact.hpp>
 #include <firn/neighbor.hpp>
 #include <firn/timestep.hpp>
+#include <firn/tool.hpp>
 #include <firn/wall.hpp>
 
 #include <memory>
@@ -26,9 +27,10 @@ struct SimulationConfig {
 
 /// Wall-clock seconds spent per phase, and counters.
 struct StepStats {
-  double neighbor = 0, pairs = 0, walls = 0, integrate = 0;
+  double neighbor = 0, pairs = 0, walls = 0, tools = 0, integrate = 0;
   std::size_t steps = 0, rebuilds = 0, sorts = 0;
-  std::size_t pairs_listed = 0, pairs_touching = 0, wall_touching = 0;
+  std::size_t pairs_listed = 0, pairs_touching = 0, wall_touching = 0, tool_touching = 0;
+  std::size_t tool_candidates = 0;  ///< (particle, triangle) candidates of the tools at the last list build
   double bonds = 0;            ///< seconds in the bond pass (inside `pairs`' parallel region)
   std::size_t bonds_broken = 0;  ///< bonds broken since the start
 };
@@ -62,6 +64,11 @@ class Simulation {
   std::vector<Wall>& walls() { return walls_; }
   const std::vector<Wall>& walls() const { return walls_; }
 
+  /// Adds a rigid mesh tool; its mesh is in its body frame (see Tool).
+  Index add_tool(Tool tool);
+  std::vector<Tool>& tools() { return tools_; }
+  const std::vector<Tool>& tools() const { return tools_; }
+
   /// Checks the set-up and the time step; throws firn::Error with the reason.
   /// Called by the first step; callable earlier (e.g. `firn check`).
   void prepare();
@@ -93,6 +100,8 @@ class Simulation {
   void index_by_particle();
   void rebuild_neighbors();
   void compute_wall_contacts();
+  void compute_tool_contacts();
+  void find_tool_candidates(const std::vector<Index>& new_index);
 
   SimulationConfig config_;
   ParticleStore particles_;
@@ -121,6 +130,25 @@ class Simulation {
   std::vector<WallContact> wall_contacts_;
   std::vector<ContactResult> wall_results_;
   std::vector<Index> wall_contact_wall_;
+  // Tools: per tool, the particles near it at the last list build, their candidate
+  // triangles (CSR), and each one's contacts with their history, matched step to
+  // step by mesh feature (or, when a contact slides onto a neighbouring triangle,
+  // by the nearest normal).
+  struct ToolContactState {
+    std::vector<MeshContact> contacts;  ///< this step's, in the tool's body frame
+    std::vector<double> history;        ///< history_size() doubles per contact
+  };
+  struct ToolCandidates {
+    std::vector<Index> particle;
+    std::vector<std::size_t> start;  ///< size particle.size() + 1
+    std::vector<Index> triangle;
+    std::vector<ToolContactState> state;
+    double travel = 0.0;  ///< how far any point of the tool moved since the last build
+  };
+  std::vector<Tool> tools_;
+  std::vector<ToolCandidates> tool_candidates_;
+  std::vector<WallContact> tool_contacts_;
+  std::vector<ContactResult> tool_results_;
   StepStats stats_;
   double time_ = 0.0;
   std::int64_t step_ = 0;

@@ -1,0 +1,109 @@
+#include <firn/tool.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace firn {
+
+void ToolMotion::validate(const std::string& tool) const {
+  const std::string where = "tool '" + tool + "'" + (name.empty() ? "" : " stage '" + name + "'");
+  if (!(duration > 0)) throw Error(where + ": duration must be > 0 s");
+  if (!velocity.allFinite() || !angular_velocity.allFinite()) throw Error(where + ": velocity is not finite");
+  if (kind == Kind::servo) {
+    if (!(axis.norm() > 0) || !axis.allFinite()) throw Error(where + ": servo axis must be a non-zero vector");
+    if (!std::isfinite(target_force) || target_force == 0.0)
+      throw Error(where + ": servo target force must be finite and not zero");
+    if (!(max_speed > 0) || !std::isfinite(max_speed)) throw Error(where + ": servo max_speed must be > 0 m/s");
+    if (gain < 0 || !std::isfinite(gain)) throw Error(where + ": servo gain must be >= 0 m/(s N)");
+  }
+}
+
+void Tool::set_motion(std::vector<ToolMotion> stages, double now) {
+  for (auto& s : stages) {
+    s.validate(name);
+    if (s.kind == ToolMotion::Kind::servo) s.axis.normalize();
+  }
+  stages_ = std::move(stages);
+  stage_ = 0;
+  stage_start_ = now;
+}
+
+double Tool::reach_from_pivot() const {
+  if (reach_ < 0) {
+    reach_ = 0.0;
+    for (const Vec3& v : mesh.vertices()) reach_ = std::max(reach_, (v - pivot_body).norm());
+  }
+  return reach_;
+}
+
+double Tool::top_speed(double now) const {
+  double top = velocity_.norm() + angular_velocity_.norm() * reach_from_pivot();
+  for (std::size_t k = stage_; k < stages_.size(); ++k) {
+    const ToolMotion& m = stages_[k];
+    if (m.kind == ToolMotion::Kind::servo) {
+      top = std::max(top, m.max_speed);
+      continue;
+    }
+    const Vec3 v = m.velocity_of_time ? m.velocity_of_time(now) : m.velocity;
+    const Vec3 w = m.angular_velocity_of_time ? m.angular_velocity_of_time(now) : m.angular_velocity;
+    top = std::max(top, v.norm() + w.norm() * reach_from_pivot());
+  }
+  return top;
+}
+
+void Tool::update_velocity(double time) {
+  // Stages end at their start + duration; a step counts in the stage it starts in.
+  while (stage_ < stages_.size() && time >= stage_start_ + stages_[stage_].duration * (1.0 - 1e-12)) {
+    stage_start_ += stages_[stage_].duration;
+    ++stage_;
+  }
+  if (stage_ >= stages_.size()) {
+    velocity_.setZero();
+    angular_velocity_.setZero();
+    return;
+  }
+  const ToolMotion& m = stages_[stage_];
+  if (m.kind == ToolMotion::Kind::servo) {
+    // The tool pushes the particles along the axis with -force . axis.
+    const double pushed = -force.dot(m.axis);
+    const double speed = std::clamp(m.servo_gain() * (m.target_force - pushed), -m.max_speed, m.max_speed);
+    velocity_ = speed * m.axis;
+    angular_velocity_.setZero();
+    return;
+  }
+  velocity_ = m.velocity_of_time ? m.velocity_of_time(time) : m.velocity;
+  angular_velocity_ = m.angular_velocity_of_time ? m.angular_velocity_of_time(time) : m.angular_velocity;
+  if (!velocity_.allFinite() || !angular_velocity_.allFinite())
+    throw Error("tool '" + name + "': its velocity at t = " + std::to_string(time) + " s is not finite");
+}
+
+double Tool::advance(double dt) {
+  const Vec3 pivot_before = pivot();
+  const double turn = angular_velocity_.norm() * dt;
+  if (turn > 0) {
+    orientation = Eigen::Quaterniond(Eigen::AngleAxisd(turn, angular_velocity_.normalized())) * orientation;
+    orientation.normalize();
+  }
+  position = pivot_before + velocity_ * dt - orientation * pivot_body;
+  return velocity_.norm() * dt + turn * reach_from_pivot();
+}
+
+void Tool::reset_means() {
+  force_sum.setZero();
+  torque_sum.setZero();
+  summed_steps = 0;
+}
+
+std::vector<Vec3> Tool::mean_triangle_forces() const {
+  std::vector<Vec3> mean(triangle_force_sum.size(), Vec3::Zero());
+  if (triangle_steps > 0)
+    for (std::size_t t = 0; t < mean.size(); ++t) mean[t] = triangle_force_sum[t] / static_cast<double>(triangle_steps);
+  return mean;
+}
+
+void Tool::reset_triangle_forces() {
+  triangle_force_sum.assign(mesh.triangle_count(), Vec3::Zero());
+  triangle_steps = 0;
+}
+
+}  // namespace firn
