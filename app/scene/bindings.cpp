@@ -1,8 +1,7 @@
 // The Lua functions of the `firn` table and of the sim, material and wall
 // objects. Each reads its arguments through Args (checked against schema.cpp)
 // and throws on error; push_lua_function() turns that into a located Lua error.
-#include "scene/context.hpp"
-#include "scene/lua_args.hpp"
+#include "scene/binding_util.hpp"
 
 #include <firn/packing.hpp>
 #include <firn/plugin.hpp>
@@ -17,22 +16,6 @@
 
 namespace firn::scene {
 
-namespace {
-
-struct WallHandle {
-  SceneSim* sim;
-  Index wall;
-};
-
-template <class T>
-T* new_userdata(lua_State* L, const char* metatable, const T& value) {
-  void* p = lua_newuserdatauv(L, sizeof(T), 0);
-  T* object = new (p) T(value);  // trivially destructible: no __gc needed
-  luaL_setmetatable(L, metatable);
-  return object;
-}
-
-/// "file:line" of the Lua line calling the running C function.
 std::string calling_line(lua_State* L) {
   luaL_where(L, 1);
   std::string where = lua_tostring(L, -1);  // "file:line: "
@@ -47,12 +30,6 @@ SceneSim& self_sim(lua_State* L) {
   return **sim;
 }
 
-WallHandle& self_wall(lua_State* L) {
-  auto* wall = static_cast<WallHandle*>(luaL_testudata(L, 1, wall_metatable));
-  if (!wall) throw ArgError("call it on a wall with a colon, wall:method(); got " + describe_value(L, 1));
-  return *wall;
-}
-
 void set_field(lua_State* L, const char* key, double value) {
   lua_pushnumber(L, value);
   lua_setfield(L, -2, key);
@@ -60,6 +37,35 @@ void set_field(lua_State* L, const char* key, double value) {
 void set_field(lua_State* L, const char* key, const Vec3& value) {
   push_vec3(L, value);
   lua_setfield(L, -2, key);
+}
+
+void set_functions(lua_State* L, const std::vector<Binding>& bindings) {
+  for (const auto& b : bindings) {
+    push_lua_function(L, b.name, b.function);
+    lua_setfield(L, -2, b.field);
+  }
+}
+
+void new_class(lua_State* L, const char* metatable, const std::vector<Binding>& methods, const Binding& tostring) {
+  luaL_newmetatable(L, metatable);
+  lua_newtable(L);
+  set_functions(L, methods);
+  lua_setfield(L, -2, "__index");
+  set_functions(L, {tostring});
+  lua_pop(L, 1);
+}
+
+namespace {
+
+struct WallHandle {
+  SceneSim* sim;
+  Index wall;
+};
+
+WallHandle& self_wall(lua_State* L) {
+  auto* wall = static_cast<WallHandle*>(luaL_testudata(L, 1, wall_metatable));
+  if (!wall) throw ArgError("call it on a wall with a colon, wall:method(); got " + describe_value(L, 1));
+  return *wall;
 }
 
 // ---------------------------------------------------------------- firn.params
@@ -574,8 +580,32 @@ int sim_output(lua_State* L) {
   return 0;
 }
 
-RecordColumn builtin_column(const std::string& name, const std::vector<std::string>& builtins, int entry) {
+RecordColumn builtin_column(const SceneSim& sim, const std::string& name, const std::vector<std::string>& builtins,
+                            int entry) {
   using Source = RecordColumn::Source;
+  const auto dot = name.rfind('.');
+  if (dot != std::string::npos) {  // TOOL.Q
+    const std::string tool_name = name.substr(0, dot), q = name.substr(dot + 1);
+    const auto& tools = sim.simulation->tools();
+    std::vector<std::string> names;
+    for (const auto& t : tools) names.push_back(t.name);
+    const auto it = std::find(names.begin(), names.end(), tool_name);
+    if (it == names.end())
+      throw ArgError("key 'columns' entry " + std::to_string(entry) + ": no tool named '" + tool_name + "'" +
+                     unknown_name_hint(tool_name, names) + " (add the tool before the record)");
+    static const std::vector<std::string> quantities = {"fx", "fy", "fz", "tx", "ty", "tz",
+                                                        "x",  "y",  "z",  "vx", "vy", "vz"};
+    const auto qit = std::find(quantities.begin(), quantities.end(), q);
+    if (qit == quantities.end())
+      throw ArgError("key 'columns' entry " + std::to_string(entry) + ": unknown tool quantity '" + q + "'" +
+                     unknown_name_hint(q, quantities));
+    RecordColumn column{Source::tool, name, LUA_NOREF};
+    column.tool = static_cast<Index>(it - names.begin());
+    const auto k = qit - quantities.begin();
+    column.quantity = k < 3 ? 'f' : k < 6 ? 't' : k < 9 ? 'x' : 'v';
+    column.component = static_cast<int>(k % 3);
+    return column;
+  }
   static const std::pair<const char*, Source> sources[] = {
       {"time", Source::time},           {"step", Source::step},           {"kinetic_energy", Source::kinetic_energy},
       {"bonds_intact", Source::bonds_intact}, {"bonds_broken", Source::bonds_broken},
@@ -596,7 +626,7 @@ int sim_record(lua_State* L) {
   for (int k = 1; k <= n; ++k) {
     lua_rawgeti(L, -1, k);
     if (lua_type(L, -1) == LUA_TSTRING) {
-      columns.push_back(builtin_column(lua_tostring(L, -1), builtins, k));
+      columns.push_back(builtin_column(sim, lua_tostring(L, -1), builtins, k));
       lua_pop(L, 1);
     } else if (lua_type(L, -1) == LUA_TTABLE && lua_rawlen(L, -1) == 2 && lua_rawgeti(L, -1, 1) == LUA_TSTRING &&
                lua_rawgeti(L, -2, 2) == LUA_TFUNCTION) {
@@ -710,31 +740,6 @@ int sim_tostring(lua_State* L) {
   return 1;
 }
 
-// ---------------------------------------------------------------- installing
-
-struct Binding {
-  const char* name;  ///< as messages call it
-  const char* field;
-  ThrowingFunction function;
-};
-
-void set_functions(lua_State* L, const std::vector<Binding>& bindings) {
-  for (const auto& b : bindings) {
-    push_lua_function(L, b.name, b.function);
-    lua_setfield(L, -2, b.field);
-  }
-}
-
-/// A metatable whose __index is a table of methods.
-void new_class(lua_State* L, const char* metatable, const std::vector<Binding>& methods, const Binding& tostring) {
-  luaL_newmetatable(L, metatable);
-  lua_newtable(L);
-  set_functions(L, methods);
-  lua_setfield(L, -2, "__index");
-  set_functions(L, {tostring});
-  lua_pop(L, 1);
-}
-
 }  // namespace
 
 void install_bindings(lua_State* L) {
@@ -746,6 +751,7 @@ void install_bindings(lua_State* L) {
              {"sim:bond", "bond", sim_bond},
              {"sim:plane", "plane", sim_plane},
              {"sim:cylinder", "cylinder", sim_cylinder},
+             {"sim:tool", "tool", sim_tool},
              {"sim:output", "output", sim_output},
              {"sim:record", "record", sim_record},
              {"sim:every", "every", sim_every},
@@ -760,6 +766,7 @@ void install_bindings(lua_State* L) {
             {"tostring", "__tostring", sim_tostring});
   new_class(L, wall_metatable, {{"wall:force", "force", wall_force}, {"wall:name", "name", wall_name}},
             {"tostring", "__tostring", wall_tostring});
+  install_tool_class(L);
 
   // Materials read back their fields (ice.density) through an __index function.
   luaL_newmetatable(L, material_metatable);

@@ -47,13 +47,22 @@ struct ParticleOutput {
   std::string where;  ///< "file:line:" of the sim:output call
   std::unique_ptr<io::ParticleSeriesWriter> writer;  ///< opened when it first fires
   std::unique_ptr<io::BondSeriesWriter> bond_writer;  ///< opened when a frame has bonds to show
+  std::vector<std::unique_ptr<io::ToolSeriesWriter>> tool_writers;  ///< per tool, opened at its first frame
 };
 
 struct RecordColumn {
-  enum class Source { time, step, kinetic_energy, max_speed, particles, contacts, bonds_intact, bonds_broken, function };
+  enum class Source { time, step, kinetic_energy, max_speed, particles, contacts, bonds_intact, bonds_broken, function,
+                      tool };
   Source source;
   std::string name;
   int function_ref = LUA_NOREF;  ///< Source::function: the Lua function in the registry
+  // Source::tool, "NAME.fx": the tool, the quantity ('f' mean force, 't' mean torque,
+  // 'x' pivot position, 'v' pivot velocity), the component, and the sums at the last row.
+  Index tool = -1;
+  char quantity = 'f';
+  int component = 0;
+  Vec3 sum_at_last_row = Vec3::Zero();
+  std::int64_t steps_at_last_row = 0;
 };
 
 struct Record {
@@ -91,6 +100,13 @@ struct SceneSim {
   double planned_time = 0.0;  ///< check mode: where the runs so far would have taken it
   std::int64_t planned_steps = 0;
   int planes = 0, cylinders = 0;
+  /// Per tool: its force and torque sums when tool:mean_force() last read them.
+  struct ToolMark {
+    Vec3 force_sum = Vec3::Zero(), torque_sum = Vec3::Zero();
+    std::int64_t steps = 0;
+    bool size_checked = false;  ///< the unit-mistake warning was considered
+  };
+  std::vector<ToolMark> tool_marks;
 
   /// Simulation::prepare() when the set-up changed since the last one: prepare()
   /// resets the contact history, so it must not run between stages of one set-up.
@@ -106,7 +122,7 @@ struct SceneSim {
  private:
   std::vector<Index> index_of_id_;  ///< cache, rebuilt when the solver re-sorted
   struct SetUp {
-    std::size_t particles, materials, walls;
+    std::size_t particles, materials, walls, tools;
     bool operator==(const SetUp&) const = default;
   };
   std::optional<SetUp> prepared_for_;

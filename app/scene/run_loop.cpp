@@ -1,7 +1,6 @@
 // sim:run: stepping in chunks between events, firing outputs, records and
 // callbacks at their due times, the progress line; and the check-mode report.
-#include "scene/context.hpp"
-#include "scene/lua_args.hpp"
+#include "scene/binding_util.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -103,7 +102,7 @@ std::filesystem::path prepare_dir(SceneSim& sim) {
   return dir;
 }
 
-double column_value(SceneSim& sim, const Record& record, const RecordColumn& column) {
+double column_value(SceneSim& sim, const Record& record, RecordColumn& column) {
   const Simulation& s = *sim.simulation;
   using Source = RecordColumn::Source;
   switch (column.source) {
@@ -114,7 +113,21 @@ double column_value(SceneSim& sim, const Record& record, const RecordColumn& col
     case Source::bonds_broken: return static_cast<double>(s.bonds().size() - s.bonds().intact());
     case Source::max_speed: return s.max_speed();
     case Source::particles: return static_cast<double>(s.particles().size());
-    case Source::contacts: return static_cast<double>(s.stats().pairs_touching + s.stats().wall_touching);
+    case Source::contacts:
+      return static_cast<double>(s.stats().pairs_touching + s.stats().wall_touching + s.stats().tool_touching);
+    case Source::tool: {
+      const Tool& tool = s.tools().at(static_cast<std::size_t>(column.tool));
+      if (column.quantity == 'x') return tool.pivot()[column.component];
+      if (column.quantity == 'v') return tool.velocity()[column.component];
+      // Mean over the steps since this column's last row.
+      const Vec3& sum = column.quantity == 'f' ? tool.force_sum : tool.torque_sum;
+      const std::int64_t steps = tool.summed_steps - column.steps_at_last_row;
+      const Vec3 mean = steps > 0 ? Vec3((sum - column.sum_at_last_row) / static_cast<double>(steps))
+                                  : (column.quantity == 'f' ? tool.force : tool.torque);
+      column.sum_at_last_row = sum;
+      column.steps_at_last_row = tool.summed_steps;
+      return mean[column.component];
+    }
     case Source::function: break;
   }
   lua_State* L = sim.context.L;
@@ -133,7 +146,7 @@ double column_value(SceneSim& sim, const Record& record, const RecordColumn& col
 void append_row(SceneSim& sim, Record& record) {
   std::vector<double> row;
   row.reserve(record.columns.size());
-  for (const auto& column : record.columns) row.push_back(column_value(sim, record, column));
+  for (auto& column : record.columns) row.push_back(column_value(sim, record, column));
   if (!record.table) {
     std::vector<std::string> names;
     for (const auto& column : record.columns) names.push_back(column.name);
@@ -170,6 +183,13 @@ void fire_due_events(SceneSim& sim) {
       output.bond_writer->write(s.particles(), s.bonds(), now);
     } else {
       output.writer->write(s.particles(), now);
+    }
+    auto& tools = sim.simulation->tools();
+    output.tool_writers.resize(tools.size());
+    for (std::size_t t = 0; t < tools.size(); ++t) {
+      if (!output.tool_writers[t])
+        output.tool_writers[t] = std::make_unique<io::ToolSeriesWriter>(prepare_dir(sim), tools[t].name);
+      output.tool_writers[t]->write(tools[t], now);
     }
     flush_records(sim);
   }
@@ -217,16 +237,20 @@ void report_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
   const double dt = s.config().timestep;
   const double start = sim.planned_time, end = start + static_cast<double>(steps) * dt;
 
-  std::vector<std::string> materials, walls, options;
+  std::vector<std::string> materials, walls, tools, options;
   for (const auto& m : s.materials().all()) materials.push_back(m.name);
   for (const auto& w : s.walls()) walls.push_back(w.name);
+  for (const auto& t : s.tools())
+    tools.push_back(t.name + " (" + std::to_string(t.mesh.triangle_count()) + " triangles, " +
+                    std::to_string(t.stages().size()) + " stage(s))");
   for (const auto& [name, value] : sim.contact_options) options.push_back(name + " = " + option_text(value));
   const TimeStepReport ts = s.time_step_report();
 
   out << "check: " << where << ": sim:run, simulation " << sim.number << ", run " << sim.runs << "\n"
       << "  particles: " << s.particles().size() << " (materials: " << join(materials) << "), bonds: "
       << s.bonds().size() << (s.bond_law() ? " (" + s.bond_law()->name() + ")" : std::string()) << "\n"
-      << "  walls: " << s.walls().size() << " (" << join(walls) << "), tools: 0\n"
+      << "  walls: " << s.walls().size() << " (" << join(walls) << "), tools: " << s.tools().size() << " ("
+      << join(tools) << ")\n"
       << "  contact law: " << sim.contact << (options.empty() ? "" : " with ") << (options.empty() ? "" : join(options))
       << "\n"
       << "  time step: " << format_quantity(ts.chosen) << " s = " << format_quantity(ts.fraction())
@@ -244,7 +268,9 @@ void report_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
     if (f.material) fields.push_back("material");
     const std::int64_t frames = sim.output->schedule.plan_until(end);
     out << "  output: " << (sim.output_dir() / "particles.pvd").string() << " every "
-        << format_quantity(sim.output->schedule.every()) << " s, " << frames << " frames (" << join(fields) << ")\n";
+        << format_quantity(sim.output->schedule.every()) << " s, " << frames << " frames (" << join(fields) << ")";
+    for (const auto& t : s.tools()) out << ", " << io::ToolSeriesWriter::series_name(t.name) << ".pvd";
+    out << "\n";
   }
   for (auto& record : sim.records) {
     std::vector<std::string> columns;
@@ -270,6 +296,10 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
   if (sim.running) throw ArgError("cannot run a simulation from inside its own running sim:run");
   if (sim.runs == 0) context.check_sets_declared("before the first sim:run");
   Simulation& s = *sim.simulation;
+  for (std::size_t t = 0; t < s.tools().size(); ++t) {
+    check_tool_size(sim, t);
+    s.tools()[t].track_triangle_forces = sim.output.has_value();  // per-triangle sums only for the output
+  }
   sim.prepare();  // refuses a bad time step before anything is written
   ++sim.runs;
   if (context.options.check_only) {

@@ -11,7 +11,8 @@ namespace firn::scene {
 // ------------------------------------------------------------------ SceneSim
 
 void SceneSim::prepare() {
-  const SetUp now{simulation->particles().size(), simulation->materials().size(), simulation->walls().size()};
+  const SetUp now{simulation->particles().size(), simulation->materials().size(), simulation->walls().size(),
+                  simulation->tools().size()};
   if (prepared_for_ == now) return;
   simulation->prepare();
   prepared_for_ = now;

@@ -238,6 +238,70 @@ std::vector<FunctionSchema> build_schema() {
                 key("name", string, "", "(cylinder N)", {}, "name in the output and the check report")},
                "a wall handle"});
 
+  const std::vector<KeySpec> motion_keys = {
+      key("velocity", ValueType::any, "m/s", "{0, 0, 0}", {},
+          "velocity of the pivot: {x, y, z}, or function(t) returning {x, y, z} (t: simulated time, s)"),
+      key("angular_velocity", ValueType::any, "rad/s", "{0, 0, 0}", {},
+          "angular velocity about the pivot: {x, y, z}, or function(t) returning {x, y, z}"),
+      key("servo", table, "", "(none)", {},
+          "hold a force along an axis instead (a `tool servo` table); velocity and angular_velocity then unused"),
+      key("stages", list, "", "(none)", {},
+          "a sequence of motions, each a `tool stage` table, run in order from now; after the last the tool "
+          "stands still")};
+  {
+    std::vector<KeySpec> keys = {
+        key("mesh", string, "", required, {},
+            "mesh file, any format assimp reads (STL, OBJ, PLY, ...); a relative path is looked up in the "
+            "working directory, then next to the scene file"),
+        key("scale", number, "-", "1", above(0), "factor on the file's coordinates (0.001 for a mesh in mm)"),
+        key("rotate", vec3, "rad", "{0, 0, 0}", {},
+            "rotation of the scaled mesh about its file origin: about x, then y, then z (fixed axes)"),
+        key("at", vec3, "m", "{0, 0, 0}", {}, "where the file's origin goes"),
+        key("material", material, "", required, {}, "a firn.material handle"),
+        key("pivot", vec3, "m", "(at)", {}, "the point the tool turns about, at the start; it moves with the tool"),
+        key("name", string, "", "(tool N)", {}, "name in the output (tool_NAME.pvd), records (NAME.fz) and messages")};
+    keys.insert(keys.end(), motion_keys.begin(), motion_keys.end());
+    s.push_back({"sim:tool",
+                 "Adds a rigid tool from a triangle mesh file. It meets the particles through the scene's contact "
+                 "law (faces, edges and vertices; one contact per touched surface feature), moves as told, and "
+                 "adds up the force on it. With sim:output it is written as tool_NAME.pvd, with the force and "
+                 "pressure per triangle. Prints `tool NAME: N triangles, size ...`.",
+                 std::move(keys), "a tool handle with the methods below"});
+  }
+  s.push_back({"tool stage",
+               "One entry of a `stages` list (sim:tool, tool:move).",
+               {key("name", string, "", "(stage N)", {}, "name in messages and tool:stage()"),
+                key("duration", number, "s", "(until the end)", above(0), "how long the stage lasts"),
+                motion_keys[0], motion_keys[1], motion_keys[2]},
+               ""});
+  s.push_back({"tool servo",
+               "A `servo` table: moves the tool along `axis` so that the force it exerts on the particles along "
+               "the axis reaches the target, at v = clamp(gain (target - F), -max_speed, max_speed). The default "
+               "gain, max_speed / target, gives full speed at a 100% error (docs/model.md).",
+               {key("axis", vec3, "-", required, {}, "direction the tool pushes in"),
+                key("force", number, "N", "(give force or stress)", {}, "target force"),
+                key("stress", number, "Pa", "(give force or stress)", {}, "target stress: force = stress x area"),
+                key("area", number, "m^2", "(the tool's area seen along axis)", above(0), "area for stress"),
+                key("max_speed", number, "m/s", required, above(0), "highest speed of the servo"),
+                key("gain", number, "m/(s N)", "(max_speed / target force)", at_least(0), "speed per newton of error")},
+               ""});
+  {
+    std::vector<KeySpec> keys = motion_keys;
+    s.push_back({"tool:move", "Replaces the tool's motion from now (same keys as in sim:tool).", std::move(keys), ""});
+  }
+  s.push_back({"tool:force", "Force the particles exerted on the tool at the last step.", {}, "{fx, fy, fz}, N", true});
+  s.push_back({"tool:torque", "Torque of those forces about the tool's pivot at the last step.", {}, "{tx, ty, tz}, N m",
+               true});
+  s.push_back({"tool:mean_force",
+               "Mean force on the tool over the steps since the last call of tool:mean_force (or the start).", {},
+               "{fx, fy, fz}, N", true});
+  s.push_back({"tool:mean_torque", "Mean torque about the pivot since the last call of tool:mean_force.", {},
+               "{tx, ty, tz}, N m", true});
+  s.push_back({"tool:position", "Where the tool's pivot is now.", {}, "{x, y, z}, m", true});
+  s.push_back({"tool:velocity", "Velocity of the pivot at the last step.", {}, "{vx, vy, vz}, m/s", true});
+  s.push_back({"tool:stage", "Name of the running stage (\"done\" after the last).", {}, "string", true});
+  s.push_back({"tool:name", "The tool's name.", {}, "string", true});
+
   s.push_back({"sim:output",
                "Writes the particles as a VTK series (particles.pvd) for ParaView; once per simulation.",
                {key("dir", string, "", "(out/<scene file stem>)", {},
@@ -252,7 +316,8 @@ std::vector<FunctionSchema> build_schema() {
                {key("file", string, "", "(<scene file stem>.csv)", {}, "file name in the output folder"),
                 key("every", number, "s", required, above(0), "simulated time between rows"),
                 list_key("columns", ValueType::any, "", required,
-                         "built-in column names, or {\"name\", function() return number end}",
+                         "built-in column names, TOOL.Q for a tool (Q: fx fy fz tx ty tz, means over the "
+                         "interval; x y z vx vy vz of its pivot), or {\"name\", function() return number end}",
                          {"time", "step", "kinetic_energy", "max_speed", "particles", "contacts", "bonds_intact",
                           "bonds_broken"})},
                ""});

@@ -4,6 +4,7 @@
 // written under a temporary name and renamed, so a crash never leaves half a file.
 #include <firn/bond.hpp>
 #include <firn/particles.hpp>
+#include <firn/tool.hpp>
 #include <firn/wall.hpp>
 
 #include <filesystem>
@@ -64,6 +65,24 @@ class BondSeriesWriter {
   BondSeriesWriter(std::filesystem::path dir, std::string name = "bonds");
   std::filesystem::path write(const ParticleStore& particles, const BondStore& bonds, double time);
   std::size_t frames() const { return index_.size(); }
+
+ private:
+  std::filesystem::path dir_;
+  std::string name_;
+  PvdIndex index_;
+};
+
+/// Writes a tool as a surface in its place at each frame, DIR/tool_NAME_000000.vtp, ...
+/// and DIR/tool_NAME.pvd, with cell arrays force (the mean force the particles put on
+/// each triangle since the last frame, N) and pressure (its normal part per area, Pa).
+class ToolSeriesWriter {
+ public:
+  ToolSeriesWriter(std::filesystem::path dir, const std::string& tool_name);
+  /// Writes a frame and resets the tool's per-triangle sums for the next one.
+  std::filesystem::path write(Tool& tool, double time);
+  std::size_t frames() const { return index_.size(); }
+  /// "tool_" + the name with anything but letters, digits, '-' and '_' made '_'.
+  static std::string series_name(const std::string& tool_name);
 
  private:
   std::filesystem::path dir_;

@@ -13,6 +13,7 @@
 #include <vtkTypeInt64Array.h>
 #include <vtkXMLPolyDataWriter.h>
 
+#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -267,6 +268,53 @@ fs::path BondSeriesWriter::write(const ParticleStore& p, const BondStore& bonds,
   cd->AddArray(scalar_array<vtkDoubleArray>("radius", bonds.radius));
   write_polydata(pd, path, "bond frame");
   index_.add(time, file);
+  return path;
+}
+
+// ---------------------------------------------------------------------------
+
+std::string ToolSeriesWriter::series_name(const std::string& tool_name) {
+  std::string name = "tool_" + tool_name;
+  for (char& c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_') c = '_';
+  return name;
+}
+
+ToolSeriesWriter::ToolSeriesWriter(fs::path dir, const std::string& tool_name)
+    : dir_(std::move(dir)), name_(series_name(tool_name)), index_(dir_ / (name_ + ".pvd")) {
+  make_output_dir(dir_);
+}
+
+fs::path ToolSeriesWriter::write(Tool& tool, double time) {
+  const TriangleMesh& mesh = tool.mesh;
+  const std::string file = frame_file(name_, index_.size());
+  const fs::path path = dir_ / file;
+  vtkNew<vtkPoints> points;
+  points->SetDataTypeToDouble();
+  points->SetNumberOfPoints(static_cast<vtkIdType>(mesh.vertices().size()));
+  for (std::size_t v = 0; v < mesh.vertices().size(); ++v)
+    points->SetPoint(static_cast<vtkIdType>(v), tool.to_world(mesh.vertices()[v]).data());
+  vtkNew<vtkCellArray> polys;
+  polys->AllocateExact(static_cast<vtkIdType>(mesh.triangle_count()), static_cast<vtkIdType>(3 * mesh.triangle_count()));
+  for (const auto& t : mesh.triangles()) {
+    const vtkIdType ids[3] = {t[0], t[1], t[2]};
+    polys->InsertNextCell(3, ids);
+  }
+  std::vector<Vec3> force = tool.mean_triangle_forces();
+  force.resize(mesh.triangle_count(), Vec3::Zero());  // not tracked yet: zeros
+  const Eigen::Matrix3d rotation = tool.orientation.toRotationMatrix();
+  std::vector<double> pressure(mesh.triangle_count());
+  for (std::size_t t = 0; t < mesh.triangle_count(); ++t)
+    pressure[t] = std::abs(force[t].dot(rotation * mesh.normal(t))) / mesh.area(t);
+  vtkNew<vtkPolyData> pd;
+  pd->SetPoints(points);
+  pd->SetPolys(polys);
+  vtkCellData* cd = pd->GetCellData();
+  cd->AddArray(vector_array("force", force));
+  cd->AddArray(scalar_array<vtkDoubleArray>("pressure", pressure));
+  write_polydata(pd, path, "tool frame");
+  index_.add(time, file);
+  tool.reset_triangle_forces();
   return path;
 }
 

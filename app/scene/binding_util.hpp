@@ -1,0 +1,47 @@
+#pragma once
+// Helpers shared by the binding files (bindings.cpp, tool_bindings.cpp): userdata,
+// the calling line, method tables.
+#include "scene/context.hpp"
+#include "scene/lua_args.hpp"
+
+#include <lua.hpp>
+
+#include <new>
+#include <string>
+#include <vector>
+
+namespace firn::scene {
+
+inline constexpr const char* tool_metatable = "firn.tool";
+
+template <class T>
+T* new_userdata(lua_State* L, const char* metatable, const T& value) {
+  void* p = lua_newuserdatauv(L, sizeof(T), 0);
+  T* object = new (p) T(value);  // trivially destructible: no __gc needed
+  luaL_setmetatable(L, metatable);
+  return object;
+}
+
+/// "file:line" of the Lua line calling the running C function.
+std::string calling_line(lua_State* L);
+/// The sim a method was called on (argument 1).
+SceneSim& self_sim(lua_State* L);
+void set_field(lua_State* L, const char* key, double value);
+void set_field(lua_State* L, const char* key, const Vec3& value);
+
+struct Binding {
+  const char* name;  ///< as messages call it
+  const char* field;
+  ThrowingFunction function;
+};
+void set_functions(lua_State* L, const std::vector<Binding>& bindings);
+/// A metatable whose __index is a table of methods.
+void new_class(lua_State* L, const char* metatable, const std::vector<Binding>& methods, const Binding& tostring);
+
+/// Warns once when tool `index` is far larger or smaller than the particles (a unit mistake).
+void check_tool_size(SceneSim& sim, std::size_t index);
+/// sim:tool and the tool class (tool_bindings.cpp).
+int sim_tool(lua_State* L);
+void install_tool_class(lua_State* L);
+
+}  // namespace firn::scene
