@@ -4,7 +4,8 @@ Usage (rendering needs an X server, so run it under Xvfb):
   xvfb-run -a -s "-screen 0 1280x1024x24" pvpython paraview_check.py PVD EXPECTED_POINTS ARRAY1,ARRAY2,... OUT.png
 
 Expected arrays may be point or cell arrays. A series of lines (bonds) is drawn as
-lines coloured by its "broken" array, particles as spheres.
+lines coloured by its "broken" array, a tool (a surface with a "pressure" array)
+as its surface coloured by pressure, particles as spheres.
 Prints "points: N", "arrays: a,b,c" and "png bytes: N". Exits 1 if the point
 count at the last timestep differs or an expected array is missing: ParaView
 itself exits 0 with 0 points on a file it cannot parse, so the counts are the check.
@@ -36,6 +37,7 @@ def main(argv):
     points = reader.GetDataInformation().GetNumberOfPoints()
     arrays = sorted(set(reader.PointData.keys()) | set(reader.CellData.keys()))
     lines = "broken" in reader.CellData.keys()  # a bond series: lines with a broken flag
+    surface = "pressure" in reader.CellData.keys()  # a tool series: triangles
     print("timesteps:", times)
     print("points:", points)
     print("arrays:", ",".join(arrays))
@@ -58,6 +60,9 @@ def main(argv):
         display = Show(reader, view)
         if "broken" in arrays:
             ColorBy(display, ("CELLS", "broken"))
+    elif surface:
+        display = Show(reader, view)
+        ColorBy(display, ("CELLS", "pressure"))
     else:
         glyph = Glyph(Input=reader, GlyphType="Sphere")
         if "radius" in arrays:

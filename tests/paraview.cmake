@@ -50,3 +50,19 @@ if(PVPYTHON AND XVFB_RUN)
   set_tests_properties(paraview_reads_bonded_particles PROPERTIES FIXTURES_REQUIRED firn_bonded_out TIMEOUT 180 RESOURCE_LOCK x_display
                        PASS_REGULAR_EXPRESSION "points: 262\n.*png bytes: [1-9]" FAIL_REGULAR_EXPRESSION "error:")
 endif()
+
+# Tools: a plate pressing a bed writes a tool series that ParaView reads as a surface.
+set(FIRN_TOOL_OUT ${CMAKE_CURRENT_BINARY_DIR}/tool_out)
+add_test(NAME tool_scene_short
+         COMMAND $<TARGET_FILE:firn> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/tool_press.lua --threads 1 --out ${FIRN_TOOL_OUT}
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(tool_scene_short PROPERTIES FIXTURES_SETUP firn_tool_out TIMEOUT 300
+                     PASS_REGULAR_EXPRESSION "tool plate: .*2 triangles")
+if(PVPYTHON AND XVFB_RUN)
+  add_test(NAME paraview_reads_tool
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scripts/xvfb_retry.sh ${XVFB_RUN} -a -n 90 -s "-screen 0 1280x1024x24" ${PVPYTHON}
+                   ${PROJECT_SOURCE_DIR}/scripts/paraview_check.py ${FIRN_TOOL_OUT}/tool_plate.pvd 4
+                   force,pressure ${FIRN_TOOL_OUT}/tool.png)
+  set_tests_properties(paraview_reads_tool PROPERTIES FIXTURES_REQUIRED firn_tool_out TIMEOUT 180 RESOURCE_LOCK x_display
+                       PASS_REGULAR_EXPRESSION "points: 4\n.*png bytes: [1-9]" FAIL_REGULAR_EXPRESSION "error:")
+endif()
