@@ -47,8 +47,8 @@ TEST_CASE("a scene's plate tool approaches, holds a servo force, lifts, and writ
   CHECK(csv[0] == std::vector<std::string>{"time", "plate.fz", "plate.z", "plate.vz", "contacts", "plate_mean_fz"});
   // The interval means of the record and of tool:mean_force agree row by row.
   for (std::size_t r = 2; r < csv.size(); ++r) CHECK(std::stod(csv[r][1]) == Approx(std::stod(csv[r][5])).margin(1e-12));
-  // The plate went down 2 mm at 0.1 m/s in the approach.
-  CHECK(std::stod(csv[1][2]) == Approx(8.5e-3).margin(1e-9));
+  // The plate went down at 0.1 m/s in the approach: 0.2 mm between rows.
+  CHECK(std::stod(csv[1][2]) - std::stod(csv[2][2]) == Approx(2e-4).margin(1e-12));
   CHECK(std::stod(csv[2][3]) == Approx(-0.1));  // the first row is before the first step
 
   REQUIRE(fs::exists(out.path / "tool_plate.pvd"));

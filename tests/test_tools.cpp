@@ -219,7 +219,7 @@ TEST_CASE("a servo plate settles on its target force on a granular bed", "[tools
   plate.set_motion({servo}, sim->time());
   sim->add_tool(std::move(plate));
   // No prepare between: the bed keeps its contacts. (add_tool re-prepares; fine here.)
-  sim->run_steps(20000);
+  sim->run_steps(40000);
   sim->tools()[0].reset_means();
   sim->run_steps(5000);
   const double pushed = -sim->tools()[0].mean_force().dot(-Vec3::UnitZ());
@@ -286,4 +286,26 @@ TEST_CASE("tool contacts give the same results with 1 and 2 threads", "[tools][p
   }
   REQUIRE(positions[0].size() == positions[1].size());
   for (std::size_t i = 0; i < positions[0].size(); ++i) REQUIRE(positions[0][i] == positions[1][i]);
+}
+
+TEST_CASE("adding particles or tools between stages keeps the contacts' history", "[tools][history]") {
+  // A sphere on a plane, pulled sideways by a slope of gravity below the friction
+  // limit: its tangential spring carries the pull. A re-preparation that forgot the
+  // spring would let it slip (the friction force would start again from zero).
+  const firn::Material m = ice(0.3, 0.5, 0.5, 1e8);
+  const Vec3 gravity(2.0, 0, -g);  // tan = 0.2 < mu = mu_r = 0.5: it neither slides nor rolls
+  auto sim = make_simulation("hertz_mindlin", config(1e-6, gravity), {{"rolling", "epsd"}});
+  const Index mat = sim->materials().add(m);
+  sim->add_wall(plane_wall("floor", Vec3::Zero(), Vec3::UnitZ(), mat));
+  sim->particles().add(Vec3(0, 0, R), R, m.density, mat);
+  sim->run_steps(20000);
+  const Vec3 before = sim->particles().force[0];
+  const double x_before = sim->particles().position[0].x();
+  sim->particles().add(Vec3(0.1, 0.1, 0.1), R, m.density, mat);  // far away
+  sim->add_tool(make_tool("far plate", plate_mesh(0.01, 1), mat, Vec3(0.5, 0, 0)));
+  sim->run_steps(2000);
+  const std::size_t i = index_of(sim->particles(), 0);
+  // Still held: the same force, and no slip beyond the spring's creep.
+  CHECK((sim->particles().force[i] - before).norm() < 1e-3 * before.norm() + 1e-12);
+  CHECK(std::abs(sim->particles().position[i].x() - x_before) < 1e-7);
 }

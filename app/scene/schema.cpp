@@ -277,13 +277,13 @@ std::vector<FunctionSchema> build_schema() {
   s.push_back({"tool servo",
                "A `servo` table: moves the tool along `axis` so that the force it exerts on the particles along "
                "the axis reaches the target, at v = clamp(gain (target - F), -max_speed, max_speed). The default "
-               "gain, max_speed / target, gives full speed at a 100% error (docs/model.md).",
+               "gain, max_speed / (2 target), gives full speed at a 200% error (docs/model.md).",
                {key("axis", vec3, "-", required, {}, "direction the tool pushes in"),
                 key("force", number, "N", "(give force or stress)", {}, "target force"),
                 key("stress", number, "Pa", "(give force or stress)", {}, "target stress: force = stress x area"),
                 key("area", number, "m^2", "(the tool's area seen along axis)", above(0), "area for stress"),
                 key("max_speed", number, "m/s", required, above(0), "highest speed of the servo"),
-                key("gain", number, "m/(s N)", "(max_speed / target force)", at_least(0), "speed per newton of error")},
+                key("gain", number, "m/(s N)", "(max_speed / (2 target force))", at_least(0), "speed per newton of error")},
                ""});
   {
     std::vector<KeySpec> keys = motion_keys;

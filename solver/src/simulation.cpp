@@ -237,7 +237,12 @@ void Simulation::prepare() {
     throw Error("the scene has bonds but no bond law (e.g. \"parallel_bond\")");
   if (law_) law_->prepare(materials_);
   law_ready_ = law_ != nullptr;
-  hist_ = law_ ? law_->history_size() : 0;
+  const int history_size = law_ ? law_->history_size() : 0;
+  // Prepared before with the same law: particles, walls or tools were added between
+  // stages. The contacts keep their history (a heap being filled must not lose its
+  // friction springs at every insertion), and the forces of the last step stand.
+  const bool again = prepared_once_ && law_.get() == prepared_law_ && history_size == hist_;
+  hist_ = history_size;
 
   const TimeStepReport r = time_step_report();
   checked_speed_ = r.speed;
@@ -253,18 +258,28 @@ void Simulation::prepare() {
     config_.skin = 0.3 * *std::max_element(p.radius.begin(), p.radius.end());
   neighbors_.skin = config_.skin;
 
-  wall_history_.assign(walls_.size(), std::vector<double>(p.size() * static_cast<std::size_t>(hist_), 0.0));
-  tool_candidates_.assign(tools_.size(), ToolCandidates{});
+  const std::size_t hs = static_cast<std::size_t>(hist_);
+  if (again) {
+    wall_history_.resize(walls_.size());
+    for (auto& wh : wall_history_) wh.resize(p.size() * hs, 0.0);
+    tool_candidates_.resize(tools_.size());
+  } else {
+    wall_history_.assign(walls_.size(), std::vector<double>(p.size() * hs, 0.0));
+    tool_candidates_.assign(tools_.size(), ToolCandidates{});
+    pair_history_.clear();
+    neighbors_.first.clear();
+    neighbors_.second.clear();
+  }
   if (!tools_.empty() && p.size() > 0) {
     // Cells about a particle's reach: a query then visits a few cells.
     const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
     for (auto& t : tools_) t.mesh.build_index(2.0 * (rmax + config_.skin));
   }
-  pair_history_.clear();
-  neighbors_.first.clear();
-  neighbors_.second.clear();
   prepared_ = true;
+  prepared_once_ = true;
+  prepared_law_ = law_.get();
   rebuild_neighbors();
+  if (again) return;  // new particles start their first half kick with zero force: a dt/2 lag
   compute_forces(/*advance_bonds=*/false);
   // That pass only gives the forces for the first half kick: its spring
   // increments would count the first step twice.

@@ -28,9 +28,9 @@ struct ToolMotion {
   Vec3 axis = Vec3::UnitZ();
   double target_force = 0.0;  ///< N
   double max_speed = 0.0;     ///< m/s
-  double gain = 0.0;          ///< m/(s N); 0: max_speed / |target_force| (full speed at a 100 % error)
+  double gain = 0.0;          ///< m/(s N); 0: max_speed / (2 |target_force|) (full speed at a 200 % error)
 
-  double servo_gain() const { return gain > 0.0 ? gain : max_speed / std::abs(target_force); }
+  double servo_gain() const { return gain > 0.0 ? gain : 0.5 * max_speed / std::abs(target_force); }
   /// Throws firn::Error naming the tool when the stage is inconsistent.
   void validate(const std::string& tool) const;
 };
