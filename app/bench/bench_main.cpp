@@ -1,8 +1,8 @@
 // firn-bench: kernel benchmarks on the paper's ice parameters. Not a unit test:
 // it measures, it does not assert. Each benchmark ends with one machine-readable
-// line per thread count, e.g.
+// line per thread count (`tools`: per variant), e.g.
 //   bench granular threads=1 particles=10000 steps=20000 particle_steps_per_s=2.1e+07
-// Usage: firn-bench [granular|bonded|all|features] [--steps N] [--particles N] [--threads 1,2] [--relax N] [--plugins DIR] [--cache DIR]
+// Usage: firn-bench [granular|bonded|tools|all|features] [--steps N] [--particles N] [--threads 1,2] [--relax N] [--plugins DIR] [--cache DIR]
 #include <firn/build_info.hpp>
 #include <firn/packing.hpp>
 #include <firn/plugin.hpp>
@@ -12,11 +12,15 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
+#include <memory>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <string>
@@ -164,7 +168,15 @@ void run_features(const Args& args, PluginRegistry& registry, const ParticleStor
   }
 }
 
-int run_granular(const Args& args, PluginRegistry& registry) {
+/// The granular benchmarks' packing: `args.particles` spheres of 1 mm settled in a
+/// 25 mm box of 5 plane walls (returned in `walls`). Settled once per process and
+/// cached in args.cache (hex floats, exact) between runs.
+ParticleStore settled_granular(const Args& args, PluginRegistry& registry, std::vector<Wall>& walls) {
+  static std::optional<std::pair<ParticleStore, std::vector<Wall>>> memo;  // `all` settles once
+  if (memo) {
+    walls = memo->second;
+    return memo->first;
+  }
   const double side = 0.025;
   // Settle softened ice (E = 1e7 Pa) with a large step: settling the
   // real material at 1e-7 s would take far longer than the measurement. Then
@@ -174,7 +186,6 @@ int run_granular(const Args& args, PluginRegistry& registry) {
               side * 1e3);
   const auto t_settle = std::chrono::steady_clock::now();
   ParticleStore state;
-  std::vector<Wall> walls;
   {
     Simulation box(SimulationConfig{});
     fill_box(box, 0, side, ice());
@@ -214,7 +225,13 @@ int run_granular(const Args& args, PluginRegistry& registry) {
   }
   if (!cached) save_packing(cache, state);
   std::printf("settled in %.1f s\n", seconds(t_settle));
-  const ParticleStore& settled = state;
+  memo.emplace(state, walls);
+  return state;
+}
+
+int run_granular(const Args& args, PluginRegistry& registry) {
+  std::vector<Wall> walls;
+  const ParticleStore settled = settled_granular(args, registry, walls);
 
   std::ostringstream summary;
   for (int threads : args.threads) {
@@ -247,6 +264,171 @@ int run_granular(const Args& args, PluginRegistry& registry) {
   }
   std::fputs(summary.str().c_str(), stdout);
   if (args.which == "features") run_features(args, registry, settled, walls);
+  return 0;
+}
+
+/// A closed box [-half, half]^2 x [0, thickness] (body frame, lower face at z = 0,
+/// outward normals) whose lower face is an n x n grid of squares split in two
+/// (2 n^2 triangles). Each side is a fan from one upper corner to the lower face's
+/// edge vertices (n + 1 triangles), so the mesh stays closed without T-junctions;
+/// the upper face is 2 triangles. n = 1 is the 12-triangle box.
+TriangleMesh plate_box(double half, double thickness, int n, const std::string& name) {
+  std::vector<Vec3> v;
+  std::vector<TriangleMesh::Triangle> t;
+  // One formula for every coordinate, so the constructor joins shared vertices exactly.
+  auto coord = [&](int i) { return -half + 2.0 * half * i / n; };
+  auto add = [&](double x, double y, double z) {
+    v.emplace_back(x, y, z);
+    return static_cast<Index>(v.size() - 1);
+  };
+  const Index base = static_cast<Index>(v.size());
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) add(coord(i), coord(j), 0.0);
+  auto at = [&](int i, int j) { return static_cast<Index>(base + j * (n + 1) + i); };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {  // normal -z
+      t.push_back({at(i, j), at(i + 1, j + 1), at(i + 1, j)});
+      t.push_back({at(i, j), at(i, j + 1), at(i + 1, j + 1)});
+    }
+  // The lower face's boundary, counter-clockwise seen from above, one side at a time.
+  const std::vector<std::pair<int, int>> side_start{{0, 0}, {n, 0}, {n, n}, {0, n}};
+  const std::vector<std::pair<int, int>> side_step{{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
+  for (int s = 0; s < 4; ++s) {
+    const auto [i0, j0] = side_start[s];
+    const auto [di, dj] = side_step[s];
+    const Index first_up = add(coord(i0), coord(j0), thickness);
+    const Index last_up = add(coord(i0 + n * di), coord(j0 + n * dj), thickness);
+    for (int k = 0; k < n; ++k)
+      t.push_back({at(i0 + k * di, j0 + k * dj), at(i0 + (k + 1) * di, j0 + (k + 1) * dj), first_up});
+    t.push_back({at(i0 + n * di, j0 + n * dj), last_up, first_up});
+  }
+  const Index a = add(coord(0), coord(0), thickness), b = add(coord(n), coord(0), thickness),
+              c = add(coord(n), coord(n), thickness), d = add(coord(0), coord(n), thickness);
+  t.push_back({a, b, c});  // normal +z
+  t.push_back({a, c, d});
+  return TriangleMesh(std::move(v), t, name);
+}
+
+// The cost of a mesh tool: the settled granular packing, frozen by a 1e-12 s step as
+// in run_features, on one thread, with no tool, a 24 x 24 x 2 mm plate of 12 triangles
+// resting on the packing's top, and the same plate with its lower face cut into
+// about 100,000 triangles: the same particle contacts, 8,400 times the triangles.
+// The requirement: the fine plate slows the step by at most 2x.
+int run_tools(const Args& args, PluginRegistry& registry) {
+  std::vector<Wall> walls;
+  const ParticleStore packing = settled_granular(args, registry, walls);
+  const double half = 0.012, thickness = 0.002;
+  // The settled top is rough (the 10,000-sphere packing's 1 mm columns end anywhere
+  // from 10 to 19 mm up, and its highest sphere stands 0.8 mm above the next), so a
+  // plate on the highest sphere would touch one particle. Instead the plate's lower
+  // face goes at the surface's median height (the highest z + r in each 1 mm column
+  // under the plate), and the spheres reaching more than 0.1 r above it are removed:
+  // those within 0.1 r touch it, as the top layer under a plate would.
+  const int columns = static_cast<int>(std::lround(2 * half / 1e-3));
+  auto cell = [&](double x) { return std::clamp(static_cast<int>(std::floor((x + half) / 1e-3)), 0, columns - 1); };
+  std::vector<double> column_top(static_cast<std::size_t>(columns * columns), -1.0);
+  for (std::size_t i = 0; i < packing.size(); ++i) {
+    double& top = column_top[static_cast<std::size_t>(cell(packing.position[i].y()) * columns +
+                                                      cell(packing.position[i].x()))];
+    top = std::max(top, packing.position[i].z() + packing.radius[i]);
+  }
+  std::erase(column_top, -1.0);
+  std::nth_element(column_top.begin(), column_top.begin() + column_top.size() / 2, column_top.end());
+  const double lower_face = column_top[column_top.size() / 2];
+  ParticleStore settled;
+  for (std::size_t i = 0; i < packing.size(); ++i)
+    if (packing.position[i].z() + packing.radius[i] <= lower_face + 0.1 * packing.radius[i])
+      settled.add(packing.position[i], packing.radius[i], ice().density, packing.material[i], packing.velocity[i],
+                  packing.angular_velocity[i]);
+  struct Variant {
+    std::string name;
+    int n;  ///< lower face subdivision; 0: no tool
+  };
+  const std::vector<Variant> variants{{"none", 0}, {"plate12", 1}, {"plate100k", 224}};  // 2 x 224^2 = 100,352
+  std::printf("tools: plate %.0f x %.0f x %.0f mm, lower face at z = %.3f mm (the median of %zu column tops); "
+              "%zu of %zu spheres kept (those reaching at most 0.1 r above it)\n",
+              2e3 * half, 2e3 * half, 1e3 * thickness, 1e3 * lower_face, column_top.size(), settled.size(),
+              packing.size());
+  // All variants are set up first, then timed in turns of steps / rounds steps each,
+  // so that load from other jobs on a shared machine falls on every variant alike.
+  const std::int64_t rounds = std::clamp<std::int64_t>(args.steps / 100, 1, 10);
+  std::vector<std::unique_ptr<Simulation>> sims;
+  std::vector<std::size_t> triangles(variants.size(), 0);
+  std::vector<double> setup(variants.size(), 0.0), mesh_seconds(variants.size(), 0.0);
+  std::vector<StepStats> before(variants.size());
+  for (std::size_t k = 0; k < variants.size(); ++k) {
+    const Variant& v = variants[k];
+    auto& sim = *sims.emplace_back(std::make_unique<Simulation>(bench_config(1, 1e-12)));
+    sim.materials().add(ice());
+    sim.particles() = settled;
+    for (const auto& w : walls) sim.add_wall(w);
+    sim.set_contact_law(hertz(registry));
+    if (v.n > 0) {
+      const auto t_mesh = std::chrono::steady_clock::now();
+      Tool tool;
+      tool.name = v.name;
+      tool.mesh = plate_box(half, thickness, v.n, v.name);
+      tool.material = 0;
+      tool.position = Vec3(0, 0, lower_face);
+      triangles[k] = tool.mesh.triangle_count();
+      sim.add_tool(std::move(tool));
+      mesh_seconds[k] = seconds(t_mesh);
+    }
+    const auto t_setup = std::chrono::steady_clock::now();
+    sim.run_steps(1);  // prepare(): the neighbour list, the mesh's grid and the tool's candidates
+    setup[k] = seconds(t_setup);
+    sim.run_steps(args.relax > 1 ? args.relax - 1 : 0);
+    before[k] = sim.stats();
+  }
+  std::vector<double> wall(variants.size(), 0.0);
+  for (std::int64_t round = 0; round < rounds; ++round)
+    for (std::size_t k = 0; k < variants.size(); ++k) {
+      const std::int64_t chunk = args.steps * (round + 1) / rounds - args.steps * round / rounds;
+      const auto t0 = std::chrono::steady_clock::now();
+      sims[k]->run_steps(chunk);
+      wall[k] += seconds(t0);
+    }
+  std::vector<double> rate(variants.size(), 0.0);
+  std::vector<double> tool_seconds(variants.size(), 0.0);  // the tool pass, per step
+  std::vector<std::size_t> contacts(variants.size(), 0);
+  std::ostringstream summary;
+  for (std::size_t k = 0; k < variants.size(); ++k) {
+    const Variant& v = variants[k];
+    const Simulation& sim = *sims[k];
+    const StepStats& s = sim.stats();
+    const double n = static_cast<double>(sim.particles().size());
+    rate[k] = n * static_cast<double>(args.steps) / wall[k];
+    contacts[k] = s.tool_touching;
+    const double tool_share = (s.tools - before[k].tools) / wall[k];
+    tool_seconds[k] = (s.tools - before[k].tools) / static_cast<double>(args.steps);
+    std::size_t near = 0;  // spheres whose centre is within r + skin of the lower face's plane
+    if (!sim.tools().empty())
+      for (std::size_t i = 0; i < settled.size(); ++i)
+        near += settled.position[i].z() + settled.radius[i] + sim.config().skin > lower_face;
+    std::printf("tool=%s: %zu triangles (mesh built in %.3f s), %.3f s for %lld steps in %lld turns, %.3g "
+                "particle-steps/s; first step (set-up) %.3f s; %zu tool contacts, %zu (particle, triangle) "
+                "candidates (%zu spheres within reach of the lower face), tool pass %.1f%% of the time "
+                "(%.2f us/step), rebuilds %zu\n",
+                v.name.c_str(), triangles[k], mesh_seconds[k], wall[k], static_cast<long long>(args.steps),
+                static_cast<long long>(rounds), rate[k], setup[k], s.tool_touching, s.tool_candidates, near,
+                100.0 * tool_share, 1e6 * tool_seconds[k], s.rebuilds - before[k].rebuilds);
+    char line[512];
+    std::snprintf(line, sizeof line,
+                  "bench tool=%s threads=1 particles=%zu triangles=%zu steps=%lld particle_steps_per_s=%.4g "
+                  "ratio=%.3f tool_contacts=%zu tool_seconds_share=%.4f\n",
+                  v.name.c_str(), sim.particles().size(), triangles[k], static_cast<long long>(args.steps), rate[k],
+                  rate[k] / rate[0], s.tool_touching, tool_share);
+    summary << line;
+  }
+  std::fputs(summary.str().c_str(), stdout);
+  if (contacts[1] != contacts[2])
+    std::printf("WARNING: plate12 has %zu tool contacts and plate100k %zu: the slowdown compares different work\n",
+                contacts[1], contacts[2]);
+  if (contacts[1] == 0) std::printf("WARNING: the plate touches no particle: the slowdown measures no contact work\n");
+  // The requirement: the step at most 2x slower with 100,000 triangles. tool_pass_ratio:
+  // the tool pass alone, fine mesh over coarse.
+  std::printf("bench tool_mesh_slowdown plate100k_vs_plate12=%.3f tool_pass_ratio=%.2f\n", rate[1] / rate[2],
+              tool_seconds[1] > 0 ? tool_seconds[2] / tool_seconds[1] : 0.0);
   return 0;
 }
 
@@ -331,9 +513,9 @@ int main(int argc, char** argv) {
     else if (a == "--threads") args.threads = parse_list(value());
     else if (a == "--plugins") args.plugins = value();
     else if (a == "--cache") args.cache = value();
-    else if (a == "granular" || a == "bonded" || a == "all" || a == "features") args.which = a;
+    else if (a == "granular" || a == "bonded" || a == "tools" || a == "all" || a == "features") args.which = a;
     else {
-      std::fprintf(stderr, "usage: firn-bench [granular|bonded|all|features] [--steps N] [--particles N] [--threads 1,2] [--relax N] [--plugins DIR] [--cache DIR]\n");
+      std::fprintf(stderr, "usage: firn-bench [granular|bonded|tools|all|features] [--steps N] [--particles N] [--threads 1,2] [--relax N] [--plugins DIR] [--cache DIR]\n");
       return 2;
     }
   }
@@ -345,6 +527,7 @@ int main(int argc, char** argv) {
     int rc = 0;
     if (args.which == "granular" || args.which == "all" || args.which == "features") rc |= run_granular(args, registry);
     if (args.which == "bonded" || args.which == "all") rc |= run_bonded(args, registry);
+    if (args.which == "tools" || args.which == "all") rc |= run_tools(args, registry);
     return rc;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "firn-bench: %s\n", e.what());
