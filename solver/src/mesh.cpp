@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 #include <unordered_map>
 
@@ -81,7 +82,8 @@ ClosestPoint closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3&
 // ------------------------------------------------------------------ contacts
 
 void sphere_mesh_contacts(const TriangleMesh& mesh, const Vec3& centre, double radius,
-                          std::span<const Index> candidates, std::vector<MeshContact>& out) {
+                          std::span<const Index> candidates, std::vector<MeshContact>& out,
+                          const Eigen::Vector4d* candidate_bounds) {
   struct Touch {
     Index triangle;
     std::int64_t feature;
@@ -89,23 +91,66 @@ void sphere_mesh_contacts(const TriangleMesh& mesh, const Vec3& centre, double r
   };
   // Small per-call buffers: one sphere meets a handful of triangles.
   thread_local std::vector<Touch> touches;
+  thread_local std::vector<Index> near, coplanar;
+  thread_local std::vector<std::pair<Vec3, Vec3>> faces;  // (normal, contact point) of each face contact
   touches.clear();
+  near.clear();
+  coplanar.clear();
+  faces.clear();
   const double r2 = radius * radius;
   const auto ntri = static_cast<std::int64_t>(mesh.triangle_count());
   const auto nedge = static_cast<std::int64_t>(mesh.edge_count());
-  for (Index t : candidates) {
+  // Cheap rejections first: the triangle's bounding sphere, then its plane.
+  std::size_t nearest = 0;
+  double nearest_distance2 = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < candidates.size(); ++k) {
+    const Index t = candidates[k];
     const auto ts = static_cast<std::size_t>(t);
+    const Eigen::Vector4d& b = candidate_bounds ? candidate_bounds[k] : mesh.bounding_sphere(ts);
+    const double reach = radius + b[3];
+    const double to_centroid2 = (centre - b.head<3>()).squaredNorm();
+    if (to_centroid2 >= reach * reach) continue;
+    const Eigen::Vector4d& plane = mesh.plane(ts);
+    if (std::abs(plane.head<3>().dot(centre) - plane[3]) >= radius) continue;
+    if (to_centroid2 < nearest_distance2) nearest_distance2 = to_centroid2, nearest = near.size();
+    near.push_back(t);
+  }
+  if (near.empty()) return;
+  // The triangle nearest the centre usually holds its foot point: with that face
+  // contact found first, the triangles in the same plane are skipped (on a mesh finer
+  // than the sphere, dozens whose edges and corners the rule below would drop anyway).
+  std::swap(near[0], near[nearest]);
+  auto in_found_face_plane = [&](std::size_t ts) {
+    const Eigen::Vector4d& plane = mesh.plane(ts);
+    for (const auto& [normal, point] : faces)
+      if (std::abs(plane.head<3>().dot(normal)) > 1.0 - 5e-9 &&
+          std::abs(plane.head<3>().dot(point) - plane[3]) < 1e-3 * radius)
+        return true;
+    return false;
+  };
+  for (Index t : near) {
+    const auto ts = static_cast<std::size_t>(t);
+    if (!faces.empty() && in_found_face_plane(ts)) {
+      coplanar.push_back(t);
+      continue;
+    }
     const ClosestPoint cp = closest_point_on_triangle(centre, mesh.corner(ts, 0), mesh.corner(ts, 1), mesh.corner(ts, 2));
     if (cp.distance2 >= r2) continue;
     std::int64_t feature = t;
     if (cp.feature == TriangleFeature::edge) feature = ntri + mesh.triangle_edges(ts)[cp.local];
     if (cp.feature == TriangleFeature::vertex) feature = ntri + nedge + mesh.triangles()[ts][cp.local];
+    if (cp.feature == TriangleFeature::face) faces.emplace_back(mesh.plane(ts).head<3>(), cp.point);
     touches.push_back(Touch{t, feature, cp});
   }
   if (touches.empty()) return;
   auto distance2_of = [&](Index t) {
     for (const Touch& q : touches)
       if (q.triangle == t) return q.cp.distance2;
+    // A triangle skipped in a face's plane: its distance, now that it matters.
+    if (std::find(coplanar.begin(), coplanar.end(), t) != coplanar.end()) {
+      const auto ts = static_cast<std::size_t>(t);
+      return closest_point_on_triangle(centre, mesh.corner(ts, 0), mesh.corner(ts, 1), mesh.corner(ts, 2)).distance2;
+    }
     return r2;  // not touching: farther than the radius
   };
   // An edge or vertex contact is the surface's only when no triangle that shares
@@ -286,6 +331,23 @@ void TriangleMesh::build_topology() {
   for (std::size_t t = 0; t < nt; ++t)
     for (int k = 0; k < 3; ++k) vertex_of_triangle.emplace_back(triangles_[t][k], static_cast<Index>(t));
   to_csr(nv, vertex_of_triangle, vertex_start_, vertex_triangles_);
+  build_triangle_data();
+}
+
+void TriangleMesh::build_triangle_data() {
+  corners_.resize(triangles_.size());
+  bounds_.resize(triangles_.size());
+  planes_.resize(triangles_.size());
+  for (std::size_t t = 0; t < triangles_.size(); ++t) {
+    for (int k = 0; k < 3; ++k) corners_[t][static_cast<std::size_t>(k)] = vertices_[static_cast<std::size_t>(triangles_[t][k])];
+    // The centroid and the farthest corner from it: not the smallest sphere, but close and cheap.
+    const Vec3 centroid = (corners_[t][0] + corners_[t][1] + corners_[t][2]) / 3.0;
+    double r2 = 0.0;
+    for (const Vec3& c : corners_[t]) r2 = std::max(r2, (c - centroid).squaredNorm());
+    bounds_[t] << centroid, std::sqrt(r2) * (1.0 + 1e-12);
+    const Vec3 n = (corners_[t][1] - corners_[t][0]).cross(corners_[t][2] - corners_[t][0]).normalized();
+    planes_[t] << n, n.dot(corners_[t][0]);
+  }
   lower_ = upper_ = vertices_.front();
   for (const Vec3& v : vertices_) {
     lower_ = lower_.cwiseMin(v);
@@ -319,11 +381,7 @@ double TriangleMesh::projected_area(const Vec3& axis) const {
 
 void TriangleMesh::transform(const Eigen::Matrix3d& rotation, const Vec3& offset) {
   for (Vec3& v : vertices_) v = rotation * v + offset;
-  lower_ = upper_ = vertices_.front();
-  for (const Vec3& v : vertices_) {
-    lower_ = lower_.cwiseMin(v);
-    upper_ = upper_.cwiseMax(v);
-  }
+  build_triangle_data();
   cell_start_.clear();  // the grid no longer fits
 }
 

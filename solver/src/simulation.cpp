@@ -537,6 +537,7 @@ void Simulation::find_tool_candidates(const std::vector<Index>& new_index) {
       if (near.empty()) continue;
       fresh.particle.push_back(static_cast<Index>(i));
       fresh.triangle.insert(fresh.triangle.end(), near.begin(), near.end());
+      for (Index t : near) fresh.bounds.push_back(tool.mesh.bounding_sphere(static_cast<std::size_t>(t)));
       fresh.start.push_back(fresh.triangle.size());
       fresh.state.emplace_back();
       if (slot[i] >= 0) fresh.state.back() = std::move(old.state[static_cast<std::size_t>(slot[i])]);
@@ -564,7 +565,8 @@ void Simulation::compute_tool_contacts() {
       thread_local std::vector<char> taken;
       found.clear();
       const std::span<const Index> candidates(tc.triangle.data() + tc.start[c], tc.start[c + 1] - tc.start[c]);
-      sphere_mesh_contacts(tool.mesh, tool.to_body(p.position[i]), p.radius[i], candidates, found);
+      sphere_mesh_contacts(tool.mesh, tool.to_body(p.position[i]), p.radius[i], candidates, found,
+                           tc.bounds.data() + tc.start[c]);
       if (found.empty() && st.contacts.empty()) continue;
       // Carry each contact's history: same feature, else the old contact with the
       // nearest normal (the contact slid onto a neighbouring triangle).

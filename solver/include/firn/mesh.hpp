@@ -50,8 +50,11 @@ struct MeshContact {
 /// when no triangle sharing that edge or vertex is closer, and contacts at the same
 /// point count once. So a sphere on a flat or convex surface meets one contact
 /// whatever the triangulation; in a concave corner it meets each face.
+/// `candidate_bounds`, when given, holds each candidate's bounding_sphere() in the same
+/// order (a copy next to the list, so that the first rejection streams through memory).
 void sphere_mesh_contacts(const TriangleMesh& mesh, const Vec3& centre, double radius,
-                          std::span<const Index> candidates, std::vector<MeshContact>& out);
+                          std::span<const Index> candidates, std::vector<MeshContact>& out,
+                          const Eigen::Vector4d* candidate_bounds = nullptr);
 
 class TriangleMesh {
  public:
@@ -76,7 +79,12 @@ class TriangleMesh {
   const Triangle& triangle_edges(std::size_t t) const { return triangle_edges_[t]; }
   std::span<const Index> edge_triangles(Index edge) const;
   std::span<const Index> vertex_triangles(Index vertex) const;
-  Vec3 corner(std::size_t t, int k) const { return vertices_[static_cast<std::size_t>(triangles_[t][k])]; }
+  /// Corner k of triangle t (stored per triangle: the contact loop reads them without indirection).
+  const Vec3& corner(std::size_t t, int k) const { return corners_[t][static_cast<std::size_t>(k)]; }
+  /// A sphere around triangle t (centre, radius) for a cheap rejection before the closest point.
+  const Eigen::Vector4d& bounding_sphere(std::size_t t) const { return bounds_[t]; }
+  /// Plane of triangle t: unit normal n (by the winding) and offset n . x.
+  const Eigen::Vector4d& plane(std::size_t t) const { return planes_[t]; }
   Vec3 normal(std::size_t t) const;  ///< unit, by the corners' winding
   double area(std::size_t t) const;
   /// Area seen along `axis` (unit): half the sum of |n . axis| A, the footprint of a closed body.
@@ -96,10 +104,13 @@ class TriangleMesh {
 
  private:
   void build_topology();
+  void build_triangle_data();  ///< corners_ and bounds_ from vertices_
 
   std::vector<Vec3> vertices_;
   std::vector<Triangle> triangles_;
   std::vector<Triangle> triangle_edges_;
+  std::vector<std::array<Vec3, 3>> corners_;
+  std::vector<Eigen::Vector4d> bounds_, planes_;
   std::vector<Index> edge_start_, edge_triangles_;      // CSR: edge -> triangles
   std::vector<Index> vertex_start_, vertex_triangles_;  // CSR: vertex -> triangles
   Vec3 lower_ = Vec3::Zero(), upper_ = Vec3::Zero();

@@ -142,6 +142,7 @@ class Simulation {
     std::vector<Index> particle;
     std::vector<std::size_t> start;  ///< size particle.size() + 1
     std::vector<Index> triangle;
+    std::vector<Eigen::Vector4d> bounds;  ///< each listed triangle's bounding sphere, beside it
     std::vector<ToolContactState> state;
     double travel = 0.0;  ///< how far any point of the tool moved since the last build
   };
