@@ -309,3 +309,21 @@ TEST_CASE("adding particles or tools between stages keeps the contacts' history"
   CHECK((sim->particles().force[i] - before).norm() < 1e-3 * before.norm() + 1e-12);
   CHECK(std::abs(sim->particles().position[i].x() - x_before) < 1e-7);
 }
+
+TEST_CASE("a servo stage adds its velocity across the axis, and pushes at full speed with no resistance",
+          "[tools][servo]") {
+  auto sim = make_simulation("hertz_mindlin", config(1e-4));
+  sim->materials().add(ice());
+  firn::Tool lid = make_tool("lid", plate_mesh(0.01, 1), 0);
+  firn::ToolMotion servo;
+  servo.kind = firn::ToolMotion::Kind::servo;
+  servo.axis = -Vec3::UnitZ();
+  servo.target_force = 1.0;
+  servo.max_speed = 0.1;
+  servo.velocity = Vec3(0.05, 0, 0.3);  // the part along the axis is ignored
+  lid.set_motion({servo}, 0.0);
+  sim->add_tool(std::move(lid));
+  sim->run_steps(100);
+  CHECK((sim->tools()[0].velocity() - Vec3(0.05, 0, -0.1)).norm() < 1e-12);
+  CHECK((sim->tools()[0].pivot() - Vec3(0.05, 0, -0.1) * 0.01).norm() < 1e-12);
+}

@@ -244,7 +244,8 @@ std::vector<FunctionSchema> build_schema() {
       key("angular_velocity", ValueType::any, "rad/s", "{0, 0, 0}", {},
           "angular velocity about the pivot: {x, y, z}, or function(t) returning {x, y, z}"),
       key("servo", table, "", "(none)", {},
-          "hold a force along an axis instead (a `tool servo` table); velocity and angular_velocity then unused"),
+          "hold a force along an axis instead (a `tool servo` table); velocity's part across the axis is "
+          "added (a lid following a shear frame), angular_velocity is refused"),
       key("stages", list, "", "(none)", {},
           "a sequence of motions, each a `tool stage` table, run in order from now; after the last the tool "
           "stands still")};

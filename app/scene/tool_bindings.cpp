@@ -96,8 +96,7 @@ ToolMotion read_servo(lua_State* L, int index, const Tool& tool) {
 /// One motion from velocity / angular_velocity / servo keys of `args`.
 ToolMotion read_single_motion(lua_State* L, const Args& args, const Tool& tool) {
   if (args.has("servo")) {
-    if (args.has("velocity") || args.has("angular_velocity"))
-      throw ArgError("give servo or velocity/angular_velocity, not both");
+    if (args.has("angular_velocity")) throw ArgError("a servo stage does not turn: give servo or angular_velocity");
     args.push("servo");
     const int index = lua_gettop(L);
     ToolMotion m;
@@ -107,6 +106,7 @@ ToolMotion read_single_motion(lua_State* L, const Args& args, const Tool& tool) 
       throw ArgError(std::string("key 'servo': ") + e.what());
     }
     lua_pop(L, 1);
+    read_velocity(L, args, "velocity", m.velocity, m.velocity_of_time);  // its part across the axis rides along
     return m;
   }
   ToolMotion m;

@@ -41,7 +41,7 @@ double Tool::top_speed(double now) const {
   for (std::size_t k = stage_; k < stages_.size(); ++k) {
     const ToolMotion& m = stages_[k];
     if (m.kind == ToolMotion::Kind::servo) {
-      top = std::max(top, m.max_speed);
+      top = std::max(top, m.max_speed + m.velocity.norm());
       continue;
     }
     const Vec3 v = m.velocity_of_time ? m.velocity_of_time(now) : m.velocity;
@@ -67,7 +67,9 @@ void Tool::update_velocity(double time) {
     // The tool pushes the particles along the axis with -force . axis.
     const double pushed = -force.dot(m.axis);
     const double speed = std::clamp(m.servo_gain() * (m.target_force - pushed), -m.max_speed, m.max_speed);
-    velocity_ = speed * m.axis;
+    // The stage's velocity across the axis rides along (a lid that follows a shear frame).
+    const Vec3 across = m.velocity_of_time ? m.velocity_of_time(time) : m.velocity;
+    velocity_ = speed * m.axis + (across - across.dot(m.axis) * m.axis);
     angular_velocity_.setZero();
     return;
   }

@@ -24,7 +24,8 @@ struct ToolMotion {
   /// Optional: velocities as functions of the simulated time (s), replacing the constants.
   std::function<Vec3(double)> velocity_of_time, angular_velocity_of_time;
   // Servo: moves along `axis` so that the force the tool exerts on the particles
-  // along `axis` reaches `target_force`: v = clamp(gain (target - F), +-max_speed).
+  // along `axis` reaches `target_force`: v = clamp(gain (target - F), +-max_speed);
+  // `velocity`'s part across the axis is added.
   Vec3 axis = Vec3::UnitZ();
   double target_force = 0.0;  ///< N
   double max_speed = 0.0;     ///< m/s
