@@ -310,7 +310,7 @@ TEST_CASE("adding particles or tools between stages keeps the contacts' history"
   CHECK(std::abs(sim->particles().position[i].x() - x_before) < 1e-7);
 }
 
-TEST_CASE("a servo stage adds its velocity across the axis, and pushes at full speed with no resistance",
+TEST_CASE("a servo stage adds its velocity across the axis, and pushes with no resistance at its gain x the target",
           "[tools][servo]") {
   auto sim = make_simulation("hertz_mindlin", config(1e-4));
   sim->materials().add(ice());
@@ -324,6 +324,6 @@ TEST_CASE("a servo stage adds its velocity across the axis, and pushes at full s
   lid.set_motion({servo}, 0.0);
   sim->add_tool(std::move(lid));
   sim->run_steps(100);
-  CHECK((sim->tools()[0].velocity() - Vec3(0.05, 0, -0.1)).norm() < 1e-12);
-  CHECK((sim->tools()[0].pivot() - Vec3(0.05, 0, -0.1) * 0.01).norm() < 1e-12);
+  CHECK((sim->tools()[0].velocity() - Vec3(0.05, 0, -0.05)).norm() < 1e-12);  // default gain: half speed at a 100 % error
+  CHECK((sim->tools()[0].pivot() - Vec3(0.05, 0, -0.05) * 0.01).norm() < 1e-12);
 }
