@@ -4,6 +4,11 @@ file(GLOB FIRN_SCENE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scene
 add_library(firn_scene STATIC ${FIRN_SCENE_SOURCES})
 target_include_directories(firn_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${LUA_INCLUDE_DIR})
 target_link_libraries(firn_scene PUBLIC firn::solver ${LUA_LIBRARIES})
+# Where the scene layer finds resources/snow.lua (firn.snow): FIRN_RESOURCE_DIR, then the
+# source tree, then the installed copy.
+target_compile_definitions(firn_scene PRIVATE
+  FIRN_RESOURCE_DIRS="${PROJECT_SOURCE_DIR}/resources:${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/firn/resources")
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/resources/ DESTINATION ${CMAKE_INSTALL_DATADIR}/firn/resources)
 
 add_executable(firn main.cpp)
 target_link_libraries(firn PRIVATE firn_scene CLI11::CLI11)

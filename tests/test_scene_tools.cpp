@@ -96,3 +96,12 @@ TEST_CASE("a mesh in millimetres read as metres, and zero-area triangles, are wa
   CHECK_THAT(warnings, Contains("scale = 0.001"));
   CHECK_THAT(warnings, Contains("dropped 3 zero-area triangle(s) of 5"));
 }
+
+TEST_CASE("firn.snow gives the paper's snow types and its sintering power law", "[scene][snow]") {
+  SceneTempDir out;
+  SceneRun scene("snow.lua", out.path);
+  const std::string message = scene.error();
+  CHECK_THAT(message, Contains("snow.lua:12: firn.snow.rounded: unknown key 'sintering_hour'"));
+  CHECK_THAT(scene.printed.str(), Contains("result rounded_2min = 0.118107"));
+  CHECK_THAT(scene.printed.str(), Contains("result rounded_16h = 0.298169"));
+}

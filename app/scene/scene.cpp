@@ -4,6 +4,9 @@
 #include "scene/lua_args.hpp"
 
 #include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <string_view>
 #include <iostream>
 
 namespace firn::scene {
@@ -59,6 +62,44 @@ double SceneSim::now() const { return context.options.check_only ? planned_time 
 
 // -------------------------------------------------------------- SceneContext
 
+namespace {
+
+/// firn.snow: the paper's snow types, a Lua file among the resources (resources/snow.lua).
+void install_snow_presets(lua_State* L) {
+  std::vector<std::filesystem::path> dirs;
+  if (const char* env = std::getenv("FIRN_RESOURCE_DIR")) dirs.emplace_back(env);
+  std::string_view list = FIRN_RESOURCE_DIRS;
+  while (!list.empty()) {
+    const auto colon = list.find(':');
+    dirs.emplace_back(std::string(list.substr(0, colon)));
+    list = colon == std::string_view::npos ? std::string_view() : list.substr(colon + 1);
+  }
+  std::string looked;
+  lua_getglobal(L, "firn");
+  for (const auto& dir : dirs) {
+    const std::filesystem::path file = dir / "snow.lua";
+    looked += (looked.empty() ? "" : ", ") + file.string();
+    std::error_code error;
+    if (!std::filesystem::is_regular_file(file, error)) continue;
+    if (luaL_dofile(L, file.c_str()) != LUA_OK) {
+      const std::string message = lua_tostring(L, -1);
+      lua_pop(L, 2);
+      throw SceneError("cannot load the snow presets: " + message);
+    }
+    lua_setfield(L, -2, "snow");
+    lua_pop(L, 1);
+    return;
+  }
+  // Not found: firn.snow still exists and says so when a scene uses it.
+  const std::string message = "firn.snow: resources/snow.lua was not found (looked for " + looked +
+                              "; set FIRN_RESOURCE_DIR to the folder holding it)";
+  luaL_dostring(L, ("return setmetatable({}, { __index = function() error([[" + message + "]], 2) end })").c_str());
+  lua_setfield(L, -2, "snow");
+  lua_pop(L, 1);
+}
+
+}  // namespace
+
 SceneContext::SceneContext(const SceneOptions& options, PluginRegistry& plugins)
     : options(options),
       plugins(plugins),
@@ -70,6 +111,7 @@ SceneContext::SceneContext(const SceneOptions& options, PluginRegistry& plugins)
   *static_cast<SceneContext**>(lua_getextraspace(L)) = this;
   luaL_openlibs(L);
   install_bindings(L);
+  install_snow_presets(L);
 }
 
 // Lua goes first: its registry holds references into the simulations' events.
