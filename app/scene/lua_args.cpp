@@ -168,7 +168,7 @@ void Args::check_value(const KeySpec& key) const {
       if (key.finite && !std::isfinite(x)) throw ArgError(what + " must be a finite number, got " + format_number(x));
       if (key.type == ValueType::integer && x != std::floor(x))
         throw ArgError(what + " must be an integer, got " + format_number(x));
-      if (!key.range.contains(x))
+      if (!key.range.empty() && !key.range.contains(x))  // an unbounded key takes NaN when it takes non-finite values
         throw ArgError(what + " must be " + key.range.text() + ", got " + format_number(x) + unit_suffix(key));
       break;
     }

@@ -1,24 +1,35 @@
 # Runs a scene at smoke fidelity and checks what it wrote and printed:
-# cmake -DFIRN=... -DSCENE=... -DOUT=... -P scene_smoke.cmake
+# cmake -DFIRN=... -DSCENE=... -DOUT=... [-DRESULT=name -DUNIT=kPa -DLOW=0.1 -DHIGH=2000 -DFILES="a;b"]
+#       -P scene_smoke.cmake
+# RESULT (default compressive_strength, in UNIT) must be printed and lie in (LOW, HIGH);
+# FILES (default: the scene's CSV and the particle and bond series) must exist.
+if(NOT RESULT)
+  set(RESULT compressive_strength)
+  set(UNIT kPa)
+  set(LOW 0.1)
+  set(HIGH 2000)  # above zero, below the 2 MPa strength of the bonds themselves
+endif()
+get_filename_component(stem ${SCENE} NAME_WE)
+if(NOT FILES)
+  set(FILES ${stem}.csv particles.pvd bonds.pvd particles_000000.vtp bonds_000000.vtp)
+endif()
 file(REMOVE_RECURSE ${OUT})
 execute_process(COMMAND ${FIRN} run ${SCENE} --set fidelity=smoke --threads 1 --out ${OUT}
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "the scene failed (${rc}):\n${out}\n${err}")
 endif()
-get_filename_component(stem ${SCENE} NAME_WE)
-foreach(f ${stem}.csv particles.pvd bonds.pvd particles_000000.vtp bonds_000000.vtp)
+foreach(f ${FILES})
   if(NOT EXISTS ${OUT}/${f})
     message(FATAL_ERROR "the scene did not write ${OUT}/${f}")
   endif()
 endforeach()
-string(REGEX MATCH "result compressive_strength = ([0-9.e+-]+) kPa" found "${out}")
+string(REGEX MATCH "result ${RESULT} = ([0-9.e+-]+) ${UNIT}" found "${out}")
 if(NOT found)
-  message(FATAL_ERROR "no compressive_strength result in:\n${out}")
+  message(FATAL_ERROR "no ${RESULT} result in:\n${out}")
 endif()
-set(strength ${CMAKE_MATCH_1})
-# Broad bounds: above zero, below the 2 MPa strength of the bonds themselves.
-if(NOT strength GREATER 0.1 OR NOT strength LESS 2000)
-  message(FATAL_ERROR "compressive strength ${strength} kPa is outside (0.1, 2000) kPa")
+set(value ${CMAKE_MATCH_1})
+if(NOT value GREATER ${LOW} OR NOT value LESS ${HIGH})
+  message(FATAL_ERROR "${RESULT} = ${value} ${UNIT} is outside (${LOW}, ${HIGH}) ${UNIT}")
 endif()
-message("compressive strength ${strength} kPa")
+message("${RESULT} = ${value} ${UNIT}")

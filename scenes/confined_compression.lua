@@ -1,0 +1,23 @@
+-- Confined compression of sintered snow (Theile et al., Table 4: "Confined compression",
+-- 9,000 particles and 20,000 bonds; the paper shows no result of it). The sample of
+-- unconfined_compression.lua stays in its rigid cylindrical holder (an analytic side
+-- wall of the sample's radius) while the plate moves down at constant speed. Records
+-- the stress-strain curve; prints the stress at 10 % and 20 % strain and the highest
+-- stress in the first 10 %.
+--
+-- Parameters (--set key=value):
+--   fidelity = smoke | fast | paper
+--     paper: the paper's sample, 40 mm across and 10 mm high, plate at 10 mm/s, to 30 % strain
+--            (about 10,500 spheres, 3 million steps of 1e-7 s: hours on 2 cores)
+--     fast:  a 20 mm x 5 mm sample, plate at 0.1 m/s, to 15 % strain (minutes)
+--     smoke: an 8 mm x 4 mm sample, plate at 0.5 m/s, to 12 % strain (seconds; the test suite)
+--     fast and smoke change only the sample size and the plate speed; the material, the
+--     bonds and the 1e-7 s step stay the paper's (Tables 1 and 2).
+--   snow = rounded (350 kg/m3) | faceted (400 kg/m3): the paper's Table 3 densities
+--   ratio = 0.2: bond diameter / particle diameter (the paper fits 0.1, 0.2, 0.3 to its samples)
+--   rolling = 0.3: rolling friction (the paper: 0.3 rounded, 0.2 faceted)
+--   seed = 1: packing seed
+--   speed = 0: plate speed in m/s (0: the fidelity's; e.g. fast at the paper's 0.01 to see the rate effect)
+-- Prints: results stress_at_10_percent, stress_at_20_percent, compressive_strength (kPa).
+local here = debug.getinfo(1, "S").source:match("^@(.*[/\\])") or ""
+dofile(here .. "lib/compression.lua") { confined = true }
