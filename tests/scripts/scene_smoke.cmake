@@ -1,5 +1,5 @@
 # Runs a scene at smoke fidelity and checks what it wrote and printed:
-# cmake -DFIRN=... -DSCENE=... -DOUT=... [-DRESULT=name -DUNIT=kPa -DLOW=0.1 -DHIGH=2000 -DFILES="a;b"]
+# cmake -DFIRN=... -DSCENE=... -DOUT=... [-DRESULT=name -DUNIT=kPa -DLOW=0.1 -DHIGH=2000 -DFILES=a,b]
 #       -P scene_smoke.cmake
 # RESULT (default compressive_strength, in UNIT) must be printed and lie in (LOW, HIGH);
 # FILES (default: the scene's CSV and the particle and bond series) must exist.
@@ -10,7 +10,9 @@ if(NOT RESULT)
   set(HIGH 2000)  # above zero, below the 2 MPa strength of the bonds themselves
 endif()
 get_filename_component(stem ${SCENE} NAME_WE)
-if(NOT FILES)
+if(FILES)
+  string(REPLACE "," ";" FILES "${FILES}")
+else()
   set(FILES ${stem}.csv particles.pvd bonds.pvd particles_000000.vtp bonds_000000.vtp)
 endif()
 file(REMOVE_RECURSE ${OUT})

@@ -1,0 +1,127 @@
+-- Direct shear of sintered snow (Theile et al., "Direct shear experiment", Fig. 8-10). A block
+-- of bonded ice spheres fills a shear device (resources/meshes/shear_*: a fixed lower box, an
+-- upper frame and a lid; the device's own dimensions are not in the paper, see
+-- resources/meshes/README.md). The lid compresses the block at constant speed until the normal
+-- stress reaches its target (170 kPa), a servo then holds that stress, and after the hold the
+-- upper frame and the lid move sideways at constant speed, shearing the block at the top of the
+-- lower box. Records normal stress, shear stress, shear displacement and strain, and density over
+-- time; prints the peak and the residual shear stress and their ratio to the normal stress.
+--
+-- Parameters (--set key=value):
+--   snow = low | high: the paper's two samples, crushed ice (Table 3)
+--     low:  300 kg/m3, block 30 x 30 x 27 mm, 25 h sintering
+--     high: 500 kg/m3, block 30 x 10 x 33 mm, 3 h sintering
+--   fidelity = smoke | fast | paper
+--     paper: the paper's block and device, 50 mm/s, a 0.5 s hold, shear to 10 mm (hours)
+--     fast:  the block and device scaled by 1/2 (1 mm spheres kept), 0.25 m/s, 5 ms hold, shear to 5 mm
+--     smoke: scaled by 1/4, 1 m/s, 1 ms hold, shear to 2 mm (seconds; the test suite)
+--     fast and smoke change only the size and the speeds (faster loading: more inertia);
+--     material, bonds, the target stress and the 1e-7 s step stay the paper's (Tables 1 and 2).
+--   stress = 170e3: normal stress held (Pa)
+--   rolling = 0.2: rolling friction (the paper ran 0.2 and 0.3)
+--   ratio = 0: bond ratio; 0 takes firn.snow.crushed_ice's sintering law (0.23 at 25 h, 0.15 at 3 h)
+--   seed = 1: packing seed
+-- Prints: results peak_shear_stress, residual_shear_stress (kPa), friction_ratio (-), density_at_shear.
+local p = firn.params { fidelity = "smoke", snow = "low", stress = 170e3, rolling = 0.2, ratio = 0.0, seed = 1 }
+
+local samples = {
+  low = { x = 0.030, y = 0.030, z = 0.027, density = 300, hours = 25 },
+  high = { x = 0.030, y = 0.010, z = 0.033, density = 500, hours = 3 },
+}
+local sample = samples[p.snow]
+if not sample then error("snow must be low or high, got '" .. p.snow .. "'") end
+local levels = {
+  smoke = { scale = 0.25, speed = 1.0, hold = 1e-3, shear = 0.002 },
+  fast = { scale = 0.5, speed = 0.25, hold = 5e-3, shear = 0.005 },
+  paper = { scale = 1.0, speed = 0.05, hold = 0.5, shear = 0.010 },
+}
+local level = levels[p.fidelity]
+if not level then error("fidelity must be smoke, fast or paper, got '" .. p.fidelity .. "'") end
+
+local snow = firn.snow.crushed_ice { sintering_hours = sample.hours, density = sample.density,
+                                     rolling_friction = p.rolling }
+local ratio = p.ratio > 0 and p.ratio or snow.bond_ratio
+local s = level.scale
+local lx, ly, lz = sample.x * s, sample.y * s, sample.z * s
+local area = lx * ly
+
+-- The paper's Table 1.
+local ice = firn.material { name = "ice", density = 917, young = 9e9, poisson = 0.3, friction = 0.3,
+                            restitution = 0.2, rolling_friction = snow.rolling_friction }
+local sim = firn.simulation { timestep = 1e-7, gravity = {0, 0, -9.81}, contact = "hertz_mindlin",
+                              contact_options = { rolling = "epsd2" }, expected_speed = level.speed }
+local block = sim:pack { region = firn.box { min = {-lx / 2, -ly / 2, 0}, max = {lx / 2, ly / 2, lz} },
+                         diameter = 1e-3, density = sample.density, material = ice, seed = p.seed }
+sim:bond { particles = block, distance = 1.1, ratio = ratio, stiffness = 9e10, strength = 2e6, shear_strength = 2e6 }
+
+local device = "../resources/meshes/shear_" .. p.snow .. "_"
+local lower = sim:tool { mesh = device .. "lower.obj", scale = 1e-3 * s, material = ice, name = "lower" }
+local frame = sim:tool { mesh = device .. "upper.obj", scale = 1e-3 * s, material = ice, name = "frame" }
+local lid = sim:tool { mesh = device .. "lid.obj", scale = 1e-3 * s, material = ice, name = "lid",
+                       velocity = {0, 0, -level.speed} }
+print(("direct shear: %s density, block %.4g x %.4g x %.4g mm, %d spheres, bond ratio %.3g, %s fidelity"):format(
+  p.snow, lx * 1e3, ly * 1e3, lz * 1e3, block.count, ratio, p.fidelity))
+
+local mass = block.count * 917 * 4 / 3 * math.pi * 0.5e-3 ^ 3
+local lid_start = lid:position()[3]
+local frame_start = frame:position()[1]
+local function normal_stress() return lid:force()[3] / area end
+local function shear_stress() return -(frame:force()[1] + lid:force()[1]) / area end
+local function displacement() return frame:position()[1] - frame_start end
+local function height() return lz - (lid_start - lid:position()[3]) end
+
+-- Phases: "compress" at constant speed until the target stress, "hold" under the servo, "shear".
+local phase, phase_start = "compress", 0
+local servo = { axis = {0, 0, -1}, stress = p.stress, area = area, max_speed = level.speed }
+local shear_samples = {}
+local peak, density_at_shear = 0, 0
+sim:every { interval = 2e-6, call = function()
+  local t = sim:time()
+  if phase == "compress" and normal_stress() >= p.stress then
+    phase, phase_start = "hold", t
+    lid:move { servo = servo }
+  elseif phase == "hold" and t - phase_start >= level.hold then
+    phase, phase_start = "shear", t
+    density_at_shear = mass / (area * height())
+    frame:move { velocity = {level.speed, 0, 0} }
+    lid:move { servo = servo, velocity = {level.speed, 0, 0} }
+  elseif phase == "shear" then
+    local tau = shear_stress()
+    peak = math.max(peak, tau)
+    shear_samples[#shear_samples + 1] = { displacement(), tau, normal_stress() }
+  end
+end }
+
+local expected_duration = 0.6 * lz / level.speed + level.hold + level.shear / level.speed
+sim:output { every = expected_duration / 20 }
+sim:record { every = expected_duration / 400,
+             columns = { "time", { "phase", function() return phase == "compress" and 0 or phase == "hold" and 1 or 2 end },
+                         { "normal_stress_Pa", function() return sim:time() > 0 and lid:force()[3] / area or 0 end },
+                         { "shear_stress_Pa", shear_stress }, { "shear_displacement_m", displacement },
+                         { "shear_strain", function() return displacement() / height() end },
+                         { "density", function() return mass / (area * height()) end },
+                         "bonds_intact", "bonds_broken" } }
+
+-- Compression: at most down to 30 % of the height (the low-density snow densifies about 2x).
+local guard = 0
+while phase ~= "shear" do
+  sim:run { time = 0.05 * lz / level.speed }
+  guard = guard + 1
+  if guard > 40 then error("the normal stress never reached " .. p.stress .. " Pa") end
+end
+sim:run { time = level.shear / level.speed - (sim:time() - phase_start) }
+
+-- Residual: the last 30 % of the shear displacement.
+local tau_sum, sigma_sum, n = 0, 0, 0
+for _, sample_row in ipairs(shear_samples) do
+  if sample_row[1] >= 0.7 * level.shear then
+    tau_sum, sigma_sum, n = tau_sum + sample_row[2], sigma_sum + sample_row[3], n + 1
+  end
+end
+local residual = n > 0 and tau_sum / n or 0 / 0
+firn.result("peak_shear_stress", peak / 1e3, "kPa",
+            p.snow == "high" and "a clear peak, then a drop (Fig. 10)" or "no peak: ideal plastic with stick-slip (Fig. 9)")
+firn.result("residual_shear_stress", residual / 1e3, "kPa", "about 90 kPa at 170 kPa normal stress, both densities")
+firn.result("friction_ratio", residual / (sigma_sum / math.max(n, 1)), "-", "0.53 (28 degrees)")
+firn.result("density_at_shear", density_at_shear, "kg/m3",
+            p.snow == "low" and "about 600 at 300 kPa (Fig. 8)" or "hardly compressed (Fig. 8)")
