@@ -57,7 +57,7 @@ add_test(NAME tool_scene_short
          COMMAND $<TARGET_FILE:firn> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/tool_press.lua --threads 1 --out ${FIRN_TOOL_OUT}
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tool_scene_short PROPERTIES FIXTURES_SETUP firn_tool_out TIMEOUT 300
-                     PASS_REGULAR_EXPRESSION "tool plate: .*2 triangles")
+                     PASS_REGULAR_EXPRESSION "tool 'plate': .*2 triangles")
 if(PVPYTHON AND XVFB_RUN)
   add_test(NAME paraview_reads_tool
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scripts/xvfb_retry.sh ${XVFB_RUN} -a -n 90 -s "-screen 0 1280x1024x24" ${PVPYTHON}

@@ -37,7 +37,7 @@ TEST_CASE("a scene's plate tool approaches, holds a servo force, lifts, and writ
   SceneRun scene("tool_press.lua", out.path);
   const SceneOutcome outcome = scene.run();
   INFO(scene.printed.str() << scene.progress.str());
-  CHECK_THAT(scene.printed.str(), Contains("tool plate: "));
+  CHECK_THAT(scene.printed.str(), Contains("tool 'plate': "));
   CHECK_THAT(scene.printed.str(), Contains("2 triangles"));
   CHECK(result(outcome, "hold_force") == Approx(0.05).epsilon(0.05));
   CHECK(result(outcome, "plate_z") > 0.0);

@@ -265,7 +265,16 @@ int firn_simulation(lua_State* L) {
   config.threads = context.options.threads;
 
   const std::string contact = args.string("contact");
-  std::unique_ptr<ContactLaw> law = context.plugins.create(contact);
+  std::unique_ptr<ContactLaw> law;
+  try {
+    law = context.plugins.create(contact);
+  } catch (const Error& e) {
+    std::vector<std::string> found;
+    for (const auto& f : context.plugins.discover()) found.push_back(f.name);
+    const std::string best = closest_match(contact, found);
+    if (best.empty()) throw;
+    throw Error(std::string(e.what()) + "\n(did you mean '" + best + "'?)");
+  }
   const Options options = read_contact_options(L, args, *law);
   law->configure(options);
 
@@ -592,7 +601,8 @@ RecordColumn builtin_column(const SceneSim& sim, const std::string& name, const 
     const auto it = std::find(names.begin(), names.end(), tool_name);
     if (it == names.end())
       throw ArgError("key 'columns' entry " + std::to_string(entry) + ": no tool named '" + tool_name + "'" +
-                     unknown_name_hint(tool_name, names) + " (add the tool before the record)");
+                     unknown_name_hint(tool_name, names) +
+                     " (a tool is named by sim:tool's key 'name'; add it before the record)");
     static const std::vector<std::string> quantities = {"fx", "fy", "fz", "tx", "ty", "tz",
                                                         "x",  "y",  "z",  "vx", "vy", "vz"};
     const auto qit = std::find(quantities.begin(), quantities.end(), q);

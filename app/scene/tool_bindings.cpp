@@ -201,7 +201,7 @@ int sim_tool(lua_State* L) {
   tool.set_motion(read_motion(L, args, tool), sim.simulation->time());
   const Vec3 extent = tool.mesh.upper() - tool.mesh.lower();
   std::ostream& out = sim.context.out;
-  out << "tool " << tool.name << ": " << path.string() << ", " << tool.mesh.triangle_count() << " triangles, "
+  out << "tool '" << tool.name << "': " << path.string() << ", " << tool.mesh.triangle_count() << " triangles, "
       << tool.mesh.vertices().size() << " vertices, size " << format_length(extent.x()) << " x "
       << format_length(extent.y()) << " x " << format_length(extent.z()) << "\n"
       << std::flush;
