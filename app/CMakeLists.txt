@@ -10,7 +10,7 @@ target_compile_definitions(firn_scene PRIVATE
   FIRN_RESOURCE_DIRS="${PROJECT_SOURCE_DIR}/resources:${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/firn/resources")
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/resources/ DESTINATION ${CMAKE_INSTALL_DATADIR}/firn/resources)
 
-add_executable(firn main.cpp)
+add_executable(firn main.cpp sweep.cpp)
 target_link_libraries(firn PRIVATE firn_scene CLI11::CLI11)
 set_target_properties(firn PROPERTIES BUILD_RPATH "${CMAKE_BINARY_DIR}/lib")
 install(TARGETS firn RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,7 +1,9 @@
-// The `firn` command line program: run, check, info and doc.
-// Exit codes: 0 ok, 1 the scene failed (doc: the output could not be written), 2 bad usage.
+// The `firn` command line program: run, check, sweep, info and doc.
+// Exit codes: 0 ok, 1 the scene failed (doc: the output could not be written; sweep:
+// a run failed), 2 bad usage.
 #include "scene/doc.hpp"
 #include "scene/scene.hpp"
+#include "sweep.hpp"
 
 #include <firn/build_info.hpp>
 #include <firn/plugin.hpp>
@@ -103,6 +105,49 @@ CLI::App* add_scene_command(CLI::App& app, const char* name, const char* descrip
   return sub;
 }
 
+struct SweepCommand {
+  std::string scene;
+  std::vector<std::string> sets;
+  std::string out;
+  int jobs = 1;
+  int threads = 0;
+};
+
+constexpr const char* sweep_footer = R"(Runs SCENE once per point of the grid (Cartesian product) of the --set value lists; a
+--set with one value is a fixed override for every run. Each run is a child process
+  firn run SCENE --set KEY=VALUE ... --out DIR/run_NNN --threads T
+with its stdout and stderr in DIR/run_NNN/log.txt. The first --set varies slowest.
+
+DIR/sweep.csv and DIR/sweep.md (a Markdown table), rewritten after each finished run,
+have a row per run: run, the swept parameters, a column NAME_UNIT per `result` the
+scene printed, wall_time_s (around the child process), particle_steps_per_s (all its
+sim:run calls' particle-steps over their stepping time), timestep_fraction (time step /
+critical step, the largest of its simulations), exit_status and error (the first line
+of a failed run's error). See docs/sweep.md.
+
+Exit status: 0 every run passed, 1 a run failed (the table is still written), 2 bad usage.
+Example: firn sweep scenes/unconfined_compression.lua --set fidelity=smoke --set ratio=0.2,0.3 --jobs 2)";
+
+CLI::App* add_sweep_command(CLI::App& app, SweepCommand& command) {
+  CLI::App* sub = app.add_subcommand(
+      "sweep", "Run a scene over a grid of --set values, a child process per run, and tabulate the results.");
+  sub->add_option("scene", command.scene, "the scene script (.lua)")->required()->check(CLI::ExistingFile);
+  sub->add_option("--set", command.sets,
+                  "the values of a firn.params parameter, KEY=V1,V2,... (repeatable; one value: fixed for every run)")
+      ->type_name("KEY=V1,V2,...")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  sub->add_option("--jobs,-j", command.jobs, "runs at once (default 1)")->check(CLI::Range(1, 1024));
+  sub->add_option("--out", command.out,
+                  "sweep folder: DIR/sweep.csv, DIR/sweep.md, DIR/run_NNN/ (default out/sweep_<scene stem>)")
+      ->type_name("DIR");
+  sub->add_option("--threads", command.threads,
+                  "OpenMP threads of each run (default: the cores available / --jobs, at least 1)")
+      ->check(CLI::Range(1, 4096));
+  sub->footer(sweep_footer);
+  return sub;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -116,13 +161,23 @@ int main(int argc, char** argv) {
   run->add_option("--threads", command.threads, "OpenMP threads (default: OpenMP's choice)")->check(CLI::PositiveNumber);
   run->add_option("--out", command.out, "output folder, replacing the one the scene names");
   CLI::App* check = add_scene_command(app, "check", "Check a scene: report what it would run, step nothing.", command);
+  SweepCommand sweep_command;
+  CLI::App* sweep = add_sweep_command(app, sweep_command);
   CLI::App* info = app.add_subcommand("info", "Version, build options, plugin directories and plugins found.");
   CLI::App* doc = app.add_subcommand("doc", "Print the scene reference (Markdown) generated from the schema");
 
   firn::scene::SceneOptions options;
+  firn::app::SweepOptions sweep_options;
   try {
     app.parse(argc, argv);
     options.sets = parse_sets(command.sets);
+    if (sweep->parsed()) {
+      try {
+        sweep_options.params = firn::app::parse_sweep_sets(sweep_command.sets);
+      } catch (const firn::app::SweepUsageError& e) {
+        throw CLI::ValidationError("--set", e.what());
+      }
+    }
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);  // prints the help, the version or the error
     return code == 0 ? 0 : exit_bad_usage;
@@ -135,6 +190,19 @@ int main(int argc, char** argv) {
       return exit_scene_failed;
     }
     return 0;
+  }
+  if (sweep->parsed()) {
+    sweep_options.scene = sweep_command.scene;
+    sweep_options.out_dir = sweep_command.out;
+    sweep_options.jobs = sweep_command.jobs;
+    sweep_options.threads = sweep_command.threads;
+    sweep_options.command_line = firn::app::shell_command_line(argc, argv);
+    try {
+      return firn::app::run_sweep(sweep_options, std::cout);
+    } catch (const std::exception& e) {
+      std::cerr << "firn: sweep: " << e.what() << std::endl;
+      return exit_scene_failed;
+    }
   }
   firn::PluginRegistry registry(plugin_search_dirs());
   if (info->parsed()) {
