@@ -12,9 +12,11 @@
 --     low:  300 kg/m3, block 30 x 30 x 27 mm, 25 h sintering
 --     high: 500 kg/m3, block 30 x 10 x 33 mm, 3 h sintering
 --   fidelity = smoke | fast | paper
---     paper: the paper's block and device, 50 mm/s, a 0.5 s hold, shear to 10 mm (hours)
---     fast:  the block and device scaled by 1/2 (1 mm spheres kept), 0.25 m/s, 5 ms hold, shear to 5 mm
---     smoke: scaled by 1/4, 1 m/s, 1 ms hold, shear to 2 mm (seconds; the test suite)
+--     paper: the paper's block and device, 50 mm/s, a 0.5 s hold (hours)
+--     fast:  the block and device scaled by 1/2 (1 mm spheres kept), 0.25 m/s, a 5 ms hold
+--     smoke: scaled by 1/4, 1 m/s, a 1 ms hold (seconds; the test suite)
+--     All shear to 20 % of the block length (the paper does not say how far it sheared);
+--     stresses are forces over the block's full footprint (not the shrinking overlap).
 --     fast and smoke change only the size and the speeds (faster loading: more inertia);
 --     material, bonds, the target stress and the 1e-7 s step stay the paper's (Tables 1 and 2).
 --   stress = 170e3: normal stress held (Pa)
@@ -31,9 +33,9 @@ local samples = {
 local sample = samples[p.snow]
 if not sample then error("snow must be low or high, got '" .. p.snow .. "'") end
 local levels = {
-  smoke = { scale = 0.25, speed = 1.0, hold = 1e-3, shear = 0.002 },
-  fast = { scale = 0.5, speed = 0.25, hold = 5e-3, shear = 0.005 },
-  paper = { scale = 1.0, speed = 0.05, hold = 0.5, shear = 0.010 },
+  smoke = { scale = 0.25, speed = 1.0, hold = 1e-3 },
+  fast = { scale = 0.5, speed = 0.25, hold = 5e-3 },
+  paper = { scale = 1.0, speed = 0.05, hold = 0.5 },
 }
 local level = levels[p.fidelity]
 if not level then error("fidelity must be smoke, fast or paper, got '" .. p.fidelity .. "'") end
@@ -44,6 +46,8 @@ local ratio = p.ratio > 0 and p.ratio or snow.bond_ratio
 local s = level.scale
 local lx, ly, lz = sample.x * s, sample.y * s, sample.z * s
 local area = lx * ly
+-- Shear to 20 % of the block length: past the peak, while the frame still covers most of the box.
+level.shear = 0.2 * lx
 
 -- The paper's Table 1.
 local ice = firn.material { name = "ice", density = 917, young = 9e9, poisson = 0.3, friction = 0.3,
