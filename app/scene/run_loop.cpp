@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <ostream>
+#include <sstream>
 
 namespace firn::scene {
 
@@ -213,6 +214,24 @@ std::int64_t steps_to_next_event(const SceneSim& sim) {
   return steps;
 }
 
+/// After a blow-up: the particles at the last sound watchdog pass, as DIR/last_good.pvd;
+/// returns the sentence that says where, or why not.
+std::string write_last_good_state(SceneSim& sim) {
+  const Simulation& s = *sim.simulation;
+  const ParticleStore* good = s.last_good_state();
+  if (!good) return " (no sound state was saved: the watchdog saves one every 1000 steps)";
+  try {
+    io::ParticleSeriesWriter writer(prepare_dir(sim), "last_good");
+    const std::filesystem::path file = writer.write(*good, s.last_good_time());
+    std::ostringstream o;
+    o << ". The last sound state (step " << s.last_good_step() << ", t = " << format_quantity(s.last_good_time())
+      << " s) is in " << file.string();
+    return o.str();
+  } catch (const std::exception& e) {
+    return std::string(" (the last sound state could not be written: ") + e.what() + ")";
+  }
+}
+
 struct RunningFlag {
   explicit RunningFlag(bool& flag) : flag_(flag) { flag_ = true; }
   ~RunningFlag() { flag_ = false; }
@@ -322,7 +341,11 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
   while (s.step_count() < last_step) {
     const std::int64_t n = std::min({last_step - s.step_count(), chunk, steps_to_next_event(sim)});
     const Clock::time_point started = Clock::now();
-    s.run_steps(n);
+    try {
+      s.run_steps(n);
+    } catch (const BlowUp& e) {
+      throw Error(std::string(e.what()) + write_last_good_state(sim));
+    }
     context.outcome.steps += n;
     const double elapsed = seconds_since(started);
     const double wanted = elapsed > 0 ? 0.2 * static_cast<double>(n) / elapsed : 2.0 * static_cast<double>(chunk);

@@ -302,7 +302,7 @@ void Simulation::blow_up(std::size_t i, const std::string& what) const {
     << "the time step " << r.chosen << " s (" << r.fraction() << " x the critical " << r.critical << " s, limited by "
     << r.limited_by << ") is too large for the stiffest contact or bond, or a tool moves too fast; reduce the step "
     << "or soften the particles";
-  throw Error(o.str());
+  throw BlowUp(o.str());
 }
 
 void Simulation::check_state() const {
@@ -322,11 +322,19 @@ void Simulation::check_state() const {
   }
 }
 
+void Simulation::remember_good_state() {
+  if (last_good_step_ == step_ && last_good_.size() == particles_.size()) return;
+  last_good_ = particles_;  // a copy per watchdog pass, for the record after a blow-up
+  last_good_step_ = step_;
+  last_good_time_ = time_;
+}
+
 void Simulation::rebuild_neighbors() {
   const auto t0 = Clock::now();
   ParticleStore& p = particles_;
   // NaN positions always trigger a rebuild (needs_rebuild), so this is where they show first.
   check_state();
+  remember_good_state();
   const std::size_t hs = static_cast<std::size_t>(hist_);
   // Remember the history of live contacts by particle identity: it must survive
   // the re-sort and the new list's different pair order.
@@ -762,7 +770,10 @@ void Simulation::step() {
   time_ += dt;
   ++step_;
   ++stats_.steps;
-  if (step_ % 1000 == 0) check_state();  // a pass over the particles: cheap every 1000 steps
+  if (step_ % 1000 == 0) {  // a pass over the particles: cheap every 1000 steps
+    check_state();
+    remember_good_state();
+  }
 }
 
 void Simulation::run_steps(std::int64_t count) {

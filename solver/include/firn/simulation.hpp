@@ -35,6 +35,12 @@ struct StepStats {
   std::size_t bonds_broken = 0;  ///< bonds broken since the start
 };
 
+/// The watchdog stopped a run that blew up (see Simulation::check_state).
+class BlowUp : public Error {
+ public:
+  using Error::Error;
+};
+
 class Simulation {
  public:
   explicit Simulation(SimulationConfig config);
@@ -85,6 +91,12 @@ class Simulation {
   double kinetic_energy() const;  ///< translational + rotational, J
   double max_speed() const;       ///< m/s
   const NeighborList& neighbors() const { return neighbors_; }
+  /// The particles at the last watchdog pass that found them sound (every 1000 steps
+  /// and at every neighbour-list build),
+  /// for the caller to write after a BlowUp; nullptr before the first pass.
+  const ParticleStore* last_good_state() const { return last_good_step_ >= 0 ? &last_good_ : nullptr; }
+  std::int64_t last_good_step() const { return last_good_step_; }
+  double last_good_time() const { return last_good_time_; }
   /// History of the pair k of neighbors() (history_size() doubles).
   const double* pair_history(std::size_t k) const;
 
@@ -96,6 +108,7 @@ class Simulation {
   /// than runaway_floor: nothing in snow-tool work moves at 100 m/s).
   static constexpr double runaway_factor = 100.0, runaway_floor = 100.0;
   void check_state() const;
+  void remember_good_state();
   [[noreturn]] void blow_up(std::size_t particle, const std::string& what) const;
   void index_by_particle();
   void rebuild_neighbors();
@@ -159,6 +172,9 @@ class Simulation {
   const ContactLaw* prepared_law_ = nullptr;  ///< the law the last prepare() set up
   double checked_speed_ = 0.0;  ///< the speed prepare() checked the time step for, m/s  ///< law_->prepare() has seen the current materials
   int hist_ = 0;
+  ParticleStore last_good_;
+  std::int64_t last_good_step_ = -1;
+  double last_good_time_ = 0.0;
 };
 
 }  // namespace firn
