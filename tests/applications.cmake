@@ -1,0 +1,97 @@
+# The application scenes (scenes/plow.lua, tyre.lua, custom_tool.lua) at smoke fidelity: each runs,
+# writes its CSV and its particle, bond and tool VTK series, and its results are finite and within
+# broad physical bounds (forces > 0 along the push).
+#
+# This file is both: included by tests/CMakeLists.txt it adds the tests, and run as a script
+#   cmake -DFIRN=... -DSCENE=... -DOUT=... -DTOOL=NAME "-DSETS=key=value|..." "-DRESULTS=name:min:max|..." -P applications.cmake
+# it runs one scene with --set fidelity=smoke (and SETS) and checks what it wrote and printed:
+# the files STEM.csv (with rows), particles.pvd, bonds.pvd, tool_TOOL.pvd and the first frames, and
+# each `result NAME = VALUE` of RESULTS, which must be a finite number in (min, max).
+if(CMAKE_SCRIPT_MODE_FILE)
+  file(REMOVE_RECURSE ${OUT})
+  set(sets --set fidelity=smoke)
+  if(SETS)
+    string(REPLACE "|" ";" set_list "${SETS}")
+    foreach(s ${set_list})
+      list(APPEND sets --set "${s}")
+    endforeach()
+  endif()
+  execute_process(COMMAND ${FIRN} run ${SCENE} ${sets} --threads 1 --out ${OUT}
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "the scene failed (${rc}):\n${out}\n${err}")
+  endif()
+  get_filename_component(stem ${SCENE} NAME_WE)
+  foreach(f ${stem}.csv particles.pvd bonds.pvd tool_${TOOL}.pvd particles_000000.vtp bonds_000000.vtp
+            tool_${TOOL}_000000.vtp)
+    if(NOT EXISTS ${OUT}/${f})
+      file(GLOB written RELATIVE ${OUT} ${OUT}/*.pvd ${OUT}/*.csv)
+      message(FATAL_ERROR "the scene did not write ${OUT}/${f} (it wrote: ${written})")
+    endif()
+  endforeach()
+  file(STRINGS ${OUT}/${stem}.csv rows)
+  list(LENGTH rows row_count)
+  if(row_count LESS 10)
+    message(FATAL_ERROR "${stem}.csv has only ${row_count} lines")
+  endif()
+  string(REPLACE "|" ";" result_list "${RESULTS}")
+  foreach(r ${result_list})
+    string(REPLACE ":" ";" parts "${r}")
+    list(GET parts 0 name)
+    list(GET parts 1 low)
+    list(GET parts 2 high)
+    string(REGEX MATCH "result ${name} = ([^ \n]+)" found "${out}")
+    if(NOT found)
+      message(FATAL_ERROR "no result ${name} in:\n${out}")
+    endif()
+    set(value ${CMAKE_MATCH_1})
+    if(NOT value MATCHES "^-?[0-9]+(\\.[0-9]*)?([eE][-+]?[0-9]+)?$")
+      message(FATAL_ERROR "result ${name} = ${value} is not a finite number")
+    endif()
+    if(NOT value GREATER low OR NOT value LESS high)
+      message(FATAL_ERROR "result ${name} = ${value} is outside (${low}, ${high})")
+    endif()
+    message("${name} = ${value}")
+  endforeach()
+  return()
+endif()
+
+set(FIRN_APP_SCENES ${PROJECT_SOURCE_DIR}/scenes)
+
+# firn_application_test(NAME SCENE TOOL "SETS" "RESULTS"): SETS and RESULTS as above, "|"-separated.
+function(firn_application_test name scene tool sets results)
+  add_test(NAME ${name}
+           COMMAND ${CMAKE_COMMAND} -DFIRN=$<TARGET_FILE:firn> -DSCENE=${FIRN_APP_SCENES}/${scene}
+                   -DOUT=${CMAKE_CURRENT_BINARY_DIR}/${name} -DTOOL=${tool} "-DSETS=${sets}" "-DRESULTS=${results}"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/applications.cmake)
+  set_tests_properties(${name} PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=passive")
+endfunction()
+
+# Bounds: the smoke blade (12 mm wide in 3 mm of snow at 2 m/s) sees about 0.2 N, the snow's
+# momentum flux rho v^2 alone gives 0.05 N; the draft over the cut section must stay below the
+# 2 MPa of the bonds themselves.
+firn_application_test(scene_plow_smoke plow.lua plow ""
+  "mean_draft_force:0.005:20|mean_vertical_force:-20:20|mean_side_force:-20:20|draft_per_area:0.1:2000|travelled:0.0099:0.0101")
+# The servo holds the load (1.8 N at smoke) on average within a factor 2; the tyre sinks, but not
+# through the 4 mm layer; traction and rolling resistance are finite and below the load.
+firn_application_test(scene_tyre_smoke tyre.lua tyre ""
+  "mean_load:0.9:3.6|mean_sinkage:0:0.004|mean_traction:-3.6:3.6|mean_rolling_resistance:-3.6:3.6|mean_driving_torque:-0.1:0.1|traction_coefficient:-2:2|rolling_resistance_coefficient:-2:2")
+# The default plate (wider than the 10 x 10 mm block): the peak below 2 MPa over the block's face.
+firn_application_test(scene_custom_tool_smoke custom_tool.lua tool ""
+  "peak_force:0.1:200|mean_force:0.01:200|final_displacement:0.0016:0.0018")
+# A user's mesh in metres, turned over (a wedge, ridge down), direction as three components.
+firn_application_test(scene_custom_tool_wedge_smoke custom_tool.lua tool
+  "mesh=${PROJECT_SOURCE_DIR}/tests/data/meshes/ridge.obj|scale=0.1|rotate=180,0,0|direction=0,0,-1"
+  "peak_force:0.05:200|mean_force:0.01:200")
+# Sideways: a 5 mm cube along +x against the backstop wall.
+firn_application_test(scene_custom_tool_sideways_smoke custom_tool.lua tool
+  "mesh=${PROJECT_SOURCE_DIR}/tests/data/meshes/box.stl|scale=0.25|direction=+x|velocity=1"
+  "peak_force:0.05:200|mean_force:0.01:200")
+
+# Unknown fidelities are refused with a clear message (firn check: nothing is stepped).
+foreach(scene plow tyre custom_tool)
+  add_test(NAME scene_${scene}_bad_fidelity
+           COMMAND $<TARGET_FILE:firn> check ${FIRN_APP_SCENES}/${scene}.lua --set fidelity=papr)
+  set_tests_properties(scene_${scene}_bad_fidelity PROPERTIES TIMEOUT 60
+                       PASS_REGULAR_EXPRESSION "fidelity must be smoke, fast or paper, got 'papr'")
+endforeach()
