@@ -245,7 +245,7 @@ std::vector<FunctionSchema> build_schema() {
           "angular velocity about the pivot: {x, y, z}, or function(t) returning {x, y, z}"),
       key("servo", table, "", "(none)", {},
           "hold a force along an axis instead (a `tool servo` table); velocity's part across the axis is "
-          "added (a lid following a shear frame), angular_velocity is refused"),
+          "added (a lid following a shear frame), and angular_velocity turns it (a loaded wheel)"),
       key("stages", list, "", "(none)", {},
           "a sequence of motions, each a `tool stage` table, run in order from now; after the last the tool "
           "stands still")};
@@ -294,11 +294,14 @@ std::vector<FunctionSchema> build_schema() {
   s.push_back({"tool:torque", "Torque of those forces about the tool's pivot at the last step.", {}, "{tx, ty, tz}, N m",
                true});
   s.push_back({"tool:mean_force",
-               "Mean force on the tool over the steps since the last call of tool:mean_force (or the start).", {},
-               "{fx, fy, fz}, N", true});
+               "Mean force and torque (about the pivot) on the tool over the steps since the last call of "
+               "tool:mean_force (or the start): each call starts a new interval, so give each tool one caller.",
+               {}, "{fx, fy, fz} (N), {tx, ty, tz} (N m), the number of steps averaged", true});
   s.push_back({"tool:mean_torque", "Mean torque about the pivot since the last call of tool:mean_force.", {},
                "{tx, ty, tz}, N m", true});
   s.push_back({"tool:position", "Where the tool's pivot is now.", {}, "{x, y, z}, m", true});
+  s.push_back({"tool:bounds", "The tool's bounding box in the world now.", {}, "{min = {x, y, z}, max = {x, y, z}}, m",
+               true});
   s.push_back({"tool:velocity", "Velocity of the pivot at the last step.", {}, "{vx, vy, vz}, m/s", true});
   s.push_back({"tool:stage", "Name of the running stage (\"done\" after the last).", {}, "string", true});
   s.push_back({"tool:name", "The tool's name.", {}, "string", true});

@@ -96,7 +96,6 @@ ToolMotion read_servo(lua_State* L, int index, const Tool& tool) {
 /// One motion from velocity / angular_velocity / servo keys of `args`.
 ToolMotion read_single_motion(lua_State* L, const Args& args, const Tool& tool) {
   if (args.has("servo")) {
-    if (args.has("angular_velocity")) throw ArgError("a servo stage does not turn: give servo or angular_velocity");
     args.push("servo");
     const int index = lua_gettop(L);
     ToolMotion m;
@@ -107,6 +106,7 @@ ToolMotion read_single_motion(lua_State* L, const Args& args, const Tool& tool) 
     }
     lua_pop(L, 1);
     read_velocity(L, args, "velocity", m.velocity, m.velocity_of_time);  // its part across the axis rides along
+    read_velocity(L, args, "angular_velocity", m.angular_velocity, m.angular_velocity_of_time);  // a rolling wheel
     return m;
   }
   ToolMotion m;
@@ -258,7 +258,29 @@ int tool_mean_torque(lua_State* L) {
 }
 
 int tool_mean_force(lua_State* L) {
-  push_vec3(L, mean_since_mark(self_tool(L), false));
+  const ToolHandle& handle = self_tool(L);
+  const Tool& tool = tool_of(handle);
+  auto& marks = handle.sim->tool_marks;
+  if (marks.size() <= static_cast<std::size_t>(handle.tool)) marks.resize(static_cast<std::size_t>(handle.tool) + 1);
+  const std::int64_t steps = tool.summed_steps - marks[static_cast<std::size_t>(handle.tool)].steps;
+  const Vec3 torque = mean_since_mark(handle, true);
+  push_vec3(L, mean_since_mark(handle, false));  // advances the mark
+  push_vec3(L, torque);
+  lua_pushinteger(L, static_cast<lua_Integer>(std::max<std::int64_t>(steps, 0)));
+  return 3;
+}
+
+int tool_bounds(lua_State* L) {
+  const Tool& tool = tool_of(self_tool(L));
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (const Vec3& v : tool.mesh.vertices()) {
+    const Vec3 x = tool.to_world(v);
+    lo = lo.cwiseMin(x);
+    hi = hi.cwiseMax(x);
+  }
+  lua_createtable(L, 0, 2);
+  set_field(L, "min", lo);
+  set_field(L, "max", hi);
   return 1;
 }
 
@@ -301,6 +323,7 @@ void install_tool_class(lua_State* L) {
              {"tool:mean_force", "mean_force", tool_mean_force},
              {"tool:mean_torque", "mean_torque", tool_mean_torque},
              {"tool:position", "position", tool_position},
+             {"tool:bounds", "bounds", tool_bounds},
              {"tool:velocity", "velocity", tool_velocity},
              {"tool:stage", "stage", tool_stage},
              {"tool:name", "name", tool_name}},

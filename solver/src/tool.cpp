@@ -38,15 +38,16 @@ double Tool::reach_from_pivot() const {
 
 double Tool::top_speed(double now) const {
   double top = velocity_.norm() + angular_velocity_.norm() * reach_from_pivot();
+  // Functions of time are read for the running stage only (a later stage's function
+  // may not expect to be called before its time); constants for every stage.
   for (std::size_t k = stage_; k < stages_.size(); ++k) {
     const ToolMotion& m = stages_[k];
-    if (m.kind == ToolMotion::Kind::servo) {
-      top = std::max(top, m.max_speed + m.velocity.norm());
-      continue;
-    }
-    const Vec3 v = m.velocity_of_time ? m.velocity_of_time(now) : m.velocity;
-    const Vec3 w = m.angular_velocity_of_time ? m.angular_velocity_of_time(now) : m.angular_velocity;
-    top = std::max(top, v.norm() + w.norm() * reach_from_pivot());
+    const bool running = k == stage_;
+    const Vec3 v = m.velocity_of_time ? (running ? m.velocity_of_time(now) : Vec3::Zero()) : m.velocity;
+    const Vec3 w = m.angular_velocity_of_time ? (running ? m.angular_velocity_of_time(now) : Vec3::Zero())
+                                              : m.angular_velocity;
+    const double along = m.kind == ToolMotion::Kind::servo ? m.max_speed : 0.0;
+    top = std::max(top, along + v.norm() + w.norm() * reach_from_pivot());
   }
   return top;
 }
@@ -70,7 +71,7 @@ void Tool::update_velocity(double time) {
     // The stage's velocity across the axis rides along (a lid that follows a shear frame).
     const Vec3 across = m.velocity_of_time ? m.velocity_of_time(time) : m.velocity;
     velocity_ = speed * m.axis + (across - across.dot(m.axis) * m.axis);
-    angular_velocity_.setZero();
+    angular_velocity_ = m.angular_velocity_of_time ? m.angular_velocity_of_time(time) : m.angular_velocity;
     return;
   }
   velocity_ = m.velocity_of_time ? m.velocity_of_time(time) : m.velocity;

@@ -51,3 +51,7 @@ firn.result("hold_force", hold_sum / hold_rows, "N", "the servo's target " .. p.
 sim:run { time = 0.005 }
 assert(plate:stage() == "lift" and plate:velocity()[3] > 0)
 firn.result("plate_z", plate:position()[3], "m")
+local box = plate:bounds()
+assert(math.abs(box.max[1] - box.min[1] - 0.01) < 1e-12 and math.abs(box.max[3] - plate:position()[3]) < 1e-12)
+local force, torque, steps = plate:mean_force()
+assert(#force == 3 and #torque == 3 and math.type(steps) == "integer" and steps > 0)
