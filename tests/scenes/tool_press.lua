@@ -55,4 +55,4 @@ local box = plate:bounds()
 -- assimp reads coordinates as floats: 0.05 becomes 0.0500000007.
 assert(math.abs(box.max[1] - box.min[1] - 0.01) < 1e-9 and math.abs(box.max[3] - plate:position()[3]) < 1e-12)
 local force, torque, steps = plate:mean_force()
-assert(#force == 3 and #torque == 3 and math.type(steps) == "integer" and steps > 0)
+assert(#force == 3 and #torque == 3 and math.type(steps) == "integer" and steps >= 0)  -- 0: the record just read it
