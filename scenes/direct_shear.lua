@@ -17,7 +17,9 @@
 --     smoke: scaled by 1/4, 1 m/s, a 1 ms hold (seconds; the test suite)
 --     All shear to 20 % of the block length (the paper does not say how far it sheared);
 --     stresses are forces over the block's full footprint (not the shrinking overlap).
---     fast and smoke change only the size and the speeds (faster loading: more inertia);
+--     fast and smoke change only the size and the speeds (faster loading: more inertia), and
+--     for the high sample the density when the thin scaled box cannot be packed to 500 kg/m3
+--     (it prints a note with the density used);
 --     material, bonds, the target stress and the 1e-7 s step stay the paper's (Tables 1 and 2).
 --   stress = 170e3: normal stress held (Pa)
 --   rolling = 0.2: rolling friction (the paper ran 0.2 and 0.3)
@@ -54,8 +56,18 @@ local ice = firn.material { name = "ice", density = 917, young = 9e9, poisson = 
                             restitution = 0.2, rolling_friction = snow.rolling_friction }
 local sim = firn.simulation { timestep = 1e-7, gravity = {0, 0, -9.81}, contact = "hertz_mindlin",
                               contact_options = { rolling = "epsd2" }, expected_speed = level.speed }
-local block = sim:pack { region = firn.box { min = {-lx / 2, -ly / 2, 0}, max = {lx / 2, ly / 2, lz} },
-                         diameter = 1e-3, density = sample.density, material = ice, seed = p.seed }
+local region = firn.box { min = {-lx / 2, -ly / 2, 0}, max = {lx / 2, ly / 2, lz} }
+local ok, block = pcall(sim.pack, sim, { region = region, diameter = 1e-3, density = sample.density, material = ice,
+                                         seed = p.seed })
+if not ok then
+  -- Deposition into a thin box (the high sample scaled down is 2.5 or 5 mm wide) stays below
+  -- 500 kg/m3: take what it reaches, and say so.
+  local reached = tonumber(tostring(block):match("above the ([%d.]+) kg/m3 the deposition reached"))
+  if not reached then error(block, 0) end
+  print(("note: %.0f kg/m3 is out of reach in this %s-fidelity box; packing at %.0f kg/m3 instead"):format(
+    sample.density, p.fidelity, 0.99 * reached))
+  block = sim:pack { region = region, diameter = 1e-3, density = 0.99 * reached, material = ice, seed = p.seed }
+end
 sim:bond { particles = block, distance = 1.1, ratio = ratio, stiffness = 9e10, strength = 2e6, shear_strength = 2e6 }
 
 local device = "../resources/meshes/shear_" .. p.snow .. "_"
