@@ -66,7 +66,8 @@ class ProgressLine {
   ProgressLine(std::ostream& out, std::int64_t total_steps, double end_time, std::size_t particles)
       : out_(out), total_(total_steps), end_time_(end_time), particles_(static_cast<double>(particles)) {}
 
-  void update(std::int64_t done, double time) {
+  /// `bonds`: intact and total, shown when the scene has bonds.
+  void update(std::int64_t done, double time, std::size_t intact = 0, std::size_t bonds = 0) {
     if (seconds_since(last_) < interval_) return;
     last_ = Clock::now();
     const double rate = static_cast<double>(done) / seconds_since(start_);
@@ -75,7 +76,9 @@ class ProgressLine {
     std::snprintf(percent, sizeof percent, "%.1f%%", 100.0 * static_cast<double>(done) / static_cast<double>(total_));
     out_ << "firn: t = " << format_quantity(time) << " of " << format_quantity(end_time_) << " s (" << percent
          << "), " << format_quantity(rate) << " steps/s, " << format_quantity(rate * particles_)
-         << " particle-steps/s, " << format_duration(left) << " left" << std::endl;
+         << " particle-steps/s, " << format_duration(left) << " left";
+    if (bonds > 0) out_ << ", bonds broken " << bonds - intact << " of " << bonds;
+    out_ << std::endl;
   }
 
   void finish(std::int64_t done, double time) {
@@ -351,7 +354,8 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
     const double wanted = elapsed > 0 ? 0.2 * static_cast<double>(n) / elapsed : 2.0 * static_cast<double>(chunk);
     chunk = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::min(wanted, 2.0 * static_cast<double>(chunk) + 1)));
     fire_due_events(sim);
-    progress.update(s.step_count() - first_step, s.time());
+    progress.update(s.step_count() - first_step, s.time(), s.bonds().size() > 0 ? s.bonds().intact() : 0,
+                    s.bonds().size());
   }
   flush_records(sim);
   progress.finish(s.step_count() - first_step, s.time());
