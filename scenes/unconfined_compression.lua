@@ -16,6 +16,11 @@
 --   rolling = 0.3: rolling friction (the paper: 0.3 rounded, 0.2 faceted)
 --   seed = 1: packing seed
 --   speed = 0: plate speed in m/s (0: the fidelity's; e.g. fast at the paper's 0.01 to see the rate effect)
+--   For the speed-accuracy trade (docs/speed-accuracy.md), off the paper's setup:
+--   dt = 1e-7: time step (s); unsafe = false: allow a step above the critical one
+--   soften = 1: divide the ice's Young's modulus and the bonds' stiffness by this (E / 10, / 100, ...)
+--   diameter = 1e-3: sphere diameter (m; the same sample with fewer, larger spheres)
+--   law = hertz_mindlin | linear_spring_dashpot: the contact law
 -- Prints: result compressive_strength (kPa), next to the paper's measured range.
 local here = debug.getinfo(1, "S").source:match("^@(.*[/\\])") or ""
 dofile(here .. "lib/compression.lua") { confined = false }

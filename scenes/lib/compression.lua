@@ -3,6 +3,7 @@
 -- The scenes' headers list the parameters (--set key=value) and what they print.
 return function(setup)
   local p = firn.params { fidelity = "smoke", snow = "rounded", ratio = 0.2, rolling = 0.3, seed = 1,
+                          dt = 1e-7, soften = 1.0, diameter = 1e-3, law = "hertz_mindlin", unsafe = false,
                           every = 0.0, speed = 0.0 }
 
   local levels = {
@@ -19,13 +20,13 @@ return function(setup)
   if not density then error("snow must be rounded or faceted, got '" .. p.snow .. "'") end
 
   -- The paper's Table 1.
-  local ice = firn.material { name = "ice", density = 917, young = 9e9, poisson = 0.3, friction = 0.3,
+  local ice = firn.material { name = "ice", density = 917, young = 9e9 / p.soften, poisson = 0.3, friction = 0.3,
                               restitution = 0.2, rolling_friction = p.rolling }
-  local sim = firn.simulation { timestep = 1e-7, gravity = {0, 0, -9.81}, contact = "hertz_mindlin",
+  local sim = firn.simulation { timestep = p.dt, gravity = {0, 0, -9.81}, contact = p.law, unsafe_timestep = p.unsafe,
                                 contact_options = { rolling = "epsd2" }, expected_speed = level.speed }
   local snow = sim:pack { region = firn.cylinder { base = {0, 0, 0}, radius = level.radius, height = level.height },
-                          diameter = 1e-3, density = density, material = ice, seed = p.seed }
-  sim:bond { particles = snow, distance = 1.1, ratio = p.ratio, stiffness = 9e10, strength = 2e6,
+                          diameter = p.diameter, density = density, material = ice, seed = p.seed }
+  sim:bond { particles = snow, distance = 1.1, ratio = p.ratio, stiffness = 9e10 / p.soften, strength = 2e6,
              shear_strength = 2e6 }
   sim:plane { point = {0, 0, 0}, normal = {0, 0, 1}, material = ice, name = "floor" }
   if setup.confined then

@@ -1,0 +1,289 @@
+-- Angle of repose of loose snow (Theile et al., "Angle of repose", Fig. 3): 1 mm ice spheres, no
+-- bonds, are sieved onto a cylindrical pedestal (repose_cylinder.stl: 50 mm across at paper fidelity)
+-- from a sieve 40 mm above its top face. The heap that forms on the pedestal is left to settle (what
+-- falls off stops on a catch floor at the pedestal's foot), and its angle is measured on the flank, all
+-- around the heap, as the paper did from six perspectives.
+--
+-- Sieving: every 10 ms a batch of spheres appears at random, non-overlapping positions (math.random
+--   seeded with `seed`; checked within the batch and against the batch before) in a horizontal disc of
+--   radius sieve_radius x the pedestal radius on the axis, at the sieve height, moving down at 0.1 m/s
+--   (in 10 ms a batch falls at least 1.5 mm, more than a diameter). A batch covers `coverage` of the
+--   disc's area. Batches are added by a sim:every callback, until the fidelity's count is reached.
+--   Then the heap settles: at least the fall time of the last batch, then until the fastest sphere on
+--   the pedestal is below 5 mm/s (spheres rolling away on the floor do not count), or for the
+--   fidelity's settle time at most.
+-- Measuring: the spheres on the pedestal (axis distance < its radius, centre above its top) are sorted
+--   by azimuth into 6 sectors of 60 deg (the paper's six perspectives) and by axis distance into bins
+--   1 mm wide. The heap surface in a bin is the top of its highest sphere (z + radius), at that sphere's
+--   axis distance (a bin without spheres: the bare pedestal, height 0 at the bin's centre). Per sector a
+--   straight line is fitted (least squares) to surface height against axis distance over the bins
+--   between fit_from and fit_to x the pedestal radius (default 0.4 - 0.9); angle = atan(-slope).
+--   Why this window: the sieve rains onto r < 0.3 R, and there the impacts flatten the top (the paper:
+--   "flattened on the top due to the impacting particles"; the profiles show a plateau out to about
+--   0.4 R); the outermost millimetre rounds off over the pedestal's rim. In between the flank is built
+--   by avalanches and its slope is constant within the bins' scatter: the part the paper measured ("up
+--   to the point where the heap has a constant slope"). The scene prints every sector's surface profile
+--   and angle, so the window can be checked against the heap.
+--
+-- Parameters (--set key=value):
+--   fidelity = smoke | fast | paper
+--     paper: the paper's setup: pedestal 50 mm across (the mesh as it is), sieve 40 mm above it, 10,000
+--            spheres, ice with E = 9 GPa, step 1e-7 s; 1.5 s of sieving, settling up to 0.4 s (about the
+--            paper's 20 million steps, Table 4: many hours on 2 cores)
+--     fast:  pedestal scaled by 0.5 (25 mm across, 10 mm high), sieve 20 mm above it, 2,000 spheres
+--            (about 1,600 fill a 34 deg cone on it), E = 9 MPa and a step of 5e-6 s; settling up to
+--            0.3 s (2 - 3 minutes on one core)
+--     smoke: pedestal scaled by 0.3 (15 mm across, 6 mm high), sieve 12 mm above it, 300 spheres,
+--            E = 9 MPa, step 5e-6 s, settling up to 0.3 s (about 10 s; the test suite). A heap of a few
+--            layers: the angle is rough (about 20 deg at 0.3 / 0.2).
+--     fast and smoke change: the pedestal size, and the sieve height and disc with it (geometrically
+--     similar; the impacts are slower, 0.77 and 0.60 m/s instead of 1.09 m/s), the sphere count, and
+--     Young's modulus (E / 1000) and so the step (5e-6 s = 0.18 x the softer spheres' critical step;
+--     the paper's 1e-7 s is 0.11 x for ice). E / 1000 because the static angle is set by the friction
+--     coefficients, not by the contact stiffness: on a 20 mm pedestal with 1,000 spheres (sieve_radius
+--     0.5, coverage 0.15), E = 90 MPa (step 2e-6 s) gave 20.4 deg and E = 9 MPa (5e-6 s) 21.4 deg; at
+--     friction 0.1 / rolling 0.1 neither E formed a heap at fast fidelity. Overlaps stay below 3 % of
+--     the diameter at the fastest impact (0.77 m/s). The spheres stay 1 mm; density, Poisson's ratio, restitution and
+--     the friction coefficients stay the paper's.
+--   friction = 0.3: ice-ice friction coefficient (sphere-sphere, sphere-pedestal, sphere-floor)
+--   rolling = 0.2: rolling friction coefficient, epsd2 model (the paper: 0.2 faceted, 0.3 rounded)
+--             The paper: 34 deg at friction 0.3 / rolling 0.2, 24 deg at 0.1 / 0.1.
+--   pedestal_friction = 0: the sphere-pedestal friction coefficient (0: `friction`; the paper gives none).
+--             firn takes the mean of two materials' coefficients, so the pedestal's material gets
+--             2 pedestal_friction - friction (needs pedestal_friction >= friction / 2).
+--   seed = 1: random seed of the sieve positions
+--   count = 0, scale = 0, young = 0, timestep = 0: override the fidelity's sphere count, pedestal scale,
+--             Young's modulus (Pa) and time step (s) (0: the fidelity's)
+--   sieve_radius = 0.3: radius of the sieve disc, fraction of the pedestal radius
+--   coverage = 0.3: fraction of the sieve disc's area one batch covers (sets the sieving rate:
+--             about 6,700 spheres/s at paper fidelity, 1,600/s fast, 600/s smoke)
+--   fit_from = 0.4, fit_to = 0.9: the fitted part of the flank, fractions of the pedestal radius
+--   every = 0: VTK frame interval, s (0: 0.05 s)
+--   sort_every = 0: firn.simulation's sort_every. 0 (never re-sort) because firn's re-sort after spheres
+--             were added during a run (by the sim:every callback) corrupts memory and aborts ("free():
+--             corrupted unsorted chunks": the wall contact history is permuted before it is resized to
+--             the new particle count); 20 (firn's default) once that is fixed.
+-- Prints: what the fidelity sets, the time step against the critical one, when the heap stopped, each
+--   sector's surface profile and angle; result angle_of_repose (deg, mean of the six sectors),
+--   angle_of_repose_spread (deg, standard deviation across the sectors), heap_particles (spheres on the
+--   pedestal) and heap_height (m, the top of the highest sphere above the pedestal).
+-- Writes: angle_of_repose.csv (time, particles, kinetic_energy, max_speed every 5 ms), particles.pvd,
+--   tool_pedestal.pvd (the pedestal).
+local p = firn.params { fidelity = "smoke", friction = 0.3, rolling = 0.2, seed = 1, count = 0, scale = 0.0,
+                        young = 0.0, timestep = 0.0, sieve_radius = 0.3, coverage = 0.3, fit_from = 0.4,
+                        fit_to = 0.9, every = 0.0, sort_every = 0,
+                        pedestal_friction = 0.0 }
+
+local levels = {
+  smoke = { scale = 0.3, count = 300, young = 9e6, timestep = 5e-6, settle = 0.3 },
+  fast = { scale = 0.5, count = 2000, young = 9e6, timestep = 5e-6, settle = 0.3 },
+  paper = { scale = 1.0, count = 10000, young = 9e9, timestep = 1e-7, settle = 0.4 },
+}
+local level = levels[p.fidelity]
+if not level then error("fidelity must be smoke, fast or paper, got '" .. tostring(p.fidelity) .. "'") end
+for _, key in ipairs { "scale", "young", "timestep" } do  -- overrides
+  if p[key] < 0 then error(key .. " must be >= 0 (0: the fidelity's), got " .. p[key]) end
+  if p[key] > 0 then level[key] = p[key] end
+end
+if p.count ~= 0 then level.count = p.count end
+if level.count < 1 or level.count ~= math.floor(level.count) then
+  error("count must be a whole number >= 1 (0: the fidelity's), got " .. p.count)
+end
+if not (p.sieve_radius > 0 and p.sieve_radius <= 1) then
+  error("sieve_radius must be in (0, 1], got " .. p.sieve_radius)
+end
+if not (p.coverage > 0 and p.coverage <= 0.45) then error("coverage must be in (0, 0.45], got " .. p.coverage) end
+if not (p.fit_from >= 0 and p.fit_from < p.fit_to and p.fit_to <= 1) then
+  error("need 0 <= fit_from < fit_to <= 1, got " .. p.fit_from .. " and " .. p.fit_to)
+end
+if p.friction < 0 or p.rolling < 0 then error("friction and rolling must be >= 0") end
+if p.pedestal_friction ~= 0 and p.pedestal_friction < p.friction / 2 then
+  error("pedestal_friction must be >= friction / 2 (a contact takes the mean of its two materials' coefficients), got "
+        .. p.pedestal_friction)
+end
+
+local radius = 0.5e-3                        -- sphere radius (1 mm spheres)
+local pedestal_radius = 0.025 * level.scale  -- repose_cylinder.stl: 50 mm across, 20 mm high, top at z = 0
+local pedestal_height = 0.020 * level.scale
+local sieve_height = 0.040 * level.scale     -- above the pedestal top (z = 0)
+local sieve_disc = p.sieve_radius * pedestal_radius
+local count = level.count
+local drop_speed = 0.1                       -- m/s, down, as the spheres leave the sieve
+local interval = 0.01                        -- s between batches
+local g = 9.81
+if sieve_disc < 2 * radius then error("the sieve disc (sieve_radius x the pedestal radius) must be >= 1 mm across") end
+local batch = math.max(1, math.floor(p.coverage * sieve_disc ^ 2 / radius ^ 2))
+-- The fastest impact: from the sieve onto the catch floor at the pedestal's foot.
+local impact_speed = math.sqrt(drop_speed ^ 2 + 2 * g * (sieve_height + pedestal_height))
+print(string.format("angle_of_repose: fidelity %s: pedestal %g mm across (mesh x %g), sieve %g mm above it, "
+                    .. "%d spheres, "
+                    .. "E = %g Pa, step %g s, settling up to %g s%s", p.fidelity, 2e3 * pedestal_radius, level.scale,
+                    1e3 * sieve_height, count, level.young, level.timestep, level.settle,
+                    p.fidelity == "paper" and " (the paper's setup)"
+                      or " (the paper: 50 mm, 40 mm, 10000, 9e9 Pa, 1e-7 s)"))
+print(string.format("angle_of_repose: friction %g, rolling friction %g (epsd2); batches of %d every %g s in a disc of "
+                    .. "radius %g mm; impacts up to %.2f m/s", p.friction, p.rolling, batch, interval, 1e3 * sieve_disc,
+                    impact_speed))
+
+-- The paper's Table 1 (ice at -5 deg C); friction and rolling friction as fitted in the paper.
+local ice = firn.material { name = "ice", density = 917, young = level.young, poisson = 0.3, friction = p.friction,
+                            restitution = 0.2, rolling_friction = p.rolling }
+-- Skin given: the simulation starts with one batch, and the skin is not re-derived as spheres are
+-- added. sort_every: 0 by default, see the header (firn's re-sort after additions during a run aborts).
+local sim = firn.simulation { timestep = level.timestep, gravity = {0, 0, -g}, contact = "hertz_mindlin",
+                              contact_options = { rolling = "epsd2" }, expected_speed = 1.2 * impact_speed,
+                              skin = 0.3 * radius, sort_every = p.sort_every }
+-- The pedestal's own material: a contact takes the mean of the two materials' friction coefficients,
+-- so for a sphere-pedestal coefficient pf the pedestal's is 2 pf - friction.
+local pedestal_material = ice
+if p.pedestal_friction ~= 0 then
+  pedestal_material = firn.material { name = "pedestal", density = 917, young = level.young, poisson = 0.3,
+                                      friction = 2 * p.pedestal_friction - p.friction, restitution = 0.2,
+                                      rolling_friction = p.rolling }
+end
+sim:tool { mesh = "../resources/meshes/repose_cylinder.stl", scale = 0.001 * level.scale, material = pedestal_material,
+           name = "pedestal" }
+sim:plane { point = {0, 0, -pedestal_height}, normal = {0, 0, 1}, material = ice, name = "floor" }
+
+-- The sieve.
+math.randomseed(p.seed)
+local added, last = 0, nil  -- spheres sieved so far; the last batch {first, count}
+local last_feed = -math.huge
+local function feed(s)
+  if added >= count or s:time() < last_feed + 0.5 * interval then return end
+  last_feed = s:time()
+  local previous = {}
+  if last then
+    for n = last.first, last.first + last.count - 1 do previous[#previous + 1] = s:particle(n).position end
+  end
+  local want = math.min(batch, count - added)
+  local gap2 = (2 * radius * 1.05) ^ 2
+  local positions, tries = {}, 0
+  while #positions < want and tries < 200 * want do
+    tries = tries + 1
+    local r, phi = (sieve_disc - radius) * math.sqrt(math.random()), 2 * math.pi * math.random()
+    local x = { r * math.cos(phi), r * math.sin(phi), sieve_height + radius }
+    local free = true
+    for _, list in ipairs { positions, previous } do
+      for _, q in ipairs(list) do
+        if (x[1] - q[1]) ^ 2 + (x[2] - q[2]) ^ 2 + (x[3] - q[3]) ^ 2 < gap2 then free = false break end
+      end
+      if not free then break end
+    end
+    if free then positions[#positions + 1] = x end
+  end
+  if #positions == 0 then return end
+  last = s:particles { positions = positions, radius = radius, material = ice, velocity = {0, 0, -drop_speed} }
+  added = added + last.count
+end
+feed(sim)  -- the first batch now, so that the time step is checked against the spheres
+sim:every { interval = interval, call = feed }
+
+local ts = sim:time_step()
+print(string.format("angle_of_repose: time step %g s = %.3f x critical %g s (limited by %s)", ts.chosen, ts.fraction,
+                    ts.critical, ts.limited_by))
+if ts.fraction > 0.5 then
+  error(string.format("time step %g s is %.2f x the critical one: keep it below 0.5", ts.chosen, ts.fraction))
+end
+
+sim:output { every = p.every > 0 and p.every or 0.05 }
+sim:record { every = 0.005, columns = { "time", "particles", "kinetic_energy", "max_speed" } }
+
+-- Sieve, then settle: at least the fall time of the last batch, then until everything is nearly still.
+-- The loops count simulated time themselves (`clock`): in `firn check` nothing is stepped and
+-- sim:time() stays 0, so a loop on sim:time() would never end there.
+local clock = 0
+local function advance(t) sim:run { time = t }; clock = clock + t end
+local batches = math.ceil(count / batch)
+local fall_time = math.sqrt(2 * (sieve_height + pedestal_height) / g)
+advance(batches * interval)
+local stepped = sim:time() > 0  -- false in firn check, which steps nothing (nor prints profiles then)
+local extra = 0  -- batches the rejection sampling could not fill completely (rare) are made up
+while stepped and added < count and extra < batches do advance(interval); extra = extra + 1 end
+advance(fall_time)
+local stop = clock + level.settle
+-- Settled: the fastest sphere on or above the pedestal (axis distance < its radius + 1 mm, above the
+-- floor) is below 5 mm/s. Those that fell off may still roll on the floor; they do not count.
+local settle_speed = 0.005
+local function heap_speed()
+  local v2 = 0
+  for n = 1, sim:particle_count() do
+    local q = sim:particle(n)
+    local x, v = q.position, q.velocity
+    if x[1] ^ 2 + x[2] ^ 2 < (pedestal_radius + 2 * radius) ^ 2 and x[3] > -pedestal_height + 2 * radius then
+      v2 = math.max(v2, v[1] ^ 2 + v[2] ^ 2 + v[3] ^ 2)
+    end
+  end
+  return math.sqrt(v2)
+end
+while clock < stop and heap_speed() > settle_speed do advance(0.02) end
+local speed = heap_speed()
+if stepped then print(string.format("angle_of_repose: %d spheres sieved; stopped at t = %.3f s with the fastest on the "
+                                    .. "pedestal at %.4f m/s (%s; fastest of all %.4f m/s)", added, sim:time(), speed,
+                                    speed <= settle_speed and "settled" or "the time limit", sim:max_speed())) end
+
+-- Measure.
+local sectors, bin = 6, 2 * radius
+local nbins = math.floor(pedestal_radius / bin + 0.999)
+local top = {}  -- top[sector][bin] = {r, surface height}
+for k = 1, sectors do top[k] = {} end
+local on_pedestal, height = 0, 0
+for n = 1, sim:particle_count() do
+  local q = sim:particle(n)
+  local x, y, z = q.position[1], q.position[2], q.position[3]
+  local r = math.sqrt(x * x + y * y)
+  if r < pedestal_radius and z > 0 then
+    on_pedestal = on_pedestal + 1
+    local surface = z + q.radius
+    height = math.max(height, surface)
+    local k = math.min(sectors, math.floor((math.atan(y, x) + math.pi) / (2 * math.pi) * sectors) + 1)
+    local b = math.min(nbins, math.floor(r / bin) + 1)
+    if not top[k][b] or surface > top[k][b][2] then top[k][b] = { r, surface } end
+  end
+end
+
+local angles = {}
+for k = 1, sectors do
+  local sx, sy, sxx, sxy, m = 0, 0, 0, 0, 0
+  local profile = {}
+  for b = 1, nbins do
+    local t = top[k][b] or { (b - 0.5) * bin, 0 }  -- no sphere: the bare pedestal top
+    profile[#profile + 1] = string.format("%.1f", t[2] * 1e3)
+    if t[1] >= p.fit_from * pedestal_radius and t[1] <= p.fit_to * pedestal_radius then
+      sx, sy, sxx, sxy, m = sx + t[1], sy + t[2], sxx + t[1] ^ 2, sxy + t[1] * t[2], m + 1
+    end
+  end
+  local angle = 0 / 0
+  if m >= 3 and m * sxx - sx * sx > 0 then
+    local slope = (m * sxy - sx * sy) / (m * sxx - sx * sx)
+    angle = math.deg(math.atan(-slope))
+    angles[#angles + 1] = angle
+  end
+  if stepped then
+    print(string.format("angle_of_repose: sector %d (azimuth %d to %d deg): %.1f deg from %d bins; surface (mm) "
+                        .. "by 1 mm bin from the axis: %s", k, (k - 1) * 60 - 180, k * 60 - 180, angle, m,
+                        table.concat(profile, " ")))
+  end
+end
+
+local mean, spread = 0 / 0, 0 / 0
+if #angles > 0 then
+  mean = 0
+  for _, a in ipairs(angles) do mean = mean + a end
+  mean = mean / #angles
+  if #angles > 1 then
+    spread = 0
+    for _, a in ipairs(angles) do spread = spread + (a - mean) ^ 2 end
+    spread = math.sqrt(spread / (#angles - 1))
+  end
+end
+if stepped and height < 6 * radius then
+  print(string.format("angle_of_repose: warning: no heap formed (%d spheres on the pedestal, the highest top %.1f mm "
+                      .. "above it, less than 3 layers): the angle below means nothing", on_pedestal, height * 1e3))
+end
+firn.result("angle_of_repose", mean, "deg",
+            "34 deg at friction 0.3 / rolling 0.2; 24 deg at 0.1 / 0.1; measured 36 (rounded), 33.4 (faceted)")
+firn.result("angle_of_repose_spread", spread, "deg",
+            "standard deviation across the 6 sectors; the measured angles: about 1 deg over 8 repeats")
+firn.result("heap_particles", on_pedestal, "-", "")
+firn.result("heap_height", height, "m", "")
