@@ -19,7 +19,8 @@
 --   seed = 1: packing seed
 --   speed = 0: plate speed in m/s (0: the fidelity's; e.g. fast at the paper's 0.01 to see the rate effect)
 --   For the speed-accuracy trade (docs/speed-accuracy.md), off the paper's setup:
---   dt = 1e-7: time step (s); unsafe = false: allow a step above the critical one
+--   dt = 1e-7: time step (s); fraction = 0: if > 0, the step as this fraction of the spheres'
+--   Rayleigh step instead (it follows soften and diameter); unsafe = false: allow a step above critical
 --   soften = 1: divide the ice's Young's modulus and the bonds' stiffness by this (E / 10, / 100, ...)
 --   diameter = 1e-3: sphere diameter (m; the same sample with fewer, larger spheres)
 --   law = hertz_mindlin | linear_spring_dashpot: the contact law

@@ -3,7 +3,8 @@
 -- The scenes' headers list the parameters (--set key=value) and what they print.
 return function(setup)
   local p = firn.params { fidelity = "smoke", snow = "rounded", ratio = 0.2, rolling = 0.3, seed = 1,
-                          dt = 1e-7, soften = 1.0, diameter = 1e-3, law = "hertz_mindlin", unsafe = false,
+                          dt = 1e-7, fraction = 0.0, soften = 1.0, diameter = 1e-3, law = "hertz_mindlin",
+                          unsafe = false,
                           every = 0.0, speed = 0.0 }
 
   local levels = {
@@ -22,7 +23,15 @@ return function(setup)
   -- The paper's Table 1.
   local ice = firn.material { name = "ice", density = 917, young = 9e9 / p.soften, poisson = 0.3, friction = 0.3,
                               restitution = 0.2, rolling_friction = p.rolling }
-  local sim = firn.simulation { timestep = p.dt, gravity = {0, 0, -9.81}, contact = p.law, unsafe_timestep = p.unsafe,
+  -- fraction > 0: the step as that fraction of the Rayleigh step of the (softened) spheres,
+  -- which limits these samples (the run's first line prints the critical step it checked).
+  local dt = p.dt
+  if p.fraction > 0 then
+    local shear_modulus = 9e9 / p.soften / (2 * (1 + 0.3))
+    local rayleigh = math.pi * (p.diameter / 2) * math.sqrt(917 / shear_modulus) / (0.1631 * 0.3 + 0.8766)
+    dt = p.fraction * rayleigh
+  end
+  local sim = firn.simulation { timestep = dt, gravity = {0, 0, -9.81}, contact = p.law, unsafe_timestep = p.unsafe,
                                 contact_options = { rolling = "epsd2" }, expected_speed = level.speed }
   local snow = sim:pack { region = firn.cylinder { base = {0, 0, 0}, radius = level.radius, height = level.height },
                           diameter = p.diameter, density = density, material = ice, seed = p.seed }
