@@ -59,19 +59,25 @@
 --             about 6,700 spheres/s at paper fidelity, 1,600/s fast, 600/s smoke)
 --   fit_from = 0.4, fit_to = 0.9: the fitted part of the flank, fractions of the pedestal radius
 --   every = 0: VTK frame interval, s (0: 0.05 s)
---   sort_every = 0: firn.simulation's sort_every. 0 (never re-sort) because firn's re-sort after spheres
---             were added during a run (by the sim:every callback) corrupts memory and aborts ("free():
---             corrupted unsorted chunks": the wall contact history is permuted before it is resized to
---             the new particle count); 20 (firn's default) once that is fixed.
+--   sort_every = 20: firn.simulation's sort_every (re-sorting spheres along a Morton curve; 0: never)
 -- Prints: what the fidelity sets, the time step against the critical one, when the heap stopped, each
 --   sector's surface profile and angle; result angle_of_repose (deg, mean of the six sectors),
 --   angle_of_repose_spread (deg, standard deviation across the sectors), heap_particles (spheres on the
 --   pedestal) and heap_height (m, the top of the highest sphere above the pedestal).
 -- Writes: angle_of_repose.csv (time, particles, kinetic_energy, max_speed every 5 ms), particles.pvd,
 --   tool_pedestal.pvd (the pedestal).
+--
+-- Measured with this scene (one thread of a shared 2-core machine):
+--   smoke, 0.3 / 0.2: 19.9, 20.6, 21.8 deg (seeds 1, 2, 3; 6 - 8 s each)
+--   fast, 0.3 / 0.2: 25.6 deg, spread 3.7 deg (1,671 spheres on the pedestal, 6.3 mm high; 95 - 150 s);
+--     at half the sieving rate (coverage 0.15) 27.1 deg, spread 1.3 deg (176 s)
+--   fast, 0.1 / 0.1: no heap (290 spheres left as a patchy single layer; the rest slid off the smooth
+--     pedestal: the paper's 24 deg is not reproduced); with pedestal_friction = 0.5 a heap of about 3 layers.
+--   paper: not run (hours). Both fast values are below the paper's; the heap's size (25 diameters
+--   across), the pedestal's friction and the sieving rate all move the angle.
 local p = firn.params { fidelity = "smoke", friction = 0.3, rolling = 0.2, seed = 1, count = 0, scale = 0.0,
                         young = 0.0, timestep = 0.0, sieve_radius = 0.3, coverage = 0.3, fit_from = 0.4,
-                        fit_to = 0.9, every = 0.0, sort_every = 0,
+                        fit_to = 0.9, every = 0.0, sort_every = 20,
                         pedestal_friction = 0.0 }
 
 local levels = {
@@ -129,7 +135,7 @@ print(string.format("angle_of_repose: friction %g, rolling friction %g (epsd2); 
 local ice = firn.material { name = "ice", density = 917, young = level.young, poisson = 0.3, friction = p.friction,
                             restitution = 0.2, rolling_friction = p.rolling }
 -- Skin given: the simulation starts with one batch, and the skin is not re-derived as spheres are
--- added. sort_every: 0 by default, see the header (firn's re-sort after additions during a run aborts).
+-- added.
 local sim = firn.simulation { timestep = level.timestep, gravity = {0, 0, -g}, contact = "hertz_mindlin",
                               contact_options = { rolling = "epsd2" }, expected_speed = 1.2 * impact_speed,
                               skin = 0.3 * radius, sort_every = p.sort_every }

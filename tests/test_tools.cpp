@@ -327,3 +327,22 @@ TEST_CASE("a servo stage adds its velocity across the axis, and pushes with no r
   CHECK((sim->tools()[0].velocity() - Vec3(0.05, 0, -0.05)).norm() < 1e-12);  // default gain: half speed at a 100 % error
   CHECK((sim->tools()[0].pivot() - Vec3(0.05, 0, -0.05) * 0.01).norm() < 1e-12);
 }
+
+TEST_CASE("particles added between stages are re-sorted with the walls' contact history", "[tools][history]") {
+  // A re-sort right after particles were added once read the walls' history past its end.
+  const firn::Material m = ice(0.3, 0.5, 0.5, 1e8);
+  auto cfg = config(1e-6, Vec3(2.0, 0, -g));  // tan = 0.2: it sticks, held by its wall springs
+  cfg.sort_every = 1;                          // re-sort at every list build
+  auto sim = make_simulation("hertz_mindlin", cfg, {{"rolling", "epsd"}});
+  const Index mat = sim->materials().add(m);
+  sim->add_wall(plane_wall("floor", Vec3::Zero(), Vec3::UnitZ(), mat));
+  sim->particles().add(Vec3(0.01, 0.01, R), R, m.density, mat);
+  sim->run_steps(20000);
+  const double x_before = sim->particles().position[index_of(sim->particles(), 0)].x();
+  // Below and behind it in every coordinate: they sort before it, so its index moves.
+  for (int k = 0; k < 50; ++k) sim->particles().add(Vec3(-0.05 - 0.003 * k, -0.05, R), R, m.density, mat);
+  sim->run_steps(3000);
+  const std::size_t i = index_of(sim->particles(), 0);
+  CHECK(std::abs(sim->particles().position[i].x() - x_before) < 1e-7);
+  for (std::size_t j = 0; j < sim->particles().size(); ++j) REQUIRE(sim->particles().position[j].allFinite());
+}

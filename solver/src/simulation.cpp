@@ -359,6 +359,7 @@ void Simulation::rebuild_neighbors() {
     for (std::size_t k = 0; k < order.size(); ++k) new_index[static_cast<std::size_t>(order[k])] = static_cast<Index>(k);
     if (bonds_.size() > 0) bonds_.renumber(new_index);
     for (auto& wh : wall_history_) {
+      wh.resize(p.size() * hs, 0.0);  // particles added since the last build: zero history
       std::vector<double> moved(wh.size());
       for (std::size_t k = 0; k < order.size(); ++k)
         std::copy_n(&wh[static_cast<std::size_t>(order[k]) * hs], hs, &moved[k * hs]);
