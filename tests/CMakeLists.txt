@@ -5,6 +5,10 @@ file(GLOB FIRN_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*
 add_executable(firn_tests ${FIRN_TEST_SOURCES})
 target_link_libraries(firn_tests PRIVATE firn_scene Catch2::Catch2WithMain
                       VTK::CommonCore VTK::CommonDataModel VTK::IOXML)
+if(FIRN_OPENMP)
+  # test_parallel.cpp compares 1 and 2 threads: without OpenMP there it compares nothing.
+  target_link_libraries(firn_tests PRIVATE OpenMP::OpenMP_CXX)
+endif()
 vtk_module_autoinit(TARGETS firn_tests MODULES VTK::CommonCore VTK::CommonDataModel VTK::IOXML)
 target_compile_definitions(firn_tests PRIVATE
   FIRN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

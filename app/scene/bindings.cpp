@@ -585,7 +585,7 @@ int sim_output(lua_State* L) {
   }
   sim.output.emplace(ParticleOutput{args.has("dir") ? args.string("dir") : "", fields,
                                     Schedule(args.number("every"), sim.now(), sim.simulation->config().timestep),
-                                    calling_line(L), nullptr, nullptr});
+                                    calling_line(L), nullptr, nullptr, {}});
   return 0;
 }
 

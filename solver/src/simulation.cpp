@@ -623,20 +623,7 @@ void Simulation::compute_tool_contacts() {
     }
   }
   const std::size_t count = tool_contacts_.size();
-  tool_results_.resize(count);
-  if (count > 0) {
-#pragma omp parallel num_threads(threads_)
-    {
-      int th = thread_id(), nt = 1;
-#ifdef FIRN_WITH_OPENMP
-      nt = omp_get_num_threads();
-#endif
-      const std::size_t begin = count * static_cast<std::size_t>(th) / static_cast<std::size_t>(nt);
-      const std::size_t end = count * static_cast<std::size_t>(th + 1) / static_cast<std::size_t>(nt);
-      WallBlock block{&p, tool_contacts_.data() + begin, end - begin, tool_results_.data() + begin, config_.timestep};
-      if (block.count > 0) law_->wall_contacts(block);
-    }
-  }
+  run_wall_law(tool_contacts_, tool_results_);
   for (auto& tool : tools_) {
     tool.force.setZero();
     tool.torque.setZero();
@@ -676,6 +663,24 @@ void Simulation::compute_tool_contacts() {
   stats_.tool_touching = count;
 }
 
+void Simulation::run_wall_law(const std::vector<WallContact>& contacts, std::vector<ContactResult>& results) const {
+  const std::size_t count = contacts.size();
+  results.resize(count);
+  if (count == 0) return;
+  // One block per thread: the law's virtual call once per block.
+#pragma omp parallel num_threads(threads_)
+  {
+    int t = thread_id(), nt = 1;
+#ifdef FIRN_WITH_OPENMP
+    nt = omp_get_num_threads();
+#endif
+    const std::size_t begin = count * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
+    const std::size_t end = count * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
+    WallBlock block{&particles_, contacts.data() + begin, end - begin, results.data() + begin, config_.timestep};
+    if (block.count > 0) law_->wall_contacts(block);
+  }
+}
+
 void Simulation::compute_wall_contacts() {
   ParticleStore& p = particles_;
   const std::size_t hs = static_cast<std::size_t>(hist_);
@@ -706,20 +711,7 @@ void Simulation::compute_wall_contacts() {
     wall_contact_wall_.push_back(w);
   }
   const std::size_t count = wall_contacts_.size();
-  wall_results_.resize(count);
-  if (count > 0) {
-#pragma omp parallel num_threads(threads_)
-    {
-      int t = thread_id(), nt = 1;
-#ifdef FIRN_WITH_OPENMP
-      nt = omp_get_num_threads();
-#endif
-      const std::size_t begin = count * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
-      const std::size_t end = count * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
-      WallBlock block{&p, wall_contacts_.data() + begin, end - begin, wall_results_.data() + begin, config_.timestep};
-      if (block.count > 0) law_->wall_contacts(block);
-    }
-  }
+  run_wall_law(wall_contacts_, wall_results_);
   for (auto& wall : walls_) wall.force.setZero();
   for (std::size_t k = 0; k < count; ++k) {
     const Index i = wall_contacts_[k].particle;

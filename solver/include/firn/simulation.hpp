@@ -114,6 +114,8 @@ class Simulation {
   void rebuild_neighbors();
   void compute_wall_contacts();
   void compute_tool_contacts();
+  /// The contact law on wall or tool contacts, split across the threads.
+  void run_wall_law(const std::vector<WallContact>& contacts, std::vector<ContactResult>& results) const;
   void find_tool_candidates(const std::vector<Index>& new_index);
 
   SimulationConfig config_;
