@@ -21,21 +21,10 @@ if [ $# -ne 3 ]; then
   echo "usage: check_troubleshooting.sh REPO BIN_DIR WORK" >&2
   exit 2
 fi
-repo=$(cd "$1" && pwd) || exit 2
-bin=$(cd "$2" && pwd) || exit 2
-work=$3
+. "$(dirname "$0")/doc_sandbox.sh"
+doc_sandbox "$1" "$2" "$3"
 doc="$repo/docs/troubleshooting.md"
 fence='```'
-
-[ -n "$work" ] || exit 2
-rm -rf "$work"
-mkdir -p "$work/root" || exit 2
-work=$(cd "$work" && pwd)
-for entry in "$repo"/*; do
-  name=${entry##*/}
-  case $name in out | build*) continue ;; esac
-  ln -s "$entry" "$work/root/$name"
-done
 
 # match LINE PATTERN: PATTERN's pieces between "..." occur in LINE in order.
 match() {

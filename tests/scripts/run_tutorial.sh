@@ -23,21 +23,10 @@ if [ $# -ne 3 ]; then
   echo "usage: run_tutorial.sh REPO BIN_DIR WORK" >&2
   exit 2
 fi
-repo=$(cd "$1" && pwd) || exit 2
-bin=$(cd "$2" && pwd) || exit 2
-work=$3
+. "$(dirname "$0")/doc_sandbox.sh"
+doc_sandbox "$1" "$2" "$3" blocks
 doc="$repo/docs/tutorial.md"
 fence='```'
-
-[ -n "$work" ] || exit 2
-rm -rf "$work"
-mkdir -p "$work/root" "$work/blocks" || exit 2
-work=$(cd "$work" && pwd)
-for entry in "$repo"/*; do
-  name=${entry##*/}
-  case $name in out | build*) continue ;; esac
-  ln -s "$entry" "$work/root/$name"
-done
 
 # Split the document: blocks/N.sh (a tested block), blocks/N.info ("LINE TAGS..."),
 # blocks/N.lua + N.file (a shown file). Then run them in order.
