@@ -66,3 +66,13 @@ if(PVPYTHON AND XVFB_RUN)
   set_tests_properties(paraview_reads_tool PROPERTIES FIXTURES_REQUIRED firn_tool_out TIMEOUT 180 RESOURCE_LOCK x_display
                        PASS_REGULAR_EXPRESSION "points: 4\n.*png bytes: [1-9]" FAIL_REGULAR_EXPRESSION "error:")
 endif()
+
+# scripts/render.py renders a run's particles, bonds and tools as PNG frames.
+if(PVPYTHON AND XVFB_RUN)
+  add_test(NAME paraview_renders_run
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scripts/xvfb_retry.sh ${XVFB_RUN} -a -n 91 -s "-screen 0 1280x1024x24" ${PVPYTHON}
+                   ${PROJECT_SOURCE_DIR}/scripts/render.py ${FIRN_TOOL_OUT} --frames ${CMAKE_CURRENT_BINARY_DIR}/tool_frames
+                   --every 3 --size 640x360)
+  set_tests_properties(paraview_renders_run PROPERTIES FIXTURES_REQUIRED firn_tool_out TIMEOUT 180 RESOURCE_LOCK x_display
+                       PASS_REGULAR_EXPRESSION "frames: [1-9]" FAIL_REGULAR_EXPRESSION "error:")
+endif()

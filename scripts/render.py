@@ -1,0 +1,119 @@
+"""Renders a Firn run with ParaView: every series of its output folder, as PNG frames and a movie.
+
+Usage (pvpython needs an X server for rendering: run it under Xvfb):
+  xvfb-run -a -s "-screen 0 1280x1024x24" pvpython scripts/render.py OUT_DIR [--color ARRAY]
+      [--frames DIR] [--size 1280x720] [--every N] [--last]
+
+Particles (particles.pvd) are drawn as spheres of their radius coloured by --color (a point array:
+velocity, force, intact_bonds, ...; default velocity), bonds (bonds.pvd) as lines red where broken,
+tools (tool_*.pvd) as surfaces coloured by their pressure. Frames go to OUT_DIR/frames/frame_NNNN.png
+(every N-th time step; --last renders only the last one); with ffmpeg on the PATH they are joined
+into OUT_DIR/frames/movie.mp4. Prints "frames: N" and "movie: PATH" (or "movie: none (no ffmpeg)").
+"""
+import argparse
+import glob
+import os
+import shutil
+import subprocess
+import sys
+
+from paraview.simple import (ColorBy, GetActiveViewOrCreate, GetAnimationScene, GetColorTransferFunction, Glyph,
+                             OpenDataFile, Render, ResetCamera, SaveScreenshot, Show)
+
+
+def parse(argv):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("out_dir")
+    ap.add_argument("--color", default="velocity")
+    ap.add_argument("--frames")
+    ap.add_argument("--size", default="1280x720")
+    ap.add_argument("--every", type=int, default=1)
+    ap.add_argument("--last", action="store_true")
+    return ap.parse_args(argv)
+
+
+def show_particles(pvd, view, color):
+    reader = OpenDataFile(pvd)
+    glyph = Glyph(Input=reader, GlyphType="Sphere")
+    if "radius" in reader.PointData.keys():
+        glyph.ScaleArray = ["POINTS", "radius"]
+        glyph.ScaleFactor = 2.0  # the sphere source has radius 0.5: scale by the diameter
+    glyph.OrientationArray = ["POINTS", "No orientation array"]
+    glyph.GlyphMode = "All Points"
+    display = Show(glyph, view)
+    if color in reader.PointData.keys():
+        ColorBy(display, ("POINTS", color, "Magnitude"))
+        display.SetScalarBarVisibility(view, True)
+    return reader
+
+
+def show_bonds(pvd, view):
+    reader = OpenDataFile(pvd)
+    display = Show(reader, view)
+    ColorBy(display, ("CELLS", "broken"))
+    lut = GetColorTransferFunction("broken")
+    lut.RGBPoints = [0.0, 0.3, 0.3, 0.3, 1.0, 0.9, 0.1, 0.1]  # intact grey, broken red
+    return reader
+
+
+def show_tool(pvd, view):
+    reader = OpenDataFile(pvd)
+    display = Show(reader, view)
+    display.Opacity = 0.6  # the snow behind a tool stays visible
+    ColorBy(display, ("CELLS", "pressure"))
+    return reader
+
+
+def main(argv):
+    a = parse(argv)
+    out = os.path.abspath(a.out_dir)
+    frames_dir = os.path.abspath(a.frames) if a.frames else os.path.join(out, "frames")
+    width, height = (int(x) for x in a.size.split("x"))
+    view = GetActiveViewOrCreate("RenderView")
+    view.ViewSize = [width, height]
+    readers = []
+    if os.path.isfile(os.path.join(out, "particles.pvd")):
+        readers.append(show_particles(os.path.join(out, "particles.pvd"), view, a.color))
+    if os.path.isfile(os.path.join(out, "bonds.pvd")):
+        readers.append(show_bonds(os.path.join(out, "bonds.pvd"), view))
+    for tool in sorted(glob.glob(os.path.join(out, "tool_*.pvd"))):
+        readers.append(show_tool(tool, view))
+    if not readers:
+        print("error: no particles.pvd, bonds.pvd or tool_*.pvd in", out)
+        return 1
+    times = sorted({t for r in readers for t in (r.TimestepValues or [0.0])})
+    times = times[-1:] if a.last else times[::max(1, a.every)]
+    os.makedirs(frames_dir, exist_ok=True)
+    scene = GetAnimationScene()
+    scene.UpdateAnimationUsingDataTimeSteps()
+    # An oblique view from the front-left, z up; ResetCamera keeps the direction and fits the scene.
+    view.CameraFocalPoint = [0.0, 0.0, 0.0]
+    view.CameraPosition = [-1.0, -1.6, 0.9]
+    view.CameraViewUp = [0.0, 0.0, 1.0]
+    ResetCamera(view)
+    for k, t in enumerate(times):
+        view.ViewTime = t
+        scene.AnimationTime = t
+        Render(view)
+        if k == 0:
+            ResetCamera(view)
+        SaveScreenshot(os.path.join(frames_dir, "frame_%04d.png" % k), view, ImageResolution=[width, height])
+    print("frames:", len(times))
+    ffmpeg = shutil.which("ffmpeg")
+    if ffmpeg and len(times) > 1:
+        movie = os.path.join(frames_dir, "movie.mp4")
+        subprocess.run([ffmpeg, "-y", "-loglevel", "error", "-framerate", "10", "-i",
+                        os.path.join(frames_dir, "frame_%04d.png"), "-pix_fmt", "yuv420p",
+                        "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", movie], check=True)
+        print("movie:", movie)
+    else:
+        print("movie: none (%s)" % ("no ffmpeg" if not ffmpeg else "one frame"))
+    return 0
+
+
+if __name__ == "__main__":
+    code = main(sys.argv[1:])
+    # Exit explicitly only on failure: under pvpython 5.11 + Xvfb, sys.exit(0) after rendering
+    # makes teardown fail (X error GLXBadContext) with exit status 1 (as in paraview_check.py).
+    if code:
+        sys.exit(code)
