@@ -44,7 +44,7 @@ def show_particles(pvd, view, color):
     if color in reader.PointData.keys():
         ColorBy(display, ("POINTS", color, "Magnitude"))
         display.SetScalarBarVisibility(view, True)
-    return reader
+    return reader, display
 
 
 def show_bonds(pvd, view):
@@ -53,7 +53,7 @@ def show_bonds(pvd, view):
     ColorBy(display, ("CELLS", "broken"))
     lut = GetColorTransferFunction("broken")
     lut.RGBPoints = [0.0, 0.3, 0.3, 0.3, 1.0, 0.9, 0.1, 0.1]  # intact grey, broken red
-    return reader
+    return reader, None  # fixed colours: not rescaled
 
 
 def show_tool(pvd, view):
@@ -61,7 +61,7 @@ def show_tool(pvd, view):
     display = Show(reader, view)
     display.Opacity = 0.6  # the snow behind a tool stays visible
     ColorBy(display, ("CELLS", "pressure"))
-    return reader
+    return reader, display
 
 
 def main(argv):
@@ -71,17 +71,17 @@ def main(argv):
     width, height = (int(x) for x in a.size.split("x"))
     view = GetActiveViewOrCreate("RenderView")
     view.ViewSize = [width, height]
-    readers = []
+    shown = []  # (reader, display to rescale or None)
     if os.path.isfile(os.path.join(out, "particles.pvd")):
-        readers.append(show_particles(os.path.join(out, "particles.pvd"), view, a.color))
+        shown.append(show_particles(os.path.join(out, "particles.pvd"), view, a.color))
     if os.path.isfile(os.path.join(out, "bonds.pvd")):
-        readers.append(show_bonds(os.path.join(out, "bonds.pvd"), view))
+        shown.append(show_bonds(os.path.join(out, "bonds.pvd"), view))
     for tool in sorted(glob.glob(os.path.join(out, "tool_*.pvd"))):
-        readers.append(show_tool(tool, view))
-    if not readers:
+        shown.append(show_tool(tool, view))
+    if not shown:
         print("error: no particles.pvd, bonds.pvd or tool_*.pvd in", out)
         return 1
-    times = sorted({t for r in readers for t in (r.TimestepValues or [0.0])})
+    times = sorted({t for r, _ in shown for t in (r.TimestepValues or [0.0])})
     times = times[-1:] if a.last else times[::max(1, a.every)]
     os.makedirs(frames_dir, exist_ok=True)
     scene = GetAnimationScene()
@@ -94,6 +94,9 @@ def main(argv):
     for k, t in enumerate(times):
         view.ViewTime = t
         scene.AnimationTime = t
+        for _, display in shown:  # colours over this frame's range (the first frame is often all zero)
+            if display is not None and display.ColorArrayName[1]:
+                display.RescaleTransferFunctionToDataRange(False, True)
         Render(view)
         if k == 0:
             ResetCamera(view)
