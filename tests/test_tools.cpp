@@ -346,3 +346,16 @@ TEST_CASE("particles added between stages are re-sorted with the walls' contact 
   CHECK(std::abs(sim->particles().position[i].x() - x_before) < 1e-7);
   for (std::size_t j = 0; j < sim->particles().size(); ++j) REQUIRE(sim->particles().position[j].allFinite());
 }
+
+TEST_CASE("particles added during a run are checked at the next step: skin, time step", "[history][stability]") {
+  auto sim = make_simulation("hertz_mindlin", config(1e-7, Vec3(0, 0, -g)));
+  const Index mat = sim->materials().add(ice());
+  sim->add_wall(plane_wall("floor", Vec3::Zero(), Vec3::UnitZ(), mat));
+  sim->run_steps(10);  // nothing to move yet: no skin chosen
+  sim->particles().add(Vec3(0, 0, 2 * R), R, 917, mat);
+  sim->run_steps(10);
+  CHECK(sim->config().skin > 0);
+  // A sphere 100 times smaller has a Rayleigh step 100 times shorter: the next step refuses.
+  sim->particles().add(Vec3(0.01, 0, 2 * R), R / 100, 917, mat);
+  CHECK_THROWS_WITH(sim->step(), Catch::Contains("critical"));
+}

@@ -693,7 +693,7 @@ int sim_run(lua_State* L) {
 // -------------------------------------------------------------------- queries
 
 int sim_time(lua_State* L) {
-  lua_pushnumber(L, self_sim(L).simulation->time());
+  lua_pushnumber(L, self_sim(L).now());  // in firn check: where the runs so far would have taken it
   return 1;
 }
 int sim_step_count(lua_State* L) {

@@ -339,7 +339,8 @@ std::vector<FunctionSchema> build_schema() {
                 key("steps", integer, "-", "(give time or steps)", at_least(0), "number of steps to run")},
                ""});
 
-  s.push_back({"sim:time", "Simulated time.", {}, "number, s", true});
+  s.push_back({"sim:time", "Simulated time (in `firn check`, the time the runs so far would have reached).", {},
+               "number, s", true});
   s.push_back({"sim:step_count", "Steps taken so far.", {}, "integer", true});
   s.push_back({"sim:particle_count", "Number of particles.", {}, "integer", true});
   s.push_back({"sim:kinetic_energy", "Translational plus rotational kinetic energy.", {}, "number, J", true});

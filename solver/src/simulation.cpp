@@ -277,6 +277,7 @@ void Simulation::prepare() {
   }
   prepared_ = true;
   prepared_once_ = true;
+  prepared_particles_ = p.size();
   prepared_law_ = law_.get();
   rebuild_neighbors();
   if (again) return;  // new particles start their first half kick with zero force: a dt/2 lag
@@ -723,7 +724,9 @@ void Simulation::compute_wall_contacts() {
 }
 
 void Simulation::step() {
-  if (!prepared_) prepare();
+  // Particles added since (a callback feeding a heap) are checked like the first ones:
+  // the time step, the skin, their contacts.
+  if (!prepared_ || particles_.size() != prepared_particles_) prepare();
   ParticleStore& p = particles_;
   const std::size_t n = p.size();
   const double dt = config_.timestep, half = 0.5 * dt;

@@ -171,6 +171,7 @@ class Simulation {
   bool prepared_ = false;
   bool law_ready_ = false;
   bool prepared_once_ = false;
+  std::size_t prepared_particles_ = 0;  ///< particles at the last prepare()
   const ContactLaw* prepared_law_ = nullptr;  ///< the law the last prepare() set up
   double checked_speed_ = 0.0;  ///< the speed prepare() checked the time step for, m/s  ///< law_->prepare() has seen the current materials
   int hist_ = 0;
