@@ -76,3 +76,35 @@ if(PVPYTHON AND XVFB_RUN)
   set_tests_properties(paraview_renders_run PROPERTIES FIXTURES_REQUIRED firn_tool_out TIMEOUT 180 RESOURCE_LOCK x_display
                        PASS_REGULAR_EXPRESSION "frames: [1-9]" FAIL_REGULAR_EXPRESSION "error:")
 endif()
+
+# Every series the applications write at smoke fidelity, read by ParaView itself: point counts
+# (particles; bonds as two points each; the tool's mesh vertices) and arrays.
+if(PVPYTHON AND XVFB_RUN)
+  set(display 92)
+  foreach(app "plow|plow|629|1755|1066" "tyre|tyre|602|1660|3162" "custom_tool|tool|500|1382|8")
+    string(REPLACE "|" ";" fields "${app}")
+    list(GET fields 0 scene)
+    list(GET fields 1 tool)
+    list(GET fields 2 particles)
+    list(GET fields 3 bonds)
+    list(GET fields 4 vertices)
+    math(EXPR bond_points "2 * ${bonds}")
+    set(dir ${CMAKE_CURRENT_BINARY_DIR}/scene_${scene}_smoke)
+    set_tests_properties(scene_${scene}_smoke PROPERTIES FIXTURES_SETUP firn_${scene}_out)
+    foreach(series "particles|${particles}|id,radius,velocity,intact_bonds" "bonds|${bond_points}|broken,break_time,stress_ratio"
+                   "tool_${tool}|${vertices}|force,pressure")
+      string(REPLACE "|" ";" s "${series}")
+      list(GET s 0 name)
+      list(GET s 1 points)
+      list(GET s 2 arrays)
+      math(EXPR display "${display} + 1")
+      add_test(NAME paraview_reads_${scene}_${name}
+               COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scripts/xvfb_retry.sh ${XVFB_RUN} -a -n ${display} -s "-screen 0 1280x1024x24"
+                       ${PVPYTHON} ${PROJECT_SOURCE_DIR}/scripts/paraview_check.py ${dir}/${name}.pvd ${points} ${arrays}
+                       ${dir}/${name}.png)
+      set_tests_properties(paraview_reads_${scene}_${name} PROPERTIES FIXTURES_REQUIRED firn_${scene}_out TIMEOUT 180
+                           RESOURCE_LOCK x_display PASS_REGULAR_EXPRESSION "points: ${points}\n.*png bytes: [1-9]"
+                           FAIL_REGULAR_EXPRESSION "error:")
+    endforeach()
+  endforeach()
+endif()
