@@ -6,6 +6,7 @@
 #include "sweep.hpp"
 
 #include <firn/build_info.hpp>
+#include <firn/io.hpp>
 #include <firn/plugin.hpp>
 
 #include <CLI/CLI.hpp>
@@ -213,6 +214,24 @@ int main(int argc, char** argv) {
   options.out_dir = command.out;
   options.threads = command.threads;
   options.check_only = check->parsed();
+  if (!options.check_only && !options.out_dir.empty()) {
+    // Before the scene's set-up (a packing can take minutes): a folder that cannot be written.
+    std::error_code error;
+    std::filesystem::create_directories(options.out_dir, error);
+    if (error) {
+      std::cerr << "firn: --out " << options.out_dir.string() << ": cannot create the folder: " << error.message()
+                << " (nothing was run)" << std::endl;
+      return exit_scene_failed;
+    }
+    try {
+      firn::io::write_file_atomically(options.out_dir / ".firn_write_test", "");
+      std::filesystem::remove(options.out_dir / ".firn_write_test", error);
+    } catch (const std::exception& e) {
+      std::cerr << "firn: --out " << options.out_dir.string() << ": cannot write there: " << e.what()
+                << " (nothing was run)" << std::endl;
+      return exit_scene_failed;
+    }
+  }
   try {
     firn::scene::run_scene(options, registry);
   } catch (const std::exception& e) {
