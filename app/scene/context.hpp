@@ -61,8 +61,7 @@ struct RecordColumn {
   Index tool = -1;
   char quantity = 'f';
   int component = 0;
-  Vec3 sum_at_last_row = Vec3::Zero();
-  std::int64_t steps_at_last_row = 0;
+  ForceMark last_row{};
 };
 
 struct Record {
@@ -100,10 +99,9 @@ struct SceneSim {
   double planned_time = 0.0;  ///< check mode: where the runs so far would have taken it
   std::int64_t planned_steps = 0;
   int planes = 0, cylinders = 0;
-  /// Per tool: its force and torque sums when tool:mean_force() last read them.
+  /// Per tool: where tool:mean_force() last read its sums.
   struct ToolMark {
-    Vec3 force_sum = Vec3::Zero(), torque_sum = Vec3::Zero();
-    std::int64_t steps = 0;
+    ForceMark mean_force;
     bool size_checked = false;  ///< the unit-mistake warning was considered
   };
   std::vector<ToolMark> tool_marks;

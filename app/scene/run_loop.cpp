@@ -124,13 +124,8 @@ double column_value(SceneSim& sim, const Record& record, RecordColumn& column) {
       if (column.quantity == 'x') return tool.pivot()[column.component];
       if (column.quantity == 'v') return tool.velocity()[column.component];
       // Mean over the steps since this column's last row.
-      const Vec3& sum = column.quantity == 'f' ? tool.force_sum : tool.torque_sum;
-      const std::int64_t steps = tool.summed_steps - column.steps_at_last_row;
-      const Vec3 mean = steps > 0 ? Vec3((sum - column.sum_at_last_row) / static_cast<double>(steps))
-                                  : (column.quantity == 'f' ? tool.force : tool.torque);
-      column.sum_at_last_row = sum;
-      column.steps_at_last_row = tool.summed_steps;
-      return mean[column.component];
+      const ForceMeans means = tool.means_since(column.last_row);
+      return (column.quantity == 'f' ? means.force : means.torque)[column.component];
     }
     case Source::function: break;
   }

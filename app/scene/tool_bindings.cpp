@@ -234,39 +234,26 @@ int tool_torque(lua_State* L) {
   return 1;
 }
 
-/// Mean since the last call; the force and the torque advance the mark together.
-Vec3 mean_since_mark(const ToolHandle& handle, bool torque) {
-  const Tool& tool = tool_of(handle);
+ForceMark& mean_force_mark(const ToolHandle& handle) {
   auto& marks = handle.sim->tool_marks;
-  if (marks.size() <= static_cast<std::size_t>(handle.tool)) marks.resize(static_cast<std::size_t>(handle.tool) + 1);
-  auto& mark = marks[static_cast<std::size_t>(handle.tool)];
-  const std::int64_t steps = tool.summed_steps - mark.steps;
-  if (steps <= 0) return torque ? tool.torque : tool.force;
-  const Vec3 mean = ((torque ? tool.torque_sum : tool.force_sum) - (torque ? mark.torque_sum : mark.force_sum)) /
-                    static_cast<double>(steps);
-  if (!torque) {
-    mark.force_sum = tool.force_sum;
-    mark.torque_sum = tool.torque_sum;
-    mark.steps = tool.summed_steps;
-  }
-  return mean;
+  const auto k = static_cast<std::size_t>(handle.tool);
+  if (marks.size() <= k) marks.resize(k + 1);
+  return marks[k].mean_force;
 }
 
 int tool_mean_torque(lua_State* L) {
-  push_vec3(L, mean_since_mark(self_tool(L), true));
+  const ToolHandle& handle = self_tool(L);
+  ForceMark since = mean_force_mark(handle);  // a copy: only tool:mean_force moves the mark
+  push_vec3(L, tool_of(handle).means_since(since).torque);
   return 1;
 }
 
 int tool_mean_force(lua_State* L) {
   const ToolHandle& handle = self_tool(L);
-  const Tool& tool = tool_of(handle);
-  auto& marks = handle.sim->tool_marks;
-  if (marks.size() <= static_cast<std::size_t>(handle.tool)) marks.resize(static_cast<std::size_t>(handle.tool) + 1);
-  const std::int64_t steps = tool.summed_steps - marks[static_cast<std::size_t>(handle.tool)].steps;
-  const Vec3 torque = mean_since_mark(handle, true);
-  push_vec3(L, mean_since_mark(handle, false));  // advances the mark
-  push_vec3(L, torque);
-  lua_pushinteger(L, static_cast<lua_Integer>(std::max<std::int64_t>(steps, 0)));
+  const ForceMeans means = tool_of(handle).means_since(mean_force_mark(handle));
+  push_vec3(L, means.force);
+  push_vec3(L, means.torque);
+  lua_pushinteger(L, static_cast<lua_Integer>(means.steps));
   return 3;
 }
 

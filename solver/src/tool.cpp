@@ -91,6 +91,17 @@ double Tool::advance(double dt) {
   return velocity_.norm() * dt + turn * reach_from_pivot();
 }
 
+ForceMeans Tool::means_since(ForceMark& mark) const {
+  const std::int64_t steps = summed_steps - mark.steps;
+  ForceMeans means{force, torque, std::max<std::int64_t>(steps, 0)};
+  if (steps > 0) {
+    means.force = (force_sum - mark.force_sum) / static_cast<double>(steps);
+    means.torque = (torque_sum - mark.torque_sum) / static_cast<double>(steps);
+  }
+  mark = ForceMark{force_sum, torque_sum, summed_steps};
+  return means;
+}
+
 void Tool::reset_means() {
   force_sum.setZero();
   torque_sum.setZero();

@@ -12,6 +12,20 @@
 
 namespace firn {
 
+/// Where a reader of a tool's force sums last stopped: the start of its next averaging interval.
+struct ForceMark {
+  ForceMark() = default;  // the start of the run
+  ForceMark(const Vec3& force, const Vec3& torque, std::int64_t at) : force_sum(force), torque_sum(torque), steps(at) {}
+  Vec3 force_sum = Vec3::Zero(), torque_sum = Vec3::Zero();
+  std::int64_t steps = 0;
+};
+
+/// Mean force and torque over an interval, and the steps it spans.
+struct ForceMeans {
+  Vec3 force, torque;
+  std::int64_t steps;
+};
+
 /// One stage of a tool's motion. Velocities are those of the tool's pivot point;
 /// the tool turns about the pivot at `angular_velocity`.
 struct ToolMotion {
@@ -83,6 +97,9 @@ class Tool {
     return summed_steps > 0 ? Vec3(torque_sum / static_cast<double>(summed_steps)) : torque;
   }
   void reset_means();
+  /// Means over the steps since `mark` (the last step's force and torque when there are
+  /// none, e.g. after a re-preparation reset the sums); moves the mark to now.
+  ForceMeans means_since(ForceMark& mark) const;
 
   /// Per-triangle force, summed over steps since the last reset (only when tracked: output asks for it).
   bool track_triangle_forces = false;
