@@ -14,6 +14,8 @@
 #include "passive_wait.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -27,6 +29,16 @@ namespace {
 
 constexpr int exit_scene_failed = 1;
 constexpr int exit_bad_usage = 2;
+constexpr int exit_interrupted = 130;  // as a shell reports a process stopped by SIGINT
+
+// SIGINT asks the run to write a checkpoint and stop; a second one stops at once.
+std::atomic<bool> interrupt_requested{false};
+extern "C" void on_interrupt(int) {
+  if (interrupt_requested.exchange(true)) {
+    std::signal(SIGINT, SIG_DFL);
+    std::raise(SIGINT);
+  }
+}
 
 /// FIRN_PLUGIN_PATH entries, then beside the executable (build tree), then the
 /// installed layout relative to it, then the configured install directory.
@@ -94,6 +106,8 @@ struct SceneCommand {
   std::vector<std::string> sets;
   std::string out;
   int threads = 0;
+  double checkpoint_minutes = 10.0;
+  std::string resume;
 };
 
 CLI::App* add_scene_command(CLI::App& app, const char* name, const char* description, SceneCommand& command) {
@@ -161,6 +175,16 @@ int main(int argc, char** argv) {
   CLI::App* run = add_scene_command(app, "run", "Run a scene script.", command);
   run->add_option("--threads", command.threads, "OpenMP threads (default: OpenMP's choice)")->check(CLI::PositiveNumber);
   run->add_option("--out", command.out, "output folder, replacing the one the scene names");
+  run->add_option("--checkpoint-every", command.checkpoint_minutes,
+                  "minutes of wall time between checkpoints (OUT/checkpoint.firn) inside sim:run; 0: none (default 10)")
+      ->type_name("MINUTES")
+      ->check(CLI::NonNegativeNumber);
+  run->add_option("--resume", command.resume,
+                  "continue the run whose checkpoint is in DIR (its output folder) or in the file DIR; give the "
+                  "same scene, --set values and --out")
+      ->type_name("DIR");
+  run->footer("Ctrl-C (SIGINT) writes a checkpoint and stops (exit status 130); a second Ctrl-C stops at once. "
+              "See docs/checkpoints.md.");
   CLI::App* check = add_scene_command(app, "check", "Check a scene: report what it would run, step nothing.", command);
   SweepCommand sweep_command;
   CLI::App* sweep = add_sweep_command(app, sweep_command);
@@ -214,6 +238,10 @@ int main(int argc, char** argv) {
   options.out_dir = command.out;
   options.threads = command.threads;
   options.check_only = check->parsed();
+  options.checkpoint_minutes = command.checkpoint_minutes;
+  options.resume = command.resume;
+  options.interrupt = &interrupt_requested;
+  if (!options.check_only) std::signal(SIGINT, on_interrupt);
   if (!options.check_only && !options.out_dir.empty()) {
     // Before the scene's set-up (a packing can take minutes): a folder that cannot be written.
     std::error_code error;
@@ -234,6 +262,9 @@ int main(int argc, char** argv) {
   }
   try {
     firn::scene::run_scene(options, registry);
+  } catch (const firn::scene::Interrupted& e) {
+    std::cerr << "firn: " << e.what() << std::endl;
+    return exit_interrupted;
   } catch (const std::exception& e) {
     std::cerr << "firn: " << e.what() << std::endl;
     return exit_scene_failed;

@@ -1,6 +1,7 @@
 #pragma once
 // Internal state of a scene while its script runs, shared by the bindings
 // (bindings.cpp), the run loop (run_loop.cpp) and run_scene (scene.cpp).
+#include "scene/checkpoint.hpp"
 #include "scene/scene.hpp"
 
 #include <firn/io.hpp>
@@ -29,6 +30,9 @@ class Schedule {
   bool due(double now) const;
   /// Marks every due time up to `now` as done.
   void fired(double now);
+  /// The index k of the next due time k * every (checkpoints save it).
+  std::int64_t next() const { return next_; }
+  void set_next(std::int64_t next) { next_ = next; }
   /// Steps from `now` until the event is due (>= 1).
   std::int64_t steps_until_due(double now) const;
   /// How often it would fire in a run that ends at `end`; marks those as done (check mode).
@@ -116,6 +120,8 @@ struct SceneSim {
   std::filesystem::path output_dir() const;
   /// The simulated time events are scheduled from: the real time, or the planned one in check mode.
   double now() const;
+  /// The set-up is as prepared (a checkpoint restored the simulation): no prepare() before the next step.
+  void mark_prepared();
 
  private:
   std::vector<Index> index_of_id_;  ///< cache, rebuilt when the solver re-sorted
@@ -151,7 +157,11 @@ class SceneContext {
   std::set<std::string> declared_params;
   std::vector<std::string> result_names;  ///< also in check mode, where results are not computed
   SceneOutcome outcome;
+  std::unique_ptr<Checkpoints> checkpoints;
 };
+
+/// The sim's output folder, created (and noted among the outcome's folders).
+std::filesystem::path prepared_output_dir(SceneSim& sim);
 
 /// Installs the `firn` table and the metatables (bindings.cpp).
 void install_bindings(lua_State* L);

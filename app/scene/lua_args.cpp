@@ -8,11 +8,23 @@ namespace firn::scene {
 
 namespace {
 
+const char return_hook_key = 0;  // its address keys the hook in the registry
+
+ReturnHook return_hook(lua_State* L) {
+  ReturnHook hook = nullptr;
+  if (lua_rawgetp(L, LUA_REGISTRYINDEX, &return_hook_key) == LUA_TUSERDATA)
+    std::memcpy(&hook, lua_touserdata(L, -1), sizeof hook);
+  lua_pop(L, 1);
+  return hook;
+}
+
 int call_throwing_function(lua_State* L) {
   ThrowingFunction function;
   std::memcpy(&function, lua_touserdata(L, lua_upvalueindex(2)), sizeof function);
   try {
-    return function(L);
+    const int results = function(L);
+    const ReturnHook hook = return_hook(L);
+    return hook ? hook(L, lua_tostring(L, lua_upvalueindex(1)), results) : results;
   } catch (const LuaError& e) {
     lua_pushstring(L, e.what());
   } catch (const std::exception& e) {
@@ -45,6 +57,11 @@ void push_lua_function(lua_State* L, const char* name, ThrowingFunction function
   lua_pushstring(L, name);
   std::memcpy(lua_newuserdatauv(L, sizeof function, 0), &function, sizeof function);
   lua_pushcclosure(L, call_throwing_function, 2);
+}
+
+void set_return_hook(lua_State* L, ReturnHook hook) {
+  std::memcpy(lua_newuserdatauv(L, sizeof hook, 0), &hook, sizeof hook);
+  lua_rawsetp(L, LUA_REGISTRYINDEX, &return_hook_key);
 }
 
 void protected_call(lua_State* L, int nargs, int nresults) {

@@ -42,6 +42,10 @@ using ThrowingFunction = int (*)(lua_State*);
 /// Pushes `function` as a Lua C closure named `name` ("firn.material"): its
 /// exceptions become Lua errors located at the calling line.
 void push_lua_function(lua_State* L, const char* name, ThrowingFunction function);
+/// Called after every function pushed by push_lua_function returns, with its
+/// `results` values on top of the stack; returns how many it leaves (checkpoints).
+using ReturnHook = int (*)(lua_State* L, const char* name, int results);
+void set_return_hook(lua_State* L, ReturnHook hook);
 
 /// lua_pcall of the function below the `nargs` arguments on the stack top;
 /// throws LuaError with Lua's message (which names file and line) on failure.

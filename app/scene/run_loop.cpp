@@ -97,7 +97,9 @@ class ProgressLine {
   Clock::time_point start_ = Clock::now(), last_ = Clock::now();
 };
 
-std::filesystem::path prepare_dir(SceneSim& sim) {
+}  // namespace
+
+std::filesystem::path prepared_output_dir(SceneSim& sim) {
   const std::filesystem::path dir = sim.output_dir();
   std::error_code error;
   std::filesystem::create_directories(dir, error);
@@ -105,6 +107,8 @@ std::filesystem::path prepare_dir(SceneSim& sim) {
   sim.context.note_output_dir(dir);
   return dir;
 }
+
+namespace {
 
 double column_value(SceneSim& sim, const Record& record, RecordColumn& column) {
   const Simulation& s = *sim.simulation;
@@ -149,7 +153,7 @@ void append_row(SceneSim& sim, Record& record) {
   if (!record.table) {
     std::vector<std::string> names;
     for (const auto& column : record.columns) names.push_back(column.name);
-    record.table = std::make_unique<io::CsvTable>(prepare_dir(sim) / record.file, std::move(names));
+    record.table = std::make_unique<io::CsvTable>(prepared_output_dir(sim) / record.file, std::move(names));
   }
   record.table->append(row);
 }
@@ -174,11 +178,11 @@ void fire_due_events(SceneSim& sim) {
   if (sim.output && sim.output->schedule.due(now)) {
     ParticleOutput& output = *sim.output;
     output.schedule.fired(now);
-    if (!output.writer) output.writer = std::make_unique<io::ParticleSeriesWriter>(prepare_dir(sim), "particles", output.fields);
+    if (!output.writer) output.writer = std::make_unique<io::ParticleSeriesWriter>(prepared_output_dir(sim), "particles", output.fields);
     if (s.bonds().size() > 0) {
       const std::vector<int> intact = s.intact_bond_count();
       output.writer->write(s.particles(), now, &intact);
-      if (!output.bond_writer) output.bond_writer = std::make_unique<io::BondSeriesWriter>(prepare_dir(sim), "bonds");
+      if (!output.bond_writer) output.bond_writer = std::make_unique<io::BondSeriesWriter>(prepared_output_dir(sim), "bonds");
       output.bond_writer->write(s.particles(), s.bonds(), now);
     } else {
       output.writer->write(s.particles(), now);
@@ -187,7 +191,7 @@ void fire_due_events(SceneSim& sim) {
     output.tool_writers.resize(tools.size());
     for (std::size_t t = 0; t < tools.size(); ++t) {
       if (!output.tool_writers[t])
-        output.tool_writers[t] = std::make_unique<io::ToolSeriesWriter>(prepare_dir(sim), tools[t].name);
+        output.tool_writers[t] = std::make_unique<io::ToolSeriesWriter>(prepared_output_dir(sim), tools[t].name);
       output.tool_writers[t]->write(tools[t], now);
     }
     flush_records(sim);
@@ -219,7 +223,7 @@ std::string write_last_good_state(SceneSim& sim) {
   const ParticleStore* good = s.last_good_state();
   if (!good) return " (no sound state was saved: the watchdog saves one every 1000 steps)";
   try {
-    io::ParticleSeriesWriter writer(prepare_dir(sim), "last_good");
+    io::ParticleSeriesWriter writer(prepared_output_dir(sim), "last_good");
     const std::filesystem::path file = writer.write(*good, s.last_good_time());
     std::ostringstream o;
     o << ". The last sound state (step " << s.last_good_step() << ", t = " << format_quantity(s.last_good_time())
@@ -323,21 +327,31 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
     report_stage(sim, steps, where);
     return;
   }
+  Checkpoints& checkpoints = *context.checkpoints;
+  checkpoints.run_started();
+  if (checkpoints.skips_finished_run()) {  // resuming: this run finished before the checkpoint
+    checkpoints.skip_finished_run(sim, where);
+    return;
+  }
   RunningFlag running(sim.running);
-  const std::int64_t first_step = s.step_count(), last_step = first_step + steps;
+  RunSpan span{s.step_count(), s.step_count() + steps};
+  const bool resumed = checkpoints.resumes_here();
+  if (resumed) span = checkpoints.resume_run(sim, where);
   const double dt = s.config().timestep;
-  if (sim.runs == 1) {
+  if (sim.runs == 1 && !resumed) {
     const TimeStepReport ts = s.time_step_report();
     context.progress << "firn: " << s.particles().size() << " particles, " << s.bonds().size() << " bonds; time step "
                      << format_quantity(ts.chosen) << " s = " << format_quantity(ts.fraction()) << " x critical "
                      << format_quantity(ts.critical) << " s (limited by " << ts.limited_by << ")\n";
   }
-  fire_due_events(sim);
-  ProgressLine progress(context.progress, steps, s.time() + static_cast<double>(steps) * dt, s.particles().size());
+  if (!resumed) fire_due_events(sim);  // a resumed run's events at its start had fired
+  const std::int64_t left = span.last_step - s.step_count();
+  ProgressLine progress(context.progress, left, s.time() + static_cast<double>(left) * dt, s.particles().size());
+  const std::int64_t start_step = s.step_count();
   // Chunks of about 0.2 s of wall time keep the progress line and the clock checks cheap.
   std::int64_t chunk = 1;
-  while (s.step_count() < last_step) {
-    const std::int64_t n = std::min({last_step - s.step_count(), chunk, steps_to_next_event(sim)});
+  while (s.step_count() < span.last_step) {
+    const std::int64_t n = std::min({span.last_step - s.step_count(), chunk, steps_to_next_event(sim)});
     const Clock::time_point started = Clock::now();
     try {
       s.run_steps(n);
@@ -349,11 +363,13 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
     const double wanted = elapsed > 0 ? 0.2 * static_cast<double>(n) / elapsed : 2.0 * static_cast<double>(chunk);
     chunk = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::min(wanted, 2.0 * static_cast<double>(chunk) + 1)));
     fire_due_events(sim);
-    progress.update(s.step_count() - first_step, s.time(), s.bonds().size() > 0 ? s.bonds().intact() : 0,
+    progress.update(s.step_count() - start_step, s.time(), s.bonds().size() > 0 ? s.bonds().intact() : 0,
                     s.bonds().size());
+    if (s.step_count() < span.last_step) checkpoints.between_chunks(sim, span, where);
   }
   flush_records(sim);
-  progress.finish(s.step_count() - first_step, s.time());
+  progress.finish(s.step_count() - start_step, s.time());
+  checkpoints.run_finished();
 }
 
 void report_check_summary(SceneContext& context) {

@@ -58,6 +58,11 @@ std::filesystem::path SceneSim::output_dir() const {
   return dir;
 }
 
+void SceneSim::mark_prepared() {
+  prepared_for_ = SetUp{simulation->particles().size(), simulation->materials().size(), simulation->walls().size(),
+                        simulation->tools().size()};
+}
+
 double SceneSim::now() const { return context.options.check_only ? planned_time : simulation->time(); }
 
 // -------------------------------------------------------------- SceneContext
@@ -112,6 +117,12 @@ SceneContext::SceneContext(const SceneOptions& options, PluginRegistry& plugins)
   luaL_openlibs(L);
   install_bindings(L);
   install_snow_presets(L);
+  checkpoints = std::make_unique<Checkpoints>(*this);
+  checkpoints->install_random(L);
+  checkpoints->note_baseline(L);
+  set_return_hook(L, [](lua_State* L, const char* name, int results) {
+    return SceneContext::of(L).checkpoints->binding_returned(L, name, results);
+  });
 }
 
 // Lua goes first: its registry holds references into the simulations' events.
@@ -147,13 +158,21 @@ SceneOutcome run_scene(const SceneOptions& options, PluginRegistry& plugins) {
   try {
     SceneContext context(options, plugins);
     lua_State* L = context.L;
+    if (!options.resume.empty() && !options.check_only) context.checkpoints->start_resume(options.resume);
     if (luaL_loadfile(L, path.c_str()) != LUA_OK) throw SceneError(lua_tostring(L, -1));
-    protected_call(L, 0, 0);
+    try {
+      protected_call(L, 0, 0);
+    } catch (const LuaError&) {
+      // An interrupt travels through Lua as an error: give it back its kind.
+      if (const std::string* message = context.checkpoints->interrupted()) throw Interrupted(*message);
+      throw;
+    }
     context.check_sets_declared("anywhere in the scene");
     if (options.check_only) report_check_summary(context);
     for (auto& sim : context.sims)
       for (auto& record : sim.records)
         if (record.table) record.table->flush();
+    context.checkpoints->scene_finished();
     return std::move(context.outcome);
   } catch (const SceneError&) {
     throw;

@@ -4,6 +4,7 @@
 #include <firn/plugin.hpp>
 #include <firn/types.hpp>
 
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <iosfwd>
@@ -21,6 +22,9 @@ struct SceneOptions {
   bool check_only = false;                    ///< sim:run reports what it would do instead of stepping
   std::ostream* out = nullptr;                ///< results and the check report; nullptr: std::cout
   std::ostream* progress = nullptr;           ///< progress lines; nullptr: std::cerr
+  double checkpoint_minutes = 10.0;           ///< wall-clock minutes between checkpoints inside sim:run; 0: none
+  std::filesystem::path resume;               ///< a checkpoint (file, or the folder holding checkpoint.firn) to continue
+  const std::atomic<bool>* interrupt = nullptr;  ///< when it turns true (SIGINT): write a checkpoint and stop
 };
 
 /// One `firn.result(name, value, unit, paper)` of the scene.
@@ -42,6 +46,12 @@ struct SceneOutcome {
 class SceneError : public Error {
  public:
   using Error::Error;
+};
+
+/// The run stopped on request (SIGINT) after writing a checkpoint; the message says how to continue.
+class Interrupted : public SceneError {
+ public:
+  using SceneError::SceneError;
 };
 
 /// Runs (or checks) a scene. Throws SceneError.

@@ -184,3 +184,15 @@ std::vector<Index> NeighborList::morton_order(const ParticleStore& p, double cel
 }
 
 }  // namespace firn
+
+namespace firn {
+
+void NeighborList::restore(std::vector<Index> first_of_pairs, std::vector<Index> second_of_pairs,
+                           std::vector<Vec3> built_at, std::size_t builds) {
+  first = std::move(first_of_pairs);
+  second = std::move(second_of_pairs);
+  built_at_ = std::move(built_at);
+  builds_ = builds;
+}
+
+}  // namespace firn

@@ -796,3 +796,197 @@ const double* Simulation::pair_history(std::size_t k) const {
 }
 
 }  // namespace firn
+
+namespace firn {
+
+namespace {
+
+void write_particles(StateWriter& out, const ParticleStore& p) {
+  out.tag("particles");
+  out.array(p.position);
+  out.array(p.velocity);
+  out.array(p.angular_velocity);
+  out.array(p.force);
+  out.array(p.torque);
+  out.array(p.radius);
+  out.array(p.mass);
+  out.array(p.inv_mass);
+  out.array(p.inv_inertia);
+  out.array(p.material);
+  out.array(p.id);
+  out.array(p.flags);
+  out.value(p.next_id);
+}
+
+void read_particles(StateReader& in, ParticleStore& p) {
+  in.tag("particles");
+  in.array(p.position);
+  in.array(p.velocity);
+  in.array(p.angular_velocity);
+  in.array(p.force);
+  in.array(p.torque);
+  in.array(p.radius);
+  in.array(p.mass);
+  in.array(p.inv_mass);
+  in.array(p.inv_inertia);
+  in.array(p.material);
+  in.array(p.id);
+  in.array(p.flags);
+  in.value(p.next_id);
+  const std::size_t n = p.radius.size();
+  for (std::size_t size : {p.position.size(), p.velocity.size(), p.angular_velocity.size(), p.force.size(),
+                           p.torque.size(), p.mass.size(), p.inv_mass.size(), p.inv_inertia.size(), p.material.size(),
+                           p.id.size(), p.flags.size()})
+    if (size != n) in.fail("particle arrays of different lengths");
+}
+
+// Both directions in one list of fields, so write and read cannot drift apart.
+template <class Stream, class Bonds>
+void bond_fields(Stream& s, Bonds& b) {
+  s.tag("bonds");
+  s.array(b.first);
+  s.array(b.second);
+  s.array(b.radius);
+  s.array(b.rest_length);
+  s.array(b.kn);
+  s.array(b.ks);
+  s.array(b.normal_strength);
+  s.array(b.shear_strength);
+  s.array(b.damping);
+  s.array(b.normal_force);
+  s.array(b.shear_force);
+  s.array(b.twist_moment);
+  s.array(b.bend_moment);
+  s.array(b.stress_ratio);
+  s.array(b.broken);
+  s.array(b.break_time);
+}
+
+}  // namespace
+
+void Simulation::write_state(StateWriter& out) const {
+  out.tag("simulation");
+  out.value<std::uint64_t>(materials_.size());
+  out.value<std::uint64_t>(walls_.size());
+  out.value<std::uint64_t>(tools_.size());
+  out.value(hist_);
+  out.value(config_.timestep);
+  out.value(config_.skin);
+  out.value(time_);
+  out.value(step_);
+  out.value(checked_speed_);
+  out.value(stats_);
+  write_particles(out, particles_);
+  bond_fields(out, bonds_);
+  out.tag("neighbors");
+  out.array(neighbors_.first);
+  out.array(neighbors_.second);
+  out.array(neighbors_.built_at());
+  out.value<std::uint64_t>(neighbors_.builds());
+  out.array(pair_history_);
+  out.array(pair_in_contact_);
+  out.tag("walls");
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    out.value(walls_[w].plane.point);
+    out.value(walls_[w].cylinder.point);
+    out.value(walls_[w].velocity);
+    out.value(walls_[w].force);
+    out.array(wall_history_[w]);
+  }
+  out.array(wall_travel_);
+  out.array(candidate_wall_);
+  out.array(candidate_particle_);
+  out.tag("tools");
+  for (std::size_t t = 0; t < tools_.size(); ++t) {
+    tools_[t].write_state(out);
+    const ToolCandidates& tc = tool_candidates_[t];
+    out.array(tc.particle);
+    out.array(tc.start);
+    out.array(tc.triangle);
+    out.array(tc.bounds);
+    out.value(tc.travel);
+    for (const ToolContactState& st : tc.state) {
+      out.array(st.contacts);
+      out.array(st.history);
+    }
+  }
+  out.tag("last good");
+  out.value(last_good_step_);
+  out.value(last_good_time_);
+  if (last_good_step_ >= 0) write_particles(out, last_good_);
+  out.tag("end of simulation");
+}
+
+void Simulation::read_state(StateReader& in) {
+  in.tag("simulation");
+  auto expect = [&](std::uint64_t saved, std::size_t here, const char* what) {
+    if (saved != here)
+      in.fail(std::string("the checkpoint has ") + std::to_string(saved) + " " + what + ", the scene " +
+              std::to_string(here));
+  };
+  expect(in.value<std::uint64_t>(), materials_.size(), "materials");
+  expect(in.value<std::uint64_t>(), walls_.size(), "walls");
+  expect(in.value<std::uint64_t>(), tools_.size(), "tools");
+  const int history = in.value<int>();
+  const int law_history = law_ ? law_->history_size() : 0;
+  if (history != law_history) in.fail("another contact law (history size " + std::to_string(history) + ")");
+  if (in.value<double>() != config_.timestep) in.fail("another time step");
+  in.value(config_.skin);
+  in.value(time_);
+  in.value(step_);
+  in.value(checked_speed_);
+  in.value(stats_);
+  read_particles(in, particles_);
+  bond_fields(in, bonds_);
+  in.tag("neighbors");
+  std::vector<Index> first, second;
+  std::vector<Vec3> built_at;
+  in.array(first);
+  in.array(second);
+  in.array(built_at);
+  neighbors_.restore(std::move(first), std::move(second), std::move(built_at), in.value<std::uint64_t>());
+  neighbors_.skin = config_.skin;
+  in.array(pair_history_);
+  in.array(pair_in_contact_);
+  in.tag("walls");
+  wall_history_.resize(walls_.size());
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    in.value(walls_[w].plane.point);
+    in.value(walls_[w].cylinder.point);
+    in.value(walls_[w].velocity);
+    in.value(walls_[w].force);
+    in.array(wall_history_[w]);
+  }
+  in.array(wall_travel_);
+  in.array(candidate_wall_);
+  in.array(candidate_particle_);
+  in.tag("tools");
+  tool_candidates_.assign(tools_.size(), ToolCandidates{});
+  for (std::size_t t = 0; t < tools_.size(); ++t) {
+    tools_[t].read_state(in);
+    ToolCandidates& tc = tool_candidates_[t];
+    in.array(tc.particle);
+    in.array(tc.start);
+    in.array(tc.triangle);
+    in.array(tc.bounds);
+    in.value(tc.travel);
+    tc.state.resize(tc.particle.size());
+    for (ToolContactState& st : tc.state) {
+      in.array(st.contacts);
+      in.array(st.history);
+    }
+  }
+  in.tag("last good");
+  in.value(last_good_step_);
+  in.value(last_good_time_);
+  if (last_good_step_ >= 0) read_particles(in, last_good_);
+  in.tag("end of simulation");
+  hist_ = history;
+  index_by_particle();
+  prepared_ = prepared_once_ = true;
+  law_ready_ = law_ != nullptr;
+  prepared_particles_ = particles_.size();
+  prepared_law_ = law_.get();
+}
+
+}  // namespace firn

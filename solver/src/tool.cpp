@@ -121,3 +121,86 @@ void Tool::reset_triangle_forces() {
 }
 
 }  // namespace firn
+
+namespace firn {
+
+void Tool::write_state(StateWriter& out) const {
+  out.tag("tool");
+  out.text(name);
+  out.value(position);
+  out.value(orientation.coeffs().eval());
+  out.value<std::uint64_t>(stages_.size());
+  for (const ToolMotion& m : stages_) {
+    out.value(m.kind);
+    out.text(m.name);
+    out.value(m.duration);
+    out.value(m.velocity);
+    out.value(m.angular_velocity);
+    out.value(m.axis);
+    out.value(m.target_force);
+    out.value(m.max_speed);
+    out.value(m.gain);
+    out.value(static_cast<std::uint8_t>(m.velocity_of_time ? 1 : 0));
+    out.value(static_cast<std::uint8_t>(m.angular_velocity_of_time ? 1 : 0));
+  }
+  out.value<std::uint64_t>(stage_);
+  out.value(stage_start_);
+  out.value(velocity_);
+  out.value(angular_velocity_);
+  out.value(force);
+  out.value(torque);
+  out.value(force_sum);
+  out.value(torque_sum);
+  out.value(summed_steps);
+  out.array(triangle_force_sum);
+  out.value(triangle_steps);
+}
+
+void Tool::read_state(StateReader& in) {
+  in.tag("tool");
+  const std::string saved_name = in.text();
+  if (saved_name != name) in.fail("tool '" + saved_name + "' where the scene has '" + name + "'");
+  in.value(position);
+  orientation.coeffs() = in.value<Eigen::Vector4d>();
+  const auto count = in.value<std::uint64_t>();
+  std::vector<ToolMotion> stages(count);
+  for (std::size_t k = 0; k < count; ++k) {
+    ToolMotion& m = stages[k];
+    in.value(m.kind);
+    m.name = in.text();
+    in.value(m.duration);
+    in.value(m.velocity);
+    in.value(m.angular_velocity);
+    in.value(m.axis);
+    in.value(m.target_force);
+    in.value(m.max_speed);
+    in.value(m.gain);
+    const bool velocity_function = in.value<std::uint8_t>() != 0, angular_function = in.value<std::uint8_t>() != 0;
+    if (velocity_function || angular_function) {
+      // Functions live in the scene: the replayed scene made the same stage.
+      const bool same = k < stages_.size() && static_cast<bool>(stages_[k].velocity_of_time) == velocity_function &&
+                        static_cast<bool>(stages_[k].angular_velocity_of_time) == angular_function;
+      if (!same)
+        throw Error("tool '" + name + "': its stage " + std::to_string(k + 1) +
+                    " moves by a function of time that the scene did not set up again before this run (a motion "
+                    "set by a function inside a callback cannot be resumed)");
+      m.velocity_of_time = stages_[k].velocity_of_time;
+      m.angular_velocity_of_time = stages_[k].angular_velocity_of_time;
+    }
+  }
+  stages_ = std::move(stages);
+  stage_ = in.value<std::uint64_t>();
+  in.value(stage_start_);
+  in.value(velocity_);
+  in.value(angular_velocity_);
+  in.value(force);
+  in.value(torque);
+  in.value(force_sum);
+  in.value(torque_sum);
+  in.value(summed_steps);
+  in.array(triangle_force_sum);
+  in.value(triangle_steps);
+  reach_ = -1.0;
+}
+
+}  // namespace firn

@@ -24,10 +24,15 @@ class PvdIndex {
   /// Adds a frame (file name relative to the .pvd's folder) and rewrites the index atomically.
   void add(double time, const std::string& file);
   std::size_t size() const { return frames_.size(); }
+  using Frames = std::vector<std::pair<double, std::string>>;  ///< (time, file) per frame
+  const Frames& frames() const { return frames_; }
+  /// Replaces the frames (a run resumed from a checkpoint) and rewrites the index.
+  void replace(Frames frames);
 
  private:
+  void write() const;
   std::filesystem::path file_;
-  std::vector<std::pair<double, std::string>> frames_;
+  Frames frames_;
 };
 
 /// Which optional per-particle arrays to write (id and radius are always written).
@@ -48,6 +53,7 @@ class ParticleSeriesWriter {
   std::filesystem::path write(const ParticleStore& particles, double time,
                               const std::vector<int>* intact_bonds = nullptr);
   std::size_t frames() const { return index_.size(); }
+  PvdIndex& index() { return index_; }
   const std::filesystem::path& dir() const { return dir_; }
 
  private:
@@ -65,6 +71,7 @@ class BondSeriesWriter {
   BondSeriesWriter(std::filesystem::path dir, std::string name = "bonds");
   std::filesystem::path write(const ParticleStore& particles, const BondStore& bonds, double time);
   std::size_t frames() const { return index_.size(); }
+  PvdIndex& index() { return index_; }
 
  private:
   std::filesystem::path dir_;
@@ -81,6 +88,7 @@ class ToolSeriesWriter {
   /// Writes a frame and resets the tool's per-triangle sums for the next one.
   std::filesystem::path write(Tool& tool, double time);
   std::size_t frames() const { return index_.size(); }
+  PvdIndex& index() { return index_; }
   /// "tool_" + the name with anything but letters, digits, '-' and '_' made '_'.
   static std::string series_name(const std::string& tool_name);
 
@@ -102,6 +110,7 @@ class CsvTable {
   void flush();
   const std::vector<std::string>& columns() const { return columns_; }
   std::size_t rows() const { return rows_.size(); }
+  const std::vector<std::vector<double>>& data() const { return rows_; }
 
  private:
   std::filesystem::path file_;

@@ -30,6 +30,11 @@ class NeighborList {
 
   /// Order of particles along a Morton curve over the grid cells (for locality).
   static std::vector<Index> morton_order(const ParticleStore& p, double cell);
+  /// Positions at the last build (the rebuild trigger's reference), for checkpoints.
+  const std::vector<Vec3>& built_at() const { return built_at_; }
+  /// Puts back a list saved by a checkpoint (pairs, reference positions, build count).
+  void restore(std::vector<Index> first_of_pairs, std::vector<Index> second_of_pairs, std::vector<Vec3> built_at,
+               std::size_t builds);
 
  private:
   std::vector<Vec3> built_at_;

@@ -5,6 +5,7 @@
 #include <firn/bond.hpp>
 #include <firn/contact.hpp>
 #include <firn/neighbor.hpp>
+#include <firn/state_stream.hpp>
 #include <firn/timestep.hpp>
 #include <firn/tool.hpp>
 #include <firn/wall.hpp>
@@ -99,6 +100,14 @@ class Simulation {
   double last_good_time() const { return last_good_time_; }
   /// History of the pair k of neighbors() (history_size() doubles).
   const double* pair_history(std::size_t k) const;
+
+  /// The whole evolving state (particles, contact and bond history, neighbour and
+  /// candidate lists, walls, tools, counters) for a checkpoint: read_state() of it
+  /// continues the run bit for bit.
+  void write_state(StateWriter& out) const;
+  /// Restores write_state()'s bytes into a simulation set up the same way (materials,
+  /// walls, tools and laws); throws firn::Error naming what does not match.
+  void read_state(StateReader& in);
 
  private:
   void compute_forces(bool advance_bonds = true);

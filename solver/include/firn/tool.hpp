@@ -3,6 +3,7 @@
 // function of time, a sequence of stages, or a force servo). They meet the
 // particles through the scene's contact law, and add up the force on them.
 #include <firn/mesh.hpp>
+#include <firn/state_stream.hpp>
 
 #include <Eigen/Geometry>
 #include <functional>
@@ -107,6 +108,12 @@ class Tool {
   std::int64_t triangle_steps = 0;
   std::vector<Vec3> mean_triangle_forces() const;
   void reset_triangle_forces();
+
+  /// Pose, motion progress and force sums, for checkpoints. The stages are the
+  /// scene's: plain stages are saved; a stage with functions of time is taken from
+  /// the tool it is restored into, which must have one at the same place.
+  void write_state(StateWriter& out) const;
+  void read_state(StateReader& in);
 
  private:
   std::vector<ToolMotion> stages_;

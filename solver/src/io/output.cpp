@@ -106,6 +106,20 @@ PvdIndex::PvdIndex(fs::path pvd_file) : file_(std::move(pvd_file)) {}
 void PvdIndex::add(double time, const std::string& file) {
   if (!std::isfinite(time)) throw Error("PvdIndex: time of frame " + file + " is not finite");
   frames_.emplace_back(time, file);
+  try {
+    write();
+  } catch (...) {
+    frames_.pop_back();  // keep memory and disk in step, so a retry does not duplicate the frame
+    throw;
+  }
+}
+
+void PvdIndex::replace(Frames frames) {
+  frames_ = std::move(frames);
+  write();
+}
+
+void PvdIndex::write() const {
   std::string xml =
       "<?xml version=\"1.0\"?>\n"
       "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
@@ -116,12 +130,7 @@ void PvdIndex::add(double time, const std::string& file) {
     xml += "\" group=\"\" part=\"0\" file=\"" + xml_escape(name) + "\"/>\n";
   }
   xml += "  </Collection>\n</VTKFile>\n";
-  try {
-    write_file_atomically(file_, xml);
-  } catch (...) {
-    frames_.pop_back();  // keep memory and disk in step, so a retry does not duplicate the frame
-    throw;
-  }
+  write_file_atomically(file_, xml);
 }
 
 // ---------------------------------------------------------------------------

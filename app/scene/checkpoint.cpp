@@ -1,0 +1,895 @@
+// Checkpoints and resume: the journal, the Lua values it holds, and the
+// checkpoint file (see checkpoint.hpp for the design).
+#include "scene/checkpoint.hpp"
+
+#include "scene/binding_util.hpp"
+
+#include <firn/io.hpp>
+
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <unistd.h>
+
+namespace firn::scene {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* file_name = "checkpoint.firn";
+constexpr std::uint32_t format_version = 1;
+enum Entry : std::uint8_t { call_entry = 1, run_end_entry = 2 };
+
+// Registry keys (their addresses): library tables and functions the snapshots leave
+// alone, and the names of the globals that exist before the script runs.
+const char excluded_key = 0, baseline_key = 0;
+
+// ------------------------------------------------------------- Lua values
+
+enum Tag : std::uint8_t { nil_tag, false_tag, true_tag, integer_tag, float_tag, string_tag, table_tag, table_ref_tag,
+                          function_tag, function_ref_tag, keep_tag, end_tag };
+
+bool in_registry_set(lua_State* L, const char* key, int index) {
+  index = lua_absindex(L, index);
+  lua_rawgetp(L, LUA_REGISTRYINDEX, key);
+  lua_pushvalue(L, index);
+  lua_rawget(L, -2);
+  const bool in = lua_toboolean(L, -1);
+  lua_pop(L, 2);
+  return in;
+}
+
+bool plain_key(lua_State* L, int index) {
+  const int t = lua_type(L, index);
+  return t == LUA_TSTRING || t == LUA_TNUMBER || t == LUA_TBOOLEAN;
+}
+
+/// Writes Lua values: plain data exactly, tables by content, Lua functions by their
+/// upvalues; userdata, C functions and library tables as "keep what is there".
+/// A table or function met again is written as a reference to its first visit.
+class LuaWriter {
+ public:
+  LuaWriter(lua_State* L, StateWriter& out) : L_(L), out_(out) {
+    lua_newtable(L);
+    ids_ = lua_gettop(L);
+  }
+  ~LuaWriter() { lua_remove(L_, ids_); }
+
+  void value(int index) {
+    index = lua_absindex(L_, index);
+    luaL_checkstack(L_, 8, "checkpoint");
+    switch (lua_type(L_, index)) {
+      case LUA_TNONE:
+      case LUA_TNIL: out_.value<std::uint8_t>(nil_tag); return;
+      case LUA_TBOOLEAN: out_.value<std::uint8_t>(lua_toboolean(L_, index) ? true_tag : false_tag); return;
+      case LUA_TNUMBER:
+        if (lua_isinteger(L_, index)) {
+          out_.value<std::uint8_t>(integer_tag);
+          out_.value<std::int64_t>(lua_tointeger(L_, index));
+        } else {
+          out_.value<std::uint8_t>(float_tag);
+          out_.value<double>(lua_tonumber(L_, index));
+        }
+        return;
+      case LUA_TSTRING: {
+        std::size_t n = 0;
+        const char* s = lua_tolstring(L_, index, &n);
+        out_.value<std::uint8_t>(string_tag);
+        out_.text(std::string_view(s, n));
+        return;
+      }
+      case LUA_TTABLE:
+      case LUA_TFUNCTION: break;
+      default: out_.value<std::uint8_t>(keep_tag); return;
+    }
+    const bool table = lua_type(L_, index) == LUA_TTABLE;
+    if (lua_iscfunction(L_, index) || in_registry_set(L_, &excluded_key, index)) {
+      out_.value<std::uint8_t>(keep_tag);
+      return;
+    }
+    lua_pushvalue(L_, index);
+    if (lua_rawget(L_, ids_) == LUA_TNUMBER) {
+      out_.value<std::uint8_t>(table ? table_ref_tag : function_ref_tag);
+      out_.value<std::uint32_t>(static_cast<std::uint32_t>(lua_tointeger(L_, -1)));
+      lua_pop(L_, 1);
+      return;
+    }
+    lua_pop(L_, 1);
+    const std::uint32_t id = next_id_++;
+    lua_pushvalue(L_, index);
+    lua_pushinteger(L_, id);
+    lua_rawset(L_, ids_);
+    out_.value<std::uint8_t>(table ? table_tag : function_tag);
+    out_.value<std::uint32_t>(id);
+    if (table) {
+      lua_pushnil(L_);
+      while (lua_next(L_, index)) {
+        if (plain_key(L_, -2)) {
+          value(-2);
+          value(-1);
+        }
+        lua_pop(L_, 1);
+      }
+      out_.value<std::uint8_t>(end_tag);
+      return;
+    }
+    std::uint32_t count = 0;
+    while (lua_getupvalue(L_, index, static_cast<int>(count) + 1)) {
+      lua_pop(L_, 1);
+      ++count;
+    }
+    out_.value<std::uint32_t>(count);
+    for (std::uint32_t k = 1; k <= count; ++k) {
+      out_.text(lua_getupvalue(L_, index, static_cast<int>(k)));
+      value(-1);
+      lua_pop(L_, 1);
+    }
+  }
+
+ private:
+  lua_State* L_;
+  StateWriter& out_;
+  int ids_;
+  std::uint32_t next_id_ = 0;
+};
+
+/// Reads what LuaWriter wrote and pushes it, reusing in place the table or function
+/// that holds the same place now (`existing`, an absolute index, 0 for none), so that
+/// everything else that refers to it sees the restored content.
+class LuaReader {
+ public:
+  LuaReader(lua_State* L, StateReader& in) : L_(L), in_(in) {
+    lua_newtable(L);
+    ids_ = lua_gettop(L);
+  }
+  ~LuaReader() { lua_remove(L_, ids_); }
+
+  void value(int existing) { tagged(in_.value<std::uint8_t>(), existing); }
+
+  void tagged(std::uint8_t tag, int existing) {
+    luaL_checkstack(L_, 12, "checkpoint");
+    switch (tag) {
+      case nil_tag: lua_pushnil(L_); return;
+      case false_tag: lua_pushboolean(L_, 0); return;
+      case true_tag: lua_pushboolean(L_, 1); return;
+      case integer_tag: lua_pushinteger(L_, in_.value<std::int64_t>()); return;
+      case float_tag: lua_pushnumber(L_, in_.value<double>()); return;
+      case string_tag: {
+        const std::string s = in_.text();
+        lua_pushlstring(L_, s.data(), s.size());
+        return;
+      }
+      case keep_tag:
+        if (existing) lua_pushvalue(L_, existing);
+        else lua_pushnil(L_);
+        return;
+      case table_ref_tag:
+      case function_ref_tag: lua_rawgeti(L_, ids_, in_.value<std::uint32_t>() + 1); return;
+      case table_tag: table(existing); return;
+      case function_tag: function(existing); return;
+      default: in_.fail("an unknown value tag " + std::to_string(tag));
+    }
+  }
+
+ private:
+  void table(int existing) {
+    const std::uint32_t id = in_.value<std::uint32_t>();
+    const bool reuse = existing && lua_type(L_, existing) == LUA_TTABLE && !in_registry_set(L_, &excluded_key, existing);
+    if (reuse) lua_pushvalue(L_, existing);
+    else lua_newtable(L_);
+    const int t = lua_gettop(L_);
+    lua_pushvalue(L_, t);
+    lua_rawseti(L_, ids_, id + 1);
+    lua_newtable(L_);
+    const int seen = lua_gettop(L_);
+    for (std::uint8_t tag; (tag = in_.value<std::uint8_t>()) != end_tag;) {
+      tagged(tag, 0);  // the key
+      const int key = lua_gettop(L_);
+      lua_pushvalue(L_, key);
+      lua_rawget(L_, t);
+      value(lua_gettop(L_));
+      lua_pushvalue(L_, key);
+      lua_insert(L_, -2);
+      lua_rawset(L_, t);  // t[key] = the restored value
+      lua_pop(L_, 1);     // what was there
+      lua_pushboolean(L_, 1);
+      lua_rawset(L_, seen);  // seen[key] = true, pops the key
+    }
+    if (reuse) {  // keys the run added since: gone in the run being restored
+      lua_newtable(L_);
+      const int stale = lua_gettop(L_);
+      lua_Integer count = 0;
+      lua_pushnil(L_);
+      while (lua_next(L_, t)) {
+        lua_pop(L_, 1);
+        if (!plain_key(L_, -1)) continue;
+        lua_pushvalue(L_, -1);
+        if (lua_rawget(L_, seen) == LUA_TNIL) {
+          lua_pushvalue(L_, -2);
+          lua_rawseti(L_, stale, ++count);
+        }
+        lua_pop(L_, 1);
+      }
+      for (lua_Integer k = 1; k <= count; ++k) {
+        lua_rawgeti(L_, stale, k);
+        lua_pushnil(L_);
+        lua_rawset(L_, t);
+      }
+      lua_pop(L_, 1);
+    }
+    lua_pop(L_, 1);  // seen; t stays on top
+  }
+
+  void function(int existing) {
+    const std::uint32_t id = in_.value<std::uint32_t>();
+    const std::uint32_t count = in_.value<std::uint32_t>();
+    const bool usable = existing && lua_type(L_, existing) == LUA_TFUNCTION && !lua_iscfunction(L_, existing);
+    if (existing) lua_pushvalue(L_, existing);
+    else lua_pushnil(L_);
+    const int f = lua_gettop(L_);
+    lua_pushvalue(L_, f);
+    lua_rawseti(L_, ids_, id + 1);  // before the upvalues: a function may refer to itself
+    for (std::uint32_t k = 1; k <= count; ++k) {
+      const std::string name = in_.text();
+      const char* now = usable ? lua_getupvalue(L_, f, static_cast<int>(k)) : nullptr;
+      if (now && name == now) {
+        value(lua_gettop(L_));
+        lua_setupvalue(L_, f, static_cast<int>(k));
+        lua_pop(L_, 1);
+      } else {
+        if (now) lua_pop(L_, 1);
+        value(0);
+        lua_pop(L_, 1);
+      }
+    }
+  }
+
+  lua_State* L_;
+  StateReader& in_;
+  int ids_;
+};
+
+std::string frame_signature(const lua_Debug& ar) {
+  return std::string(ar.short_src) + ":" + std::to_string(ar.linedefined);
+}
+
+/// Stack levels of the Lua functions now running (C functions hold no script values).
+std::vector<int> lua_levels(lua_State* L) {
+  std::vector<int> levels;
+  lua_Debug ar;
+  for (int level = 0; lua_getstack(L, level, &ar); ++level) {
+    lua_getinfo(L, "S", &ar);
+    if (std::string_view(ar.what) != "C") levels.push_back(level);
+  }
+  return levels;
+}
+
+std::uint64_t file_hash(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream content;
+  content << in.rdbuf();
+  return std::hash<std::string>{}(content.str());
+}
+
+std::string read_whole_file(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw SceneError("--resume: cannot read " + path.string());
+  std::ostringstream content;
+  content << in.rdbuf();
+  return content.str();
+}
+
+std::string current_dir() {
+  std::error_code error;
+  return fs::current_path(error).string();
+}
+
+// ------------------------------------------------- events and output
+
+void write_frames(StateWriter& out, const io::PvdIndex::Frames& frames) {
+  out.value<std::uint64_t>(frames.size());
+  for (const auto& [time, file] : frames) {
+    out.value(time);
+    out.text(file);
+  }
+}
+
+io::PvdIndex::Frames read_frames(StateReader& in) {
+  io::PvdIndex::Frames frames(in.value<std::uint64_t>());
+  for (auto& [time, file] : frames) {
+    in.value(time);
+    file = in.text();
+  }
+  return frames;
+}
+
+template <class Writer>
+void write_series(StateWriter& out, const std::unique_ptr<Writer>& writer) {
+  out.value<std::uint8_t>(writer ? 1 : 0);
+  if (writer) write_frames(out, writer->index().frames());
+}
+
+template <class Writer, class Make>
+void read_series(StateReader& in, std::unique_ptr<Writer>& writer, Make make) {
+  if (!in.value<std::uint8_t>()) {
+    writer.reset();
+    return;
+  }
+  writer = make();
+  writer->index().replace(read_frames(in));
+}
+
+void write_scene_sim(StateWriter& out, const SceneSim& sim) {
+  out.tag("scene simulation");
+  out.value(sim.runs);
+  out.value<std::uint64_t>(sim.records.size());
+  for (const Record& record : sim.records) {
+    out.value(record.schedule.next());
+    out.value<std::uint8_t>(record.table ? 1 : 0);
+    if (record.table) {
+      out.value<std::uint64_t>(record.table->rows());
+      for (const auto& row : record.table->data()) out.array(row);
+    }
+    for (const RecordColumn& column : record.columns) out.value(column.last_row);
+  }
+  out.value<std::uint64_t>(sim.callbacks.size());
+  for (const Callback& callback : sim.callbacks) out.value(callback.schedule.next());
+  out.value<std::uint8_t>(sim.output ? 1 : 0);
+  if (sim.output) {
+    out.value(sim.output->schedule.next());
+    write_series(out, sim.output->writer);
+    write_series(out, sim.output->bond_writer);
+    out.value<std::uint64_t>(sim.output->tool_writers.size());
+    for (const auto& writer : sim.output->tool_writers) write_series(out, writer);
+  }
+  out.array(sim.tool_marks);
+}
+
+void read_scene_sim(StateReader& in, SceneSim& sim) {
+  in.tag("scene simulation");
+  in.value(sim.runs);
+  auto expect = [&](std::uint64_t saved, std::size_t here, const std::string& what) {
+    if (saved != here)
+      throw SceneError("cannot resume: simulation " + std::to_string(sim.number) + " has " + std::to_string(here) +
+                       " " + what + " but had " + std::to_string(saved) +
+                       " when the checkpoint was written (events declared inside callbacks cannot be resumed)");
+  };
+  expect(in.value<std::uint64_t>(), sim.records.size(), "records");
+  for (Record& record : sim.records) {
+    record.schedule.set_next(in.value<std::int64_t>());
+    record.table.reset();
+    if (in.value<std::uint8_t>()) {
+      std::vector<std::string> names;
+      for (const auto& column : record.columns) names.push_back(column.name);
+      record.table = std::make_unique<io::CsvTable>(prepared_output_dir(sim) / record.file, std::move(names));
+      const auto rows = in.value<std::uint64_t>();
+      std::vector<double> row;
+      for (std::uint64_t k = 0; k < rows; ++k) {
+        in.array(row);
+        record.table->append(row);
+      }
+      record.table->flush();  // the rows after the checkpoint are gone from the file too
+    }
+    for (RecordColumn& column : record.columns) in.value(column.last_row);
+  }
+  expect(in.value<std::uint64_t>(), sim.callbacks.size(), "callbacks");
+  for (Callback& callback : sim.callbacks) callback.schedule.set_next(in.value<std::int64_t>());
+  const bool had_output = in.value<std::uint8_t>() != 0;
+  if (had_output != sim.output.has_value())
+    throw SceneError("cannot resume: simulation " + std::to_string(sim.number) + " declares its output differently");
+  if (sim.output) {
+    ParticleOutput& output = *sim.output;
+    output.schedule.set_next(in.value<std::int64_t>());
+    const fs::path dir = prepared_output_dir(sim);
+    read_series(in, output.writer, [&] { return std::make_unique<io::ParticleSeriesWriter>(dir, "particles", output.fields); });
+    read_series(in, output.bond_writer, [&] { return std::make_unique<io::BondSeriesWriter>(dir, "bonds"); });
+    output.tool_writers.resize(in.value<std::uint64_t>());
+    const auto& tools = sim.simulation->tools();
+    if (output.tool_writers.size() > tools.size()) in.fail("more tool series than tools");
+    for (std::size_t t = 0; t < output.tool_writers.size(); ++t)
+      read_series(in, output.tool_writers[t], [&] { return std::make_unique<io::ToolSeriesWriter>(dir, tools[t].name); });
+  }
+  in.array(sim.tool_marks);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------- Checkpoints
+
+struct Checkpoints::Loaded {
+  fs::path file;
+  std::string bytes;      ///< the whole checkpoint file
+  std::string journal;    ///< its journal
+  std::unique_ptr<StateReader> replay;  ///< over `journal`
+  std::unique_ptr<StateReader> rest;    ///< over `bytes`, after the journal
+};
+
+Checkpoints::Checkpoints(SceneContext& context)
+    : context_(context),
+      mode_(context.options.check_only ? Mode::off : Mode::record),
+      last_written_(std::chrono::steady_clock::now()) {
+  seed(0);
+}
+
+Checkpoints::~Checkpoints() = default;
+
+fs::path Checkpoints::file() const {
+  const fs::path& dir = context_.options.out_dir;
+  return (dir.empty() ? fs::path("out") / context_.stem : dir) / file_name;
+}
+
+bool Checkpoints::script_outside_runs() const {
+  for (const auto& sim : context_.sims)
+    if (sim.running) return false;
+  return true;
+}
+
+// ------------------------------------------------------------ random
+
+void Checkpoints::seed(std::uint64_t n) {
+  // As Lua 5.4's math.randomseed(n): the same numbers for the same seed.
+  state_[0] = n;
+  state_[1] = 0xff;
+  state_[2] = 0;
+  state_[3] = 0;
+  for (int k = 0; k < 16; ++k) next_random();
+}
+
+std::uint64_t Checkpoints::next_random() {
+  auto rotl = [](std::uint64_t x, int n) { return (x << n) | (x >> (64 - n)); };
+  const std::uint64_t s0 = state_[0], s1 = state_[1], s2 = state_[2] ^ s0, s3 = state_[3] ^ s1;
+  const std::uint64_t result = rotl(s1 * 5, 7) * 9;
+  state_[0] = s0 ^ s3;
+  state_[1] = s1 ^ s2;
+  state_[2] = s2 ^ (s1 << 17);
+  state_[3] = rotl(s3, 45);
+  return result;
+}
+
+int checkpoint_random(lua_State* L) {
+  Checkpoints& self = *SceneContext::of(L).checkpoints;
+  const std::uint64_t r = self.next_random();
+  const int given = lua_gettop(L);
+  if (given == 0) {
+    lua_pushnumber(L, static_cast<double>(r >> 11) * 0x1.0p-53);
+    return 1;
+  }
+  auto integer = [&](int index) {
+    if (!lua_isinteger(L, index)) {
+      lua_Number x = lua_tonumber(L, index);
+      if (lua_type(L, index) != LUA_TNUMBER || x != static_cast<lua_Number>(static_cast<lua_Integer>(x)))
+        throw ArgError("argument " + std::to_string(index) + " must be an integer, got " + describe_value(L, index));
+      return static_cast<lua_Integer>(x);
+    }
+    return lua_tointeger(L, index);
+  };
+  lua_Integer low = 1, up;
+  if (given == 1) {
+    up = integer(1);
+    if (up == 0) {  // math.random(0): all bits random
+      lua_pushinteger(L, static_cast<lua_Integer>(r));
+      return 1;
+    }
+  } else {
+    low = integer(1);
+    up = integer(2);
+  }
+  if (low > up) throw ArgError("interval is empty");
+  // Lua 5.4's projection into [0, n]: mask to the next 2^b - 1, reject above n.
+  const std::uint64_t n = static_cast<std::uint64_t>(up) - static_cast<std::uint64_t>(low);
+  std::uint64_t ran = r;
+  if ((n & (n + 1)) == 0) {
+    ran &= n;
+  } else {
+    std::uint64_t lim = n;
+    for (int shift : {1, 2, 4, 8, 16, 32}) lim |= lim >> shift;
+    while ((ran &= lim) > n) ran = self.next_random();
+  }
+  lua_pushinteger(L, static_cast<lua_Integer>(ran + static_cast<std::uint64_t>(low)));
+  return 1;
+}
+
+int checkpoint_randomseed(lua_State* L) {
+  Checkpoints& self = *SceneContext::of(L).checkpoints;
+  std::uint64_t n = 0;
+  if (lua_gettop(L) == 0) {
+    n = static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
+  } else if (lua_isinteger(L, 1)) {
+    n = static_cast<std::uint64_t>(lua_tointeger(L, 1));
+  } else if (lua_type(L, 1) == LUA_TNUMBER) {
+    n = static_cast<std::uint64_t>(static_cast<lua_Integer>(lua_tonumber(L, 1)));
+  } else {
+    throw ArgError("the seed must be a number, got " + describe_value(L, 1));
+  }
+  self.seed(n);
+  lua_pushinteger(L, static_cast<lua_Integer>(n));
+  return 1;
+}
+
+void Checkpoints::install_random(lua_State* L) {
+  lua_getglobal(L, "math");
+  push_lua_function(L, "math.random", checkpoint_random);
+  lua_setfield(L, -2, "random");
+  push_lua_function(L, "math.randomseed", checkpoint_randomseed);
+  lua_setfield(L, -2, "randomseed");
+  lua_pop(L, 1);
+}
+
+void Checkpoints::note_baseline(lua_State* L) {
+  lua_newtable(L);  // excluded
+  lua_newtable(L);  // baseline names
+  lua_pushglobaltable(L);
+  lua_pushvalue(L, -1);
+  lua_pushboolean(L, 1);
+  lua_rawset(L, -5);  // the globals table itself
+  lua_pushnil(L);
+  while (lua_next(L, -2)) {
+    if (lua_type(L, -1) == LUA_TTABLE || lua_type(L, -1) == LUA_TFUNCTION) {
+      lua_pushvalue(L, -1);
+      lua_pushboolean(L, 1);
+      lua_rawset(L, -7);
+    }
+    lua_pop(L, 1);
+    lua_pushvalue(L, -1);
+    lua_pushboolean(L, 1);
+    lua_rawset(L, -5);
+  }
+  lua_pop(L, 1);
+  lua_rawsetp(L, LUA_REGISTRYINDEX, &baseline_key);
+  lua_rawsetp(L, LUA_REGISTRYINDEX, &excluded_key);
+}
+
+// ----------------------------------------------------- the script's values
+
+void Checkpoints::write_lua_state(lua_State* L, StateWriter& out) {
+  out.tag("lua");
+  LuaWriter writer(L, out);
+  const std::vector<int> levels = lua_levels(L);
+  out.value<std::uint32_t>(static_cast<std::uint32_t>(levels.size()));
+  for (int level : levels) {
+    lua_Debug ar;
+    lua_getstack(L, level, &ar);
+    lua_getinfo(L, "Sf", &ar);
+    out.text(frame_signature(ar));
+    writer.value(-1);  // the function: its upvalues
+    lua_pop(L, 1);
+    for (int n = 1;; ++n) {
+      const char* name = lua_getlocal(L, &ar, n);
+      if (!name) break;
+      if (name[0] != '(') {  // "(temporary)", "(for state)": the replay has the same
+        out.value<std::uint8_t>(1);
+        out.value<std::int32_t>(n);
+        out.text(name);
+        writer.value(-1);
+      }
+      lua_pop(L, 1);
+    }
+    out.value<std::uint8_t>(0);
+  }
+  // The script's own globals.
+  lua_pushglobaltable(L);
+  const int globals = lua_gettop(L);
+  lua_pushnil(L);
+  while (lua_next(L, globals)) {
+    if (lua_type(L, -2) == LUA_TSTRING && !in_registry_set(L, &baseline_key, -2)) {
+      out.value<std::uint8_t>(1);
+      out.text(lua_tostring(L, -2));
+      writer.value(-1);
+    }
+    lua_pop(L, 1);
+  }
+  lua_pop(L, 1);
+  out.value<std::uint8_t>(0);
+  // Callbacks and record columns: their upvalues.
+  for (const SceneSim& sim : context_.sims) {
+    out.value<std::uint64_t>(sim.callbacks.size());
+    for (const Callback& callback : sim.callbacks) {
+      lua_rawgeti(L, LUA_REGISTRYINDEX, callback.function_ref);
+      writer.value(-1);
+      lua_pop(L, 1);
+    }
+    out.value<std::uint64_t>(sim.records.size());
+    for (const Record& record : sim.records)
+      for (const RecordColumn& column : record.columns)
+        if (column.function_ref != LUA_NOREF) {
+          lua_rawgeti(L, LUA_REGISTRYINDEX, column.function_ref);
+          writer.value(-1);
+          lua_pop(L, 1);
+        }
+  }
+  for (std::uint64_t s : state_) out.value(s);
+}
+
+void Checkpoints::read_lua_state(lua_State* L, StateReader& in) {
+  auto differs = [&](const std::string& what) {
+    throw SceneError("cannot resume: " + what +
+                     " than in the run that wrote the checkpoint (was the scene or a file it reads changed?)");
+  };
+  in.tag("lua");
+  LuaReader reader(L, in);
+  const std::vector<int> levels = lua_levels(L);
+  if (in.value<std::uint32_t>() != levels.size()) differs("the scene is in other functions at this sim:run");
+  for (int level : levels) {
+    lua_Debug ar;
+    lua_getstack(L, level, &ar);
+    lua_getinfo(L, "Sf", &ar);
+    const std::string signature = in.text();
+    if (signature != frame_signature(ar)) differs("the scene is in " + frame_signature(ar) + " rather than " + signature);
+    reader.value(lua_gettop(L));
+    lua_pop(L, 2);
+    while (in.value<std::uint8_t>()) {
+      const auto n = in.value<std::int32_t>();
+      const std::string name = in.text();
+      const char* here = lua_getlocal(L, &ar, n);
+      if (!here || name != here) differs("the local variables at " + signature + " are other");
+      reader.value(lua_gettop(L));
+      lua_setlocal(L, &ar, n);
+      lua_pop(L, 1);
+    }
+  }
+  lua_pushglobaltable(L);
+  const int globals = lua_gettop(L);
+  lua_newtable(L);
+  const int seen = lua_gettop(L);
+  while (in.value<std::uint8_t>()) {
+    const std::string name = in.text();
+    lua_pushlstring(L, name.data(), name.size());
+    lua_pushvalue(L, -1);
+    lua_rawget(L, globals);
+    reader.value(lua_gettop(L));
+    lua_remove(L, -2);
+    lua_pushvalue(L, -2);
+    lua_insert(L, -2);
+    lua_rawset(L, globals);
+    lua_pushboolean(L, 1);
+    lua_rawset(L, seen);
+  }
+  // Globals made since the checkpoint's state: gone.
+  std::vector<std::string> stale;
+  lua_pushnil(L);
+  while (lua_next(L, globals)) {
+    lua_pop(L, 1);
+    if (lua_type(L, -1) != LUA_TSTRING || in_registry_set(L, &baseline_key, -1)) continue;
+    lua_pushvalue(L, -1);
+    if (lua_rawget(L, seen) == LUA_TNIL) stale.emplace_back(lua_tostring(L, -2));
+    lua_pop(L, 1);
+  }
+  for (const auto& name : stale) {
+    lua_pushnil(L);
+    lua_setfield(L, globals, name.c_str());
+  }
+  lua_pop(L, 2);
+  for (SceneSim& sim : context_.sims) {
+    if (in.value<std::uint64_t>() != sim.callbacks.size())
+      differs("simulation " + std::to_string(sim.number) + " has another number of callbacks");
+    for (const Callback& callback : sim.callbacks) {
+      lua_rawgeti(L, LUA_REGISTRYINDEX, callback.function_ref);
+      reader.value(lua_gettop(L));
+      lua_pop(L, 2);
+    }
+    if (in.value<std::uint64_t>() != sim.records.size())
+      differs("simulation " + std::to_string(sim.number) + " has another number of records");
+    for (const Record& record : sim.records)
+      for (const RecordColumn& column : record.columns)
+        if (column.function_ref != LUA_NOREF) {
+          lua_rawgeti(L, LUA_REGISTRYINDEX, column.function_ref);
+          reader.value(lua_gettop(L));
+          lua_pop(L, 2);
+        }
+  }
+  for (std::uint64_t& s : state_) in.value(s);
+}
+
+// ------------------------------------------------------------ journal
+
+int Checkpoints::binding_returned(lua_State* L, const char* name, int results) {
+  if (mode_ == Mode::off || std::string_view(name) == "sim:run" || !script_outside_runs()) return results;
+  const int base = lua_gettop(L) - results + 1;
+  if (mode_ == Mode::record) {
+    journal_.value<std::uint8_t>(call_entry);
+    journal_.text(name);
+    journal_.value<std::int32_t>(results);
+    LuaWriter writer(L, journal_);
+    for (int k = 0; k < results; ++k) writer.value(base + k);
+    return results;
+  }
+  StateReader& in = *loaded_->replay;
+  auto other_path = [&](const std::string& then) {
+    throw Error("cannot resume: here the scene calls " + std::string(name) + " where the run that wrote the " +
+                "checkpoint " + then + " (was the scene or a file it reads changed?)");
+  };
+  if (in.at_end()) other_path("was already in the sim:run it was written in");
+  if (in.value<std::uint8_t>() != call_entry) other_path("called sim:run");
+  const std::string then = in.text();
+  if (then != name) other_path("called " + then);
+  if (in.value<std::int32_t>() != results) other_path("got another number of results");
+  LuaReader reader(L, in);
+  for (int k = 0; k < results; ++k) {
+    reader.value(base + k);
+    lua_replace(L, base + k);
+  }
+  return results;
+}
+
+bool Checkpoints::skips_finished_run() const { return mode_ == Mode::replay && !loaded_->replay->at_end(); }
+
+bool Checkpoints::resumes_here() const { return mode_ == Mode::replay && loaded_->replay->at_end(); }
+
+void Checkpoints::skip_finished_run(SceneSim& sim, const std::string& where) {
+  StateReader& in = *loaded_->replay;
+  if (in.value<std::uint8_t>() != run_end_entry)
+    throw SceneError("cannot resume: the scene runs sim:run at " + where +
+                     " where the run that wrote the checkpoint called a function (was the scene changed?)");
+  read_lua_state(context_.L, in);
+  context_.progress << "firn: resuming: sim:run at " << where << " (simulation " << sim.number
+                    << ") had finished before the checkpoint" << std::endl;
+}
+
+void Checkpoints::run_finished() {
+  if (mode_ != Mode::record) return;
+  journal_.value<std::uint8_t>(run_end_entry);
+  write_lua_state(context_.L, journal_);
+}
+
+// ------------------------------------------------------- the checkpoint file
+
+void Checkpoints::write(SceneSim& sim, RunSpan span, const std::string& where) {
+  StateWriter out;
+  out.tag("firn checkpoint");
+  out.value(format_version);
+  out.text(fs::absolute(context_.options.path).lexically_normal().string());
+  out.value<std::uint64_t>(file_hash(context_.options.path));
+  out.text(current_dir());
+  out.text(context_.options.out_dir.string());
+  out.value<std::uint64_t>(context_.options.sets.size());
+  for (const auto& [key, value] : context_.options.sets) {
+    out.text(key);
+    out.text(value);
+  }
+  out.text(journal_.bytes());
+  out.value(sim.number);
+  out.value(runs_started_);
+  out.text(where);
+  out.value(span);
+  write_lua_state(context_.L, out);
+  out.value<std::uint64_t>(context_.sims.size());
+  for (const SceneSim& s : context_.sims) {
+    write_scene_sim(out, s);
+    s.simulation->write_state(out);
+  }
+  const SceneOutcome& outcome = context_.outcome;
+  out.value<std::uint64_t>(outcome.results.size());
+  for (const SceneResult& r : outcome.results) {
+    out.text(r.name);
+    out.value(r.value);
+    out.text(r.unit);
+    out.text(r.paper);
+  }
+  out.value(outcome.steps);
+  out.value<std::uint64_t>(outcome.output_dirs.size());
+  for (const auto& dir : outcome.output_dirs) out.text(dir.string());
+  out.tag("end");
+  const fs::path path = file();
+  std::error_code error;
+  fs::create_directories(path.parent_path(), error);
+  try {
+    io::write_file_atomically(path, out.bytes());
+  } catch (const std::exception& e) {
+    throw Error(std::string("checkpoint not written, the run stops (the last checkpoint, if any, is kept): ") +
+                e.what());
+  }
+  last_written_ = std::chrono::steady_clock::now();
+}
+
+void Checkpoints::start_resume(const fs::path& given) {
+  fs::path path = given;
+  std::error_code error;
+  if (fs::is_directory(path, error)) path /= file_name;
+  auto loaded = std::make_unique<Loaded>();
+  loaded->file = path;
+  loaded->bytes = read_whole_file(path);
+  loaded->rest = std::make_unique<StateReader>(loaded->bytes, path.string());
+  StateReader& in = *loaded->rest;
+  in.tag("firn checkpoint");
+  if (in.value<std::uint32_t>() != format_version)
+    throw SceneError(path.string() + ": a checkpoint of another Firn version: cannot resume it");
+  const std::string scene = in.text();
+  const fs::path here = fs::absolute(context_.options.path).lexically_normal();
+  if (scene != here.string())
+    throw SceneError(path.string() + " is a checkpoint of " + scene + ", not of " + here.string());
+  if (in.value<std::uint64_t>() != file_hash(context_.options.path))
+    throw SceneError("cannot resume: " + here.string() + " has changed since " + path.string() + " was written");
+  const std::string dir = in.text();
+  if (dir != current_dir())
+    throw SceneError("cannot resume: run it from the folder the run started in (" + dir +
+                     "): the scene's relative paths are relative to it");
+  const std::string out_dir = in.text();
+  if (out_dir != context_.options.out_dir.string())
+    throw SceneError("cannot resume: the run wrote to --out " + (out_dir.empty() ? "(none)" : out_dir) +
+                     "; give the same --out");
+  std::map<std::string, std::string> sets;
+  for (auto n = in.value<std::uint64_t>(); n > 0; --n) {
+    std::string key = in.text();
+    sets[key] = in.text();
+  }
+  if (sets != context_.options.sets) {
+    std::string list;
+    for (const auto& [key, value] : sets) list += " --set " + key + "=" + value;
+    throw SceneError("cannot resume: give the same --set values as the run that wrote the checkpoint:" +
+                     (list.empty() ? std::string(" none") : list));
+  }
+  loaded->journal = in.text();
+  loaded->replay = std::make_unique<StateReader>(loaded->journal, path.string());
+  loaded_ = std::move(loaded);
+  mode_ = Mode::replay;
+}
+
+RunSpan Checkpoints::resume_run(SceneSim& sim, const std::string& where) {
+  StateReader& in = *loaded_->rest;
+  const int number = in.value<int>();
+  const auto runs = in.value<std::int64_t>();
+  const std::string then = in.text();
+  if (number != sim.number || runs != runs_started_ || then != where)
+    throw SceneError("cannot resume: the checkpoint was written in sim:run at " + then + " (simulation " +
+                     std::to_string(number) + "), but the scene arrived at " + where + " (simulation " +
+                     std::to_string(sim.number) + ")");
+  const RunSpan span = in.value<RunSpan>();
+  read_lua_state(context_.L, in);
+  if (in.value<std::uint64_t>() != context_.sims.size())
+    throw SceneError("cannot resume: the scene has another number of simulations");
+  for (SceneSim& s : context_.sims) {
+    read_scene_sim(in, s);
+    s.simulation->read_state(in);
+    s.mark_prepared();
+  }
+  SceneOutcome& outcome = context_.outcome;
+  std::vector<SceneResult> results(in.value<std::uint64_t>());
+  for (SceneResult& r : results) {
+    r.name = in.text();
+    in.value(r.value);
+    r.unit = in.text();
+    r.paper = in.text();
+  }
+  outcome.results = std::move(results);
+  in.value(outcome.steps);
+  outcome.output_dirs.resize(in.value<std::uint64_t>());
+  for (auto& dir : outcome.output_dirs) dir = in.text();
+  in.tag("end");
+  journal_.bytes() = std::move(loaded_->journal);
+  const fs::path from = loaded_->file;
+  loaded_.reset();
+  mode_ = Mode::record;
+  last_written_ = std::chrono::steady_clock::now();
+  const Simulation& s = *sim.simulation;
+  char time[32];
+  std::snprintf(time, sizeof time, "%.6g", s.time());
+  context_.progress << "firn: resumed from " << from.string() << ": step " << s.step_count() << ", t = " << time
+                    << " s, in sim:run at " << where << std::endl;
+  return span;
+}
+
+void Checkpoints::between_chunks(SceneSim& sim, RunSpan span, const std::string& where) {
+  if (mode_ != Mode::record) return;
+  const bool interrupted = context_.options.interrupt && context_.options.interrupt->load();
+  const double minutes = context_.options.checkpoint_minutes;
+  const double since = std::chrono::duration<double>(std::chrono::steady_clock::now() - last_written_).count();
+  if (interrupted || (minutes > 0 && since >= 60.0 * minutes)) write(sim, span, where);
+  if (!interrupted) return;
+  std::string command = "firn run " + context_.options.path.string();
+  for (const auto& [key, value] : context_.options.sets) command += " --set " + key + "=" + value;
+  if (!context_.options.out_dir.empty()) command += " --out " + context_.options.out_dir.string();
+  command += " --resume " + file().parent_path().string();
+  interrupted_ = "interrupted at step " + std::to_string(sim.simulation->step_count()) + ": checkpoint written to " +
+                 file().string() + "; continue with\n  " + command;
+  throw Interrupted(interrupted_);
+}
+
+void Checkpoints::scene_finished() {
+  if (mode_ == Mode::off) return;
+  std::error_code error;
+  fs::remove(file(), error);
+}
+
+}  // namespace firn::scene
