@@ -324,6 +324,7 @@ void read_series(StateReader& in, std::unique_ptr<Writer>& writer, Make make) {
 void write_scene_sim(StateWriter& out, const SceneSim& sim) {
   out.tag("scene simulation");
   out.value(sim.runs);
+  out.value(sim.prepared_set_up());
   out.value<std::uint64_t>(sim.records.size());
   for (const Record& record : sim.records) {
     out.value(record.schedule.next());
@@ -350,6 +351,7 @@ void write_scene_sim(StateWriter& out, const SceneSim& sim) {
 void read_scene_sim(StateReader& in, SceneSim& sim) {
   in.tag("scene simulation");
   in.value(sim.runs);
+  sim.restore_prepared_set_up(in.value<std::array<std::int64_t, 4>>());
   auto expect = [&](std::uint64_t saved, std::size_t here, const std::string& what) {
     if (saved != here)
       throw SceneError("cannot resume: simulation " + std::to_string(sim.number) + " has " + std::to_string(here) +
@@ -842,7 +844,6 @@ RunSpan Checkpoints::resume_run(SceneSim& sim, const std::string& where) {
   for (SceneSim& s : context_.sims) {
     read_scene_sim(in, s);
     s.simulation->read_state(in);
-    s.mark_prepared();
   }
   SceneOutcome& outcome = context_.outcome;
   std::vector<SceneResult> results(in.value<std::uint64_t>());

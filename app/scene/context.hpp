@@ -9,6 +9,7 @@
 
 #include <lua.hpp>
 
+#include <array>
 #include <deque>
 #include <memory>
 #include <optional>
@@ -120,8 +121,9 @@ struct SceneSim {
   std::filesystem::path output_dir() const;
   /// The simulated time events are scheduled from: the real time, or the planned one in check mode.
   double now() const;
-  /// The set-up is as prepared (a checkpoint restored the simulation): no prepare() before the next step.
-  void mark_prepared();
+  /// The set-up prepare() last saw, for checkpoints: (particles, materials, walls, tools), or all -1.
+  std::array<std::int64_t, 4> prepared_set_up() const;
+  void restore_prepared_set_up(const std::array<std::int64_t, 4>& set_up);
 
  private:
   std::vector<Index> index_of_id_;  ///< cache, rebuilt when the solver re-sorted

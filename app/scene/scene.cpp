@@ -58,9 +58,17 @@ std::filesystem::path SceneSim::output_dir() const {
   return dir;
 }
 
-void SceneSim::mark_prepared() {
-  prepared_for_ = SetUp{simulation->particles().size(), simulation->materials().size(), simulation->walls().size(),
-                        simulation->tools().size()};
+std::array<std::int64_t, 4> SceneSim::prepared_set_up() const {
+  if (!prepared_for_) return {-1, -1, -1, -1};
+  const SetUp& s = *prepared_for_;
+  return {static_cast<std::int64_t>(s.particles), static_cast<std::int64_t>(s.materials),
+          static_cast<std::int64_t>(s.walls), static_cast<std::int64_t>(s.tools)};
+}
+
+void SceneSim::restore_prepared_set_up(const std::array<std::int64_t, 4>& s) {
+  if (s[0] < 0) prepared_for_.reset();
+  else prepared_for_ = SetUp{static_cast<std::size_t>(s[0]), static_cast<std::size_t>(s[1]),
+                             static_cast<std::size_t>(s[2]), static_cast<std::size_t>(s[3])};
 }
 
 double SceneSim::now() const { return context.options.check_only ? planned_time : simulation->time(); }

@@ -876,6 +876,9 @@ void Simulation::write_state(StateWriter& out) const {
   out.value(step_);
   out.value(checked_speed_);
   out.value(stats_);
+  // Particles a callback added since the last step are prepared at the next one, as they would have been.
+  out.value<std::uint8_t>(prepared_ ? 1 : 0);
+  out.value<std::uint64_t>(prepared_particles_);
   write_particles(out, particles_);
   bond_fields(out, bonds_);
   out.tag("neighbors");
@@ -936,6 +939,8 @@ void Simulation::read_state(StateReader& in) {
   in.value(step_);
   in.value(checked_speed_);
   in.value(stats_);
+  const bool was_prepared = in.value<std::uint8_t>() != 0;
+  const auto prepared_particles = in.value<std::uint64_t>();
   read_particles(in, particles_);
   bond_fields(in, bonds_);
   in.tag("neighbors");
@@ -983,9 +988,10 @@ void Simulation::read_state(StateReader& in) {
   in.tag("end of simulation");
   hist_ = history;
   index_by_particle();
-  prepared_ = prepared_once_ = true;
+  prepared_ = was_prepared;
+  prepared_once_ = true;
   law_ready_ = law_ != nullptr;
-  prepared_particles_ = particles_.size();
+  prepared_particles_ = prepared_particles;
   prepared_law_ = law_.get();
 }
 

@@ -1,0 +1,96 @@
+#!/usr/bin/env bash
+# Kills a run mid-way and resumes it; the resumed run must give the same files as an
+# uninterrupted one, byte for byte. Also the full-disk cases (via /dev/full).
+#
+#   resume_check.sh FIRN SCENE_DIR SCENE WORK SIGNAL [--set k=v ...]
+#
+# SIGNAL: KILL (the run dies; the last periodic checkpoint is resumed) or INT (the run
+# writes a checkpoint, says how to continue and exits with 130), or DISK (full disk:
+# a checkpoint that cannot be written stops the run with status 1 and a message, and
+# a resumed run whose output cannot be written stops and keeps the checkpoint).
+set -u
+firn=$1 scene_dir=$2 scene=$3 work=$4 signal=$5
+shift 5
+sets=("$@")
+stem=${scene%.lua}
+fail() { echo "FAIL: $*"; exit 1; }
+rm -rf "$work" && mkdir -p "$work" || fail "cannot make $work"
+cd "$scene_dir" || fail "no $scene_dir"
+
+# Starts a run with checkpoints every 0.06 s in the background; waits until a checkpoint exists.
+start_checkpointed_run() {
+  local out=$1 log=$2
+  "$firn" run "$scene" "${sets[@]}" --threads 1 --out "$out" --checkpoint-every 0.001 >"$log" 2>&1 &
+  pid=$!
+  for _ in $(seq 1 600); do
+    [ -s "$out/checkpoint.firn" ] && return 0
+    kill -0 "$pid" 2>/dev/null || fail "the run ended before its first checkpoint: $(tail -3 "$log")"
+    sleep 0.05
+  done
+  fail "no checkpoint after 30 s"
+}
+
+if [ "$signal" = DISK ]; then
+  [ -w /dev/full ] || { echo "no /dev/full: skipped"; exit 0; }
+  # 1. The checkpoint cannot be written: the run stops, saying why.
+  mkdir -p "$work/full"
+  ln -s /dev/full "$work/full/checkpoint.firn.tmp"
+  "$firn" run "$scene" "${sets[@]}" --threads 1 --out "$work/full" --checkpoint-every 0.001 >"$work/full.log" 2>&1
+  status=$?
+  [ $status -eq 1 ] || fail "status $status with a full disk at the checkpoint (expected 1): $(tail -3 "$work/full.log")"
+  grep -q "checkpoint not written, the run stops" "$work/full.log" || fail "no message: $(tail -3 "$work/full.log")"
+  grep -q "No space left on device" "$work/full.log" || fail "the message does not say why: $(tail -3 "$work/full.log")"
+  # 2. A checkpoint exists, the output cannot be written: the resumed run stops and the checkpoint stays.
+  start_checkpointed_run "$work/run" "$work/run.log"
+  kill -KILL "$pid"; wait "$pid" 2>/dev/null
+  cp "$work/run/checkpoint.firn" "$work/saved.firn"
+  # Resuming with other parameters is refused, saying which.
+  "$firn" run "$scene" "${sets[@]}" --set seed=7 --threads 1 --out "$work/run" --resume "$work/run" >"$work/other.log" 2>&1
+  status=$?
+  [ $status -eq 1 ] || fail "status $status resuming with another --set (expected 1)"
+  grep -q "give the same --set values as the run that wrote the checkpoint" "$work/other.log" ||
+    fail "no message for another --set: $(tail -3 "$work/other.log")"
+  csv=$(cd "$work/run" && ls *.csv | head -1)
+  ln -s /dev/full "$work/run/$csv.tmp"
+  "$firn" run "$scene" "${sets[@]}" --threads 1 --out "$work/run" --resume "$work/run" >"$work/resume.log" 2>&1
+  status=$?
+  [ $status -eq 1 ] || fail "status $status with a full disk on resume (expected 1): $(tail -3 "$work/resume.log")"
+  grep -q "cannot write .*$csv: No space left on device" "$work/resume.log" ||
+    fail "the message does not name $csv and the reason: $(tail -3 "$work/resume.log")"
+  cmp -s "$work/run/checkpoint.firn" "$work/saved.firn" || fail "the checkpoint was lost or changed"
+  echo "ok: full disk stops the run with a message and keeps the checkpoint"
+  exit 0
+fi
+
+now_ms() { echo $(($(date +%s%N) / 1000000)); }
+began=$(now_ms)
+"$firn" run "$scene" "${sets[@]}" --threads 1 --out "$work/whole" >"$work/whole.log" 2>&1 ||
+  fail "the uninterrupted run failed: $(tail -3 "$work/whole.log")"
+whole_ms=$(($(now_ms) - began))
+# Killed at about 60 % of the uninterrupted run's time: past its first sim:run in most scenes.
+began=$(now_ms)
+start_checkpointed_run "$work/cut" "$work/cut.log"
+while [ $(($(now_ms) - began)) -lt $((6 * whole_ms / 10)) ] && kill -0 "$pid" 2>/dev/null; do sleep 0.05; done
+kill -"$signal" "$pid" 2>/dev/null || fail "the run had ended before it was killed"
+wait "$pid"
+status=$?
+if [ "$signal" = INT ]; then
+  [ $status -eq 130 ] || fail "status $status after SIGINT (expected 130): $(tail -3 "$work/cut.log")"
+  grep -q "checkpoint written to .*continue with" "$work/cut.log" || fail "no resume hint: $(tail -3 "$work/cut.log")"
+fi
+[ -s "$work/cut/checkpoint.firn" ] || fail "no checkpoint left"
+"$firn" run "$scene" "${sets[@]}" --threads 1 --out "$work/cut" --resume "$work/cut" >"$work/resume.log" 2>&1 ||
+  fail "the resumed run failed: $(tail -5 "$work/resume.log")"
+grep -q "firn: resumed from" "$work/resume.log" || fail "the run did not resume (done before the kill?)"
+[ ! -e "$work/cut/checkpoint.firn" ] || fail "the finished run left its checkpoint"
+# Every file the uninterrupted run wrote, the same.
+count=0
+for file in "$work/whole"/*; do
+  name=$(basename "$file")
+  cmp -s "$file" "$work/cut/$name" || fail "$name differs after the resume"
+  count=$((count + 1))
+done
+[ $count -gt 2 ] || fail "only $count files written"
+# The printed results, the same.
+diff <(grep '^result' "$work/whole.log") <(grep '^result' "$work/resume.log") || fail "the results differ"
+echo "ok: killed by SIG$signal at $(grep -o 'step [0-9]*, t = [^,]*' "$work/resume.log"), resumed: $count files identical"
