@@ -738,6 +738,7 @@ void Checkpoints::run_finished() {
 // ------------------------------------------------------- the checkpoint file
 
 void Checkpoints::write(SceneSim& sim, RunSpan span, const std::string& where) {
+  const auto started = std::chrono::steady_clock::now();
   StateWriter out;
   out.tag("firn checkpoint");
   out.value(format_version);
@@ -782,7 +783,14 @@ void Checkpoints::write(SceneSim& sim, RunSpan span, const std::string& where) {
     throw Error(std::string("checkpoint not written, the run stops (the last checkpoint, if any, is kept): ") +
                 e.what());
   }
-  last_written_ = std::chrono::steady_clock::now();
+  const auto now = std::chrono::steady_clock::now();
+  char line[160];
+  std::snprintf(line, sizeof line, "firn: checkpoint at step %lld: %s, %.3g MB (journal %.3g MB), %.2g s\n",
+                static_cast<long long>(sim.simulation->step_count()), path.string().c_str(),
+                static_cast<double>(out.bytes().size()) / 1e6, static_cast<double>(journal_.bytes().size()) / 1e6,
+                std::chrono::duration<double>(now - started).count());
+  context_.progress << line << std::flush;
+  last_written_ = now;
 }
 
 void Checkpoints::start_resume(const fs::path& given) {
