@@ -1,9 +1,10 @@
 // firn-bench: kernel benchmarks on the paper's ice parameters. Not a unit test:
 // it measures, it does not assert. Each benchmark ends with one machine-readable
-// line per thread count (`tools`: per variant), e.g.
+// line per thread count (`tools`, `features`: per variant), e.g.
 //   bench granular threads=1 particles=10000 steps=20000 particle_steps_per_s=2.1e+07
 // Usage: firn-bench [granular|bonded|tools|all|features] [--steps N] [--particles N] [--threads 1,2] [--relax N] [--plugins DIR] [--cache DIR]
 #include <firn/build_info.hpp>
+#include <firn/io.hpp>
 #include <firn/packing.hpp>
 #include <firn/plugin.hpp>
 #include <firn/simulation.hpp>
@@ -11,6 +12,7 @@
 #include "passive_wait.hpp"
 
 #include <omp.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -125,47 +127,318 @@ bool load_packing(const std::filesystem::path& file, ParticleStore& p, int expec
   return static_cast<int>(p.size()) == expected;
 }
 
-// The cost of each feature: the same settled packing on one thread with one thing
-// changed, as a ratio to the baseline (hertz_mindlin + epsd2, mu_r = 0.2, 5 walls).
-// A 1e-12 s step freezes the packing, so every variant computes the same contacts
-// (with the real step, no walls or another law's stiffness would change the packing).
-void run_features(const Args& args, PluginRegistry& registry, const ParticleStore& settled,
+/// A closed box [-half, half]^2 x [0, thickness] (body frame, lower face at z = 0,
+/// outward normals) whose lower face is an n x n grid of squares split in two
+/// (2 n^2 triangles). Each side is a fan from one upper corner to the lower face's
+/// edge vertices (n + 1 triangles), so the mesh stays closed without T-junctions;
+/// the upper face is 2 triangles. n = 1 is the 12-triangle box.
+TriangleMesh plate_box(double half, double thickness, int n, const std::string& name) {
+  std::vector<Vec3> v;
+  std::vector<TriangleMesh::Triangle> t;
+  // One formula for every coordinate, so the constructor joins shared vertices exactly.
+  auto coord = [&](int i) { return -half + 2.0 * half * i / n; };
+  auto add = [&](double x, double y, double z) {
+    v.emplace_back(x, y, z);
+    return static_cast<Index>(v.size() - 1);
+  };
+  const Index base = static_cast<Index>(v.size());
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) add(coord(i), coord(j), 0.0);
+  auto at = [&](int i, int j) { return static_cast<Index>(base + j * (n + 1) + i); };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {  // normal -z
+      t.push_back({at(i, j), at(i + 1, j + 1), at(i + 1, j)});
+      t.push_back({at(i, j), at(i, j + 1), at(i + 1, j + 1)});
+    }
+  // The lower face's boundary, counter-clockwise seen from above, one side at a time.
+  const std::vector<std::pair<int, int>> side_start{{0, 0}, {n, 0}, {n, n}, {0, n}};
+  const std::vector<std::pair<int, int>> side_step{{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
+  for (int s = 0; s < 4; ++s) {
+    const auto [i0, j0] = side_start[s];
+    const auto [di, dj] = side_step[s];
+    const Index first_up = add(coord(i0), coord(j0), thickness);
+    const Index last_up = add(coord(i0 + n * di), coord(j0 + n * dj), thickness);
+    for (int k = 0; k < n; ++k)
+      t.push_back({at(i0 + k * di, j0 + k * dj), at(i0 + (k + 1) * di, j0 + (k + 1) * dj), first_up});
+    t.push_back({at(i0 + n * di, j0 + n * dj), last_up, first_up});
+  }
+  const Index a = add(coord(0), coord(0), thickness), b = add(coord(n), coord(0), thickness),
+              c = add(coord(n), coord(n), thickness), d = add(coord(0), coord(n), thickness);
+  t.push_back({a, b, c});  // normal +z
+  t.push_back({a, c, d});
+  return TriangleMesh(std::move(v), t, name);
+}
+
+/// The tools benchmarks' plate: 24 x 24 x 2 mm.
+constexpr double plate_half = 0.012, plate_thickness = 0.002;
+
+/// Where the plate rests on the settled packing. Its top is rough (the 10,000-sphere
+/// packing's 1 mm columns end anywhere from 10 to 19 mm up, and its highest sphere
+/// stands 0.8 mm above the next), so a plate on the highest sphere would touch one
+/// particle. Instead the plate's lower face goes at the surface's median height (the
+/// highest z + r in each 1 mm column under the plate), and the spheres reaching more
+/// than 0.1 r above it are removed: those within 0.1 r touch it, as the top layer
+/// under a plate would.
+struct PlateSite {
+  double lower_face = 0.0;  ///< z of the plate's lower face, m
+  std::size_t columns = 0;  ///< 1 mm columns under the plate holding a sphere
+  ParticleStore kept;       ///< the packing less the spheres above the lower face
+};
+
+PlateSite plate_site(const ParticleStore& packing) {
+  const double half = plate_half;
+  const int columns = static_cast<int>(std::lround(2 * half / 1e-3));
+  auto cell = [&](double x) { return std::clamp(static_cast<int>(std::floor((x + half) / 1e-3)), 0, columns - 1); };
+  std::vector<double> column_top(static_cast<std::size_t>(columns * columns), -1.0);
+  for (std::size_t i = 0; i < packing.size(); ++i) {
+    double& top = column_top[static_cast<std::size_t>(cell(packing.position[i].y()) * columns +
+                                                      cell(packing.position[i].x()))];
+    top = std::max(top, packing.position[i].z() + packing.radius[i]);
+  }
+  std::erase(column_top, -1.0);
+  std::nth_element(column_top.begin(), column_top.begin() + column_top.size() / 2, column_top.end());
+  PlateSite site;
+  site.lower_face = column_top[column_top.size() / 2];
+  site.columns = column_top.size();
+  for (std::size_t i = 0; i < packing.size(); ++i)
+    if (packing.position[i].z() + packing.radius[i] <= site.lower_face + 0.1 * packing.radius[i])
+      site.kept.add(packing.position[i], packing.radius[i], ice().density, packing.material[i], packing.velocity[i],
+                    packing.angular_velocity[i]);
+  return site;
+}
+
+/// The plate as a tool of material 0, its lower face (cut n x n) at `lower_face_at`.
+Tool plate_tool(const std::string& name, int n, const Vec3& lower_face_at) {
+  Tool tool;
+  tool.name = name;
+  tool.mesh = plate_box(plate_half, plate_thickness, n, name);
+  tool.material = 0;
+  tool.position = lower_face_at;
+  return tool;
+}
+
+/// The firn_*.so files mapped into this process (what dlopen really loaded).
+std::vector<std::string> mapped_plugins() {
+  std::vector<std::string> names;
+  FILE* f = std::fopen("/proc/self/maps", "r");
+  if (!f) return names;
+  char line[4096];
+  while (std::fgets(line, sizeof line, f)) {
+    std::string s(line);
+    while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+    const std::size_t slash = s.rfind('/');
+    if (slash == std::string::npos) continue;
+    const std::string file = s.substr(slash + 1);
+    if (file.rfind("firn_", 0) == 0 && file.size() > 3 && file.compare(file.size() - 3, 3, ".so") == 0 &&
+        std::find(names.begin(), names.end(), file) == names.end())
+      names.push_back(file);
+  }
+  std::fclose(f);
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string join(const std::vector<std::string>& items) {
+  std::string s;
+  for (const auto& item : items) s += (s.empty() ? "" : ",") + item;
+  return s.empty() ? "(none)" : s;
+}
+
+// The cost of each feature a scene can switch on: the same settled packing on one
+// thread with one thing changed, as a ratio to the baseline (hertz_mindlin + epsd2,
+// mu_r = 0.2, 5 walls, no bonds, no tool, no output). A 1e-12 s step freezes the
+// packing, so every variant computes the same contacts (with the real step, no walls
+// or another law's stiffness would change the packing), bonds stay at their rest
+// length and none breaks. Every "off" state has its row too (a bond law without
+// bonds, a tool out of reach, mu_r = 0), and `baseline_again` (last) repeats the
+// baseline: the spread between the two is the noise floor of the run. All variants
+// are set up first, then timed in interleaved turns (every other round in reverse),
+// so that load from other jobs on a shared machine falls on every variant alike. The variants get a registry of their own,
+// which loads a law's plugin when a variant names it: the lines printed say which.
+void run_features(const Args& args, PluginRegistry& main_registry, const ParticleStore& settled,
                   const std::vector<Wall>& walls) {
+  enum class ToolCase { none, far, on_top };
   struct Variant {
-    std::string name, law, rolling;
-    double rolling_friction;
-    bool walls;
+    std::string name;
+    std::string law = "hertz_mindlin", rolling = "epsd2";
+    double rolling_friction = 0.2;
+    bool walls = true;
+    std::string bond_law{};  ///< empty: none set
+    bool bonds = false;    ///< bonds between every two spheres closer than 1.1 d
+    ToolCase tool = ToolCase::none;
+    bool trimmed = false;  ///< the packing less the spheres above the plate (the plate's site)
+    std::int64_t output_every = 0;  ///< steps between particle frames (ParticleSeriesWriter); 0: none
+    std::string reference{};  ///< a variant the line adds a second ratio against
   };
+  const std::int64_t every = std::max<std::int64_t>(1, args.steps / 20);  // 20 frames in the timed run
   const std::vector<Variant> variants{
-      {"baseline_hertz_epsd2", "hertz_mindlin", "epsd2", 0.2, true},
-      {"rolling_model_none", "hertz_mindlin", "none", 0.2, true},
-      {"rolling_friction_zero", "hertz_mindlin", "epsd2", 0.0, true},
-      {"rolling_cdt", "hertz_mindlin", "cdt", 0.2, true},
-      {"linear_spring_dashpot_epsd2", "linear_spring_dashpot", "epsd2", 0.2, true},
-      {"no_walls", "hertz_mindlin", "epsd2", 0.2, false},
+      {.name = "baseline_hertz_epsd2"},
+      {.name = "rolling_model_none", .rolling = "none"},
+      {.name = "rolling_friction_zero", .rolling_friction = 0.0},
+      {.name = "rolling_cdt", .rolling = "cdt"},
+      {.name = "linear_spring_dashpot_epsd2", .law = "linear_spring_dashpot"},
+      {.name = "no_walls", .walls = false},
+      {.name = "bond_law_no_bonds", .bond_law = "parallel_bond"},
+      {.name = "bonds_within_1.1d", .bond_law = "parallel_bond", .bonds = true},
+      {.name = "tool_plate12_out_of_reach", .tool = ToolCase::far},
+      {.name = "top_trimmed_no_tool", .trimmed = true},
+      {.name = "tool_plate12_on_top", .tool = ToolCase::on_top, .trimmed = true, .reference = "top_trimmed_no_tool"},
+      {.name = "particle_output_every_" + std::to_string(every), .output_every = every},
+      {.name = "baseline_again"},
   };
-  double baseline = 0;
-  for (const auto& v : variants) {
-    Simulation sim(bench_config(1, 1e-12));
+  PluginRegistry registry(main_registry.search_dirs());
+  std::printf("features: plugin files found: %s; loaded by the features' registry before any variant: %s\n",
+              [&] {
+                std::vector<std::string> names;
+                for (const auto& f : registry.discover()) names.push_back(f.name);
+                return join(names);
+              }().c_str(),
+              join(registry.loaded()).c_str());
+  const PlateSite site = plate_site(settled);
+  const std::filesystem::path out_dir =
+      std::filesystem::temp_directory_path() / ("firn-bench-output-" + std::to_string(getpid()));
+  std::vector<std::unique_ptr<Simulation>> sims;
+  std::vector<std::unique_ptr<io::ParticleSeriesWriter>> writers;
+  std::vector<StepStats> before(variants.size());
+  std::size_t loaded_for_baseline = 0;
+  std::vector<std::string> mapped_for_baseline;
+  for (std::size_t k = 0; k < variants.size(); ++k) {
+    const Variant& v = variants[k];
+    auto& sim = *sims.emplace_back(std::make_unique<Simulation>(bench_config(1, 1e-12)));
     Material m = ice();
     m.rolling_friction = v.rolling_friction;
     sim.materials().add(m);
-    sim.particles() = settled;
+    sim.particles() = v.trimmed ? site.kept : settled;
     if (v.walls)
       for (const auto& w : walls) sim.add_wall(w);
+    const std::vector<std::string> loaded_before = registry.loaded();
     auto law = registry.create(v.law);
     law->configure(Options{{"rolling", v.rolling}});
     sim.set_contact_law(std::move(law));
+    if (!v.bond_law.empty()) sim.set_bond_law(registry.create_bond(v.bond_law));
+    if (v.bonds) {
+      std::vector<Index> all(sim.particles().size());
+      for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<Index>(i);
+      BondParameters bond;  // the bonded benchmark's bonds, too strong to break
+      bond.radius_ratio = 0.2;
+      bond.normal_stiffness = 9e10;
+      bond.normal_strength = bond.shear_strength = 1e12;
+      sim.add_bonds(all, 1.1e-3, bond);
+    }
+    if (v.tool == ToolCase::far) sim.add_tool(plate_tool(v.name, 1, Vec3(0, 0, 1.0)));  // 1 m above the box
+    if (v.tool == ToolCase::on_top) sim.add_tool(plate_tool(v.name, 1, Vec3(0, 0, site.lower_face)));
+    writers.emplace_back(v.output_every > 0 ? std::make_unique<io::ParticleSeriesWriter>(out_dir / v.name) : nullptr);
+    if (registry.loaded() != loaded_before)
+      std::printf("features: setting up %s loaded a plugin: the registry now holds %s\n", v.name.c_str(),
+                  join(registry.loaded()).c_str());
+    if (k == 0) {
+      loaded_for_baseline = registry.loaded().size();
+      mapped_for_baseline = mapped_plugins();
+      std::printf("features: after the baseline's set-up the features' registry holds %s; mapped into the process "
+                  "(/proc/self/maps): %s\n",
+                  join(registry.loaded()).c_str(), join(mapped_for_baseline).c_str());
+    }
     sim.run_steps(args.relax);
-    const auto t0 = std::chrono::steady_clock::now();
-    sim.run_steps(args.steps);
-    const double rate = static_cast<double>(sim.particles().size()) * static_cast<double>(args.steps) / seconds(t0);
-    if (baseline == 0) baseline = rate;
-    std::printf("bench feature=%s threads=1 particles=%zu steps=%lld particle_steps_per_s=%.4g ratio=%.3f "
-                "touching_per_particle=%.2f\n",
-                v.name.c_str(), sim.particles().size(), static_cast<long long>(args.steps), rate, rate / baseline,
-                static_cast<double>(sim.stats().pairs_touching) / static_cast<double>(sim.particles().size()));
+    before[k] = sim.stats();
   }
+  const std::int64_t rounds = std::clamp<std::int64_t>(args.steps / 100, 1, 10);
+  std::vector<double> wall(variants.size(), 0.0), write_seconds(variants.size(), 0.0);
+  std::vector<std::int64_t> done(variants.size(), 0);
+  std::vector<std::uintmax_t> frame_bytes(variants.size(), 0);
+  for (std::int64_t round = 0; round < rounds; ++round)
+    for (std::size_t turn = 0; turn < variants.size(); ++turn) {
+      // Every other round in reverse: no variant always follows the same one (that alone
+      // moved a variant by 4 % on the `cpp` machine).
+      const std::size_t k = round % 2 == 0 ? turn : variants.size() - 1 - turn;
+      const std::int64_t chunk = args.steps * (round + 1) / rounds - args.steps * round / rounds;
+      Simulation& sim = *sims[k];
+      const std::int64_t every_k = variants[k].output_every;
+      const auto t0 = std::chrono::steady_clock::now();
+      if (every_k == 0) {
+        sim.run_steps(chunk);
+        done[k] += chunk;
+      } else {  // what a run loop does: step to the next output time, write a frame
+        for (std::int64_t left = chunk; left > 0;) {
+          const std::int64_t take = std::min(left, every_k - done[k] % every_k);
+          sim.run_steps(take);
+          done[k] += take;
+          left -= take;
+          if (done[k] % every_k == 0) {
+            const auto tw = std::chrono::steady_clock::now();
+            const std::filesystem::path frame = writers[k]->write(sim.particles(), sim.time());
+            write_seconds[k] += seconds(tw);
+            frame_bytes[k] = std::filesystem::file_size(frame);
+          }
+        }
+      }
+      wall[k] += seconds(t0);
+    }
+  std::vector<double> rate(variants.size(), 0.0);
+  for (std::size_t k = 0; k < variants.size(); ++k)
+    rate[k] = static_cast<double>(sims[k]->particles().size()) * static_cast<double>(args.steps) / wall[k];
+  auto index_of = [&](const std::string& name) {
+    for (std::size_t k = 0; k < variants.size(); ++k)
+      if (variants[k].name == name) return k;
+    return std::size_t{0};
+  };
+  std::ostringstream summary;
+  for (std::size_t k = 0; k < variants.size(); ++k) {
+    const Variant& v = variants[k];
+    const Simulation& sim = *sims[k];
+    const StepStats& s = sim.stats();
+    const double n = static_cast<double>(sim.particles().size());
+    char line[768];
+    int len = std::snprintf(line, sizeof line,
+                            "bench feature=%s threads=1 particles=%zu steps=%lld particle_steps_per_s=%.4g "
+                            "ratio=%.3f touching_per_particle=%.2f",
+                            v.name.c_str(), sim.particles().size(), static_cast<long long>(args.steps), rate[k],
+                            rate[k] / rate[0], static_cast<double>(s.pairs_touching) / n);
+    auto add = [&](const char* fmt, auto... values) {
+      len += std::snprintf(line + len, sizeof line - static_cast<std::size_t>(len), fmt, values...);
+    };
+    if (!v.reference.empty()) add(" ratio_to_reference=%.3f", rate[k] / rate[index_of(v.reference)]);
+    if (!v.bond_law.empty()) {
+      add(" bonds=%zu bonds_broken=%zu bond_seconds_share=%.4f", sim.bonds().size(), s.bonds_broken,
+          (s.bonds - before[k].bonds) / wall[k]);
+      std::printf("feature=%s: %zu bonds (%.2f per particle), %zu broken, bond pass %.1f%% of the time (%.1f us/step)\n",
+                  v.name.c_str(), sim.bonds().size(), 2.0 * static_cast<double>(sim.bonds().size()) / n,
+                  s.bonds_broken, 100.0 * (s.bonds - before[k].bonds) / wall[k],
+                  1e6 * (s.bonds - before[k].bonds) / static_cast<double>(args.steps));
+    }
+    if (v.tool != ToolCase::none) {
+      add(" tool_contacts=%zu tool_candidates=%zu tool_seconds_share=%.4f", s.tool_touching, s.tool_candidates,
+          (s.tools - before[k].tools) / wall[k]);
+      std::printf("feature=%s: plate of %zu triangles, lower face at z = %.3f mm; %zu tool contacts, %zu (particle, "
+                  "triangle) candidates, tool pass %.2f%% of the time (%.2f us/step)\n",
+                  v.name.c_str(), sim.tools()[0].mesh.triangle_count(), 1e3 * sim.tools()[0].position.z(),
+                  s.tool_touching, s.tool_candidates, 100.0 * (s.tools - before[k].tools) / wall[k],
+                  1e6 * (s.tools - before[k].tools) / static_cast<double>(args.steps));
+    }
+    if (v.output_every > 0) {
+      const std::size_t frames = writers[k]->frames();
+      const double frame_s = frames > 0 ? write_seconds[k] / static_cast<double>(frames) : 0.0;
+      const double steps_only = n * static_cast<double>(args.steps) / (wall[k] - write_seconds[k]);
+      const double step_s = n / rate[0];  // the baseline's step
+      add(" frames=%zu frame_ms=%.3f steps_only_ratio=%.3f", frames, 1e3 * frame_s, steps_only / rate[0]);
+      std::printf("feature=%s: %zu particle frames of %.2f MB (VTK XML, %s), %.2f ms each = %.1f baseline steps; "
+                  "%.1f%% of the time writing; the steps between frames run at %.4g particle-steps/s (%.3f of the "
+                  "baseline)\n",
+                  v.name.c_str(), frames, static_cast<double>(frame_bytes[k]) / 1e6, out_dir.c_str(), 1e3 * frame_s,
+                  frame_s / step_s, 100.0 * write_seconds[k] / wall[k], steps_only, steps_only / rate[0]);
+    }
+    if (v.trimmed && v.tool == ToolCase::none)
+      std::printf("feature=%s: the plate's site, lower face at z = %.3f mm (the median of %zu column tops): %zu of %zu "
+                  "spheres kept\n",
+                  v.name.c_str(), 1e3 * site.lower_face, site.columns, site.kept.size(), settled.size());
+    summary << line << "\n";
+  }
+  std::error_code ec;
+  std::filesystem::remove_all(out_dir, ec);
+  std::fputs(summary.str().c_str(), stdout);
+  std::printf("bench feature_plugins found=%zu loaded_for_baseline=%zu loaded_at_end=%zu baseline_mapped=%s "
+              "loaded=%s\n",
+              registry.discover().size(), loaded_for_baseline, registry.loaded().size(),
+              join(mapped_for_baseline).c_str(), join(registry.loaded()).c_str());
 }
 
 /// The granular benchmarks' packing: `args.particles` spheres of 1 mm settled in a
@@ -267,48 +540,6 @@ int run_granular(const Args& args, PluginRegistry& registry) {
   return 0;
 }
 
-/// A closed box [-half, half]^2 x [0, thickness] (body frame, lower face at z = 0,
-/// outward normals) whose lower face is an n x n grid of squares split in two
-/// (2 n^2 triangles). Each side is a fan from one upper corner to the lower face's
-/// edge vertices (n + 1 triangles), so the mesh stays closed without T-junctions;
-/// the upper face is 2 triangles. n = 1 is the 12-triangle box.
-TriangleMesh plate_box(double half, double thickness, int n, const std::string& name) {
-  std::vector<Vec3> v;
-  std::vector<TriangleMesh::Triangle> t;
-  // One formula for every coordinate, so the constructor joins shared vertices exactly.
-  auto coord = [&](int i) { return -half + 2.0 * half * i / n; };
-  auto add = [&](double x, double y, double z) {
-    v.emplace_back(x, y, z);
-    return static_cast<Index>(v.size() - 1);
-  };
-  const Index base = static_cast<Index>(v.size());
-  for (int j = 0; j <= n; ++j)
-    for (int i = 0; i <= n; ++i) add(coord(i), coord(j), 0.0);
-  auto at = [&](int i, int j) { return static_cast<Index>(base + j * (n + 1) + i); };
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) {  // normal -z
-      t.push_back({at(i, j), at(i + 1, j + 1), at(i + 1, j)});
-      t.push_back({at(i, j), at(i, j + 1), at(i + 1, j + 1)});
-    }
-  // The lower face's boundary, counter-clockwise seen from above, one side at a time.
-  const std::vector<std::pair<int, int>> side_start{{0, 0}, {n, 0}, {n, n}, {0, n}};
-  const std::vector<std::pair<int, int>> side_step{{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
-  for (int s = 0; s < 4; ++s) {
-    const auto [i0, j0] = side_start[s];
-    const auto [di, dj] = side_step[s];
-    const Index first_up = add(coord(i0), coord(j0), thickness);
-    const Index last_up = add(coord(i0 + n * di), coord(j0 + n * dj), thickness);
-    for (int k = 0; k < n; ++k)
-      t.push_back({at(i0 + k * di, j0 + k * dj), at(i0 + (k + 1) * di, j0 + (k + 1) * dj), first_up});
-    t.push_back({at(i0 + n * di, j0 + n * dj), last_up, first_up});
-  }
-  const Index a = add(coord(0), coord(0), thickness), b = add(coord(n), coord(0), thickness),
-              c = add(coord(n), coord(n), thickness), d = add(coord(0), coord(n), thickness);
-  t.push_back({a, b, c});  // normal +z
-  t.push_back({a, c, d});
-  return TriangleMesh(std::move(v), t, name);
-}
-
 // The cost of a mesh tool: the settled granular packing, frozen by a 1e-12 s step as
 // in run_features, on one thread, with no tool, a 24 x 24 x 2 mm plate of 12 triangles
 // resting on the packing's top, and the same plate with its lower face cut into
@@ -317,29 +548,10 @@ TriangleMesh plate_box(double half, double thickness, int n, const std::string& 
 int run_tools(const Args& args, PluginRegistry& registry) {
   std::vector<Wall> walls;
   const ParticleStore packing = settled_granular(args, registry, walls);
-  const double half = 0.012, thickness = 0.002;
-  // The settled top is rough (the 10,000-sphere packing's 1 mm columns end anywhere
-  // from 10 to 19 mm up, and its highest sphere stands 0.8 mm above the next), so a
-  // plate on the highest sphere would touch one particle. Instead the plate's lower
-  // face goes at the surface's median height (the highest z + r in each 1 mm column
-  // under the plate), and the spheres reaching more than 0.1 r above it are removed:
-  // those within 0.1 r touch it, as the top layer under a plate would.
-  const int columns = static_cast<int>(std::lround(2 * half / 1e-3));
-  auto cell = [&](double x) { return std::clamp(static_cast<int>(std::floor((x + half) / 1e-3)), 0, columns - 1); };
-  std::vector<double> column_top(static_cast<std::size_t>(columns * columns), -1.0);
-  for (std::size_t i = 0; i < packing.size(); ++i) {
-    double& top = column_top[static_cast<std::size_t>(cell(packing.position[i].y()) * columns +
-                                                      cell(packing.position[i].x()))];
-    top = std::max(top, packing.position[i].z() + packing.radius[i]);
-  }
-  std::erase(column_top, -1.0);
-  std::nth_element(column_top.begin(), column_top.begin() + column_top.size() / 2, column_top.end());
-  const double lower_face = column_top[column_top.size() / 2];
-  ParticleStore settled;
-  for (std::size_t i = 0; i < packing.size(); ++i)
-    if (packing.position[i].z() + packing.radius[i] <= lower_face + 0.1 * packing.radius[i])
-      settled.add(packing.position[i], packing.radius[i], ice().density, packing.material[i], packing.velocity[i],
-                  packing.angular_velocity[i]);
+  const double half = plate_half, thickness = plate_thickness;
+  const PlateSite site = plate_site(packing);  // the plate's lower face at the top's median height
+  const double lower_face = site.lower_face;
+  const ParticleStore& settled = site.kept;
   struct Variant {
     std::string name;
     int n;  ///< lower face subdivision; 0: no tool
@@ -347,7 +559,7 @@ int run_tools(const Args& args, PluginRegistry& registry) {
   const std::vector<Variant> variants{{"none", 0}, {"plate12", 1}, {"plate100k", 224}};  // 2 x 224^2 = 100,352
   std::printf("tools: plate %.0f x %.0f x %.0f mm, lower face at z = %.3f mm (the median of %zu column tops); "
               "%zu of %zu spheres kept (those reaching at most 0.1 r above it)\n",
-              2e3 * half, 2e3 * half, 1e3 * thickness, 1e3 * lower_face, column_top.size(), settled.size(),
+              2e3 * half, 2e3 * half, 1e3 * thickness, 1e3 * lower_face, site.columns, settled.size(),
               packing.size());
   // All variants are set up first, then timed in turns of steps / rounds steps each,
   // so that load from other jobs on a shared machine falls on every variant alike.
@@ -365,11 +577,7 @@ int run_tools(const Args& args, PluginRegistry& registry) {
     sim.set_contact_law(hertz(registry));
     if (v.n > 0) {
       const auto t_mesh = std::chrono::steady_clock::now();
-      Tool tool;
-      tool.name = v.name;
-      tool.mesh = plate_box(half, thickness, v.n, v.name);
-      tool.material = 0;
-      tool.position = Vec3(0, 0, lower_face);
+      Tool tool = plate_tool(v.name, v.n, Vec3(0, 0, lower_face));
       triangles[k] = tool.mesh.triangle_count();
       sim.add_tool(std::move(tool));
       mesh_seconds[k] = seconds(t_mesh);
