@@ -763,6 +763,9 @@ void Simulation::step() {
     p.angular_velocity[i] += half * p.inv_inertia[i] * p.torque[i];
   }
   stats_.integrate += seconds_since(t0);
+  // Work the walls and tools did on the particles this step (for the energy watchdog).
+  for (const Wall& w : walls_) work_in_ -= dt * w.force.dot(w.velocity);
+  for (const Tool& t : tools_) work_in_ -= dt * (t.force.dot(t.velocity()) + t.torque.dot(t.angular_velocity()));
   time_ += dt;
   ++step_;
   ++stats_.steps;
@@ -770,6 +773,41 @@ void Simulation::step() {
     check_state();
     remember_good_state();
   }
+  if (step_ % energy_sample_every == 0) check_energy();
+}
+
+void Simulation::check_energy() {
+  const ParticleStore& p = particles_;
+  block_kinetic_ = std::max(block_kinetic_, kinetic_energy());
+  if (++block_samples_ < energy_block) return;
+  double gravity = 0.0, mass = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    gravity -= p.mass[i] * config_.gravity.dot(p.position[i]);
+    mass += p.mass[i];
+  }
+  energy_blocks_.push_back(EnergyBlock{block_kinetic_, gravity, work_in_, p.size()});
+  if (energy_blocks_.size() > 3) energy_blocks_.erase(energy_blocks_.begin());
+  block_kinetic_ = 0.0;
+  block_samples_ = 0;
+  if (energy_blocks_.size() < 3) return;
+  const EnergyBlock &a = energy_blocks_[0], &b = energy_blocks_[1], &c = energy_blocks_[2];
+  // Rounding noise of a packing at rest grows tenfold too: only energy that matters counts.
+  const double noticeable = 1e-6 * 0.5 * mass * checked_speed_ * checked_speed_;
+  if (a.particles != c.particles || !(b.kinetic > 10.0 * a.kinetic && c.kinetic > 10.0 * b.kinetic) ||
+      !(c.kinetic > noticeable))
+    return;
+  const double gained = c.kinetic - a.kinetic, work = c.work - a.work;
+  const double unexplained = gained + (c.gravity - a.gravity) - std::max(work, 0.0);
+  if (!(unexplained > 0.5 * gained)) return;
+  std::size_t fastest = 0;
+  for (std::size_t i = 1; i < p.size(); ++i)
+    if (p.velocity[i].squaredNorm() > p.velocity[fastest].squaredNorm()) fastest = i;
+  std::ostringstream o;
+  o << "is the fastest (" << p.velocity[fastest].norm() << " m/s) while the kinetic energy grew from " << a.kinetic
+    << " J to " << c.kinetic << " J in " << 2 * energy_block * energy_sample_every
+    << " steps, tenfold and tenfold again, with " << work << " J of work put in by walls and tools and "
+    << a.gravity - c.gravity << " J released by gravity: energy created by the integration";
+  blow_up(fastest, o.str());
 }
 
 void Simulation::run_steps(std::int64_t count) {
@@ -913,6 +951,11 @@ void Simulation::write_state(StateWriter& out) const {
       out.array(st.history);
     }
   }
+  out.tag("energy watchdog");
+  out.value(work_in_);
+  out.value(block_kinetic_);
+  out.value(block_samples_);
+  out.array(energy_blocks_);
   out.tag("last good");
   out.value(last_good_step_);
   out.value(last_good_time_);
@@ -981,6 +1024,11 @@ void Simulation::read_state(StateReader& in) {
       in.array(st.history);
     }
   }
+  in.tag("energy watchdog");
+  in.value(work_in_);
+  in.value(block_kinetic_);
+  in.value(block_samples_);
+  in.array(energy_blocks_);
   in.tag("last good");
   in.value(last_good_step_);
   in.value(last_good_time_);

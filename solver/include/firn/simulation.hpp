@@ -117,6 +117,12 @@ class Simulation {
   /// than runaway_floor: nothing in snow-tool work moves at 100 m/s).
   static constexpr double runaway_factor = 100.0, runaway_floor = 100.0;
   void check_state() const;
+  /// The energy watchdog, every energy_sample_every steps: throws BlowUp when the kinetic
+  /// energy has grown tenfold in each of two blocks of energy_block samples in a row and
+  /// more than half of that growth is not paid for by gravity, walls and tools (a slow
+  /// numerical instability that stays below the runaway speed for a while).
+  static constexpr int energy_sample_every = 100, energy_block = 5;
+  void check_energy();
   void remember_good_state();
   [[noreturn]] void blow_up(std::size_t particle, const std::string& what) const;
   void index_by_particle();
@@ -184,6 +190,16 @@ class Simulation {
   const ContactLaw* prepared_law_ = nullptr;  ///< the law the last prepare() set up
   double checked_speed_ = 0.0;  ///< the speed prepare() checked the time step for, m/s  ///< law_->prepare() has seen the current materials
   int hist_ = 0;
+  // The energy watchdog: work put in by walls and tools since the start (J), and the
+  // last three blocks' largest kinetic energy, gravitational energy and work at their end.
+  struct EnergyBlock {
+    double kinetic, gravity, work;
+    std::uint64_t particles;
+  };
+  double work_in_ = 0.0;
+  double block_kinetic_ = 0.0;
+  int block_samples_ = 0;
+  std::vector<EnergyBlock> energy_blocks_;
   ParticleStore last_good_;
   std::int64_t last_good_step_ = -1;
   double last_good_time_ = 0.0;
