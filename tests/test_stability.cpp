@@ -119,3 +119,22 @@ TEST_CASE("the same vibration just below the stability limit runs on", "[stabili
   CHECK(sim->max_speed() < 1e-3);
   CHECK(start > 0);
 }
+
+TEST_CASE("a sphere crossing more than the skin in one step stops the run", "[stability]") {
+  // 50 m/s at 1e-5 s: 0.5 mm a step against a skin of 0.15 mm; below the runaway speed.
+  auto cfg = config(1e-5);
+  cfg.unsafe_timestep = true;
+  auto sim = make_simulation("hertz_mindlin", cfg);
+  sim->materials().add(ice());
+  sim->particles().add(Vec3(0, 0, 0), 5e-4, 917, 0, Vec3(50, 0, 0));
+  sim->particles().add(Vec3(0.1, 0, 0), 5e-4, 917, 0);
+  std::string message;
+  try {
+    sim->run_steps(2000);
+  } catch (const firn::BlowUp& e) {
+    message = e.what();
+  }
+  INFO(message);
+  CHECK_THAT(message, Catch::Matchers::Contains("more than the neighbour list's skin"));
+  CHECK_THAT(message, Catch::Matchers::Contains("particle id 0"));
+}

@@ -270,11 +270,7 @@ void Simulation::prepare() {
     neighbors_.first.clear();
     neighbors_.second.clear();
   }
-  if (!tools_.empty() && p.size() > 0) {
-    // Cells about a particle's reach: a query then visits a few cells.
-    const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
-    for (auto& t : tools_) t.mesh.build_index(2.0 * (rmax + config_.skin));
-  }
+  build_tool_indexes();
   prepared_ = true;
   prepared_once_ = true;
   prepared_particles_ = p.size();
@@ -292,6 +288,14 @@ void Simulation::prepare() {
     t.reset_means();
     t.reset_triangle_forces();
   }
+}
+
+void Simulation::build_tool_indexes() {
+  const ParticleStore& p = particles_;
+  if (tools_.empty() || p.size() == 0) return;
+  // Cells about a particle's reach: a query then visits a few cells.
+  const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
+  for (auto& t : tools_) t.mesh.build_index(2.0 * (rmax + config_.skin));
 }
 
 void Simulation::blow_up(std::size_t i, const std::string& what) const {
@@ -321,6 +325,16 @@ void Simulation::check_state() const {
       blow_up(i, o.str());
     }
   }
+  // A sphere that crosses more than the skin in a step may pass through a neighbour
+  // the list does not hold: its contacts would be missed.
+  const double skin2 = config_.skin * config_.skin, dt2 = config_.timestep * config_.timestep;
+  for (std::size_t i = 0; i < p.size() && config_.skin > 0; ++i)
+    if (p.velocity[i].squaredNorm() * dt2 > skin2) {
+      std::ostringstream o;
+      o << "moves " << p.velocity[i].norm() * config_.timestep << " m in one step (at " << p.velocity[i].norm()
+        << " m/s), more than the neighbour list's skin of " << config_.skin << " m, so it can pass contacts unseen";
+      blow_up(i, o.str());
+    }
 }
 
 void Simulation::remember_good_state() {
@@ -1035,6 +1049,9 @@ void Simulation::read_state(StateReader& in) {
   if (last_good_step_ >= 0) read_particles(in, last_good_);
   in.tag("end of simulation");
   hist_ = history;
+  // What prepare() derives from the set-up, for a simulation restored without one.
+  if (law_) law_->prepare(materials_);
+  build_tool_indexes();
   index_by_particle();
   prepared_ = was_prepared;
   prepared_once_ = true;

@@ -126,6 +126,7 @@ class Simulation {
   void remember_good_state();
   [[noreturn]] void blow_up(std::size_t particle, const std::string& what) const;
   void index_by_particle();
+  void build_tool_indexes();  ///< each tool's grid, cells about a particle's reach
   void rebuild_neighbors();
   void compute_wall_contacts();
   void compute_tool_contacts();
