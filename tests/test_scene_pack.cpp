@@ -96,7 +96,7 @@ TEST_CASE("sim:pack and sim:read_packing errors name the line and the limit", "[
              Contains("pack.lua:14: sim:pack: target 600 kg/m3 is above the"));
   CHECK_THAT(SceneRun("pack.lua", out.path, {{"case", "too_dense"}}).error(), Contains("kg/m3 the deposition reached in this region"));
   CHECK_THAT(SceneRun("pack.lua", out.path, {{"case", "not_a_region"}}).error(),
-             Contains("pack.lua:15: sim:pack: key 'region' must be a region (made by firn.box or firn.cylinder)"));
+             Contains("pack.lua:15: sim:pack: key 'region' must be a region (made by firn.box, firn.cylinder or firn.mesh_region)"));
   CHECK_THAT(SceneRun("pack.lua", out.path, {{"case", "typo"}}).error(),
              Contains("pack.lua:16: sim:pack: unknown key 'densty' (did you mean 'density'?)"));
   CHECK_THAT(SceneRun("pack.lua", out.path, {{"case", "flat_box"}}).error(),
@@ -110,4 +110,21 @@ TEST_CASE("sim:pack and sim:read_packing errors name the line and the limit", "[
   std::ofstream(bad) << "x,y,z,radius\n0,0,0,1e-3\n0,0,oops,1e-3\n";
   CHECK_THAT(SceneRun("pack.lua", out.path, {{"file", bad.string()}}).error(),
              Contains("sim:read_packing: " + bad.string() + ":3: column 3 is not a finite number: 'oops'"));
+}
+
+TEST_CASE("sim:pack fills a closed mesh read with firn.mesh_region", "[scene][packing][mesh]") {
+  SceneTempDir out;
+  SceneRun scene("pack_mesh.lua", out.path);
+  const SceneOutcome outcome = scene.run();
+  INFO(scene.printed.str());
+  // tests/data/meshes/box.stl: the cube [-0.01, 0.01]^3 m, moved up by 0.01 m.
+  CHECK(result(outcome, "region_volume") == Approx(8e-6).epsilon(1e-6));  // STL holds floats
+  CHECK(result(outcome, "region_triangles") == 12);
+  // 350 kg/m3 of 1 mm ice spheres in 8 cm^3: 350 / 917 / (pi / 6 * 1e-9) * 8e-6 = 5,831.
+  CHECK(result(outcome, "count") == Approx(5831).epsilon(0.01));
+  CHECK(result(outcome, "lowest") >= 0.0005 - 1e-9);
+  CHECK(result(outcome, "highest") <= 0.0195 + 1e-9);
+  CHECK_THAT(SceneRun("pack_mesh.lua", out.path, {{"case", "open"}}).error(),
+             Contains("pack_mesh.lua:6: firn.mesh_region: key 'mesh': region") &&
+                 Contains("the mesh is not closed"));
 }

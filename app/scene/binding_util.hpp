@@ -42,6 +42,8 @@ void new_class(lua_State* L, const char* metatable, const std::vector<Binding>& 
 void check_tool_size(SceneSim& sim, std::size_t index);
 /// sim:tool and the tool class (tool_bindings.cpp).
 int sim_tool(lua_State* L);
+/// firn.mesh_region: a packing region inside a closed mesh file (tool_bindings.cpp, beside the mesh loading).
+int firn_mesh_region(lua_State* L);
 void install_tool_class(lua_State* L);
 
 }  // namespace firn::scene

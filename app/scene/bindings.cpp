@@ -194,11 +194,14 @@ int firn_cylinder(lua_State* L) {
 int region_field(lua_State* L) {
   const PackingRegion& r = *region_at(L, 1);  // only a region's metatable calls it
   const std::string key = lua_type(L, 2) == LUA_TSTRING ? lua_tostring(L, 2) : "";
-  const bool box = r.kind == PackingRegion::Kind::box;
+  const bool mesh = r.kind == PackingRegion::Kind::mesh;
+  const bool box = r.kind == PackingRegion::Kind::box || mesh;  // a mesh reads back its bounds as min and max
   if (key == "kind") {
-    lua_pushstring(L, box ? "box" : "cylinder");
+    lua_pushstring(L, mesh ? "mesh" : box ? "box" : "cylinder");
   } else if (key == "volume") {
     lua_pushnumber(L, r.volume());
+  } else if (mesh && key == "triangles") {
+    lua_pushinteger(L, static_cast<lua_Integer>(r.surface->triangle_count()));
   } else if (box && (key == "min" || key == "max")) {
     push_vec3(L, key == "min" ? r.min : r.max);
   } else if (!box && key == "base") {
@@ -206,12 +209,21 @@ int region_field(lua_State* L) {
   } else if (!box && (key == "radius" || key == "height")) {
     lua_pushnumber(L, key == "radius" ? r.radius : r.height);
   } else {
-    const std::vector<std::string> fields = box ? std::vector<std::string>{"kind", "volume", "min", "max"}
-                                                : std::vector<std::string>{"kind", "volume", "base", "radius", "height"};
-    throw ArgError(std::string("a ") + (box ? "box" : "cylinder") + " region has no field '" + key + "'" +
-                   unknown_name_hint(key, fields));
+    const std::vector<std::string> fields =
+        mesh  ? std::vector<std::string>{"kind", "volume", "min", "max", "triangles"}
+        : box ? std::vector<std::string>{"kind", "volume", "min", "max"}
+              : std::vector<std::string>{"kind", "volume", "base", "radius", "height"};
+    throw ArgError(std::string("a ") + (mesh ? "mesh" : box ? "box" : "cylinder") + " region has no field '" + key +
+                   "'" + unknown_name_hint(key, fields));
   }
   return 1;
+}
+
+// A plain C function, not a binding: the collector calls it whenever it runs, and
+// the checkpoint journal must only see what the script calls.
+int region_gc(lua_State* L) {
+  if (auto* r = static_cast<PackingRegion*>(luaL_testudata(L, 1, region_metatable))) r->~PackingRegion();
+  return 0;
 }
 
 int region_tostring(lua_State* L) {
@@ -784,6 +796,8 @@ void install_bindings(lua_State* L) {
   lua_pop(L, 1);
   luaL_newmetatable(L, region_metatable);
   set_functions(L, {{"region", "__index", region_field}, {"tostring", "__tostring", region_tostring}});
+  lua_pushcfunction(L, region_gc);  // regions may hold a mesh
+  lua_setfield(L, -2, "__gc");
   lua_pop(L, 1);
 
   lua_newtable(L);
@@ -791,6 +805,7 @@ void install_bindings(lua_State* L) {
                     {"firn.material", "material", firn_material},
                     {"firn.box", "box", firn_box},
                     {"firn.cylinder", "cylinder", firn_cylinder},
+                    {"firn.mesh_region", "mesh_region", firn_mesh_region},
                     {"firn.simulation", "simulation", firn_simulation},
                     {"firn.result", "result", firn_result}});
   lua_setglobal(L, "firn");

@@ -212,7 +212,7 @@ void Args::check_value(const KeySpec& key) const {
       break;
     case ValueType::region:
       if (!region_at(L_, -1))
-        throw ArgError(what + " must be a region (made by firn.box or firn.cylinder), got " + describe_value(L_, -1));
+        throw ArgError(what + " must be a region (made by firn.box, firn.cylinder or firn.mesh_region), got " + describe_value(L_, -1));
       break;
     case ValueType::list: {
       if (lua_type(L_, -1) != LUA_TTABLE) throw wrong_type("list");

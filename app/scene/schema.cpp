@@ -128,6 +128,16 @@ std::vector<FunctionSchema> build_schema() {
                 key("height", number, "m", required, above(0), "height along z, up from base")},
                "a region handle; its fields read back (kind = \"cylinder\", volume, base, radius, height)"});
 
+  s.push_back({"firn.mesh_region",
+               "A region for sim:pack: the inside of a closed (watertight) triangle mesh from a file, e.g. a snow "
+               "block or structure from CAD. Packed as its bounding box, then cut to the spheres wholly inside.",
+               {key("mesh", string, "", required, {},
+                    "mesh file (STL, OBJ, PLY, ... as for sim:tool): relative to the working directory, else to the scene's folder"),
+                key("scale", number, "-", "1", above(0), "factor on the file's coordinates (0.001 for a mesh in mm)"),
+                key("rotate", vec3, "rad", "{0, 0, 0}", {}, "rotation about x, then y, then z, about the file's origin"),
+                key("at", vec3, "m", "{0, 0, 0}", {}, "where the file's origin goes")},
+               "a region handle; its fields read back (kind = \"mesh\", volume, min, max, triangles)"});
+
   s.push_back({"firn.simulation",
                "Creates a simulation with one contact law (loaded from its plugin).",
                {key("timestep", number, "s", required, above(0), "integration time step"),
@@ -171,7 +181,7 @@ std::vector<FunctionSchema> build_schema() {
                "Packs equal spheres into a region as snow: ballistic deposition (drop and roll), then random "
                "removal that keeps the packing connected, until the density is within 1% of the target. "
                "Prints `pack: N particles, density X kg/m3 (target Y), solid fraction F, coordination C`.",
-               {key("region", region, "", required, {}, "a firn.box or firn.cylinder; every sphere lies inside it"),
+               {key("region", region, "", required, {}, "a firn.box, firn.cylinder or firn.mesh_region; every sphere lies inside it"),
                 key("diameter", number, "m", required, above(0), "sphere diameter"),
                 key("density", number, "kg/m^3", required, above(0),
                     "target snow density (particles' mass / region volume), met within 1%"),

@@ -177,6 +177,25 @@ void check_tool_size(SceneSim& sim, std::size_t index) {
                          << format_length(diameter) << " particles): check the mesh's units and scale\n";
 }
 
+int firn_mesh_region(lua_State* L) {
+  SceneContext& context = SceneContext::of(L);
+  Args args(L, 1, schema_of("firn.mesh_region"));
+  const std::filesystem::path path = find_mesh(context, args.string("mesh"));
+  TriangleMesh mesh;
+  try {
+    mesh = TriangleMesh::load(path.string(), args.number("scale"));
+  } catch (const Error& e) {
+    throw ArgError(std::string("key 'mesh': ") + e.what());
+  }
+  mesh.transform(rotation_xyz(args.vec3("rotate")), args.vec3("at"));
+  try {
+    new_userdata(L, region_metatable, PackingRegion::closed_mesh(std::move(mesh), path.string()));
+  } catch (const Error& e) {
+    throw ArgError(std::string("key 'mesh': ") + e.what());
+  }
+  return 1;
+}
+
 int sim_tool(lua_State* L) {
   SceneSim& sim = self_sim(L);
   Args args(L, 2, schema_of("sim:tool"));

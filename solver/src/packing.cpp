@@ -3,6 +3,9 @@
 // seeded engine below, so a seed gives bit-identical centres on a given build.
 #include <firn/packing.hpp>
 
+#include <functional>
+#include <numeric>
+
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -62,15 +65,67 @@ PackingRegion PackingRegion::cylinder(const Vec3& base, double radius, double he
   return r;
 }
 
+PackingRegion PackingRegion::closed_mesh(TriangleMesh mesh, const std::string& what) {
+  std::size_t open = 0;
+  for (std::size_t e = 0; e < mesh.edge_count(); ++e)
+    if (mesh.edge_triangles(static_cast<Index>(e)).size() != 2) ++open;
+  if (open > 0)
+    throw Error("region " + what + ": the mesh is not closed: " + std::to_string(open) + " of its " +
+                std::to_string(mesh.edge_count()) +
+                " edges do not border exactly two triangles (a packing region must be a watertight surface)");
+  double six_volume = 0.0;  // divergence theorem: the sum of the tetrahedra to the origin
+  for (std::size_t t = 0; t < mesh.triangle_count(); ++t)
+    six_volume += mesh.corner(t, 0).dot(mesh.corner(t, 1).cross(mesh.corner(t, 2)));
+  PackingRegion r;
+  r.kind = Kind::mesh;
+  r.min = mesh.lower();
+  r.max = mesh.upper();
+  r.enclosed_volume = std::abs(six_volume) / 6.0;
+  // Cells about the mean triangle's size: a sphere query visits few of them.
+  const double cell = std::cbrt((r.max - r.min).prod() / static_cast<double>(mesh.triangle_count()));
+  mesh.build_index(cell > 0 ? cell : (r.max - r.min).norm());
+  r.surface = std::make_shared<const TriangleMesh>(std::move(mesh));
+  return r;
+}
+
+double winding_number(const TriangleMesh& mesh, const Vec3& p) {
+  double solid_angle = 0.0;
+  for (std::size_t t = 0; t < mesh.triangle_count(); ++t) {
+    // Van Oosterom and Strackee (1983): tan(omega / 2) of the triangle seen from p.
+    const Vec3 a = mesh.corner(t, 0) - p, b = mesh.corner(t, 1) - p, c = mesh.corner(t, 2) - p;
+    const double la = a.norm(), lb = b.norm(), lc = c.norm();
+    const double numerator = a.dot(b.cross(c));
+    const double denominator = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+    solid_angle += 2.0 * std::atan2(numerator, denominator);
+  }
+  return std::abs(solid_angle) / (4.0 * pi);
+}
+
 double PackingRegion::volume() const {
   if (kind == Kind::box) return (max - min).prod();
+  if (kind == Kind::mesh) return enclosed_volume;
   return pi * radius * radius * height;
 }
 
-double PackingRegion::bottom() const { return kind == Kind::box ? min.z() : base.z(); }
-double PackingRegion::top() const { return kind == Kind::box ? max.z() : base.z() + height; }
+double PackingRegion::bottom() const { return kind == Kind::cylinder ? base.z() : min.z(); }
+double PackingRegion::top() const { return kind == Kind::cylinder ? base.z() + height : max.z(); }
 
 bool PackingRegion::contains_sphere(const Vec3& x, double r, double tolerance) const {
+  if (kind == Kind::mesh) {
+    const double reach = r - tolerance;
+    if (reach > 0) {
+      thread_local std::vector<Index> near;
+      near.clear();
+      surface->triangles_near(x, reach, near);
+      for (Index t : near) {
+        const auto k = static_cast<std::size_t>(t);
+        if (closest_point_on_triangle(x, surface->corner(k, 0), surface->corner(k, 1), surface->corner(k, 2))
+                .distance2 < reach * reach)
+          return false;
+      }
+    }
+    return winding_number(*surface, x) > 0.5;
+  }
   if (kind == Kind::box)
     return ((x.array() - r + tolerance) >= min.array()).all() && ((x.array() + r - tolerance) <= max.array()).all();
   const double rho = std::hypot(x.x() - base.x(), x.y() - base.y());
@@ -79,6 +134,11 @@ bool PackingRegion::contains_sphere(const Vec3& x, double r, double tolerance) c
 }
 
 void PackingRegion::validate() const {
+  if (kind == Kind::mesh) {
+    if (!surface) throw Error("region: a mesh region needs its surface (PackingRegion::closed_mesh)");
+    if (!(enclosed_volume > 0)) throw Error("region: the mesh encloses no volume");
+    return;
+  }
   if (kind == Kind::box) {
     if (!min.allFinite() || !max.allFinite()) throw Error("region: box corners must be finite");
     if (!((max.array() > min.array()).all()))
@@ -95,6 +155,9 @@ void PackingRegion::validate() const {
 
 std::string PackingRegion::describe() const {
   if (kind == Kind::box) return "box " + vec_text(min) + " to " + vec_text(max) + " m";
+  if (kind == Kind::mesh)
+    return "closed mesh of " + std::to_string(surface ? surface->triangle_count() : 0) + " triangles within " +
+           vec_text(min) + " to " + vec_text(max) + " m, enclosing " + number_text(enclosed_volume) + " m^3";
   return "cylinder base " + vec_text(base) + " m, radius " + number_text(radius) + " m, height " +
          number_text(height) + " m";
 }
@@ -689,7 +752,7 @@ void check_deposition(const PackingRegion& region, double diameter) {
   region.validate();
   if (!(diameter > 0) || !std::isfinite(diameter))
     throw Error("diameter must be > 0, got " + number_text(diameter) + " m");
-  const double width = region.kind == PackingRegion::Kind::box
+  const double width = region.kind != PackingRegion::Kind::cylinder
                            ? std::min((region.max - region.min).head<2>().minCoeff(), region.max.z() - region.min.z())
                            : std::min(2.0 * region.radius, region.height);
   if (width < diameter)
@@ -707,7 +770,28 @@ void check_deposition(const PackingRegion& region, double diameter) {
 
 std::vector<Vec3> deposit_spheres(const PackingRegion& region, double diameter, std::uint64_t seed) {
   check_deposition(region, diameter);
-  return Deposition(region, diameter, seed).run();
+  if (region.kind != PackingRegion::Kind::mesh) return Deposition(region, diameter, seed).run();
+  // The bounding box, cut to the surface.
+  const std::vector<Vec3> filled = Deposition(PackingRegion::box(region.min, region.max), diameter, seed).run();
+  std::vector<Vec3> inside;
+  for (const Vec3& x : filled)
+    if (region.contains_sphere(x, 0.5 * diameter, 1e-9 * diameter)) inside.push_back(x);
+  if (inside.empty())
+    throw Error("region " + region.describe() + " holds no sphere of diameter " + number_text(diameter) +
+                " m wholly inside its surface");
+  // The largest group of touching spheres: a cut through a narrow part may leave islands.
+  const auto touching = pairs_within(inside, diameter * (1.0 + 1e-6));
+  std::vector<Index> group(inside.size());
+  std::iota(group.begin(), group.end(), 0);
+  const std::function<Index(Index)> root = [&](Index i) { return group[i] == i ? i : group[i] = root(group[i]); };
+  for (const auto& [i, j] : touching) group[root(i)] = root(j);
+  std::vector<std::size_t> size(inside.size(), 0);
+  for (std::size_t i = 0; i < inside.size(); ++i) ++size[root(static_cast<Index>(i))];
+  const auto largest = static_cast<Index>(std::max_element(size.begin(), size.end()) - size.begin());
+  std::vector<Vec3> kept;
+  for (std::size_t i = 0; i < inside.size(); ++i)
+    if (root(static_cast<Index>(i)) == largest) kept.push_back(inside[i]);
+  return kept;
 }
 
 PackingResult generate_packing(const PackingRequest& request) {

@@ -5,10 +5,12 @@
 // disconnect the packing, until the target snow density is reached. Pairs closer
 // than the bonding distance (1.1 diameters) form the connectivity graph, and later
 // the bonds. Also: reading a packing someone else made (micro-tomography, ...).
+#include <firn/mesh.hpp>
 #include <firn/types.hpp>
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -17,14 +19,19 @@ namespace firn {
 
 /// Where spheres are packed: every sphere lies wholly inside it.
 struct PackingRegion {
-  enum class Kind { box, cylinder };
+  enum class Kind { box, cylinder, mesh };
   Kind kind = Kind::box;
-  Vec3 min = Vec3::Zero(), max = Vec3::Zero();  ///< box: lower and upper corners
+  Vec3 min = Vec3::Zero(), max = Vec3::Zero();  ///< box: lower and upper corners; mesh: its bounds
   Vec3 base = Vec3::Zero();                     ///< cylinder: centre of the bottom face; axis along +z
   double radius = 0.0, height = 0.0;            ///< cylinder
+  std::shared_ptr<const TriangleMesh> surface;  ///< mesh: a closed surface in world coordinates, indexed
+  double enclosed_volume = 0.0;                 ///< mesh: the volume it encloses, m^3
 
   static PackingRegion box(const Vec3& min, const Vec3& max);
   static PackingRegion cylinder(const Vec3& base, double radius, double height);
+  /// The inside of a closed (watertight) triangle mesh: every edge borders exactly two
+  /// triangles. Throws Error naming `what` and the open edges otherwise.
+  static PackingRegion closed_mesh(TriangleMesh mesh, const std::string& what = "mesh");
 
   double volume() const;
   double bottom() const;  ///< lowest z
@@ -58,13 +65,21 @@ struct PackingResult {
   std::size_t removed = 0;             ///< of those, removed to reach the target
 };
 
+/// The generalised winding number of a closed mesh at p: about 1 inside, 0 outside
+/// (Jacobson et al. 2013; the sum of the triangles' solid angles over 4 pi, whatever
+/// the winding's orientation).
+double winding_number(const TriangleMesh& mesh, const Vec3& p);
+
 /// Ballistic deposition ("drop and roll", Visscher & Bolsterli 1972): spheres fall
 /// one at a time at a random horizontal position, roll down over the spheres and
 /// walls below them (steepest descent, geometric, frictionless) until they rest on
 /// the floor or on three supports, until the region is full to its top. Returns the
 /// centres of the spheres wholly inside the region, in deposition order. Walls are
 /// the region's sides (a cylinder's wall is a polygon inscribed within 1e-3
-/// diameters of it). Deterministic for a seed. Throws Error for a region too small
+/// diameters of it). A mesh region is filled as its bounding box and cut to the spheres
+/// wholly inside the surface, keeping the largest group of touching spheres (a cookie
+/// cutter: near the surface the packing is cut, not packed against it).
+/// Deterministic for a seed. Throws Error for a region too small
 /// for one sphere or non-positive sizes.
 std::vector<Vec3> deposit_spheres(const PackingRegion& region, double diameter, std::uint64_t seed);
 
