@@ -2,7 +2,7 @@
 """Plots columns of Firn CSV records against one another, as a PNG.
 
   scripts/plot_csv.py OUT.png X_COLUMN Y_COLUMN LABEL=FILE.csv [LABEL=FILE.csv ...]
-      [--xscale 100] [--yscale 1e-3] [--xlabel "strain (%)"] [--ylabel "stress (kPa)"] [--title ...]
+      [--xscale 100] [--yscale 1e-3] [--xlabel "strain (%)"] [--ylabel "stress (kPa)"] [--title ...] [--ylog] [--ymin Y]
 
 Each LABEL=FILE.csv is one curve (e.g. fast=out/uc_fast/unconfined_compression.csv).
 """
@@ -26,6 +26,8 @@ def main():
     ap.add_argument("--xlabel")
     ap.add_argument("--ylabel")
     ap.add_argument("--title")
+    ap.add_argument("--ylog", action="store_true", help="logarithmic y axis (curves decades apart)")
+    ap.add_argument("--ymin", type=float, help="lower end of the y axis (after --yscale)")
     a = ap.parse_args()
     fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
     for curve in a.curves:
@@ -39,6 +41,10 @@ def main():
     ax.set_ylabel(a.ylabel or a.y)
     if a.title:
         ax.set_title(a.title)
+    if a.ylog:
+        ax.set_yscale("log")
+    if a.ymin is not None:
+        ax.set_ylim(bottom=a.ymin)
     ax.grid(True, alpha=0.3)
     ax.legend()
     fig.tight_layout()
