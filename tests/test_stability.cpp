@@ -120,7 +120,7 @@ TEST_CASE("the same vibration just below the stability limit runs on", "[stabili
   CHECK(start > 0);
 }
 
-TEST_CASE("a sphere crossing more than the skin in one step stops the run", "[stability]") {
+TEST_CASE("a sphere crossing more than the skin in one step beside a neighbour stops the run", "[stability]") {
   // 50 m/s at 1e-5 s: 0.5 mm a step against a skin of 0.15 mm; below the runaway speed.
   auto cfg = config(1e-5);
   cfg.unsafe_timestep = true;
@@ -135,6 +135,8 @@ TEST_CASE("a sphere crossing more than the skin in one step stops the run", "[st
     message = e.what();
   }
   INFO(message);
-  CHECK_THAT(message, Catch::Matchers::Contains("more than the neighbour list's skin"));
+  // It flies alone for 198 steps (allowed), and is stopped as it reaches the other one.
+  CHECK_THAT(message, Catch::Matchers::Contains("beside its neighbours, more than 0.00015 m (the neighbour list's skin"));
   CHECK_THAT(message, Catch::Matchers::Contains("particle id 0"));
+  CHECK(sim->step_count() > 150);
 }

@@ -325,16 +325,24 @@ void Simulation::check_state() const {
       blow_up(i, o.str());
     }
   }
-  // A sphere that crosses more than the skin in a step may pass through a neighbour
-  // the list does not hold: its contacts would be missed.
-  const double skin2 = config_.skin * config_.skin, dt2 = config_.timestep * config_.timestep;
-  for (std::size_t i = 0; i < p.size() && config_.skin > 0; ++i)
-    if (p.velocity[i].squaredNorm() * dt2 > skin2) {
+  // A sphere with neighbours that jumps more than the skin (and a tenth of its radius)
+  // in one step: its contacts change faster than the step resolves them. A lone
+  // sphere may fly as fast as it likes.
+  const double dt = config_.timestep;
+  const std::size_t listed = pair_first_start_.empty() ? 0 : pair_first_start_.size() - 1;
+  for (std::size_t i = 0; i < p.size() && i < listed && config_.skin > 0; ++i) {
+    const bool has_neighbours = pair_first_start_[i + 1] > pair_first_start_[i] ||
+                                (i + 1 < pair_second_start_.size() && pair_second_start_[i + 1] > pair_second_start_[i]);
+    const double limit = std::max(config_.skin, 0.1 * p.radius[i]);
+    if (has_neighbours && p.velocity[i].squaredNorm() * dt * dt > limit * limit) {
       std::ostringstream o;
-      o << "moves " << p.velocity[i].norm() * config_.timestep << " m in one step (at " << p.velocity[i].norm()
-        << " m/s), more than the neighbour list's skin of " << config_.skin << " m, so it can pass contacts unseen";
+      o << "moves " << p.velocity[i].norm() * dt << " m in one step (at " << p.velocity[i].norm()
+        << " m/s) beside its neighbours, more than " << limit
+        << " m (the neighbour list's skin, at least a tenth of its radius): its contacts change faster than the "
+           "step resolves them";
       blow_up(i, o.str());
     }
+  }
 }
 
 void Simulation::remember_good_state() {
