@@ -17,6 +17,7 @@
 --   ratio = 0.2: bond diameter / particle diameter (the paper fits 0.1, 0.2, 0.3 to its samples)
 --   rolling = 0.3: rolling friction (the paper: 0.3 rounded, 0.2 faceted)
 --   seed = 1: packing seed
+--   strain = 0: where the plate stops (0: the fidelity's; the strength needs 0.1 and a little more)
 --   speed = 0: plate speed in m/s (0: the fidelity's; e.g. fast at the paper's 0.01 to see the rate effect)
 --   For the speed-accuracy trade (docs/speed-accuracy.md), off the paper's setup:
 --   dt = 1e-7: time step (s); fraction = 0: if > 0, the step as this fraction of the spheres'
@@ -24,6 +25,10 @@
 --   soften = 1: divide the ice's Young's modulus and the bonds' stiffness by this (E / 10, / 100, ...)
 --   diameter = 1e-3: sphere diameter (m; the same sample with fewer, larger spheres)
 --   law = hertz_mindlin | linear_spring_dashpot: the contact law
+--   To test readings of the paper's bond model (docs/validation.md), off its setup as read here:
+--   stiffness = 9e10: the bonds' normal stiffness per area kn (N/m^3; the paper's "Young's modulus of
+--   bond 90 GPa" read as E_b / L with L = 1 mm would be 9e13); compression_breaks = false: whether
+--   a bond's compressive normal stress counts toward its failure (the paper's code counted |Fn|)
 -- Prints: results stress_at_10_percent, stress_at_20_percent, compressive_strength (kPa).
 local here = debug.getinfo(1, "S").source:match("^@(.*[/\\])") or ""
 dofile(here .. "lib/compression.lua") { confined = true }

@@ -25,8 +25,16 @@
 --   rolling = 0.2: rolling friction (the paper ran 0.2 and 0.3)
 --   ratio = 0: bond ratio; 0 takes firn.snow.crushed_ice's sintering law (0.23 at 25 h, 0.15 at 3 h)
 --   seed = 1: packing seed
+--   For the speed-accuracy trade (docs/speed-accuracy.md), off the paper's setup:
+--   dt = 1e-7: time step (s); fraction = 0: if > 0, the step as this fraction of the spheres'
+--   Rayleigh step instead (it follows soften; 1e-7 s is 0.1145 x); unsafe = false: allow a step above critical
+--   soften = 1: divide the ice's Young's modulus and the bonds' stiffness by this (E / 10, / 100, ...)
+--   law = hertz_mindlin | linear_spring_dashpot: the contact law
 -- Prints: results peak_shear_stress, residual_shear_stress (kPa), friction_ratio (-), density_at_shear.
-local p = firn.params { fidelity = "smoke", snow = "low", stress = 170e3, rolling = 0.2, ratio = 0.0, seed = 1 }
+local p = firn.params { fidelity = "smoke", snow = "low", stress = 170e3, rolling = 0.2, ratio = 0.0, seed = 1,
+                        dt = 1e-7, fraction = 0.0, soften = 1.0, law = "hertz_mindlin", unsafe = false }
+local here = debug.getinfo(1, "S").source:match("^@(.*[/\\])") or ""
+local timestep = dofile(here .. "lib/timestep.lua")
 
 local samples = {
   low = { x = 0.030, y = 0.030, z = 0.027, density = 300, hours = 25 },
@@ -52,9 +60,12 @@ local area = lx * ly
 level.shear = 0.2 * lx
 
 -- The paper's Table 1.
-local ice = firn.material { name = "ice", density = 917, young = 9e9, poisson = 0.3, friction = 0.3,
+local ice = firn.material { name = "ice", density = 917, young = 9e9 / p.soften, poisson = 0.3, friction = 0.3,
                             restitution = 0.2, rolling_friction = snow.rolling_friction }
-local sim = firn.simulation { timestep = 1e-7, gravity = {0, 0, -9.81}, contact = "hertz_mindlin",
+-- fraction > 0: the step as that fraction of the Rayleigh step of the (softened) 1 mm spheres.
+local dt = timestep { dt = p.dt, fraction = p.fraction, young = 9e9 / p.soften, poisson = 0.3, density = 917,
+                      diameter = 1e-3 }
+local sim = firn.simulation { timestep = dt, gravity = {0, 0, -9.81}, contact = p.law, unsafe_timestep = p.unsafe,
                               contact_options = { rolling = "epsd2" }, expected_speed = level.speed }
 local region = firn.box { min = {-lx / 2, -ly / 2, 0}, max = {lx / 2, ly / 2, lz} }
 local ok, block = pcall(sim.pack, sim, { region = region, diameter = 1e-3, density = sample.density, material = ice,
@@ -68,7 +79,8 @@ if not ok then
     sample.density, p.fidelity, 0.99 * reached))
   block = sim:pack { region = region, diameter = 1e-3, density = 0.99 * reached, material = ice, seed = p.seed }
 end
-sim:bond { particles = block, distance = 1.1, ratio = ratio, stiffness = 9e10, strength = 2e6, shear_strength = 2e6 }
+sim:bond { particles = block, distance = 1.1, ratio = ratio, stiffness = 9e10 / p.soften, strength = 2e6,
+           shear_strength = 2e6 }
 
 local device = "../resources/meshes/shear_" .. p.snow .. "_"
 local lower = sim:tool { mesh = device .. "lower.obj", scale = 1e-3 * s, material = ice, name = "lower" }

@@ -1,11 +1,12 @@
 -- The compression tests of the paper, shared by unconfined_compression.lua and
 -- confined_compression.lua: `setup.confined` keeps the rigid side wall in place.
 -- The scenes' headers list the parameters (--set key=value) and what they print.
+local timestep = dofile((debug.getinfo(1, "S").source:match("^@(.*[/\\])") or "") .. "timestep.lua")
 return function(setup)
   local p = firn.params { fidelity = "smoke", snow = "rounded", ratio = 0.2, rolling = 0.3, seed = 1,
                           dt = 1e-7, fraction = 0.0, soften = 1.0, diameter = 1e-3, law = "hertz_mindlin",
-                          unsafe = false,
-                          every = 0.0, speed = 0.0 }
+                          unsafe = false, stiffness = 9e10, compression_breaks = false,
+                          every = 0.0, speed = 0.0, strain = 0.0 }
 
   local levels = {
     smoke = { radius = 0.004, height = 0.004, speed = 0.5, strain = 0.12 },
@@ -15,6 +16,7 @@ return function(setup)
   local level = levels[p.fidelity]
   if not level then error("fidelity must be smoke, fast or paper, got '" .. p.fidelity .. "'") end
   if p.speed > 0 then level.speed = p.speed end
+  if p.strain > 0 then level.strain = p.strain end
   if setup.confined then level.strain = math.max(level.strain, 0.22) end  -- past 20 %: its second result
   local densities = { rounded = 350, faceted = 400 }
   local density = densities[p.snow]
@@ -23,20 +25,15 @@ return function(setup)
   -- The paper's Table 1.
   local ice = firn.material { name = "ice", density = 917, young = 9e9 / p.soften, poisson = 0.3, friction = 0.3,
                               restitution = 0.2, rolling_friction = p.rolling }
-  -- fraction > 0: the step as that fraction of the Rayleigh step of the (softened) spheres,
-  -- which limits these samples (the run's first line prints the critical step it checked).
-  local dt = p.dt
-  if p.fraction > 0 then
-    local shear_modulus = 9e9 / p.soften / (2 * (1 + 0.3))
-    local rayleigh = math.pi * (p.diameter / 2) * math.sqrt(917 / shear_modulus) / (0.1631 * 0.3 + 0.8766)
-    dt = p.fraction * rayleigh
-  end
+  -- fraction > 0: the step as that fraction of the Rayleigh step of the (softened) spheres.
+  local dt = timestep { dt = p.dt, fraction = p.fraction, young = 9e9 / p.soften, poisson = 0.3, density = 917,
+                        diameter = p.diameter }
   local sim = firn.simulation { timestep = dt, gravity = {0, 0, -9.81}, contact = p.law, unsafe_timestep = p.unsafe,
                                 contact_options = { rolling = "epsd2" }, expected_speed = level.speed }
   local snow = sim:pack { region = firn.cylinder { base = {0, 0, 0}, radius = level.radius, height = level.height },
                           diameter = p.diameter, density = density, material = ice, seed = p.seed }
-  sim:bond { particles = snow, distance = 1.1, ratio = p.ratio, stiffness = 9e10 / p.soften, strength = 2e6,
-             shear_strength = 2e6 }
+  sim:bond { particles = snow, distance = 1.1, ratio = p.ratio, stiffness = p.stiffness / p.soften, strength = 2e6,
+             shear_strength = 2e6, compression_breaks = p.compression_breaks }
   sim:plane { point = {0, 0, 0}, normal = {0, 0, 1}, material = ice, name = "floor" }
   if setup.confined then
     -- The rigid side wall of the sample holder, left in place.
