@@ -861,38 +861,29 @@ namespace firn {
 
 namespace {
 
-void write_particles(StateWriter& out, const ParticleStore& p) {
-  out.tag("particles");
-  out.array(p.position);
-  out.array(p.velocity);
-  out.array(p.angular_velocity);
-  out.array(p.force);
-  out.array(p.torque);
-  out.array(p.radius);
-  out.array(p.mass);
-  out.array(p.inv_mass);
-  out.array(p.inv_inertia);
-  out.array(p.material);
-  out.array(p.id);
-  out.array(p.flags);
-  out.value(p.next_id);
+// Both directions in one list of fields, so write and read cannot drift apart.
+template <class Stream, class Particles>
+void particle_fields(Stream& s, Particles& p) {
+  s.tag("particles");
+  s.array(p.position);
+  s.array(p.velocity);
+  s.array(p.angular_velocity);
+  s.array(p.force);
+  s.array(p.torque);
+  s.array(p.radius);
+  s.array(p.mass);
+  s.array(p.inv_mass);
+  s.array(p.inv_inertia);
+  s.array(p.material);
+  s.array(p.id);
+  s.array(p.flags);
+  s.value(p.next_id);
 }
 
+void write_particles(StateWriter& out, const ParticleStore& p) { particle_fields(out, p); }
+
 void read_particles(StateReader& in, ParticleStore& p) {
-  in.tag("particles");
-  in.array(p.position);
-  in.array(p.velocity);
-  in.array(p.angular_velocity);
-  in.array(p.force);
-  in.array(p.torque);
-  in.array(p.radius);
-  in.array(p.mass);
-  in.array(p.inv_mass);
-  in.array(p.inv_inertia);
-  in.array(p.material);
-  in.array(p.id);
-  in.array(p.flags);
-  in.value(p.next_id);
+  particle_fields(in, p);
   const std::size_t n = p.radius.size();
   for (std::size_t size : {p.position.size(), p.velocity.size(), p.angular_velocity.size(), p.force.size(),
                            p.torque.size(), p.mass.size(), p.inv_mass.size(), p.inv_inertia.size(), p.material.size(),
@@ -900,7 +891,6 @@ void read_particles(StateReader& in, ParticleStore& p) {
     if (size != n) in.fail("particle arrays of different lengths");
 }
 
-// Both directions in one list of fields, so write and read cannot drift apart.
 template <class Stream, class Bonds>
 void bond_fields(Stream& s, Bonds& b) {
   s.tag("bonds");
