@@ -6,6 +6,7 @@
 #include <limits>
 #include <numeric>
 #include <sstream>
+#include <type_traits>
 #include <unordered_map>
 
 #ifdef FIRN_WITH_OPENMP
@@ -912,7 +913,48 @@ void bond_fields(Stream& s, Bonds& b) {
   s.array(b.break_time);
 }
 
+// A tool's candidate list and its contacts' history, written and read alike.
+template <class Stream, class Candidates>
+void candidate_fields(Stream& s, Candidates& tc) {
+  s.array(tc.particle);
+  s.array(tc.start);
+  s.array(tc.triangle);
+  s.array(tc.bounds);
+  s.value(tc.travel);
+  if constexpr (std::is_same_v<Stream, StateReader>) tc.state.resize(tc.particle.size());
+  for (auto& st : tc.state) {
+    s.array(st.contacts);
+    s.array(st.history);
+  }
+}
+
 }  // namespace
+
+// The contact history, walls and the energy watchdog, written and read alike
+// (Sim is const Simulation for writing).
+template <class Stream, class Sim>
+void Simulation::mirrored_fields(Stream& s, Sim& sim) {
+  s.array(sim.pair_history_);
+  s.array(sim.pair_in_contact_);
+  s.tag("walls");
+  for (std::size_t w = 0; w < sim.walls_.size(); ++w) {
+    auto& wall = sim.walls_[w];
+    s.value(wall.plane.point);
+    s.value(wall.cylinder.point);
+    s.value(wall.velocity);
+    s.value(wall.force);
+    s.array(sim.wall_history_[w]);
+  }
+  s.array(sim.wall_travel_);
+  s.array(sim.candidate_wall_);
+  s.array(sim.candidate_particle_);
+  s.tag("energy watchdog");
+  s.value(sim.work_in_);
+  s.value(sim.block_kinetic_);
+  s.value(sim.block_samples_);
+  s.array(sim.energy_blocks_);
+}
+
 
 void Simulation::write_state(StateWriter& out) const {
   out.tag("simulation");
@@ -936,38 +978,12 @@ void Simulation::write_state(StateWriter& out) const {
   out.array(neighbors_.second);
   out.array(neighbors_.built_at());
   out.value<std::uint64_t>(neighbors_.builds());
-  out.array(pair_history_);
-  out.array(pair_in_contact_);
-  out.tag("walls");
-  for (std::size_t w = 0; w < walls_.size(); ++w) {
-    out.value(walls_[w].plane.point);
-    out.value(walls_[w].cylinder.point);
-    out.value(walls_[w].velocity);
-    out.value(walls_[w].force);
-    out.array(wall_history_[w]);
-  }
-  out.array(wall_travel_);
-  out.array(candidate_wall_);
-  out.array(candidate_particle_);
+  mirrored_fields(out, *this);
   out.tag("tools");
   for (std::size_t t = 0; t < tools_.size(); ++t) {
     tools_[t].write_state(out);
-    const ToolCandidates& tc = tool_candidates_[t];
-    out.array(tc.particle);
-    out.array(tc.start);
-    out.array(tc.triangle);
-    out.array(tc.bounds);
-    out.value(tc.travel);
-    for (const ToolContactState& st : tc.state) {
-      out.array(st.contacts);
-      out.array(st.history);
-    }
+    candidate_fields(out, tool_candidates_[t]);
   }
-  out.tag("energy watchdog");
-  out.value(work_in_);
-  out.value(block_kinetic_);
-  out.value(block_samples_);
-  out.array(energy_blocks_);
   out.tag("last good");
   out.value(last_good_step_);
   out.value(last_good_time_);
@@ -1006,41 +1022,14 @@ void Simulation::read_state(StateReader& in) {
   in.array(built_at);
   neighbors_.restore(std::move(first), std::move(second), std::move(built_at), in.value<std::uint64_t>());
   neighbors_.skin = config_.skin;
-  in.array(pair_history_);
-  in.array(pair_in_contact_);
-  in.tag("walls");
   wall_history_.resize(walls_.size());
-  for (std::size_t w = 0; w < walls_.size(); ++w) {
-    in.value(walls_[w].plane.point);
-    in.value(walls_[w].cylinder.point);
-    in.value(walls_[w].velocity);
-    in.value(walls_[w].force);
-    in.array(wall_history_[w]);
-  }
-  in.array(wall_travel_);
-  in.array(candidate_wall_);
-  in.array(candidate_particle_);
+  mirrored_fields(in, *this);
   in.tag("tools");
   tool_candidates_.assign(tools_.size(), ToolCandidates{});
   for (std::size_t t = 0; t < tools_.size(); ++t) {
     tools_[t].read_state(in);
-    ToolCandidates& tc = tool_candidates_[t];
-    in.array(tc.particle);
-    in.array(tc.start);
-    in.array(tc.triangle);
-    in.array(tc.bounds);
-    in.value(tc.travel);
-    tc.state.resize(tc.particle.size());
-    for (ToolContactState& st : tc.state) {
-      in.array(st.contacts);
-      in.array(st.history);
-    }
+    candidate_fields(in, tool_candidates_[t]);
   }
-  in.tag("energy watchdog");
-  in.value(work_in_);
-  in.value(block_kinetic_);
-  in.value(block_samples_);
-  in.array(energy_blocks_);
   in.tag("last good");
   in.value(last_good_step_);
   in.value(last_good_time_);

@@ -127,6 +127,9 @@ class Simulation {
   [[noreturn]] void blow_up(std::size_t particle, const std::string& what) const;
   void index_by_particle();
   void build_tool_indexes();  ///< each tool's grid, cells about a particle's reach
+  /// Checkpoint fields that write_state and read_state share (simulation.cpp).
+  template <class Stream, class Sim>
+  static void mirrored_fields(Stream& s, Sim& sim);
   void rebuild_neighbors();
   void compute_wall_contacts();
   void compute_tool_contacts();
