@@ -14,8 +14,8 @@
 --   fidelity's settle time at most.
 -- Measuring: the spheres on the pedestal (axis distance < its radius, centre above its top) are sorted
 --   by azimuth into 6 sectors of 60 deg (the paper's six perspectives) and by axis distance into bins
---   1 mm wide. The heap surface in a bin is the top of its highest sphere (z + radius), at that sphere's
---   axis distance (a bin without spheres: the bare pedestal, height 0 at the bin's centre). Per sector a
+--   a diameter (1 mm) wide. The heap surface in a bin is the top of its highest sphere (z + radius), at
+--   that sphere's axis distance (a bin without spheres: the bare pedestal, height 0 at the bin's centre). Per sector a
 --   straight line is fitted (least squares) to surface height against axis distance over the bins
 --   between fit_from and fit_to x the pedestal radius (default 0.4 - 0.9); angle = atan(-slope).
 --   Why this window: the sieve rains onto r < 0.3 R, and there the impacts flatten the top (the paper:
@@ -54,6 +54,11 @@
 --   seed = 1: random seed of the sieve positions
 --   count = 0, scale = 0, young = 0, timestep = 0: override the fidelity's sphere count, pedestal scale,
 --             Young's modulus (Pa) and time step (s) (0: the fidelity's)
+--   fraction = 0: if > 0, the step as this fraction of the spheres' Rayleigh step instead (it follows
+--             young and diameter; the fidelities' 5e-6 s at 9 MPa is 0.18)
+--   diameter = 1e-3: sphere diameter (m); the count (when not given) scales with (1 mm / diameter)^3, so
+--             the same volume of snow is sieved; the sieve's batches and the measuring bins follow it
+--   law = hertz_mindlin | linear_spring_dashpot: the contact law (rolling friction epsd2 with either)
 --   sieve_radius = 0.3: radius of the sieve disc, fraction of the pedestal radius
 --   coverage = 0.3: fraction of the sieve disc's area one batch covers (sets the sieving rate:
 --             about 6,700 spheres/s at paper fidelity, 1,600/s fast, 600/s smoke)
@@ -76,7 +81,8 @@
 --   paper: not run (hours). Both fast values are below the paper's; the heap's size (25 diameters
 --   across), the pedestal's friction and the sieving rate all move the angle.
 local p = firn.params { fidelity = "smoke", friction = 0.3, rolling = 0.2, seed = 1, count = 0, scale = 0.0,
-                        young = 0.0, timestep = 0.0, sieve_radius = 0.3, coverage = 0.3, fit_from = 0.4,
+                        young = 0.0, timestep = 0.0, fraction = 0.0, diameter = 1e-3,
+                        law = "hertz_mindlin", sieve_radius = 0.3, coverage = 0.3, fit_from = 0.4,
                         fit_to = 0.9, every = 0.0, sort_every = 20,
                         pedestal_friction = 0.0 }
 
@@ -91,6 +97,15 @@ for _, key in ipairs { "scale", "young", "timestep" } do  -- overrides
   if p[key] < 0 then error(key .. " must be >= 0 (0: the fidelity's), got " .. p[key]) end
   if p[key] > 0 then level[key] = p[key] end
 end
+if not (p.diameter > 0) then error("diameter must be > 0 (m), got " .. p.diameter) end
+if p.fraction < 0 then error("fraction must be >= 0 (0: the fidelity's step), got " .. p.fraction) end
+if p.fraction > 0 then
+  level.timestep = dofile((debug.getinfo(1, "S").source:match("^@(.*[/\\])") or "") .. "lib/timestep.lua") {
+    dt = level.timestep, fraction = p.fraction, young = level.young, poisson = 0.3, density = 917,
+    diameter = p.diameter }
+end
+-- The same volume of snow as 1 mm spheres of the fidelity's count.
+level.count = math.max(1, math.floor(level.count * (1e-3 / p.diameter) ^ 3 + 0.5))
 if p.count ~= 0 then level.count = p.count end
 if level.count < 1 or level.count ~= math.floor(level.count) then
   error("count must be a whole number >= 1 (0: the fidelity's), got " .. p.count)
@@ -108,7 +123,7 @@ if p.pedestal_friction ~= 0 and p.pedestal_friction < p.friction / 2 then
         .. p.pedestal_friction)
 end
 
-local radius = 0.5e-3                        -- sphere radius (1 mm spheres)
+local radius = p.diameter / 2                -- sphere radius (1 mm spheres unless `diameter`)
 local pedestal_radius = 0.025 * level.scale  -- repose_cylinder.stl: 50 mm across, 20 mm high, top at z = 0
 local pedestal_height = 0.020 * level.scale
 local sieve_height = 0.040 * level.scale     -- above the pedestal top (z = 0)
@@ -117,7 +132,9 @@ local count = level.count
 local drop_speed = 0.1                       -- m/s, down, as the spheres leave the sieve
 local interval = 0.01                        -- s between batches
 local g = 9.81
-if sieve_disc < 2 * radius then error("the sieve disc (sieve_radius x the pedestal radius) must be >= 1 mm across") end
+if sieve_disc < 2 * radius then
+  error("the sieve disc (sieve_radius x the pedestal radius) must be at least a sphere diameter across")
+end
 local batch = math.max(1, math.floor(p.coverage * sieve_disc ^ 2 / radius ^ 2))
 -- The fastest impact: from the sieve onto the catch floor at the pedestal's foot.
 local impact_speed = math.sqrt(drop_speed ^ 2 + 2 * g * (sieve_height + pedestal_height))
@@ -136,7 +153,7 @@ local ice = firn.material { name = "ice", density = 917, young = level.young, po
                             restitution = 0.2, rolling_friction = p.rolling }
 -- Skin given: the simulation starts with one batch, and the skin is not re-derived as spheres are
 -- added.
-local sim = firn.simulation { timestep = level.timestep, gravity = {0, 0, -g}, contact = "hertz_mindlin",
+local sim = firn.simulation { timestep = level.timestep, gravity = {0, 0, -g}, contact = p.law,
                               contact_options = { rolling = "epsd2" }, expected_speed = 1.2 * impact_speed,
                               skin = 0.3 * radius, sort_every = p.sort_every }
 -- The pedestal's own material: a contact takes the mean of the two materials' friction coefficients,
@@ -267,7 +284,7 @@ for k = 1, sectors do
   end
   if stepped then
     print(string.format("angle_of_repose: sector %d (azimuth %d to %d deg): %.1f deg from %d bins; surface (mm) "
-                        .. "by 1 mm bin from the axis: %s", k, (k - 1) * 60 - 180, k * 60 - 180, angle, m,
+                        .. "by bin of a diameter from the axis: %s", k, (k - 1) * 60 - 180, k * 60 - 180, angle, m,
                         table.concat(profile, " ")))
   end
 end

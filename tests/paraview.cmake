@@ -2,29 +2,26 @@
 # particles, a bonded scene's bonds and particles, a tool, every series of the three
 # applications, and scripts/render.py on a run. Fixtures: short runs write the series first.
 find_program(PVPYTHON pvpython)
-find_program(XVFB_RUN xvfb-run)
-if(NOT (PVPYTHON AND XVFB_RUN))
-  message(STATUS "pvpython or xvfb-run not found: the ParaView tests are left out")
+find_program(XVFB Xvfb)
+if(NOT (PVPYTHON AND XVFB))
+  message(STATUS "pvpython or Xvfb not found: the ParaView tests are left out")
 endif()
 
 # firn_paraview_check(NAME FIXTURE PVD POINTS ARRAYS): scripts/paraview_check.py on PVD under
-# Xvfb. Each test has its own display number and one X test runs at a time (RESOURCE_LOCK
-# x_display): two xvfb-run -a started together pick the same display and one of them aborts.
+# an Xvfb of its own (scripts/xvfb_retry.sh starts it on a free display and stops it). One X
+# test runs at a time (RESOURCE_LOCK x_display): pvpython renders slowly under load.
 # A pass expression makes ctest ignore the exit status, so it also asks for the rendered PNG (a
 # pvpython that aborts on the X display prints the points but no "png bytes"), and the script's
 # "error: ..." lines (wrong count, missing array) fail it.
-set(FIRN_XVFB_DISPLAY 86)
 function(firn_paraview_check name fixture pvd points arrays)
-  if(NOT (PVPYTHON AND XVFB_RUN))
+  if(NOT (PVPYTHON AND XVFB))
     return()
   endif()
-  math(EXPR display "${FIRN_XVFB_DISPLAY} + 1")
-  set(FIRN_XVFB_DISPLAY ${display} PARENT_SCOPE)
   get_filename_component(dir ${pvd} DIRECTORY)
   get_filename_component(stem ${pvd} NAME_WE)
   add_test(NAME ${name}
-           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scripts/xvfb_retry.sh ${XVFB_RUN} -a -n ${display}
-                   -s "-screen 0 1280x1024x24" ${PVPYTHON} ${PROJECT_SOURCE_DIR}/scripts/paraview_check.py
+           COMMAND ${CMAKE_COMMAND} -E env XVFB=${XVFB} sh ${CMAKE_CURRENT_SOURCE_DIR}/scripts/xvfb_retry.sh
+                   ${PVPYTHON} ${PROJECT_SOURCE_DIR}/scripts/paraview_check.py
                    ${pvd} ${points} ${arrays} ${dir}/${stem}.png)
   set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED ${fixture} TIMEOUT 180 RESOURCE_LOCK x_display
                        PASS_REGULAR_EXPRESSION "points: ${points}\n.*png bytes: [1-9]" FAIL_REGULAR_EXPRESSION "error:")
@@ -63,12 +60,10 @@ set_tests_properties(tool_scene_short PROPERTIES FIXTURES_SETUP firn_tool_out TI
 firn_paraview_check(paraview_reads_tool firn_tool_out ${FIRN_TOOL_OUT}/tool_plate.pvd 4 force,pressure)
 
 # scripts/render.py renders a run's particles, bonds and tools as PNG frames.
-if(PVPYTHON AND XVFB_RUN)
-  math(EXPR display "${FIRN_XVFB_DISPLAY} + 1")
-  set(FIRN_XVFB_DISPLAY ${display})
+if(PVPYTHON AND XVFB)
   add_test(NAME paraview_renders_run
-           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scripts/xvfb_retry.sh ${XVFB_RUN} -a -n ${display}
-                   -s "-screen 0 1280x1024x24" ${PVPYTHON} ${PROJECT_SOURCE_DIR}/scripts/render.py ${FIRN_TOOL_OUT}
+           COMMAND ${CMAKE_COMMAND} -E env XVFB=${XVFB} sh ${CMAKE_CURRENT_SOURCE_DIR}/scripts/xvfb_retry.sh
+                   ${PVPYTHON} ${PROJECT_SOURCE_DIR}/scripts/render.py ${FIRN_TOOL_OUT}
                    --frames ${CMAKE_CURRENT_BINARY_DIR}/tool_frames --every 3 --size 640x360)
   set_tests_properties(paraview_renders_run PROPERTIES FIXTURES_REQUIRED firn_tool_out TIMEOUT 180 RESOURCE_LOCK x_display
                        PASS_REGULAR_EXPRESSION "frames: [1-9]" FAIL_REGULAR_EXPRESSION "error:")
