@@ -60,40 +60,49 @@ std::string format_duration(double seconds) {
   return text;
 }
 
-/// About every 2 s of wall time: simulated time, % done, rates and time left.
+/// About every 2 s of wall time: simulated time, % done, rates and time left. Particle-steps
+/// are counted chunk by chunk: a callback may add particles between chunks (a heap being fed).
 class ProgressLine {
  public:
-  ProgressLine(std::ostream& out, std::int64_t total_steps, double end_time, std::size_t particles)
-      : out_(out), total_(total_steps), end_time_(end_time), particles_(static_cast<double>(particles)) {}
+  ProgressLine(std::ostream& out, std::int64_t total_steps, double end_time)
+      : out_(out), total_(total_steps), end_time_(end_time) {}
+
+  /// `steps` steps of `particles` particles were done.
+  void add_chunk(std::int64_t steps, std::size_t particles) {
+    done_ += steps;
+    particle_steps_ += static_cast<double>(steps) * static_cast<double>(particles);
+  }
 
   /// `bonds`: intact and total, shown when the scene has bonds.
-  void update(std::int64_t done, double time, std::size_t intact = 0, std::size_t bonds = 0) {
+  void update(double time, std::size_t intact = 0, std::size_t bonds = 0) {
     if (seconds_since(last_) < interval_) return;
     last_ = Clock::now();
-    const double rate = static_cast<double>(done) / seconds_since(start_);
-    const double left = rate > 0 ? static_cast<double>(total_ - done) / rate : 0.0;
+    const double elapsed = seconds_since(start_);
+    const double rate = static_cast<double>(done_) / elapsed;
+    const double left = rate > 0 ? static_cast<double>(total_ - done_) / rate : 0.0;
     char percent[16];
-    std::snprintf(percent, sizeof percent, "%.1f%%", 100.0 * static_cast<double>(done) / static_cast<double>(total_));
+    std::snprintf(percent, sizeof percent, "%.1f%%", 100.0 * static_cast<double>(done_) / static_cast<double>(total_));
     out_ << "firn: t = " << format_quantity(time) << " of " << format_quantity(end_time_) << " s (" << percent
-         << "), " << format_quantity(rate) << " steps/s, " << format_quantity(rate * particles_)
+         << "), " << format_quantity(rate) << " steps/s, " << format_quantity(particle_steps_ / elapsed)
          << " particle-steps/s, " << format_duration(left) << " left";
     if (bonds > 0) out_ << ", bonds broken " << bonds - intact << " of " << bonds;
     out_ << std::endl;
   }
 
-  void finish(std::int64_t done, double time) {
+  void finish(double time) {
     const double elapsed = seconds_since(start_);
-    const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
-    out_ << "firn: ran " << done << " steps to t = " << format_quantity(time) << " s in " << format_quantity(elapsed)
-         << " s (" << format_quantity(rate) << " steps/s, " << format_quantity(rate * particles_)
+    const double rate = elapsed > 0 ? static_cast<double>(done_) / elapsed : 0.0;
+    const double particle_rate = elapsed > 0 ? particle_steps_ / elapsed : 0.0;
+    out_ << "firn: ran " << done_ << " steps to t = " << format_quantity(time) << " s in " << format_quantity(elapsed)
+         << " s (" << format_quantity(rate) << " steps/s, " << format_quantity(particle_rate)
          << " particle-steps/s)" << std::endl;
   }
 
  private:
   static constexpr double interval_ = 2.0;
   std::ostream& out_;
-  std::int64_t total_;
-  double end_time_, particles_;
+  std::int64_t total_, done_ = 0;
+  double end_time_, particle_steps_ = 0.0;
   Clock::time_point start_ = Clock::now(), last_ = Clock::now();
 };
 
@@ -346,29 +355,29 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
   }
   if (!resumed) fire_due_events(sim);  // a resumed run's events at its start had fired
   const std::int64_t left = span.last_step - s.step_count();
-  ProgressLine progress(context.progress, left, s.time() + static_cast<double>(left) * dt, s.particles().size());
-  const std::int64_t start_step = s.step_count();
+  ProgressLine progress(context.progress, left, s.time() + static_cast<double>(left) * dt);
   // Chunks of about 0.2 s of wall time keep the progress line and the clock checks cheap.
   std::int64_t chunk = 1;
   while (s.step_count() < span.last_step) {
     const std::int64_t n = std::min({span.last_step - s.step_count(), chunk, steps_to_next_event(sim)});
     const Clock::time_point started = Clock::now();
+    const std::size_t particles = s.particles().size();
     try {
       s.run_steps(n);
     } catch (const BlowUp& e) {
       throw Error(std::string(e.what()) + write_last_good_state(sim));
     }
     context.outcome.steps += n;
+    progress.add_chunk(n, particles);
     const double elapsed = seconds_since(started);
     const double wanted = elapsed > 0 ? 0.2 * static_cast<double>(n) / elapsed : 2.0 * static_cast<double>(chunk);
     chunk = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::min(wanted, 2.0 * static_cast<double>(chunk) + 1)));
     fire_due_events(sim);
-    progress.update(s.step_count() - start_step, s.time(), s.bonds().size() > 0 ? s.bonds().intact() : 0,
-                    s.bonds().size());
+    progress.update(s.time(), s.bonds().size() > 0 ? s.bonds().intact() : 0, s.bonds().size());
     if (s.step_count() < span.last_step) checkpoints.between_chunks(sim, span, where);
   }
   flush_records(sim);
-  progress.finish(s.step_count() - start_step, s.time());
+  progress.finish(s.time());
   checkpoints.run_finished();
 }
 
