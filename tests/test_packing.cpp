@@ -236,6 +236,44 @@ TEST_CASE("impossible packings are refused with the limit in the message", "[pac
   }
 }
 
+TEST_CASE("settling packs denser than deposition, inside the region and without overlap", "[packing]") {
+  const PackingRegion region = GENERATE(cube(10), upright_cylinder(12, 8));
+  const auto settled = firn::settle_spheres(region, d, 4);
+  const auto deposited = firn::deposit_spheres(region, d, 4);
+  const double fraction = static_cast<double>(settled.size()) * sphere_volume() / region.volume();
+  const double deposited_fraction = static_cast<double>(deposited.size()) * sphere_volume() / region.volume();
+  INFO("settled " << settled.size() << " spheres, solid fraction " << fraction << "; deposited "
+                  << deposited.size() << ", " << deposited_fraction);
+  // Measured: 0.58 and 0.51 (cube), 0.57 and 0.50 (cylinder): walls lower both.
+  CHECK(fraction > deposited_fraction + 0.05);
+  CHECK(fraction > 0.55);
+  CHECK(fraction < 0.64);  // a random close packing, not a crystal
+  CHECK(closest_distance(settled) >= d * (1 - 1e-9));
+  for (const Vec3& x : settled) CHECK(region.contains_sphere(x, d / 2, 1e-9 * d));
+  for (std::size_t i = 1; i < settled.size(); ++i) CHECK(settled[i - 1].z() <= settled[i].z());
+  if (region.kind == PackingRegion::Kind::box) {  // once: each settling takes a second or two
+    CHECK(firn::settle_spheres(region, d, 4) == settled);
+    CHECK(firn::settle_spheres(region, d, 5) != settled);
+  }
+}
+
+TEST_CASE("a settled packing reaches densities above the deposition's", "[packing]") {
+  // A 10 d cube: deposition reaches 465 kg/m3, settling 533.
+  PackingRequest r = request(cube(10), 520, 2);
+  CHECK_THAT(error_of(r), Contains("settle the packing (method = \"settling\", denser)"));
+  r.method = firn::PackingMethod::settling;
+  const auto packing = firn::generate_packing(r);
+  CHECK(packing.achieved_density == Approx(520).epsilon(0.01));
+  CHECK(packing.deposited_density > 525);
+  CHECK(packing.removed > 0);
+  CHECK(connected(packing.centres, 1.1 * d * (1 + 1e-9)));
+  CHECK(closest_distance(packing.centres) >= d * (1 - 1e-9));
+  r.target_density = 600;
+  const std::string message = error_of(r);
+  CHECK_THAT(message, Contains("kg/m3 the settling reached in this region"));
+  CHECK_THAT(message, !Contains("method = "));
+}
+
 TEST_CASE("a packing of 10,000 particles", "[packing]") {
   // 10,000 particles of 1 mm at 400 kg/m3 fill 12,003 mm^3.
   const PackingRegion region = PackingRegion::box(Vec3::Zero(), Vec3(23e-3, 23e-3, 22.69e-3));
@@ -252,11 +290,14 @@ TEST_CASE("a packing of 10,000 particles", "[packing]") {
 }
 
 TEST_CASE("pairs_within agrees with brute force", "[packing]") {
+  // 400 points: sparse cells (the sorted-key search); 3,000: the dense grid.
+  const std::size_t count = GENERATE(400, 3000);
   std::mt19937_64 random(3);
   std::uniform_real_distribution<double> u(-2.0, 3.0);
-  std::vector<Vec3> x(400);
+  std::vector<Vec3> x(count);
   for (auto& p : x) p = Vec3(u(random), u(random), u(random));
   x.push_back(x[5] + Vec3(0.4, 0, 0));  // exactly at the distance
+  const auto last = static_cast<firn::Index>(x.size() - 1);
   const auto pairs = firn::pairs_within(x, 0.4);
   std::vector<std::pair<firn::Index, firn::Index>> expected;
   for (std::size_t i = 0; i < x.size(); ++i)
@@ -264,7 +305,7 @@ TEST_CASE("pairs_within agrees with brute force", "[packing]") {
       if ((x[i] - x[j]).norm() < 0.4 * (1 + 1e-9))
         expected.emplace_back(static_cast<firn::Index>(i), static_cast<firn::Index>(j));
   CHECK(pairs == expected);
-  CHECK(std::find(pairs.begin(), pairs.end(), std::pair<firn::Index, firn::Index>(5, 400)) != pairs.end());
+  CHECK(std::find(pairs.begin(), pairs.end(), std::pair<firn::Index, firn::Index>(5, last)) != pairs.end());
 }
 
 TEST_CASE("read_packing_csv reads x, y, z, radius and names file and line on errors", "[packing]") {

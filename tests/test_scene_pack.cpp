@@ -80,6 +80,15 @@ TEST_CASE("sim:pack packs a box and a cylinder, prints and returns the numbers",
     other.run();
     CHECK(pack_lines(other.printed.str())[0].coordination != lines[0].coordination);
   }
+  SECTION("method = \"settling\" packs denser than the deposition reaches, without overlap") {
+    SceneRun settled("pack.lua", out.path, {{"method", "settling"}, {"density", "520"}});
+    const SceneOutcome denser = settled.run();
+    const auto packed = pack_lines(settled.printed.str());
+    REQUIRE(packed.size() == 2);
+    CHECK(packed[0].density == Approx(520).epsilon(0.01));
+    CHECK_THAT(settled.printed.str(), Contains("(settled)"));
+    CHECK(result(denser, "max_speed") < 1e-9);  // the settled spheres keep 0.2 % of a diameter apart or more
+  }
   SECTION("firn check packs too and counts the particles") {
     SceneRun check("pack.lua", out.path, {}, true);
     check.run();
@@ -102,7 +111,11 @@ TEST_CASE("sim:pack and sim:read_packing errors name the line and the limit", "[
   CHECK_THAT(SceneRun("pack.lua", out.path, {{"case", "flat_box"}}).error(),
              Contains("pack.lua:17: firn.box: key 'max' must be greater than key 'min' in every coordinate"));
   CHECK_THAT(SceneRun("pack.lua", out.path, {{"case", "region_field"}}).error(), Contains("a box region has no field 'radius'"));
-  CHECK_THAT(SceneRun("pack.lua", out.path, {{"density", "2000"}}).error(), Contains("pack.lua:20: sim:pack: target 2000 kg/m3"));
+  CHECK_THAT(SceneRun("pack.lua", out.path, {{"case", "bad_method"}}).error(),
+             Contains("pack.lua:19: sim:pack: key 'method' = \"pour\" is not a packing method: use \"deposition\" or \"settling\""));
+  CHECK_THAT(SceneRun("pack.lua", out.path, {{"density", "520"}}).error(),
+             Contains("settle the packing (method = \"settling\", denser)"));
+  CHECK_THAT(SceneRun("pack.lua", out.path, {{"density", "2000"}}).error(), Contains("pack.lua:21: sim:pack: target 2000 kg/m3"));
   CHECK_THAT(SceneRun("pack.lua", out.path, {{"file", "/no/such/spheres.csv"}}).error(),
              Contains("sim:read_packing: packing file '/no/such/spheres.csv': cannot open it"));
   fs::create_directories(out.path);

@@ -408,6 +408,10 @@ int sim_pack(lua_State* L) {
   request.particle_density = sim.context.materials[static_cast<std::size_t>(material)].density;
   request.bond_distance = args.number("bond_distance");
   request.seed = static_cast<std::uint64_t>(args.integer("seed"));
+  const std::string method = args.string("method");
+  if (method == "settling") request.method = PackingMethod::settling;
+  else if (method != "deposition")
+    throw ArgError("key 'method' = \"" + method + "\" is not a packing method: use \"deposition\" or \"settling\"");
   const PackingResult packing = generate_packing(request);
 
   const Index material_id = sim.material_id(material);
@@ -417,9 +421,10 @@ int sim_pack(lua_State* L) {
   const auto count = static_cast<std::int64_t>(packing.centres.size());
   char line[160];
   std::snprintf(line, sizeof line,
-                "pack: %lld particles, density %.1f kg/m3 (target %s), solid fraction %.3f, coordination %.2f",
+                "pack: %lld particles, density %.1f kg/m3 (target %s), solid fraction %.3f, coordination %.2f%s",
                 static_cast<long long>(count), packing.achieved_density, format_number(request.target_density).c_str(),
-                packing.solid_fraction, packing.coordination_number);
+                packing.solid_fraction, packing.coordination_number,
+                request.method == PackingMethod::settling ? " (settled)" : "");
   sim.context.out << line << "\n" << std::flush;
 
   push_group(L, first, count);

@@ -178,7 +178,8 @@ std::vector<FunctionSchema> build_schema() {
                "a group {first, count}"});
 
   s.push_back({"sim:pack",
-               "Packs equal spheres into a region as snow: ballistic deposition (drop and roll), then random "
+               "Packs equal spheres into a region as snow: ballistic deposition (drop and roll; or, with "
+               "method = \"settling\", a gas settled under its weight: denser), then random "
                "removal that keeps the packing connected, until the density is within 1% of the target. "
                "Prints `pack: N particles, density X kg/m3 (target Y), solid fraction F, coordination C`.",
                {key("region", region, "", required, {}, "a firn.box, firn.cylinder or firn.mesh_region; every sphere lies inside it"),
@@ -186,6 +187,10 @@ std::vector<FunctionSchema> build_schema() {
                 key("density", number, "kg/m^3", required, above(0),
                     "target snow density (particles' mass / region volume), met within 1%"),
                 particle_material_key(),
+                key("method", string, "", "\"deposition\"", {},
+                    "\"deposition\" (drop and roll: solid fraction about 0.58 in the bulk, 535 kg/m3) or "
+                    "\"settling\" (frictionless spheres settled under their weight: a random close packing, about "
+                    "0.63, 580 kg/m3; the paper's 570 kg/m3 needs it)"),
                 key("seed", integer, "-", "1", at_least(0), "random seed of the deposition and the removal"),
                 key("bond_distance", number, "-", "1.1", between(1, true, 2, true),
                     "bonding distance in diameters: centres closer than this are neighbours, and the "

@@ -3,6 +3,9 @@
 // seeded engine below, so a seed gives bit-identical centres on a given build.
 #include <firn/packing.hpp>
 
+#include "seeded_random.hpp"
+#include "settling.hpp"
+
 #include <functional>
 #include <numeric>
 
@@ -169,17 +172,7 @@ namespace {
 constexpr double two_pi = 2.0 * pi;
 constexpr double infinity = std::numeric_limits<double>::infinity();
 
-/// The standard fixes mt19937_64's output but not its distributions' algorithms:
-/// these two are written out so that a seed means the same numbers everywhere.
-class Random {
- public:
-  explicit Random(std::uint64_t seed) : engine_(seed) {}
-  double uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }  ///< [0, 1)
-  std::size_t below(std::size_t n) { return static_cast<std::size_t>(engine_() % n); }  ///< bias < n / 2^64
-
- private:
-  std::mt19937_64 engine_;
-};
+using detail::Random;
 
 /// First phi in [phi_min, phi_max] where h(phi) = A cos phi + B sin phi + C crosses
 /// zero downwards (h' <= 0), or infinity. `immediate`: an h already below zero and
@@ -768,23 +761,24 @@ void check_deposition(const PackingRegion& region, double diameter) {
 
 }  // namespace
 
-std::vector<Vec3> deposit_spheres(const PackingRegion& region, double diameter, std::uint64_t seed) {
-  check_deposition(region, diameter);
-  if (region.kind != PackingRegion::Kind::mesh) return Deposition(region, diameter, seed).run();
-  // The bounding box, cut to the surface.
-  const std::vector<Vec3> filled = Deposition(PackingRegion::box(region.min, region.max), diameter, seed).run();
+namespace {
+
+/// A mesh region's packing: its bounding box's, cut to the spheres wholly inside the
+/// surface, keeping the largest group of spheres closer than `touching` (a cut through a
+/// narrow part may leave islands).
+std::vector<Vec3> cut_to_surface(const PackingRegion& region, double diameter, double touching,
+                                 const std::vector<Vec3>& filled) {
   std::vector<Vec3> inside;
   for (const Vec3& x : filled)
     if (region.contains_sphere(x, 0.5 * diameter, 1e-9 * diameter)) inside.push_back(x);
   if (inside.empty())
     throw Error("region " + region.describe() + " holds no sphere of diameter " + number_text(diameter) +
                 " m wholly inside its surface");
-  // The largest group of touching spheres: a cut through a narrow part may leave islands.
-  const auto touching = pairs_within(inside, diameter * (1.0 + 1e-6));
+  const auto pairs = pairs_within(inside, touching);
   std::vector<Index> group(inside.size());
   std::iota(group.begin(), group.end(), 0);
   const std::function<Index(Index)> root = [&](Index i) { return group[i] == i ? i : group[i] = root(group[i]); };
-  for (const auto& [i, j] : touching) group[root(i)] = root(j);
+  for (const auto& [i, j] : pairs) group[root(i)] = root(j);
   std::vector<std::size_t> size(inside.size(), 0);
   for (std::size_t i = 0; i < inside.size(); ++i) ++size[root(static_cast<Index>(i))];
   const auto largest = static_cast<Index>(std::max_element(size.begin(), size.end()) - size.begin());
@@ -792,6 +786,23 @@ std::vector<Vec3> deposit_spheres(const PackingRegion& region, double diameter, 
   for (std::size_t i = 0; i < inside.size(); ++i)
     if (root(static_cast<Index>(i)) == largest) kept.push_back(inside[i]);
   return kept;
+}
+
+}  // namespace
+
+std::vector<Vec3> deposit_spheres(const PackingRegion& region, double diameter, std::uint64_t seed) {
+  check_deposition(region, diameter);
+  if (region.kind != PackingRegion::Kind::mesh) return Deposition(region, diameter, seed).run();
+  return cut_to_surface(region, diameter, diameter * (1.0 + 1e-6),
+                        Deposition(PackingRegion::box(region.min, region.max), diameter, seed).run());
+}
+
+std::vector<Vec3> settle_spheres(const PackingRegion& region, double diameter, std::uint64_t seed) {
+  check_deposition(region, diameter);
+  if (region.kind != PackingRegion::Kind::mesh) return detail::settle_in(region, diameter, seed);
+  // Settled spheres sit up to a few shell gaps apart where they touch.
+  return cut_to_surface(region, diameter, diameter * (1.0 + 4.0 * detail::shell_gap),
+                        detail::settle_in(PackingRegion::box(region.min, region.max), diameter, seed));
 }
 
 PackingResult generate_packing(const PackingRequest& request) {
@@ -828,15 +839,20 @@ PackingResult generate_packing(const PackingRequest& request) {
 
   PackingResult result;
   result.radius = request.diameter / 2;
-  std::vector<Vec3> centres = deposit_spheres(request.region, request.diameter, request.seed);
+  const bool settled = request.method == PackingMethod::settling;
+  std::vector<Vec3> centres = settled ? settle_spheres(request.region, request.diameter, request.seed)
+                                      : deposit_spheres(request.region, request.diameter, request.seed);
   result.deposited = centres.size();
   result.deposited_density = static_cast<double>(centres.size()) * density_of;
   result.deposited_solid_fraction = result.deposited_density / request.particle_density;
   if (result.deposited_density < 0.99 * target)
     throw Error("target " + density_text(target) + " kg/m3 is above the " + density_text(result.deposited_density) +
-                " kg/m3 the deposition reached in this region (" + request.region.describe() + ", solid fraction " +
+                " kg/m3 the " + (settled ? "settling" : "deposition") + " reached in this region (" +
+                request.region.describe() + ", solid fraction " +
                 number_text(std::round(result.deposited_solid_fraction * 1000) / 1000) +
-                "; walls lower the density near them): lower the target, or use a larger region or smaller particles");
+                "; walls lower the density near them): lower the target, " +
+                (settled ? "" : "settle the packing (method = \"settling\", denser), ") +
+                "or use a larger region or smaller particles");
 
   const Graph graph = build_graph(centres.size(), pairs_within(centres, request.bond_distance * request.diameter));
   std::vector<char> alive(centres.size(), 1);
@@ -857,7 +873,8 @@ PackingResult generate_packing(const PackingRequest& request) {
     if (static_cast<double>(connected) * density_of < 0.99 * target)
       throw Error("target " + density_text(target) + " kg/m3 is above the " +
                   density_text(static_cast<double>(connected) * density_of) +
-                  " kg/m3 the connected part of the deposition reached in this region (" + request.region.describe() +
+                  " kg/m3 the connected part of the " + (settled ? "settling" : "deposition") +
+                  " reached in this region (" + request.region.describe() +
                   ")");
     keep = connected;
   }
@@ -886,7 +903,54 @@ std::vector<std::pair<Index, Index>> pairs_within(const std::vector<Vec3>& centr
   if (centres.empty() || !(distance > 0)) return pairs;
   if (centres.size() > static_cast<std::size_t>(std::numeric_limits<Index>::max()))
     throw Error("pairs_within: too many points");
-  // Sort by cell of edge `distance`, then look up the 27 cells around each point.
+  const double limit2 = distance * distance * (1.0 + 2e-9);
+  // A dense grid of cells of edge `distance` over the points' bounds, filled by a counting
+  // sort, when it has not many more cells than points (a packing); each point looks in the
+  // 27 cells around its own.
+  Vec3 lo = centres.front(), hi = centres.front();
+  for (const Vec3& x : centres) lo = lo.cwiseMin(x), hi = hi.cwiseMax(x);
+  const Vec3 span = (hi - lo) / distance;
+  if ((span.array() < 1e6).all()) {
+    const std::int64_t nx = static_cast<std::int64_t>(span.x()) + 1, ny = static_cast<std::int64_t>(span.y()) + 1,
+                       nz = static_cast<std::int64_t>(span.z()) + 1;
+    if (static_cast<double>(nx) * static_cast<double>(ny) * static_cast<double>(nz) <=
+        4.0 * static_cast<double>(centres.size()) + 64.0) {
+      const auto axis = [&](double x, double origin, std::int64_t n) {
+        return std::clamp<std::int64_t>(static_cast<std::int64_t>((x - origin) / distance), 0, n - 1);
+      };
+      const std::size_t count = centres.size();
+      std::vector<std::int64_t> cx(count), cy(count), cz(count);
+      std::vector<std::size_t> start(static_cast<std::size_t>(nx * ny * nz) + 1, 0), order(count);
+      for (std::size_t i = 0; i < count; ++i) {
+        cx[i] = axis(centres[i].x(), lo.x(), nx);
+        cy[i] = axis(centres[i].y(), lo.y(), ny);
+        cz[i] = axis(centres[i].z(), lo.z(), nz);
+        ++start[static_cast<std::size_t>((cz[i] * ny + cy[i]) * nx + cx[i]) + 1];
+      }
+      std::partial_sum(start.begin(), start.end(), start.begin());
+      {
+        std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+        for (std::size_t i = 0; i < count; ++i)
+          order[fill[static_cast<std::size_t>((cz[i] * ny + cy[i]) * nx + cx[i])]++] = i;
+      }
+      for (std::size_t i = 0; i < count; ++i) {
+        const std::size_t first = pairs.size();
+        for (std::int64_t z = std::max<std::int64_t>(cz[i] - 1, 0); z <= std::min(cz[i] + 1, nz - 1); ++z)
+          for (std::int64_t y = std::max<std::int64_t>(cy[i] - 1, 0); y <= std::min(cy[i] + 1, ny - 1); ++y)
+            for (std::int64_t x = std::max<std::int64_t>(cx[i] - 1, 0); x <= std::min(cx[i] + 1, nx - 1); ++x) {
+              const auto c = static_cast<std::size_t>((z * ny + y) * nx + x);
+              for (std::size_t q = start[c]; q < start[c + 1]; ++q) {
+                const std::size_t j = order[q];
+                if (j > i && (centres[i] - centres[j]).squaredNorm() < limit2)
+                  pairs.emplace_back(static_cast<Index>(i), static_cast<Index>(j));
+              }
+            }
+        std::sort(pairs.begin() + static_cast<std::ptrdiff_t>(first), pairs.end());
+      }
+      return pairs;
+    }
+  }
+  // Scattered points: sort by cell key, then look up the 27 cells around each point.
   using Key = std::array<std::int64_t, 3>;
   const auto key_of = [&](const Vec3& x) {
     return Key{static_cast<std::int64_t>(std::floor(x.x() / distance)), static_cast<std::int64_t>(std::floor(x.y() / distance)),
@@ -895,7 +959,6 @@ std::vector<std::pair<Index, Index>> pairs_within(const std::vector<Vec3>& centr
   std::vector<std::pair<Key, Index>> cells(centres.size());
   for (std::size_t i = 0; i < centres.size(); ++i) cells[i] = {key_of(centres[i]), static_cast<Index>(i)};
   std::sort(cells.begin(), cells.end());
-  const double limit2 = distance * distance * (1.0 + 2e-9);
   for (std::size_t i = 0; i < centres.size(); ++i) {
     const Key k = key_of(centres[i]);
     for (std::int64_t dz = -1; dz <= 1; ++dz)

@@ -1,6 +1,6 @@
 -- sim:pack, firn.box, firn.cylinder and sim:read_packing; run by test_scene_pack.cpp.
 -- --set case=... makes it fail on purpose at one of the lines below.
-local p = firn.params { density = 400, seed = 3, file = "", case = "good" }
+local p = firn.params { density = 400, seed = 3, file = "", case = "good", method = "deposition" }
 local ice = firn.material { name = "ice", density = 917, young = 9e9, poisson = 0.3,
                             friction = 0.3, restitution = 0.2 }
 local sim = firn.simulation { timestep = 1e-7, contact = "hertz_mindlin" }
@@ -16,8 +16,10 @@ if p.case == "not_a_region" then sim:pack { region = { 0, 0, 0 }, diameter = 1e-
 if p.case == "typo" then sim:pack { region = box, diameter = 1e-3, densty = 300, material = ice } end
 if p.case == "flat_box" then firn.box { min = { 0, 0, 0 }, max = { 1e-2, 0, 1e-2 } } end
 if p.case == "region_field" then local _ = box.radius end
+if p.case == "bad_method" then sim:pack { region = box, diameter = 1e-3, density = 300, material = ice, method = "pour" } end
 
-local snow = sim:pack { region = box, diameter = 1e-3, density = p.density, material = ice, seed = p.seed }
+local snow = sim:pack { region = box, diameter = 1e-3, density = p.density, material = ice, seed = p.seed,
+                        method = p.method }
 assert(snow.first == 1 and snow.count == sim:particle_count())
 assert(snow.deposited == snow.count + snow.removed and snow.target_density == p.density)
 assert(sim:particle(1).radius == 0.5e-3)

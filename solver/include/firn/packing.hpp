@@ -44,8 +44,13 @@ struct PackingRegion {
   std::string describe() const;
 };
 
+/// How the spheres are packed before removal: `deposition` (drop and roll, solid fraction
+/// about 0.58 in the bulk) or `settling` (a gas settled under its weight, about 0.62-0.64).
+enum class PackingMethod { deposition, settling };
+
 struct PackingRequest {
   PackingRegion region;
+  PackingMethod method = PackingMethod::deposition;
   double diameter = 0.0;           ///< sphere diameter, m
   double target_density = 0.0;     ///< snow density: particles' mass / region volume, kg/m^3
   double particle_density = 917;   ///< ice, kg/m^3
@@ -59,9 +64,9 @@ struct PackingResult {
   double achieved_density = 0.0;       ///< kg/m^3, within 1% of the target
   double solid_fraction = 0.0;         ///< sphere volume / region volume
   double coordination_number = 0.0;    ///< mean number of neighbours closer than bond_distance diameters
-  double deposited_density = 0.0;      ///< kg/m^3 of the deposited packing, before removal
+  double deposited_density = 0.0;      ///< kg/m^3 of the deposited (or settled) packing, before removal
   double deposited_solid_fraction = 0.0;
-  std::size_t deposited = 0;           ///< spheres the deposition left inside the region
+  std::size_t deposited = 0;           ///< spheres the deposition (or settling) left inside the region
   std::size_t removed = 0;             ///< of those, removed to reach the target
 };
 
@@ -83,11 +88,20 @@ double winding_number(const TriangleMesh& mesh, const Vec3& p);
 /// for one sphere or non-positive sizes.
 std::vector<Vec3> deposit_spheres(const PackingRegion& region, double diameter, std::uint64_t seed);
 
-/// Deposition, then seeded random removal that keeps the graph of pairs closer than
+/// Settling: a loose random gas of frictionless spheres sinks under its weight into the
+/// region's box or cylinder (open at the top), and the weight plus overlap energy is
+/// minimised (FIRE) while the weight is lowered in stages, to a jammed random close
+/// packing (solid fraction about 0.63 in the bulk; the paper's ballistic deposition
+/// reached 0.62, 570 kg/m3), cut at the region's top. The spheres do not overlap: they
+/// are minimised 0.2 % larger. A mesh region is settled as its bounding box and cut as
+/// deposit_spheres does. Deterministic for a seed. Throws Error as deposit_spheres does.
+std::vector<Vec3> settle_spheres(const PackingRegion& region, double diameter, std::uint64_t seed);
+
+/// Deposition (or settling), then seeded random removal that keeps the graph of pairs closer than
 /// bond_distance x diameter connected (it never removes an articulation point), until
 /// the density is within 1% of the target. Deterministic for a seed (bit-identical
 /// centres on a given build; no threads). Throws Error naming the limit when the
-/// target is out of reach: above what the deposition reached in the region (walls
+/// target is out of reach: above what the deposition or settling reached in the region (walls
 /// lower it: a 24 d cube reaches about 505 kg/m3, the bulk about 535), below one
 /// particle in the region, or between two particle counts neither within 1%.
 /// Connectivity itself never stops the removal: a connected graph of two or more

@@ -1,0 +1,227 @@
+// The settled packing: a loose random gas of frictionless soft spheres sinks under its
+// weight into its container, and FIRE (Bitzek et al. 2006, with the FIRE 2.0 step-back of
+// Guenole et al. 2020) minimises weight plus overlap energy while the weight is lowered in
+// stages, so that the pile ends jammed at nearly zero overlap: a random close packing
+// (solid fraction about 0.62-0.64 in the bulk), as the paper's poured and settled spheres.
+// Lengths are in diameters inside this file. Sequential and seeded: bit-identical centres
+// for a seed on a given build.
+#include "settling.hpp"
+
+#include "seeded_random.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+namespace firn::detail {
+
+namespace {
+
+/// The minimised spheres' diameter (in diameters): a thin shell keeps the real ones apart.
+constexpr double shell = 1.0 + shell_gap;
+constexpr double half = 0.5 * shell;
+/// The Verlet list's skin: rebuilt when a sphere has moved half of it.
+constexpr double skin = 0.3;
+
+class Settling {
+ public:
+  Settling(const PackingRegion& region, double diameter, std::uint64_t seed) : region_(region), d_(diameter) {
+    cylinder_ = region.kind == PackingRegion::Kind::cylinder;
+    origin_ = cylinder_ ? region.base : region.min;
+    height_ = (region.top() - region.bottom()) / d_;
+    if (cylinder_) {
+      radius_ = region.radius / d_;
+      area_ = pi * radius_ * radius_;
+    } else {
+      size_ = (region.max - region.min) / d_;
+      area_ = size_.x() * size_.y();
+    }
+    const double area = area_;
+    // Spheres enough for a random close packing to stand a few diameters above the top,
+    // so that the cut at the top leaves the region full.
+    const double sphere_volume = pi / 6.0;
+    fill_ = height_ + 4.0;
+    const auto n = static_cast<std::size_t>(std::ceil(0.66 * area * fill_ / sphere_volume));
+    // A gas at solid fraction 0.45: overlapping, which the first stage pushes apart.
+    const double gas_height = std::max(fill_, static_cast<double>(n) * sphere_volume / (0.45 * area));
+    Random random(seed);
+    x_.resize(n);
+    for (Vec3& p : x_) {
+      if (cylinder_) {
+        const double r = std::max(0.0, radius_ - half) * std::sqrt(random.uniform());
+        const double phi = 2.0 * pi * random.uniform();
+        p = Vec3(r * std::cos(phi), r * std::sin(phi), 0.0);
+      } else {
+        p = Vec3(half + std::max(0.0, size_.x() - shell) * random.uniform(),
+                 half + std::max(0.0, size_.y() - shell) * random.uniform(), 0.0);
+      }
+      p.z() = half + std::max(0.0, gas_height - shell) * random.uniform();
+    }
+    v_.assign(n, Vec3::Zero());
+    f_.assign(n, Vec3::Zero());
+  }
+
+  std::vector<Vec3> run() {
+    // Forces in units of the overlap stiffness times a diameter. The weight sinks the gas
+    // into a compressed pile; then a lid resting on it presses with a uniform pressure
+    // (gravity off), lowered in stages so that the pile expands to a jammed packing whose
+    // contacts the last pressure presses by about a tenth of the shell (force chains carry
+    // a few times the mean contact force, about the pressure times a diameter squared).
+    // Under gravity alone the lowest contacts would carry the whole column.
+    minimise(1e-2, 0.0, 5e-3, 10000);
+    lid_ = std::max_element(x_.begin(), x_.end(), [](const Vec3& a, const Vec3& b) { return a.z() < b.z(); })->z() + half;
+    for (double pressure : {1e-2, 1e-3}) minimise(0.0, pressure, 0.1 * pressure, 10000);
+    minimise(0.0, 0.05 * shell_gap, 0.005 * shell_gap, 20000);
+    check_overlaps();
+    if (lid_ < height_ + 1.0)  // the spheres' count is meant to fill well past the top
+      throw std::logic_error("settled pile " + std::to_string(lid_) + " diameters high, under the region's top");
+    std::vector<Vec3> inside;
+    for (const Vec3& p : x_) {
+      const Vec3 c = origin_ + d_ * p;
+      if (region_.contains_sphere(c, 0.5 * d_, 1e-9 * d_)) inside.push_back(c);
+    }
+    std::stable_sort(inside.begin(), inside.end(), [](const Vec3& a, const Vec3& b) { return a.z() < b.z(); });
+    return inside;
+  }
+
+ private:
+  void rebuild() {
+    pairs_ = pairs_within(x_, shell + skin);
+    reference_ = x_;
+  }
+
+  bool needs_rebuild() const {
+    const double limit2 = 0.25 * skin * skin;
+    for (std::size_t i = 0; i < x_.size(); ++i)
+      if ((x_[i] - reference_[i]).squaredNorm() > limit2) return true;
+    return false;
+  }
+
+  /// Forces (stiffness 1 per overlap), the weight and the lid's push; returns the
+  /// largest net force on a sphere or on the lid (per sphere of a layer under it).
+  double forces(double weight, double pressure) {
+    for (Vec3& f : f_) f = Vec3(0, 0, -weight);
+    lid_force_ = -pressure * area_;
+    for (const auto& [i, j] : pairs_) {
+      const Vec3 d = x_[i] - x_[j];
+      const double r2 = d.squaredNorm();
+      if (r2 >= shell * shell) continue;
+      const double r = std::sqrt(r2);
+      // Coincident centres (the gas allows them): push apart vertically.
+      const Vec3 n = r > 1e-12 ? Vec3(d / r) : Vec3(0, 0, 1);
+      const Vec3 push = (shell - r) * n;
+      f_[i] += push;
+      f_[j] -= push;
+    }
+    double largest2 = 0;
+    for (std::size_t i = 0; i < x_.size(); ++i) {
+      const Vec3& p = x_[i];
+      Vec3& f = f_[i];
+      f.z() += std::max(0.0, half - p.z());  // the floor
+      if (pressure > 0) {
+        const double under_lid = std::max(0.0, p.z() + half - lid_);
+        f.z() -= under_lid;
+        lid_force_ += under_lid;
+      }
+      if (cylinder_) {
+        const double rho = std::hypot(p.x(), p.y());
+        const double over = rho - (radius_ - half);
+        if (over > 0 && rho > 0) {
+          f.x() -= over * p.x() / rho;
+          f.y() -= over * p.y() / rho;
+        }
+      } else {
+        for (int a = 0; a < 2; ++a) {
+          f[a] += std::max(0.0, half - p[a]);
+          f[a] -= std::max(0.0, p[a] - (size_[a] - half));
+        }
+      }
+      largest2 = std::max(largest2, f.squaredNorm());
+    }
+    return std::max(std::sqrt(largest2), pressure > 0 ? std::abs(lid_force_) / area_ : 0.0);
+  }
+
+  /// FIRE with unit masses (the lid's: a sphere per unit of area under it) until the
+  /// largest net force is below `tolerance`.
+  void minimise(double weight, double pressure, double tolerance, std::size_t max_iterations) {
+    constexpr double dt_max = 0.25;  // stable for a dozen unit springs on a unit mass
+    double dt = 0.05, alpha = 0.1;
+    int uphill_free = 0;
+    std::fill(v_.begin(), v_.end(), Vec3::Zero());
+    double lid_velocity = 0.0;
+    const bool lid = pressure > 0;
+    const double lid_mass = area_;
+    if (reference_.empty()) rebuild();
+    for (std::size_t it = 0; it < max_iterations; ++it, ++iterations_) {
+      if (needs_rebuild()) rebuild();
+      if (forces(weight, pressure) < tolerance) return;
+      const double lid_acceleration = lid ? lid_force_ / lid_mass : 0.0;
+      double power = lid_force_ * lid_velocity * (lid ? 1.0 : 0.0), v2 = 0, f2 = 0;
+      for (std::size_t i = 0; i < x_.size(); ++i) power += f_[i].dot(v_[i]);
+      if (power > 0) {
+        if (++uphill_free > 5) {
+          dt = std::min(1.1 * dt, dt_max);
+          alpha *= 0.99;
+        }
+      } else {
+        uphill_free = 0;
+        for (std::size_t i = 0; i < x_.size(); ++i) x_[i] -= 0.5 * dt * v_[i];
+        std::fill(v_.begin(), v_.end(), Vec3::Zero());
+        lid_ -= 0.5 * dt * lid_velocity;
+        lid_velocity = 0.0;
+        dt *= 0.5;
+        alpha = 0.1;
+      }
+      for (std::size_t i = 0; i < x_.size(); ++i) {
+        v_[i] += dt * f_[i];
+        v2 += v_[i].squaredNorm();
+        f2 += f_[i].squaredNorm();
+      }
+      if (lid) {
+        lid_velocity += dt * lid_acceleration;
+        v2 += lid_velocity * lid_velocity;
+        f2 += lid_acceleration * lid_acceleration;
+      }
+      const double mix = f2 > 0 ? alpha * std::sqrt(v2 / f2) : 0.0;
+      for (std::size_t i = 0; i < x_.size(); ++i) {
+        v_[i] = (1.0 - alpha) * v_[i] + mix * f_[i];
+        x_[i] += dt * v_[i];
+      }
+      if (lid) {
+        lid_velocity = (1.0 - alpha) * lid_velocity + mix * lid_acceleration;
+        lid_ += dt * lid_velocity;
+      }
+    }
+  }
+
+  /// The real spheres (one diameter) must not overlap: the shell absorbs the last stage's
+  /// overlaps unless the minimisation stopped far from balance.
+  void check_overlaps() const {
+    double closest2 = std::numeric_limits<double>::infinity();
+    for (const auto& [i, j] : pairs_within(x_, 1.0)) closest2 = std::min(closest2, (x_[i] - x_[j]).squaredNorm());
+    if (closest2 < (1.0 - 1e-9) * (1.0 - 1e-9))
+      throw Error("settling the packing did not converge in " + std::to_string(iterations_) +
+                  " iterations: spheres overlap by " + std::to_string(1.0 - std::sqrt(closest2)) +
+                  " diameters; use method = \"deposition\" or another seed");
+  }
+
+  const PackingRegion& region_;
+  double d_;
+  bool cylinder_ = false;
+  Vec3 origin_ = Vec3::Zero(), size_ = Vec3::Zero();
+  double radius_ = 0.0, height_ = 0.0, fill_ = 0.0, area_ = 0.0;
+  double lid_ = 0.0, lid_force_ = 0.0;  ///< the lid's height (its plane) and the net force on it
+  std::vector<Vec3> x_, v_, f_, reference_;
+  std::vector<std::pair<Index, Index>> pairs_;
+  std::size_t iterations_ = 0;
+};
+
+}  // namespace
+
+std::vector<Vec3> settle_in(const PackingRegion& region, double diameter, std::uint64_t seed) {
+  return Settling(region, diameter, seed).run();
+}
+
+}  // namespace firn::detail

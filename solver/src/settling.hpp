@@ -1,0 +1,19 @@
+#pragma once
+// Solver-internal: the settled packing's minimisation (settling.cpp), used by packing.cpp.
+#include <firn/packing.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace firn::detail {
+
+/// Fills a box or cylinder region with spheres settled under their weight (see
+/// settle_spheres in packing.hpp) and returns the centres wholly inside it, lowest first.
+/// The region and diameter are checked by the caller.
+std::vector<Vec3> settle_in(const PackingRegion& region, double diameter, std::uint64_t seed);
+
+/// The spheres' centres sit this fraction of a diameter apart at least (minimised as spheres
+/// of (1 + shell_gap) diameters): the settled spheres do not overlap.
+inline constexpr double shell_gap = 2e-3;
+
+}  // namespace firn::detail
