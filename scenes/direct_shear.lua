@@ -21,6 +21,9 @@
 --     for the high sample the density when the thin scaled box cannot be packed to 500 kg/m3
 --     (it prints a note with the density used);
 --     material, bonds, the target stress and the 1e-7 s step stay the paper's (Tables 1 and 2).
+--   packing = auto | deposition | settling: sim:pack's method; auto: deposition for the low
+--     sample, settling for the high one (deposition reaches only 467 kg/m3 in the fast box,
+--     settling 545; the paper's packings start from 570 kg/m3, which needs settling)
 --   stress = 170e3: normal stress held (Pa)
 --   rolling = 0.2: rolling friction (the paper ran 0.2 and 0.3)
 --   ratio = 0: bond ratio; 0 takes firn.snow.crushed_ice's sintering law (0.23 at 25 h, 0.15 at 3 h)
@@ -32,16 +35,21 @@
 --   law = hertz_mindlin | linear_spring_dashpot: the contact law
 -- Prints: results peak_shear_stress, residual_shear_stress (kPa), friction_ratio (-), density_at_shear.
 local p = firn.params { fidelity = "smoke", snow = "low", stress = 170e3, rolling = 0.2, ratio = 0.0, seed = 1,
-                        dt = 1e-7, fraction = 0.0, soften = 1.0, law = "hertz_mindlin", unsafe = false }
+                        dt = 1e-7, fraction = 0.0, soften = 1.0, law = "hertz_mindlin", unsafe = false,
+                        packing = "auto" }
 local here = debug.getinfo(1, "S").source:match("^@(.*[/\\])") or ""
 local timestep = dofile(here .. "lib/timestep.lua")
 
 local samples = {
-  low = { x = 0.030, y = 0.030, z = 0.027, density = 300, hours = 25 },
-  high = { x = 0.030, y = 0.010, z = 0.033, density = 500, hours = 3 },
+  low = { x = 0.030, y = 0.030, z = 0.027, density = 300, hours = 25, packing = "deposition" },
+  high = { x = 0.030, y = 0.010, z = 0.033, density = 500, hours = 3, packing = "settling" },
 }
 local sample = samples[p.snow]
 if not sample then error("snow must be low or high, got '" .. p.snow .. "'") end
+local method = p.packing == "auto" and sample.packing or p.packing
+if method ~= "deposition" and method ~= "settling" then
+  error("packing must be auto, deposition or settling, got '" .. p.packing .. "'")
+end
 local levels = {
   smoke = { scale = 0.25, speed = 1.0, hold = 1e-3 },
   fast = { scale = 0.5, speed = 0.25, hold = 5e-3 },
@@ -69,15 +77,16 @@ local sim = firn.simulation { timestep = dt, gravity = {0, 0, -9.81}, contact = 
                               contact_options = { rolling = "epsd2" }, expected_speed = level.speed }
 local region = firn.box { min = {-lx / 2, -ly / 2, 0}, max = {lx / 2, ly / 2, lz} }
 local ok, block = pcall(sim.pack, sim, { region = region, diameter = 1e-3, density = sample.density, material = ice,
-                                         seed = p.seed })
+                                         seed = p.seed, method = method })
 if not ok then
-  -- Deposition into a thin box (the high sample scaled down is 2.5 or 5 mm wide) stays below
-  -- 500 kg/m3: take what it reaches, and say so.
-  local reached = tonumber(tostring(block):match("above the ([%d.]+) kg/m3 the deposition reached"))
+  -- A thin box (the high sample scaled down is 2.5 or 5 mm wide) may stay below 500 kg/m3:
+  -- take what it reaches, and say so.
+  local reached = tonumber(tostring(block):match("above the ([%d.]+) kg/m3 the [a-z]+ reached"))
   if not reached then error(block, 0) end
-  print(("note: %.0f kg/m3 is out of reach in this %s-fidelity box; packing at %.0f kg/m3 instead"):format(
-    sample.density, p.fidelity, 0.99 * reached))
-  block = sim:pack { region = region, diameter = 1e-3, density = 0.99 * reached, material = ice, seed = p.seed }
+  print(("note: %.0f kg/m3 is out of reach in this %s-fidelity box by %s; packing at %.0f kg/m3 instead"):format(
+    sample.density, p.fidelity, method, 0.99 * reached))
+  block = sim:pack { region = region, diameter = 1e-3, density = 0.99 * reached, material = ice, seed = p.seed,
+                     method = method }
 end
 sim:bond { particles = block, distance = 1.1, ratio = ratio, stiffness = 9e10 / p.soften, strength = 2e6,
            shear_strength = 2e6 }
@@ -87,8 +96,8 @@ local lower = sim:tool { mesh = device .. "lower.obj", scale = 1e-3 * s, materia
 local frame = sim:tool { mesh = device .. "upper.obj", scale = 1e-3 * s, material = ice, name = "frame" }
 local lid = sim:tool { mesh = device .. "lid.obj", scale = 1e-3 * s, material = ice, name = "lid",
                        velocity = {0, 0, -level.speed} }
-print(("direct shear: %s density, block %.4g x %.4g x %.4g mm, %d spheres, bond ratio %.3g, %s fidelity"):format(
-  p.snow, lx * 1e3, ly * 1e3, lz * 1e3, block.count, ratio, p.fidelity))
+print(("direct shear: %s density, block %.4g x %.4g x %.4g mm, %d spheres (%s, %.0f kg/m3), bond ratio %.3g, %s fidelity")
+  :format(p.snow, lx * 1e3, ly * 1e3, lz * 1e3, block.count, method, block.density, ratio, p.fidelity))
 
 local mass = block.count * 917 * 4 / 3 * math.pi * 0.5e-3 ^ 3
 local lid_start = lid:position()[3]

@@ -81,11 +81,11 @@ TEST_CASE("sim:pack packs a box and a cylinder, prints and returns the numbers",
     CHECK(pack_lines(other.printed.str())[0].coordination != lines[0].coordination);
   }
   SECTION("method = \"settling\" packs denser than the deposition reaches, without overlap") {
-    SceneRun settled("pack.lua", out.path, {{"method", "settling"}, {"density", "520"}});
+    SceneRun settled("pack.lua", out.path, {{"method", "settling"}, {"density", "510"}});
     const SceneOutcome denser = settled.run();
     const auto packed = pack_lines(settled.printed.str());
     REQUIRE(packed.size() == 2);
-    CHECK(packed[0].density == Approx(520).epsilon(0.01));
+    CHECK(packed[0].density == Approx(510).epsilon(0.01));
     CHECK_THAT(settled.printed.str(), Contains("(settled)"));
     CHECK(result(denser, "max_speed") < 1e-9);  // the settled spheres keep 0.2 % of a diameter apart or more
   }

@@ -73,7 +73,14 @@ class Settling {
     minimise(1e-2, 0.0, 5e-3, 10000);
     lid_ = std::max_element(x_.begin(), x_.end(), [](const Vec3& a, const Vec3& b) { return a.z() < b.z(); })->z() + half;
     for (double pressure : {1e-2, 1e-3}) minimise(0.0, pressure, 0.1 * pressure, 10000);
-    minimise(0.0, 0.05 * shell_gap, 0.005 * shell_gap, 20000);
+    // The last pressure: a twentieth of the shell. Where force chains still press the shell
+    // through (large piles), the pressure is quartered again, at most thrice.
+    double pressure = 0.05 * shell_gap;
+    minimise(0.0, pressure, 0.1 * pressure, 20000);
+    for (int again = 0; again < 3 && closest_distance() < 1.0 - 1e-9; ++again) {
+      pressure *= 0.25;
+      minimise(0.0, pressure, 0.1 * pressure, 20000);
+    }
     check_overlaps();
     if (lid_ < height_ + 1.0)  // the spheres' count is meant to fill well past the top
       throw std::logic_error("settled pile " + std::to_string(lid_) + " diameters high, under the region's top");
@@ -146,7 +153,7 @@ class Settling {
   /// FIRE with unit masses (the lid's: a sphere per unit of area under it) until the
   /// largest net force is below `tolerance`.
   void minimise(double weight, double pressure, double tolerance, std::size_t max_iterations) {
-    constexpr double dt_max = 0.25;  // stable for a dozen unit springs on a unit mass
+    constexpr double dt_max = 0.5;  // below 2 / sqrt(2 z) for z = 6 unit springs on a unit mass
     double dt = 0.05, alpha = 0.1;
     int uphill_free = 0;
     std::fill(v_.begin(), v_.end(), Vec3::Zero());
@@ -198,12 +205,18 @@ class Settling {
 
   /// The real spheres (one diameter) must not overlap: the shell absorbs the last stage's
   /// overlaps unless the minimisation stopped far from balance.
-  void check_overlaps() const {
-    double closest2 = std::numeric_limits<double>::infinity();
+  /// The closest centres' distance (diameters), or 1 when none are closer than one.
+  double closest_distance() const {
+    double closest2 = 1.0;
     for (const auto& [i, j] : pairs_within(x_, 1.0)) closest2 = std::min(closest2, (x_[i] - x_[j]).squaredNorm());
-    if (closest2 < (1.0 - 1e-9) * (1.0 - 1e-9))
+    return std::sqrt(closest2);
+  }
+
+  void check_overlaps() const {
+    const double closest = closest_distance();
+    if (closest < 1.0 - 1e-9)
       throw Error("settling the packing did not converge in " + std::to_string(iterations_) +
-                  " iterations: spheres overlap by " + std::to_string(1.0 - std::sqrt(closest2)) +
+                  " iterations: spheres overlap by " + std::to_string(1.0 - closest) +
                   " diameters; use method = \"deposition\" or another seed");
   }
 
