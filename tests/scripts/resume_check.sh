@@ -62,16 +62,23 @@ if [ "$signal" = DISK ]; then
   exit 0
 fi
 
-now_ms() { echo $(($(date +%s%N) / 1000000)); }
-began=$(now_ms)
 "$firn" run "$scene" "${sets[@]}" --threads 1 --out "$work/whole" >"$work/whole.log" 2>&1 ||
   fail "the uninterrupted run failed: $(tail -3 "$work/whole.log")"
-whole_ms=$(($(now_ms) - began))
-# Killed at about 60 % of the uninterrupted run's time: past its first sim:run in most scenes.
-began=$(now_ms)
+# Killed once a checkpoint past 60 % of the uninterrupted run's steps is written: past its first
+# sim:run in most scenes. Counted in steps, not wall time, so that the machine's load does not
+# move the kill past the run's end.
+total_steps=$(sed -n 's/^firn: ran \([0-9]*\) steps.*/\1/p' "$work/whole.log" | awk '{ s += $1 } END { print s + 0 }')
+[ "$total_steps" -gt 0 ] || fail "the uninterrupted run printed no 'firn: ran N steps'"
 start_checkpointed_run "$work/cut" "$work/cut.log"
-while [ $(($(now_ms) - began)) -lt $((6 * whole_ms / 10)) ] && kill -0 "$pid" 2>/dev/null; do sleep 0.05; done
-kill -"$signal" "$pid" 2>/dev/null || fail "the run had ended before it was killed"
+last_checkpoint_step() {
+  local step
+  step=$(sed -n 's/^firn: checkpoint at step \([0-9]*\):.*/\1/p' "$work/cut.log" | tail -n 1)
+  echo "${step:-0}"
+}
+while kill -0 "$pid" 2>/dev/null && [ "$(last_checkpoint_step)" -lt $((6 * total_steps / 10)) ]; do
+  sleep 0.02
+done
+kill -"$signal" "$pid" 2>/dev/null || fail "the run had ended before it was killed (last checkpoint at step $(last_checkpoint_step) of $total_steps)"
 wait "$pid"
 status=$?
 if [ "$signal" = INT ]; then
