@@ -16,5 +16,9 @@ endfunction()
 
 firn_resume_test(kill_direct_shear direct_shear.lua KILL)
 firn_resume_test(interrupt_angle_of_repose angle_of_repose.lua INT --set count=120)
+# Killed in the settling loop, which reads the spheres the callbacks fed after each finished
+# sim:run: the resume must answer those reads from its journal (they failed: "no particle 17").
+firn_resume_test(kill_angle_of_repose_settling angle_of_repose.lua KILL --set count=120)
+set_tests_properties(checkpoint_kill_angle_of_repose_settling PROPERTIES ENVIRONMENT RESUME_AT=90)
 firn_resume_test(kill_tyre tyre.lua KILL --set travel=0.003)
 firn_resume_test(full_disk direct_shear.lua DISK)

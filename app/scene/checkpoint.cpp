@@ -697,6 +697,19 @@ int Checkpoints::binding_returned(lua_State* L, const char* name, int results) {
     for (int k = 0; k < results; ++k) writer.value(base + k);
     return results;
   }
+  const int journaled = journaled_call(name);
+  if (journaled != results)
+    throw Error("cannot resume: here the scene calls " + std::string(name) + " where the run that wrote the " +
+                "checkpoint got another number of results (was the scene or a file it reads changed?)");
+  LuaReader reader(L, *loaded_->replay);
+  for (int k = 0; k < results; ++k) {
+    reader.value(base + k);
+    lua_replace(L, base + k);
+  }
+  return results;
+}
+
+int Checkpoints::journaled_call(const char* name) {
   StateReader& in = *loaded_->replay;
   auto other_path = [&](const std::string& then) {
     throw Error("cannot resume: here the scene calls " + std::string(name) + " where the run that wrote the " +
@@ -706,12 +719,21 @@ int Checkpoints::binding_returned(lua_State* L, const char* name, int results) {
   if (in.value<std::uint8_t>() != call_entry) other_path("called sim:run");
   const std::string then = in.text();
   if (then != name) other_path("called " + then);
-  if (in.value<std::int32_t>() != results) other_path("got another number of results");
-  LuaReader reader(L, in);
-  for (int k = 0; k < results; ++k) {
-    reader.value(base + k);
-    lua_replace(L, base + k);
-  }
+  return in.value<std::int32_t>();
+}
+
+int Checkpoints::replayed_query(lua_State* L, const char* name) {
+  // Bindings that only read the simulation. Replayed before the checkpoint's run, the
+  // simulation is not yet where it was when they were called (particles fed by callbacks
+  // are missing), so they are answered from the journal without running.
+  static constexpr std::string_view queries[] = {
+      "sim:time",  "sim:step_count", "sim:particle_count", "sim:kinetic_energy", "sim:max_speed", "sim:particle",
+      "wall:force", "tool:force",    "tool:torque",        "tool:position",      "tool:velocity", "tool:bounds"};
+  if (mode_ != Mode::replay || loaded_->replay->at_end() || !script_outside_runs()) return -1;
+  if (std::find(std::begin(queries), std::end(queries), std::string_view(name)) == std::end(queries)) return -1;
+  const int results = journaled_call(name);
+  LuaReader reader(L, *loaded_->replay);
+  for (int k = 0; k < results; ++k) reader.value(0);  // pushed above the call's arguments
   return results;
 }
 

@@ -51,6 +51,9 @@ class Checkpoints {
   /// After a binding returned `results` values (on the stack): records them, or in
   /// replay puts the journaled ones in their place. Returns the result count.
   int binding_returned(lua_State* L, const char* name, int results);
+  /// Before a binding runs: in replay, a query (it only reads the simulation) pushes its
+  /// journaled results instead and returns their count; -1: run the binding.
+  int replayed_query(lua_State* L, const char* name);
 
   /// At sim:run in replay, before the checkpoint's run: this run had finished.
   bool skips_finished_run() const;
@@ -75,6 +78,9 @@ class Checkpoints {
   void write(SceneSim& sim, RunSpan span, const std::string& where);
 
  private:
+  /// Reads the journal's next entry, which must be a call of `name`; returns its result
+  /// count. Throws Error (the scene or a file changed) otherwise.
+  int journaled_call(const char* name);
   enum class Mode { off, record, replay };
   struct Loaded;
   bool script_outside_runs() const;

@@ -8,23 +8,35 @@ namespace firn::scene {
 
 namespace {
 
-const char return_hook_key = 0;  // its address keys the hook in the registry
+const char return_hook_key = 0;  // their addresses key the hooks in the registry
+const char call_hook_key = 0;
 
-ReturnHook return_hook(lua_State* L) {
-  ReturnHook hook = nullptr;
-  if (lua_rawgetp(L, LUA_REGISTRYINDEX, &return_hook_key) == LUA_TUSERDATA)
-    std::memcpy(&hook, lua_touserdata(L, -1), sizeof hook);
+template <class Hook>
+Hook hook_at(lua_State* L, const char* key) {
+  Hook hook = nullptr;
+  if (lua_rawgetp(L, LUA_REGISTRYINDEX, key) == LUA_TUSERDATA) std::memcpy(&hook, lua_touserdata(L, -1), sizeof hook);
   lua_pop(L, 1);
   return hook;
+}
+
+template <class Hook>
+void set_hook_at(lua_State* L, const char* key, Hook hook) {
+  std::memcpy(lua_newuserdatauv(L, sizeof hook, 0), &hook, sizeof hook);
+  lua_rawsetp(L, LUA_REGISTRYINDEX, key);
 }
 
 int call_throwing_function(lua_State* L) {
   ThrowingFunction function;
   std::memcpy(&function, lua_touserdata(L, lua_upvalueindex(2)), sizeof function);
   try {
+    const char* name = lua_tostring(L, lua_upvalueindex(1));
+    if (const auto before = hook_at<CallHook>(L, &call_hook_key)) {
+      const int answered = before(L, name);
+      if (answered >= 0) return answered;
+    }
     const int results = function(L);
-    const ReturnHook hook = return_hook(L);
-    return hook ? hook(L, lua_tostring(L, lua_upvalueindex(1)), results) : results;
+    const auto after = hook_at<ReturnHook>(L, &return_hook_key);
+    return after ? after(L, name, results) : results;
   } catch (const LuaError& e) {
     lua_pushstring(L, e.what());
   } catch (const std::exception& e) {
@@ -59,10 +71,9 @@ void push_lua_function(lua_State* L, const char* name, ThrowingFunction function
   lua_pushcclosure(L, call_throwing_function, 2);
 }
 
-void set_return_hook(lua_State* L, ReturnHook hook) {
-  std::memcpy(lua_newuserdatauv(L, sizeof hook, 0), &hook, sizeof hook);
-  lua_rawsetp(L, LUA_REGISTRYINDEX, &return_hook_key);
-}
+void set_return_hook(lua_State* L, ReturnHook hook) { set_hook_at(L, &return_hook_key, hook); }
+
+void set_call_hook(lua_State* L, CallHook hook) { set_hook_at(L, &call_hook_key, hook); }
 
 void protected_call(lua_State* L, int nargs, int nresults) {
   if (lua_pcall(L, nargs, nresults, 0) != LUA_OK) {

@@ -46,6 +46,10 @@ void push_lua_function(lua_State* L, const char* name, ThrowingFunction function
 /// `results` values on top of the stack; returns how many it leaves (checkpoints).
 using ReturnHook = int (*)(lua_State* L, const char* name, int results);
 void set_return_hook(lua_State* L, ReturnHook hook);
+/// Called before every such function runs: returns -1 to run it, or pushes its results
+/// itself and returns their count (a resume answering a query from its journal).
+using CallHook = int (*)(lua_State* L, const char* name);
+void set_call_hook(lua_State* L, CallHook hook);
 
 /// lua_pcall of the function below the `nargs` arguments on the stack top;
 /// throws LuaError with Lua's message (which names file and line) on failure.

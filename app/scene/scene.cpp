@@ -131,6 +131,7 @@ SceneContext::SceneContext(const SceneOptions& options, PluginRegistry& plugins)
   set_return_hook(L, [](lua_State* L, const char* name, int results) {
     return SceneContext::of(L).checkpoints->binding_returned(L, name, results);
   });
+  set_call_hook(L, [](lua_State* L, const char* name) { return SceneContext::of(L).checkpoints->replayed_query(L, name); });
 }
 
 // Lua goes first: its registry holds references into the simulations' events.

@@ -64,8 +64,8 @@ fi
 
 "$firn" run "$scene" "${sets[@]}" --threads 1 --out "$work/whole" >"$work/whole.log" 2>&1 ||
   fail "the uninterrupted run failed: $(tail -3 "$work/whole.log")"
-# Killed once a checkpoint past 60 % of the uninterrupted run's steps is written: past its first
-# sim:run in most scenes. Counted in steps, not wall time, so that the machine's load does not
+# Killed once a checkpoint past 60 % (or RESUME_AT %) of the uninterrupted run's steps is
+# written: past its first sim:run in most scenes. Counted in steps, not wall time, so that the machine's load does not
 # move the kill past the run's end.
 total_steps=$(sed -n 's/^firn: ran \([0-9]*\) steps.*/\1/p' "$work/whole.log" | awk '{ s += $1 } END { print s + 0 }')
 [ "$total_steps" -gt 0 ] || fail "the uninterrupted run printed no 'firn: ran N steps'"
@@ -75,7 +75,8 @@ last_checkpoint_step() {
   step=$(sed -n 's/^firn: checkpoint at step \([0-9]*\):.*/\1/p' "$work/cut.log" | tail -n 1)
   echo "${step:-0}"
 }
-while kill -0 "$pid" 2>/dev/null && [ "$(last_checkpoint_step)" -lt $((6 * total_steps / 10)) ]; do
+at=${RESUME_AT:-60}
+while kill -0 "$pid" 2>/dev/null && [ "$(last_checkpoint_step)" -lt $((at * total_steps / 100)) ]; do
   sleep 0.02
 done
 kill -"$signal" "$pid" 2>/dev/null || fail "the run had ended before it was killed (last checkpoint at step $(last_checkpoint_step) of $total_steps)"
