@@ -697,10 +697,7 @@ int Checkpoints::binding_returned(lua_State* L, const char* name, int results) {
     for (int k = 0; k < results; ++k) writer.value(base + k);
     return results;
   }
-  const int journaled = journaled_call(name);
-  if (journaled != results)
-    throw Error("cannot resume: here the scene calls " + std::string(name) + " where the run that wrote the " +
-                "checkpoint got another number of results (was the scene or a file it reads changed?)");
+  journaled_call(name, results);
   LuaReader reader(L, *loaded_->replay);
   for (int k = 0; k < results; ++k) {
     reader.value(base + k);
@@ -709,7 +706,7 @@ int Checkpoints::binding_returned(lua_State* L, const char* name, int results) {
   return results;
 }
 
-int Checkpoints::journaled_call(const char* name) {
+int Checkpoints::journaled_call(const char* name, int results) {
   StateReader& in = *loaded_->replay;
   auto other_path = [&](const std::string& then) {
     throw Error("cannot resume: here the scene calls " + std::string(name) + " where the run that wrote the " +
@@ -719,7 +716,9 @@ int Checkpoints::journaled_call(const char* name) {
   if (in.value<std::uint8_t>() != call_entry) other_path("called sim:run");
   const std::string then = in.text();
   if (then != name) other_path("called " + then);
-  return in.value<std::int32_t>();
+  const int journaled = in.value<std::int32_t>();
+  if (results >= 0 && journaled != results) other_path("got another number of results");
+  return journaled;
 }
 
 int Checkpoints::replayed_query(lua_State* L, const char* name) {
@@ -731,7 +730,7 @@ int Checkpoints::replayed_query(lua_State* L, const char* name) {
       "wall:force", "tool:force",    "tool:torque",        "tool:position",      "tool:velocity", "tool:bounds"};
   if (mode_ != Mode::replay || loaded_->replay->at_end() || !script_outside_runs()) return -1;
   if (std::find(std::begin(queries), std::end(queries), std::string_view(name)) == std::end(queries)) return -1;
-  const int results = journaled_call(name);
+  const int results = journaled_call(name, -1);
   LuaReader reader(L, *loaded_->replay);
   for (int k = 0; k < results; ++k) reader.value(0);  // pushed above the call's arguments
   return results;

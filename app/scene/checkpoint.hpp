@@ -78,9 +78,9 @@ class Checkpoints {
   void write(SceneSim& sim, RunSpan span, const std::string& where);
 
  private:
-  /// Reads the journal's next entry, which must be a call of `name`; returns its result
-  /// count. Throws Error (the scene or a file changed) otherwise.
-  int journaled_call(const char* name);
+  /// Reads the journal's next entry, which must be a call of `name` with `results` results
+  /// (any count when < 0); returns its count. Throws Error (the scene or a file changed) otherwise.
+  int journaled_call(const char* name, int results);
   enum class Mode { off, record, replay };
   struct Loaded;
   bool script_outside_runs() const;
