@@ -59,6 +59,8 @@
 --   diameter = 1e-3: sphere diameter (m); the count (when not given) scales with (1 mm / diameter)^3, so
 --             the same volume of snow is sieved; the sieve's batches and the measuring bins follow it
 --   law = hertz_mindlin | linear_spring_dashpot: the contact law (rolling friction epsd2 with either)
+--   unsafe = false: allow a step above 0.5 x critical (and above critical: firn.simulation's
+--             unsafe_timestep), to measure what such a step does; the watchdog still stops a blow-up
 --   sieve_radius = 0.3: radius of the sieve disc, fraction of the pedestal radius
 --   coverage = 0.3: fraction of the sieve disc's area one batch covers (sets the sieving rate:
 --             about 6,700 spheres/s at paper fidelity, 1,600/s fast, 600/s smoke)
@@ -83,7 +85,7 @@
 local p = firn.params { fidelity = "smoke", friction = 0.3, rolling = 0.2, seed = 1, count = 0, scale = 0.0,
                         young = 0.0, timestep = 0.0, fraction = 0.0, diameter = 1e-3,
                         law = "hertz_mindlin", sieve_radius = 0.3, coverage = 0.3, fit_from = 0.4,
-                        fit_to = 0.9, every = 0.0, sort_every = 20,
+                        fit_to = 0.9, every = 0.0, sort_every = 20, unsafe = false,
                         pedestal_friction = 0.0 }
 
 local levels = {
@@ -155,7 +157,7 @@ local ice = firn.material { name = "ice", density = 917, young = level.young, po
 -- added.
 local sim = firn.simulation { timestep = level.timestep, gravity = {0, 0, -g}, contact = p.law,
                               contact_options = { rolling = "epsd2" }, expected_speed = 1.2 * impact_speed,
-                              skin = 0.3 * radius, sort_every = p.sort_every }
+                              skin = 0.3 * radius, sort_every = p.sort_every, unsafe_timestep = p.unsafe }
 -- The pedestal's own material: a contact takes the mean of the two materials' friction coefficients,
 -- so for a sphere-pedestal coefficient pf the pedestal's is 2 pf - friction.
 local pedestal_material = ice
@@ -205,8 +207,8 @@ sim:every { interval = interval, call = feed }
 local ts = sim:time_step()
 print(string.format("angle_of_repose: time step %g s = %.3f x critical %g s (limited by %s)", ts.chosen, ts.fraction,
                     ts.critical, ts.limited_by))
-if ts.fraction > 0.5 then
-  error(string.format("time step %g s is %.2f x the critical one: keep it below 0.5", ts.chosen, ts.fraction))
+if ts.fraction > 0.5 and not p.unsafe then
+  error(string.format("time step %g s is %.2f x the critical one: keep it below 0.5 (or --set unsafe=true)", ts.chosen, ts.fraction))
 end
 
 sim:output { every = p.every > 0 and p.every or 0.05 }
