@@ -106,3 +106,33 @@ TEST_CASE("a packing inside a meshed ball meets its density with every sphere wh
   const firn::PackingResult again = firn::generate_packing(request);
   CHECK(again.centres == result.centres);
 }
+
+TEST_CASE("settling in a meshed ball packs denser than deposition, wholly inside and without overlap",
+          "[packing][mesh]") {
+  // A mesh region is settled as its bounding box and cut to the surface (docs/model.md).
+  constexpr double d = 1e-3, a = 5e-3;
+  const Vec3 centre(0.002, 0.001, -0.004);
+  PackingRequest request;
+  request.region = PackingRegion::closed_mesh(ball(centre, a));
+  request.diameter = d;
+  request.target_density = 350;
+  request.seed = 2;
+  const firn::PackingResult deposited = firn::generate_packing(request);
+  // 400 kg/m3 is beyond the deposition here (walls all around: 377 kg/m3).
+  request.target_density = 400;
+  REQUIRE_THROWS_WITH(firn::generate_packing(request), Contains("settle the packing"));
+  request.method = firn::PackingMethod::settling;
+  const firn::PackingResult settled = firn::generate_packing(request);
+  INFO("deposited " << deposited.deposited << " at " << deposited.deposited_density << " kg/m3; settled "
+                    << settled.deposited << " at " << settled.deposited_density << ", kept "
+                    << settled.centres.size());
+  CHECK(settled.achieved_density == Approx(400).epsilon(0.01));
+  CHECK(settled.deposited_density > deposited.deposited_density + 20);
+  for (const Vec3& x : settled.centres) CHECK((x - centre).norm() + 0.5 * d <= a * (1 + 1e-9));
+  double closest2 = 1e300;
+  for (std::size_t i = 0; i < settled.centres.size(); ++i)
+    for (std::size_t j = i + 1; j < settled.centres.size(); ++j)
+      closest2 = std::min(closest2, (settled.centres[i] - settled.centres[j]).squaredNorm());
+  CHECK(std::sqrt(closest2) >= d * (1 - 1e-9));
+  CHECK(firn::generate_packing(request).centres == settled.centres);
+}
