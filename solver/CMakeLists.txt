@@ -7,6 +7,9 @@ target_include_directories(firn_solver PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(firn_solver PUBLIC cxx_std_20)
+# The contact lanes (firn/lanes.hpp) are 32-byte vectors that never cross a call, so GCC's note
+# that their ABI depends on AVX is noise for every user of the headers, plugins included.
+target_compile_options(firn_solver PUBLIC $<$<CXX_COMPILER_ID:GNU>:-Wno-psabi>)
 target_link_libraries(firn_solver PUBLIC Eigen3::Eigen PRIVATE ${CMAKE_DL_LIBS}
                       VTK::CommonCore VTK::CommonDataModel VTK::IOXML assimp::assimp)
 if(FIRN_OPENMP)

@@ -13,8 +13,9 @@ struct ExampleKernel {
 
   firn::Index material_count() const { return materials; }
   bool rolling() const { return false; }
-  FIRN_KERNEL_INLINE void operator()(const firn::ContactPoint& c, double, double*, firn::ContactResult& out) const {
-    out.force = stiffness * c.overlap * c.normal;
+  // Called for firn::lanes contacts at a time: each firn::Lane holds one value per contact.
+  FIRN_KERNEL_INLINE void operator()(const firn::ContactLanes& c, double, firn::ResultLanes& out) const {
+    out.force = (stiffness * c.overlap) * c.normal;
   }
 };
 

@@ -28,17 +28,19 @@ struct HertzMindlinKernel {
   Index material_count() const { return materials; }
   bool rolling() const { return any_rolling; }
 
-  FIRN_KERNEL_INLINE void operator()(const ContactPoint& c, double dt, double* h, ContactResult& out) const {
-    const Coefficients& q = pairs[static_cast<std::size_t>(c.pair)];
-    const double root = std::sqrt(c.radius_eff * c.overlap);
-    const double kn = q.four_thirds_young * root;  // Fn = kn * overlap = 4/3 E* sqrt(R*) d^1.5
-    const double st = q.eight_shear * root;        // St = 8 G* sqrt(R* d)
+  FIRN_KERNEL_INLINE void operator()(const ContactLanes& c, double dt, ResultLanes& out) const {
+    const LaneRows<Coefficients> q(pairs, c.pair);
+    const Lane root = lane_sqrt(c.radius_eff * c.overlap);
+    const Lane kn = q(&Coefficients::four_thirds_young) * root;  // Fn = kn * overlap = 4/3 E* sqrt(R*) d^1.5
+    const Lane st = q(&Coefficients::eight_shear) * root;        // St = 8 G* sqrt(R* d)
     // gamma = 2 sqrt(5/6) |beta| sqrt(S m*), S = 2 E* root or 8 G* root: one shared sqrt.
-    const double root_m = std::sqrt(root * c.mass_eff);
-    const double vn = c.velocity.dot(c.normal);
-    const double fn = kn * c.overlap - q.normal_damping * root_m * vn;
-    apply_friction(c, dt, h, fn, vn, rolling_model,
-                   {st, q.tangential_damping * root_m, kn, q.friction, q.rolling_friction}, out);
+    const Lane root_m = lane_sqrt(root * c.mass_eff);
+    const Lane vn = c.velocity.dot(c.normal);
+    const Lane fn = kn * c.overlap - q(&Coefficients::normal_damping) * root_m * vn;
+    apply_friction(c, dt, fn, vn, rolling_model, any_rolling,
+                   {st, q(&Coefficients::tangential_damping) * root_m, kn, q(&Coefficients::friction),
+                    q(&Coefficients::rolling_friction)},
+                   out);
   }
 };
 

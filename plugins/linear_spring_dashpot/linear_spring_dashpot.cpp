@@ -27,14 +27,17 @@ struct LinearKernel {
   Index material_count() const { return materials; }
   bool rolling() const { return any_rolling; }
 
-  FIRN_KERNEL_INLINE void operator()(const ContactPoint& c, double dt, double* h, ContactResult& out) const {
-    const Coefficients& q = pairs[static_cast<std::size_t>(c.pair)];
-    const double kn = q.stiffness_per_radius * c.radius_eff;
-    const double kt = tangential_ratio * kn;
-    const double vn = c.velocity.dot(c.normal);
-    const double fn = kn * c.overlap - q.damping * std::sqrt(kn * c.mass_eff) * vn;
-    apply_friction(c, dt, h, fn, vn, rolling_model,
-                   {kt, q.damping * std::sqrt(kt * c.mass_eff), kn, q.friction, q.rolling_friction}, out);
+  FIRN_KERNEL_INLINE void operator()(const ContactLanes& c, double dt, ResultLanes& out) const {
+    const LaneRows<Coefficients> q(pairs, c.pair);
+    const Lane kn = q(&Coefficients::stiffness_per_radius) * c.radius_eff;
+    const Lane kt = tangential_ratio * kn;
+    const Lane damping = q(&Coefficients::damping);
+    const Lane vn = c.velocity.dot(c.normal);
+    const Lane fn = kn * c.overlap - damping * lane_sqrt(kn * c.mass_eff) * vn;
+    apply_friction(c, dt, fn, vn, rolling_model, any_rolling,
+                   {kt, damping * lane_sqrt(kt * c.mass_eff), kn, q(&Coefficients::friction),
+                    q(&Coefficients::rolling_friction)},
+                   out);
   }
 };
 

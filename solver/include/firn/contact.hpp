@@ -2,10 +2,12 @@
 // Contact laws. A law is a plugin; the solver hands it whole blocks of contacts
 // so that dispatch is virtual once per block. The per-contact maths is a small
 // "kernel" struct that the templates below inline into the block loops.
+#include <firn/lanes.hpp>
 #include <firn/material.hpp>
 #include <firn/options.hpp>
 #include <firn/particles.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -17,21 +19,64 @@
 
 namespace firn {
 
-/// One contact as a law sees it: geometry and kinematics in the world frame.
-struct ContactPoint {
-  Vec3 normal;            ///< unit normal, pointing from the other body toward particle i
-  double overlap;         ///< m, > 0
-  double radius_eff;      ///< R* = Ri Rj / (Ri + Rj), or Ri against a wall
-  double mass_eff;        ///< m* = mi mj / (mi + mj), or mi against a wall
-  Vec3 velocity;          ///< velocity of i's material point at the contact relative to the other body's
-  Vec3 angular_velocity;  ///< wi - wj (rolling); wi against a wall
-  Index pair;             ///< index into the material pair table
+/// Up to `lanes` contacts as a law sees them (one per lane): geometry and kinematics in the
+/// world frame. Lanes past the block's end repeat lane 0 with a scratch history; their
+/// results are dropped.
+struct ContactLanes {
+  Vec3L normal;            ///< unit normal, pointing from the other body toward particle i
+  Lane overlap;            ///< m, > 0
+  Lane radius_eff;         ///< R* = Ri Rj / (Ri + Rj), or Ri against a wall
+  Lane mass_eff;           ///< m* = mi mj / (mi + mj), or mi against a wall
+  Vec3L velocity;          ///< velocity of i's material point at the contact relative to the other body's
+  Vec3L angular_velocity;  ///< wi - wj (rolling); wi against a wall
+  Index pair[lanes];       ///< index into the material pair table
+  double* history[lanes];  ///< the law's history_size() doubles of each contact, zero for a new one
 };
 
-/// What the law returns for one contact: acting on particle i.
+/// What the law returns for its contacts: acting on particle i.
+struct ResultLanes {
+  Vec3L force{};           ///< total contact force on i
+  Vec3L rolling_torque{};  ///< torque on i besides the lever-arm torque of `force`
+};
+
+/// Reads 3 doubles at `offset` of every lane's history.
+FIRN_LANE_INLINE Vec3L load_history(double* const* history, int offset) {
+  Vec3L v;
+  for (int l = 0; l < lanes; ++l) {
+    v.x[l] = history[l][offset];
+    v.y[l] = history[l][offset + 1];
+    v.z[l] = history[l][offset + 2];
+  }
+  return v;
+}
+
+FIRN_LANE_INLINE void store_history(double* const* history, int offset, const Vec3L& v) {
+  for (int l = 0; l < lanes; ++l) {
+    history[l][offset] = v.x[l];
+    history[l][offset + 1] = v.y[l];
+    history[l][offset + 2] = v.z[l];
+  }
+}
+
+/// The rows of a per-material-pair coefficient table for the lanes' pairs; `rows(&T::field)`
+/// gathers one coefficient.
+template <class T>
+struct LaneRows {
+  const T* row[lanes];
+  LaneRows(const std::vector<T>& table, const Index* pair) {
+    for (int l = 0; l < lanes; ++l) row[l] = &table[static_cast<std::size_t>(pair[l])];
+  }
+  FIRN_LANE_INLINE Lane operator()(double T::*field) const {
+    Lane v;
+    for (int l = 0; l < lanes; ++l) v[l] = row[l]->*field;
+    return v;
+  }
+};
+
+/// What the solver gets back for one wall or tool contact: acting on particle i.
 struct ContactResult {
   Vec3 force = Vec3::Zero();           ///< total contact force on i
-  Vec3 rolling_torque = Vec3::Zero();  ///< torque on i besides the lever-arm torque of `force`
+  Vec3 rolling_torque = Vec3::Zero();  ///< torque on i, the lever-arm torque of `force` included
 };
 
 /// Force of one pair on i (-force on j) and the torques on both: written per pair
@@ -95,10 +140,12 @@ class ContactLaw {
 // Block loops shared by every law. `Kernel` provides
 //   static constexpr int history_size;
 //   bool rolling() const;   // false: angular velocity and rolling torque are skipped
-//   FIRN_KERNEL_INLINE void operator()(const ContactPoint&, double dt, double* history, ContactResult&) const;
+//   Index material_count() const;
+//   FIRN_KERNEL_INLINE void operator()(const ContactLanes&, double dt, ResultLanes&) const;
+// and is called for `lanes` contacts at a time.
 
 template <class Kernel>
-void run_pair_block(const Kernel& kernel, PairBlock& b) {
+FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
   const ParticleStore& p = *b.particles;
   const Vec3* x = p.position.data();
   const Vec3* v = p.velocity.data();
@@ -108,15 +155,57 @@ void run_pair_block(const Kernel& kernel, PairBlock& b) {
   const Index* mat = p.material.data();
   const Index nmat_stride = kernel.material_count();
   constexpr int hs = Kernel::history_size;
+  double scratch[lanes * (hs > 0 ? hs : 1)] = {};  // the history of lanes past the end
+  std::size_t batch[lanes];
+  int filled = 0;
   std::size_t touching = 0;
+
+  const auto compute = [&](int n) FIRN_LAMBDA_INLINE {
+    ContactLanes c{};
+    Vec3L d{}, vi{}, vj{}, wi{}, wj{};
+    Lane ri{}, rj{}, mi{}, mj{};
+    for (int l = 0; l < lanes; ++l) {
+      const std::size_t k = batch[l < n ? l : 0];
+      const Index i = b.first[k], j = b.second[k];
+      d.set(l, x[i] - x[j]);
+      vi.set(l, v[i]);
+      vj.set(l, v[j]);
+      wi.set(l, w[i]);
+      wj.set(l, w[j]);
+      ri[l] = r[i];
+      rj[l] = r[j];
+      mi[l] = m[i];
+      mj[l] = m[j];
+      c.pair[l] = mat[i] * nmat_stride + mat[j];
+      c.history[l] = l < n ? b.history + k * hs : scratch + l * hs;
+    }
+    const Lane rsum = ri + rj;
+    const Lane dist2 = d.squared_norm();
+    const Lane inv_dist = 1.0 / lane_sqrt(dist2);
+    c.normal = inv_dist * d;
+    c.overlap = rsum - dist2 * inv_dist;
+    const Lane ai = ri - 0.5 * c.overlap, aj = rj - 0.5 * c.overlap;
+    // R* = ri rj / (ri + rj) and m* = mi mj / (mi + mj) with one division.
+    const Lane msum = mi + mj;
+    const Lane inv = 1.0 / (rsum * msum);
+    c.radius_eff = ri * rj * msum * inv;
+    c.mass_eff = mi * mj * rsum * inv;
+    c.velocity = vi - vj - (ai * wi + aj * wj).cross(c.normal);
+    if (kernel.rolling()) c.angular_velocity = wi - wj;
+    ResultLanes res;
+    kernel(c, b.dt, res);
+    const Vec3L nxf = c.normal.cross(res.force);
+    const Vec3L torque_i = -ai * nxf + res.rolling_torque;
+    const Vec3L torque_j = -aj * nxf - res.rolling_torque;
+    for (int l = 0; l < n; ++l) b.out[batch[l]] = PairForce{res.force.at(l), torque_i.at(l), torque_j.at(l)};
+  };
+
   for (std::size_t k = 0; k < b.count; ++k) {
     const Index i = b.first[k], j = b.second[k];
-    double* h = b.history + k * hs;
-    const Vec3 d = x[i] - x[j];
     const double rsum = r[i] + r[j];
-    const double dist2 = d.squaredNorm();
-    if (dist2 >= rsum * rsum) {
+    if ((x[i] - x[j]).squaredNorm() >= rsum * rsum) {
       if (b.in_contact[k]) {  // just separated: the pair forgets its history
+        double* h = b.history + k * hs;
         for (int q = 0; q < hs; ++q) h[q] = 0.0;
         b.in_contact[k] = 0;
       }
@@ -124,60 +213,81 @@ void run_pair_block(const Kernel& kernel, PairBlock& b) {
     }
     b.in_contact[k] = 1;
     ++touching;
-    const double inv_dist = 1.0 / std::sqrt(dist2);
-    ContactPoint c;
-    c.normal = d * inv_dist;
-    c.overlap = rsum - dist2 * inv_dist;
-    const double ai = r[i] - 0.5 * c.overlap, aj = r[j] - 0.5 * c.overlap;
-    // R* = ri rj / (ri + rj) and m* = mi mj / (mi + mj) with one division.
-    const double msum = m[i] + m[j];
-    const double inv = 1.0 / (rsum * msum);
-    c.radius_eff = r[i] * r[j] * msum * inv;
-    c.mass_eff = m[i] * m[j] * rsum * inv;
-    c.velocity = v[i] - v[j] - (ai * w[i] + aj * w[j]).cross(c.normal);
-    if (kernel.rolling()) c.angular_velocity = w[i] - w[j];
-    c.pair = mat[i] * nmat_stride + mat[j];
-    ContactResult res;
-    kernel(c, b.dt, h, res);
-    const Vec3 nxf = c.normal.cross(res.force);
-    PairForce& o = b.out[k];
-    o.force = res.force;
-    o.torque_i = -ai * nxf + res.rolling_torque;
-    o.torque_j = -aj * nxf - res.rolling_torque;
+    batch[filled++] = k;
+    if (filled == lanes) {
+      compute(lanes);
+      filled = 0;
+    }
   }
+  if (filled > 0) compute(filled);
   b.touching = touching;
 }
 
 template <class Kernel>
-void run_wall_block(const Kernel& kernel, WallBlock& b) {
+FIRN_KERNEL_INLINE void wall_block_loop(const Kernel& kernel, WallBlock& b) {
   const ParticleStore& p = *b.particles;
-  for (std::size_t k = 0; k < b.count; ++k) {
-    const WallContact& wc = b.contacts[k];
-    const Index i = wc.particle;
-    const double a = p.radius[i] - wc.overlap;
-    ContactPoint c;
-    c.normal = wc.normal;
-    c.overlap = wc.overlap;
-    c.radius_eff = p.radius[i];
-    c.mass_eff = p.mass[i];
-    c.velocity = p.velocity[i] - a * p.angular_velocity[i].cross(wc.normal) - wc.wall_velocity;
-    c.angular_velocity = p.angular_velocity[i];
-    c.pair = wc.pair;
-    ContactResult& res = b.results[k];
-    res = ContactResult{};
-    kernel(c, b.dt, wc.history, res);
+  constexpr int hs = Kernel::history_size;
+  double scratch[lanes * (hs > 0 ? hs : 1)] = {};
+  for (std::size_t base = 0; base < b.count; base += lanes) {
+    const int n = static_cast<int>(std::min<std::size_t>(lanes, b.count - base));
+    ContactLanes c{};
+    Vec3L v{}, wall_velocity{};
+    Lane a{};
+    for (int l = 0; l < lanes; ++l) {
+      const WallContact& wc = b.contacts[base + (l < n ? l : 0)];
+      const Index i = wc.particle;
+      c.normal.set(l, wc.normal);
+      c.overlap[l] = wc.overlap;
+      c.radius_eff[l] = p.radius[i];
+      c.mass_eff[l] = p.mass[i];
+      a[l] = p.radius[i] - wc.overlap;
+      v.set(l, p.velocity[i]);
+      c.angular_velocity.set(l, p.angular_velocity[i]);
+      wall_velocity.set(l, wc.wall_velocity);
+      c.pair[l] = wc.pair;
+      c.history[l] = l < n ? wc.history : scratch + l * hs;
+    }
+    c.velocity = v - (a * c.angular_velocity).cross(c.normal) - wall_velocity;
+    ResultLanes res;
+    kernel(c, b.dt, res);
     // The lever-arm torque is folded in here so the solver only adds results.
-    res.rolling_torque += -a * wc.normal.cross(res.force);
+    const Vec3L torque = res.rolling_torque - a * c.normal.cross(res.force);
+    for (int l = 0; l < n; ++l) b.results[base + l] = ContactResult{res.force.at(l), torque.at(l)};
   }
 }
+
+template <class Kernel>
+void run_pair_block(const Kernel& kernel, PairBlock& b) { pair_block_loop(kernel, b); }
+template <class Kernel>
+void run_wall_block(const Kernel& kernel, WallBlock& b) { wall_block_loop(kernel, b); }
+
+#if FIRN_AVX2_DISPATCH
+// The same loops compiled for AVX2 and FMA (4 lanes in one register), chosen at run time on CPUs
+// that have them, so a portable build runs them too. FMA rounds a*b+c once: results differ from
+// the portable path's in the last bits, and are the same for every thread count on one machine.
+template <class Kernel>
+FIRN_TARGET_AVX2 void run_pair_block_avx2(const Kernel& kernel, PairBlock& b) { pair_block_loop(kernel, b); }
+template <class Kernel>
+FIRN_TARGET_AVX2 void run_wall_block_avx2(const Kernel& kernel, WallBlock& b) { wall_block_loop(kernel, b); }
+#endif
 
 /// Implements the virtual block interface for a kernel type; a plugin derives from this.
 template <class Kernel>
 class KernelContactLaw : public ContactLaw {
  public:
   int history_size() const override { return Kernel::history_size; }
-  void particle_pairs(PairBlock& block) const override { run_pair_block(kernel_, block); }
-  void wall_contacts(WallBlock& block) const override { run_wall_block(kernel_, block); }
+  void particle_pairs(PairBlock& block) const override {
+#if FIRN_AVX2_DISPATCH
+    if (cpu_has_avx2_fma()) return run_pair_block_avx2(kernel_, block);
+#endif
+    run_pair_block(kernel_, block);
+  }
+  void wall_contacts(WallBlock& block) const override {
+#if FIRN_AVX2_DISPATCH
+    if (cpu_has_avx2_fma()) return run_wall_block_avx2(kernel_, block);
+#endif
+    run_wall_block(kernel_, block);
+  }
 
  protected:
   Kernel kernel_;

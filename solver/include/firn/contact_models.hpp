@@ -20,7 +20,7 @@ inline double restitution_beta(double e) {
 
 
 /// Removes the component of a history vector along the (new) normal and restores
-/// its length, so a spring stays in the tangent plane as the contact turns.
+/// its length (the bonds' version; contacts use the lane version below), so a spring stays in the tangent plane as the contact turns.
 /// Contacts turn little per step: when the normal part is below 1e-5 of the length
 /// the length change (< 5e-11 relative) is not worth a square root and a division.
 FIRN_KERNEL_INLINE void turn_into_plane(Vec3& s, const Vec3& n) {
@@ -36,29 +36,37 @@ FIRN_KERNEL_INLINE void turn_into_plane(Vec3& s, const Vec3& n) {
   s *= std::sqrt(len2 / flat2);
 }
 
-/// Tangential spring with history (LIGGGHTS "tangential history"): the spring
-/// `s` (3 doubles) is turned into the current tangent plane keeping its length,
+/// turn_into_plane for every lane.
+FIRN_KERNEL_INLINE void turn_into_plane(Vec3L& s, const Vec3L& n) {
+  const Lane len2 = s.squared_norm();
+  const Lane sn = s.dot(n);
+  s -= sn * n;
+  const LaneMask turned = sn * sn > 1e-10 * len2;
+  bool any = false;
+  for (int l = 0; l < lanes; ++l) any |= turned[l] != 0;
+  if (!any) return;  // the usual case: no square root, no division
+  const Lane flat2 = s.squared_norm();
+  const Lane keep = flat2 <= 0.01 * len2 ? lane_splat(0.0) : lane_sqrt(len2 / flat2);
+  s *= turned ? keep : lane_splat(1.0);
+}
+
+/// Tangential spring with history (LIGGGHTS "tangential history"): the spring (3 doubles
+/// of history at `offset`) is turned into the current tangent plane keeping its length,
 /// grows by vt dt, and is cut back to the Coulomb limit mu |Fn| when it slides.
 /// Returns the tangential force on i.
-FIRN_KERNEL_INLINE Vec3 tangential_spring(double* s_hist, const Vec3& n, const Vec3& vt, double dt, double kt, double gamma_t,
-                              double mu, double fn) {
-  Vec3 s(s_hist[0], s_hist[1], s_hist[2]);
+FIRN_KERNEL_INLINE Vec3L tangential_spring(double* const* history, int offset, const Vec3L& n, const Vec3L& vt,
+                                           double dt, Lane kt, Lane gamma_t, Lane mu, Lane fn) {
+  Vec3L s = load_history(history, offset);
   turn_into_plane(s, n);
-  s += vt * dt;
-  Vec3 ft = -kt * s;
-  const double limit = mu * std::abs(fn);
-  const double elastic2 = kt * kt * s.squaredNorm();
-  if (elastic2 > limit * limit) {
-    // Sliding: the spring keeps just the Coulomb force; no damping while it slides.
-    s *= limit / std::sqrt(elastic2);
-    ft = -kt * s;
-  } else {
-    ft -= gamma_t * vt;
-  }
-  s_hist[0] = s.x();
-  s_hist[1] = s.y();
-  s_hist[2] = s.z();
-  return ft;
+  s += dt * vt;
+  const Lane limit = mu * lane_abs(fn);
+  const Lane elastic2 = kt * kt * s.squared_norm();
+  // Sliding: the spring keeps just the Coulomb force; no damping while it slides.
+  const LaneMask sliding = elastic2 > limit * limit;
+  s *= sliding ? limit / lane_sqrt(elastic2) : lane_splat(1.0);
+  store_history(history, offset, s);
+  const Vec3L elastic = -kt * s;
+  return select(sliding, elastic, elastic - gamma_t * vt);
 }
 
 enum class RollingModel { none, epsd, epsd2, cdt };
@@ -66,47 +74,48 @@ enum class RollingModel { none, epsd, epsd2, cdt };
 RollingModel rolling_model_from(const std::string& name);  ///< throws firn::Error on an unknown name
 std::string rolling_model_names();
 
-/// Rolling resistance torque on i. `m_hist` (3 doubles) holds the rolling spring
-/// torque for the spring models. w: relative angular velocity wi - wj.
+/// Rolling resistance torque on i. The spring models keep the rolling spring torque in 3
+/// doubles of history at `offset`. w: relative angular velocity wi - wj.
 /// epsd:  kr = kt R*^2 (Iwashita & Oda 1998; stiffness from the tangential stiffness)
 /// epsd2: kr = 2.25 kn mu_r^2 R*^2 (Wensrich & Katterfeld 2012, LIGGGHTS epsd2)
 /// Both limited to mu_r R* |Fn|. cdt: constant torque mu_r R* |Fn| against the rolling direction.
-FIRN_KERNEL_INLINE Vec3 rolling_torque(RollingModel model, double* m_hist, const Vec3& n, const Vec3& w, double dt, double kt,
-                           double kn, double mu_r, double reff, double fn) {
-  const Vec3 wr = w - w.dot(n) * n;
-  const double limit = mu_r * reff * std::abs(fn);
+FIRN_KERNEL_INLINE Vec3L rolling_torque(RollingModel model, double* const* history, int offset, const Vec3L& n,
+                                        const Vec3L& w, double dt, Lane kt, Lane kn, Lane mu_r, Lane reff,
+                                        Lane fn) {
+  const Vec3L wr = w - w.dot(n) * n;
+  const Lane limit = mu_r * reff * lane_abs(fn);
   if (model == RollingModel::cdt) {
-    const double speed = wr.norm();
-    return speed > 0.0 ? Vec3(-limit / speed * wr) : Vec3::Zero();
+    const Lane speed = lane_sqrt(wr.squared_norm());
+    return (speed > 0.0 ? -limit / speed : lane_splat(0.0)) * wr;
   }
-  Vec3 m(m_hist[0], m_hist[1], m_hist[2]);
+  Vec3L m = load_history(history, offset);
   turn_into_plane(m, n);
-  const double kr = model == RollingModel::epsd ? kt * reff * reff : 2.25 * kn * mu_r * mu_r * reff * reff;
-  m -= kr * dt * wr;
-  const double mag2 = m.squaredNorm();
-  if (mag2 > limit * limit) m *= limit / std::sqrt(mag2);
-  m_hist[0] = m.x();
-  m_hist[1] = m.y();
-  m_hist[2] = m.z();
+  const Lane kr = model == RollingModel::epsd ? kt * reff * reff : 2.25 * kn * mu_r * mu_r * reff * reff;
+  m -= (kr * dt) * wr;
+  const Lane mag2 = m.squared_norm();
+  m *= mag2 > limit * limit ? limit / lane_sqrt(mag2) : lane_splat(1.0);
+  store_history(history, offset, m);
   return m;
 }
 
 /// What both laws do once the normal force fn is known: the tangential spring with its
 /// Coulomb limit, then rolling resistance where the model and the pair have it.
-/// `h` holds 6 doubles: the tangential spring (3) and the rolling spring torque (3).
+/// The history holds 6 doubles: the tangential spring (3) and the rolling spring torque (3).
 struct FrictionCoefficients {
-  double kt, gamma_t;  ///< tangential stiffness N/m and damping N s/m
-  double kn;           ///< normal spring stiffness, N/m (epsd2's rolling stiffness)
-  double mu, mu_r;     ///< Coulomb and rolling friction
+  Lane kt, gamma_t;  ///< tangential stiffness N/m and damping N s/m
+  Lane kn;           ///< normal spring stiffness, N/m (epsd2's rolling stiffness)
+  Lane mu, mu_r;     ///< Coulomb and rolling friction
 };
 
-FIRN_KERNEL_INLINE void apply_friction(const ContactPoint& c, double dt, double* h, double fn, double vn,
-                                       RollingModel model, const FrictionCoefficients& k, ContactResult& out) {
-  const Vec3 vt = c.velocity - vn * c.normal;
-  out.force = fn * c.normal + tangential_spring(h, c.normal, vt, dt, k.kt, k.gamma_t, k.mu, fn);
-  if (model != RollingModel::none && k.mu_r > 0.0)
-    out.rolling_torque =
-        rolling_torque(model, h + 3, c.normal, c.angular_velocity, dt, k.kt, k.kn, k.mu_r, c.radius_eff, fn);
+FIRN_KERNEL_INLINE void apply_friction(const ContactLanes& c, double dt, Lane fn, Lane vn, RollingModel model,
+                                       bool rolling, const FrictionCoefficients& k, ResultLanes& out) {
+  const Vec3L vt = c.velocity - vn * c.normal;
+  out.force = fn * c.normal + tangential_spring(c.history, 0, c.normal, vt, dt, k.kt, k.gamma_t, k.mu, fn);
+  if (model != RollingModel::none && rolling) {
+    const Vec3L torque =
+        rolling_torque(model, c.history, 3, c.normal, c.angular_velocity, dt, k.kt, k.kn, k.mu_r, c.radius_eff, fn);
+    out.rolling_torque = select(k.mu_r > 0.0, torque, Vec3L{});
+  }
 }
 
 /// The `rolling` option every law with rolling resistance takes.

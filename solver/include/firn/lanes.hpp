@@ -1,0 +1,75 @@
+#pragma once
+// Contacts are computed a few at a time, one per "lane" of a short vector of doubles (GCC's
+// vector extension: 2 SSE2 or 1 AVX instruction per operation), so the pair loop runs as
+// SIMD code on any x86-64 without -march flags. Every lane does the same operations, so a
+// contact's result does not depend on which lane or batch it was computed in.
+#include <firn/types.hpp>
+
+#include <cmath>
+#include <cstdint>
+
+namespace firn {
+
+inline constexpr int lanes = 4;
+using Lane = double __attribute__((vector_size(lanes * sizeof(double))));
+using LaneMask = std::int64_t __attribute__((vector_size(lanes * sizeof(std::int64_t))));
+
+#define FIRN_LANE_INLINE __attribute__((always_inline)) inline
+#define FIRN_LAMBDA_INLINE __attribute__((always_inline))
+
+// A build for x86-64 without AVX2 (the portable one) also compiles the contact loops for
+// AVX2 + FMA and picks them at run time (contact.hpp). FIRN_NO_AVX2_DISPATCH turns that off.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__AVX2__) && !defined(FIRN_NO_AVX2_DISPATCH)
+#define FIRN_AVX2_DISPATCH 1
+#define FIRN_TARGET_AVX2 __attribute__((target("avx2,fma")))
+/// Whether this CPU runs the AVX2 + FMA loops (checked once).
+inline bool cpu_has_avx2_fma() {
+  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return has;
+}
+#else
+#define FIRN_AVX2_DISPATCH 0
+#endif
+
+FIRN_LANE_INLINE Lane lane_splat(double x) { return Lane{} + x; }
+
+FIRN_LANE_INLINE Lane lane_sqrt(Lane a) {
+  Lane r;
+  for (int l = 0; l < lanes; ++l) r[l] = std::sqrt(a[l]);
+  return r;
+}
+
+FIRN_LANE_INLINE Lane lane_abs(Lane a) { return a < 0.0 ? -a : a; }
+
+/// A 3-vector per lane (structure of arrays).
+struct Vec3L {
+  Lane x, y, z;
+
+  FIRN_LANE_INLINE Vec3L operator+(const Vec3L& o) const { return {x + o.x, y + o.y, z + o.z}; }
+  FIRN_LANE_INLINE Vec3L operator-(const Vec3L& o) const { return {x - o.x, y - o.y, z - o.z}; }
+  FIRN_LANE_INLINE Vec3L operator-() const { return {-x, -y, -z}; }
+  FIRN_LANE_INLINE Vec3L& operator+=(const Vec3L& o) { return *this = *this + o; }
+  FIRN_LANE_INLINE Vec3L& operator-=(const Vec3L& o) { return *this = *this - o; }
+  FIRN_LANE_INLINE Vec3L& operator*=(Lane s) { return *this = {x * s, y * s, z * s}; }
+  FIRN_LANE_INLINE Lane dot(const Vec3L& o) const { return x * o.x + y * o.y + z * o.z; }
+  FIRN_LANE_INLINE Lane squared_norm() const { return dot(*this); }
+  FIRN_LANE_INLINE Vec3L cross(const Vec3L& o) const {
+    return {y * o.z - z * o.y, z * o.x - x * o.z, x * o.y - y * o.x};
+  }
+  /// The vector of lane l.
+  FIRN_LANE_INLINE Vec3 at(int l) const { return {x[l], y[l], z[l]}; }
+  FIRN_LANE_INLINE void set(int l, const Vec3& v) {
+    x[l] = v.x();
+    y[l] = v.y();
+    z[l] = v.z();
+  }
+};
+
+FIRN_LANE_INLINE Vec3L operator*(Lane s, const Vec3L& v) { return {s * v.x, s * v.y, s * v.z}; }
+FIRN_LANE_INLINE Vec3L operator*(double s, const Vec3L& v) { return {s * v.x, s * v.y, s * v.z}; }
+/// Per lane: where the mask is set a, elsewhere b.
+FIRN_LANE_INLINE Vec3L select(LaneMask m, const Vec3L& a, const Vec3L& b) {
+  return {m ? a.x : b.x, m ? a.y : b.y, m ? a.z : b.z};
+}
+
+}  // namespace firn
