@@ -46,7 +46,7 @@
 --     the diameter at the fastest impact (0.77 m/s). The spheres stay 1 mm; density, Poisson's ratio, restitution and
 --     the friction coefficients stay the paper's.
 --   friction = 0.3: ice-ice friction coefficient (sphere-sphere, sphere-pedestal, sphere-floor)
---   rolling = 0.2: rolling friction coefficient, epsd2 model (the paper: 0.2 faceted, 0.3 rounded)
+--   rolling = 0.2: rolling friction coefficient (the paper: 0.2 faceted, 0.3 rounded)
 --             The paper: 34 deg at friction 0.3 / rolling 0.2, 24 deg at 0.1 / 0.1.
 --   pedestal_friction = 0: the sphere-pedestal friction coefficient (0: `friction`; the paper gives none).
 --             firn takes the mean of two materials' coefficients, so the pedestal's material gets
@@ -58,7 +58,9 @@
 --             young and diameter; the fidelities' 5e-6 s at 9 MPa is 0.18)
 --   diameter = 1e-3: sphere diameter (m); the count (when not given) scales with (1 mm / diameter)^3, so
 --             the same volume of snow is sieved; the sieve's batches and the measuring bins follow it
---   law = hertz_mindlin | linear_spring_dashpot: the contact law (rolling friction epsd2 with either)
+--   law = hertz_mindlin | linear_spring_dashpot: the contact law
+--   rolling_model = epsd2 | epsd | cdt: the rolling resistance model (docs/model.md); epsd2 is
+--             LIGGGHTS's, the paper's as far as can be told
 --   unsafe = false: allow a step above 0.5 x critical (and above critical: firn.simulation's
 --             unsafe_timestep), to measure what such a step does; the watchdog still stops a blow-up
 --   sieve_radius = 0.3: radius of the sieve disc, fraction of the pedestal radius
@@ -84,8 +86,8 @@
 --   across), the pedestal's friction and the sieving rate all move the angle.
 local p = firn.params { fidelity = "smoke", friction = 0.3, rolling = 0.2, seed = 1, count = 0, scale = 0.0,
                         young = 0.0, timestep = 0.0, fraction = 0.0, diameter = 1e-3,
-                        law = "hertz_mindlin", sieve_radius = 0.3, coverage = 0.3, fit_from = 0.4,
-                        fit_to = 0.9, every = 0.0, sort_every = 20, unsafe = false,
+                        law = "hertz_mindlin", rolling_model = "epsd2", sieve_radius = 0.3, coverage = 0.3,
+                        fit_from = 0.4, fit_to = 0.9, every = 0.0, sort_every = 20, unsafe = false,
                         pedestal_friction = 0.0 }
 
 local levels = {
@@ -146,9 +148,9 @@ print(string.format("angle_of_repose: fidelity %s: pedestal %g mm across (mesh x
                     1e3 * sieve_height, count, level.young, level.timestep, level.settle,
                     p.fidelity == "paper" and " (the paper's setup)"
                       or " (the paper: 50 mm, 40 mm, 10000, 9e9 Pa, 1e-7 s)"))
-print(string.format("angle_of_repose: friction %g, rolling friction %g (epsd2); batches of %d every %g s in a disc of "
-                    .. "radius %g mm; impacts up to %.2f m/s", p.friction, p.rolling, batch, interval, 1e3 * sieve_disc,
-                    impact_speed))
+print(string.format("angle_of_repose: friction %g, rolling friction %g (%s); batches of %d every %g s in a disc of "
+                    .. "radius %g mm; impacts up to %.2f m/s", p.friction, p.rolling, p.rolling_model, batch, interval,
+                    1e3 * sieve_disc, impact_speed))
 
 -- The paper's Table 1 (ice at -5 deg C); friction and rolling friction as fitted in the paper.
 local ice = firn.material { name = "ice", density = 917, young = level.young, poisson = 0.3, friction = p.friction,
@@ -156,7 +158,7 @@ local ice = firn.material { name = "ice", density = 917, young = level.young, po
 -- Skin given: the simulation starts with one batch, and the skin is not re-derived as spheres are
 -- added.
 local sim = firn.simulation { timestep = level.timestep, gravity = {0, 0, -g}, contact = p.law,
-                              contact_options = { rolling = "epsd2" }, expected_speed = 1.2 * impact_speed,
+                              contact_options = { rolling = p.rolling_model }, expected_speed = 1.2 * impact_speed,
                               skin = 0.3 * radius, sort_every = p.sort_every, unsafe_timestep = p.unsafe }
 -- The pedestal's own material: a contact takes the mean of the two materials' friction coefficients,
 -- so for a sphere-pedestal coefficient pf the pedestal's is 2 pf - friction.
