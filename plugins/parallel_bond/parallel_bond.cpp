@@ -27,70 +27,143 @@ class ParallelBond final : public BondLaw {
   }
 
   void bonds(BondBlock& block) const override {
-    const ParticleStore& p = *block.particles;
-    BondStore& s = *block.bonds;
-    const double dt = block.dt;
-    std::size_t newly_broken = 0;
-    for (std::size_t b = block.begin; b < block.end; ++b) {
-      if (s.broken[b]) continue;
-      const Index i = s.first[b], j = s.second[b];
-      const Vec3 d = p.position[i] - p.position[j];
-      const double dist = d.norm();
-      const Vec3 n = d / dist;
-      const double gap = p.radius[i] + p.radius[j] - dist;  // < 0 in tension
-      const double ai = p.radius[i] - 0.5 * gap, aj = p.radius[j] - 0.5 * gap;
-      const Vec3 v = p.velocity[i] - p.velocity[j] - (ai * p.angular_velocity[i] + aj * p.angular_velocity[j]).cross(n);
-      const double vn = v.dot(n);
-      const Vec3 vt = v - vn * n;
-      const Vec3 w = p.angular_velocity[i] - p.angular_velocity[j];  // the full relative rotation rate
-      const double wn = w.dot(n);
-      const Vec3 wb = w - wn * n;
-
-      const double rb = s.radius[b];
-      const double area = pi * rb * rb, inertia = 0.25 * pi * rb * rb * rb * rb, polar = 2.0 * inertia;
-      const double kn = s.kn[b];  // per area, N/m^3
-      const double ks = s.ks[b];
-      // Incremental update in the bond's current frame.
-      s.normal_force[b] -= kn * area * vn * dt;
-      // The bond also turns about its own axis with the mean spin of its spheres (PFC).
-      const double spin = 0.5 * (p.angular_velocity[i] + p.angular_velocity[j]).dot(n) * dt;
-      const double cs = std::cos(spin), sn = std::sin(spin);
-      turn_into_plane(s.shear_force[b], n);
-      s.shear_force[b] = cs * s.shear_force[b] + sn * n.cross(s.shear_force[b]);
-      s.shear_force[b] -= ks * area * vt * dt;
-      s.twist_moment[b] -= ks * polar * wn * dt;
-      turn_into_plane(s.bend_moment[b], n);
-      s.bend_moment[b] = cs * s.bend_moment[b] + sn * n.cross(s.bend_moment[b]);
-      s.bend_moment[b] -= kn * inertia * wb * dt;
-
-      const double fn = s.normal_force[b];
-      const double sigma = (compression_breaks_ ? std::abs(fn) : -fn) / area + s.bend_moment[b].norm() * rb / inertia;
-      const double tau = s.shear_force[b].norm() / area + std::abs(s.twist_moment[b]) * rb / polar;
-      s.stress_ratio[b] = std::max(sigma / s.normal_strength[b], tau / s.shear_strength[b]);
-      if (sigma >= s.normal_strength[b] || tau >= s.shear_strength[b]) {
-        s.broken[b] = 1;
-        s.break_time[b] = block.time;
-        ++newly_broken;
-        continue;  // a broken bond carries nothing from this step on
-      }
-
-      Vec3 force = fn * n + s.shear_force[b];
-      if (s.damping[b] > 0.0) {
-        // Viscous damping as a fraction of critical for the bond springs, m* the pair's reduced mass.
-        const double m = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
-        force -= 2.0 * s.damping[b] * (std::sqrt(kn * area * m) * vn * n + std::sqrt(ks * area * m) * vt);
-      }
-      const Vec3 moment = s.twist_moment[b] * n + s.bend_moment[b];
-      const Vec3 nxf = n.cross(force);
-      BondForce& o = block.out[b];
-      o.force = force;
-      o.torque_i = -ai * nxf + moment;
-      o.torque_j = -aj * nxf - moment;
-    }
-    block.newly_broken = newly_broken;
+#if FIRN_AVX2_DISPATCH
+    if (cpu_has_avx2()) return bonds_avx2(block);
+#endif
+    bond_loop(block);
   }
 
  private:
+#if FIRN_AVX2_DISPATCH
+  FIRN_TARGET_AVX2 void bonds_avx2(BondBlock& block) const { bond_loop(block); }
+#endif
+
+  /// Intact bonds, `lanes` at a time (firn/lanes.hpp).
+  FIRN_KERNEL_INLINE void bond_loop(BondBlock& block) const {
+    std::size_t batch[lanes];
+    int filled = 0;
+    std::size_t newly_broken = 0;
+    for (std::size_t b = block.begin; b < block.end; ++b) {
+      if (block.bonds->broken[b]) continue;
+      batch[filled++] = b;
+      if (filled == lanes) {
+        newly_broken += update(block, batch, lanes);
+        filled = 0;
+      }
+    }
+    if (filled > 0) newly_broken += update(block, batch, filled);
+    block.newly_broken = newly_broken;
+  }
+
+  /// Updates bonds batch[0..count) (lanes past count repeat bond batch[0] and are not stored);
+  /// returns how many broke.
+  FIRN_KERNEL_INLINE std::size_t update(BondBlock& block, const std::size_t* batch, int count) const {
+    const ParticleStore& p = *block.particles;
+    BondStore& s = *block.bonds;
+    const double dt = block.dt;
+    Vec3L d{}, vi{}, vj{}, wi{}, wj{}, shear{}, bend{};
+    Lane ri{}, rj{}, mi{}, mj{}, rb{}, kn{}, ks{}, normal_strength{}, shear_strength{}, damping{}, fn{}, twist{};
+    for (int l = 0; l < lanes; ++l) {
+      const std::size_t b = batch[l < count ? l : 0];
+      const Index i = s.first[b], j = s.second[b];
+      d.set(l, p.position[i] - p.position[j]);
+      vi.set(l, p.velocity[i]);
+      vj.set(l, p.velocity[j]);
+      wi.set(l, p.angular_velocity[i]);
+      wj.set(l, p.angular_velocity[j]);
+      ri[l] = p.radius[i];
+      rj[l] = p.radius[j];
+      mi[l] = p.mass[i];
+      mj[l] = p.mass[j];
+      rb[l] = s.radius[b];
+      kn[l] = s.kn[b];  // per area, N/m^3
+      ks[l] = s.ks[b];
+      normal_strength[l] = s.normal_strength[b];
+      shear_strength[l] = s.shear_strength[b];
+      damping[l] = s.damping[b];
+      fn[l] = s.normal_force[b];
+      shear.set(l, s.shear_force[b]);
+      twist[l] = s.twist_moment[b];
+      bend.set(l, s.bend_moment[b]);
+    }
+    const Lane dist = lane_sqrt(d.squared_norm());
+    // Divided, not multiplied by 1 / dist: a bond along an axis then has an exact unit normal, and
+    // no shear creeps into pure tension.
+    const Vec3L n{d.x / dist, d.y / dist, d.z / dist};
+    const Lane gap = ri + rj - dist;  // < 0 in tension
+    const Lane ai = ri - 0.5 * gap, aj = rj - 0.5 * gap;
+    const Vec3L v = vi - vj - (ai * wi + aj * wj).cross(n);
+    const Lane vn = v.dot(n);
+    const Vec3L vt = v - vn * n;
+    const Vec3L w = wi - wj;  // the full relative rotation rate
+    const Lane wn = w.dot(n);
+    const Vec3L wb = w - wn * n;
+
+    const Lane area = pi * rb * rb, inertia = 0.25 * pi * rb * rb * rb * rb, polar = 2.0 * inertia;
+    // Incremental update in the bond's current frame.
+    fn -= kn * area * vn * dt;
+    // The bond also turns about its own axis with the mean spin of its spheres (PFC).
+    const Lane spin = 0.5 * (wi + wj).dot(n) * dt;
+    Lane cs, sn;
+    small_angle_cos_sin(spin, cs, sn);
+    turn_into_plane(shear, n);
+    shear = cs * shear + sn * n.cross(shear);
+    shear -= (ks * area * dt) * vt;
+    twist -= ks * polar * wn * dt;
+    turn_into_plane(bend, n);
+    bend = cs * bend + sn * n.cross(bend);
+    bend -= (kn * inertia * dt) * wb;
+
+    const Lane sigma = (compression_breaks_ ? lane_abs(fn) : -fn) / area + lane_sqrt(bend.squared_norm()) * rb / inertia;
+    const Lane tau = lane_sqrt(shear.squared_norm()) / area + lane_abs(twist) * rb / polar;
+    const Lane normal_ratio = sigma / normal_strength, shear_ratio = tau / shear_strength;
+    const Lane stress_ratio = normal_ratio > shear_ratio ? normal_ratio : shear_ratio;
+    const LaneMask breaks = (sigma >= normal_strength) | (tau >= shear_strength);
+
+    Vec3L force = fn * n + shear;
+    bool any_damping = false;
+    for (int l = 0; l < count; ++l) any_damping |= damping[l] > 0.0;
+    if (any_damping) {
+      // Viscous damping as a fraction of critical for the bond springs, m* the pair's reduced mass.
+      const Lane m = mi * mj / (mi + mj);
+      force -= (2.0 * damping) * (lane_sqrt(kn * area * m) * vn * n + lane_sqrt(ks * area * m) * vt);
+    }
+    const Vec3L moment = twist * n + bend;
+    const Vec3L nxf = n.cross(force);
+    const Vec3L torque_i = -ai * nxf + moment, torque_j = -aj * nxf - moment;
+
+    std::size_t broke = 0;
+    for (int l = 0; l < count; ++l) {
+      const std::size_t b = batch[l];
+      s.normal_force[b] = fn[l];
+      s.shear_force[b] = shear.at(l);
+      s.twist_moment[b] = twist[l];
+      s.bend_moment[b] = bend.at(l);
+      s.stress_ratio[b] = stress_ratio[l];
+      if (breaks[l]) {  // a broken bond carries nothing from this step on
+        s.broken[b] = 1;
+        s.break_time[b] = block.time;
+        ++broke;
+        continue;
+      }
+      block.out[b] = BondForce{force.at(l), torque_i.at(l), torque_j.at(l)};
+    }
+    return broke;
+  }
+
+  /// cos and sin of the bond's spin in one step: a few 1e-4 rad, where their Taylor series to
+  /// the 5th order is exact to rounding (error below 1e-20 under 1e-3 rad); libm past that.
+  FIRN_KERNEL_INLINE static void small_angle_cos_sin(Lane a, Lane& c, Lane& s) {
+    const Lane a2 = a * a;
+    c = 1.0 - a2 * (0.5 - a2 * (1.0 / 24.0));
+    s = a * (1.0 - a2 * (1.0 / 6.0 - a2 * (1.0 / 120.0)));
+    for (int l = 0; l < lanes; ++l)
+      if (!(std::abs(a[l]) < 1e-3)) {
+        c[l] = std::cos(a[l]);
+        s[l] = std::sin(a[l]);
+      }
+  }
+
   bool compression_breaks_ = false;
 };
 

@@ -262,9 +262,8 @@ template <class Kernel>
 void run_wall_block(const Kernel& kernel, WallBlock& b) { wall_block_loop(kernel, b); }
 
 #if FIRN_AVX2_DISPATCH
-// The same loops compiled for AVX2 and FMA (4 lanes in one register), chosen at run time on CPUs
-// that have them, so a portable build runs them too. FMA rounds a*b+c once: results differ from
-// the portable path's in the last bits, and are the same for every thread count on one machine.
+// The same loops compiled for AVX2 (4 lanes in one register), chosen at run time on CPUs that
+// have it, so a portable build runs them too (lanes.hpp).
 template <class Kernel>
 FIRN_TARGET_AVX2 void run_pair_block_avx2(const Kernel& kernel, PairBlock& b) { pair_block_loop(kernel, b); }
 template <class Kernel>
@@ -278,13 +277,13 @@ class KernelContactLaw : public ContactLaw {
   int history_size() const override { return Kernel::history_size; }
   void particle_pairs(PairBlock& block) const override {
 #if FIRN_AVX2_DISPATCH
-    if (cpu_has_avx2_fma()) return run_pair_block_avx2(kernel_, block);
+    if (cpu_has_avx2()) return run_pair_block_avx2(kernel_, block);
 #endif
     run_pair_block(kernel_, block);
   }
   void wall_contacts(WallBlock& block) const override {
 #if FIRN_AVX2_DISPATCH
-    if (cpu_has_avx2_fma()) return run_wall_block_avx2(kernel_, block);
+    if (cpu_has_avx2()) return run_wall_block_avx2(kernel_, block);
 #endif
     run_wall_block(kernel_, block);
   }

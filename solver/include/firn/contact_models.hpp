@@ -18,25 +18,11 @@ inline double restitution_beta(double e) {
   return l / std::sqrt(l * l + pi * pi);
 }
 
-
-/// Removes the component of a history vector along the (new) normal and restores
-/// its length (the bonds' version; contacts use the lane version below), so a spring stays in the tangent plane as the contact turns.
-/// Contacts turn little per step: when the normal part is below 1e-5 of the length
-/// the length change (< 5e-11 relative) is not worth a square root and a division.
-FIRN_KERNEL_INLINE void turn_into_plane(Vec3& s, const Vec3& n) {
-  const double len2 = s.squaredNorm();
-  const double sn = s.dot(n);
-  s -= sn * n;
-  if (sn * sn <= 1e-10 * len2) return;
-  const double flat2 = s.squaredNorm();
-  if (flat2 <= 0.01 * len2) {  // turned by more than 84 degrees in one step: nothing tangential is left
-    s.setZero();
-    return;
-  }
-  s *= std::sqrt(len2 / flat2);
-}
-
-/// turn_into_plane for every lane.
+/// Removes the component of a history vector (one per lane) along the (new) normal and
+/// restores its length, so a spring stays in the tangent plane as the contact or bond turns.
+/// Contacts turn little per step: when the normal part is below 1e-5 of the length the length
+/// change (< 5e-11 relative) is not worth a square root and a division. Turned by more than 84
+/// degrees in one step, nothing tangential is left.
 FIRN_KERNEL_INLINE void turn_into_plane(Vec3L& s, const Vec3L& n) {
   const Lane len2 = s.squared_norm();
   const Lane sn = s.dot(n);

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 
 namespace firn {
 
@@ -17,14 +18,17 @@ using LaneMask = std::int64_t __attribute__((vector_size(lanes * sizeof(std::int
 #define FIRN_LANE_INLINE __attribute__((always_inline)) inline
 #define FIRN_LAMBDA_INLINE __attribute__((always_inline))
 
-// A build for x86-64 without AVX2 (the portable one) also compiles the contact loops for
-// AVX2 + FMA and picks them at run time (contact.hpp). FIRN_NO_AVX2_DISPATCH turns that off.
+// A build for x86-64 without AVX2 (the portable one) also compiles the contact and bond loops
+// for AVX2 and picks them at run time (contact.hpp). Without FMA: the AVX2 loops do the same
+// IEEE operations as the portable ones, so results do not depend on the CPU, and terms that
+// cancel exactly (a bond bent symmetrically has no shear) still do. FIRN_NO_AVX2_DISPATCH
+// turns the dispatch off at build time, the environment variable FIRN_NO_AVX2=1 at run time.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__AVX2__) && !defined(FIRN_NO_AVX2_DISPATCH)
 #define FIRN_AVX2_DISPATCH 1
-#define FIRN_TARGET_AVX2 __attribute__((target("avx2,fma")))
-/// Whether this CPU runs the AVX2 + FMA loops (checked once).
-inline bool cpu_has_avx2_fma() {
-  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+#define FIRN_TARGET_AVX2 __attribute__((target("avx2")))
+/// Whether to run the AVX2 loops: the CPU has AVX2 and FIRN_NO_AVX2 is not set (checked once).
+inline bool cpu_has_avx2() {
+  static const bool has = __builtin_cpu_supports("avx2") && !std::getenv("FIRN_NO_AVX2");
   return has;
 }
 #else
