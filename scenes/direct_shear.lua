@@ -32,11 +32,13 @@
 --   dt = 1e-7: time step (s); fraction = 0: if > 0, the step as this fraction of the spheres'
 --   Rayleigh step instead (it follows soften; 1e-7 s is 0.1145 x); unsafe = false: allow a step above critical
 --   soften = 1: divide the ice's Young's modulus and the bonds' stiffness by this (E / 10, / 100, ...)
+--   stiffness = 9e10: the bonds' normal stiffness per area kn (N/m^3; the paper's "90 GPa" read as kn,
+--             docs/model.md); 9e13 is the literal reading (kn = 90 GPa / 1 mm), which needs dt 1.5e-8
 --   law = hertz_mindlin | linear_spring_dashpot: the contact law
 -- Prints: results peak_shear_stress, residual_shear_stress (kPa), friction_ratio (-), density_at_shear.
 local p = firn.params { fidelity = "smoke", snow = "low", stress = 170e3, rolling = 0.2, ratio = 0.0, seed = 1,
                         dt = 1e-7, fraction = 0.0, soften = 1.0, law = "hertz_mindlin", unsafe = false,
-                        packing = "auto" }
+                        packing = "auto", stiffness = 9e10 }
 local here = debug.getinfo(1, "S").source:match("^@(.*[/\\])") or ""
 local timestep = dofile(here .. "lib/timestep.lua")
 
@@ -88,7 +90,7 @@ if not ok then
   block = sim:pack { region = region, diameter = 1e-3, density = 0.99 * reached, material = ice, seed = p.seed,
                      method = method }
 end
-sim:bond { particles = block, distance = 1.1, ratio = ratio, stiffness = 9e10 / p.soften, strength = 2e6,
+sim:bond { particles = block, distance = 1.1, ratio = ratio, stiffness = p.stiffness / p.soften, strength = 2e6,
            shear_strength = 2e6 }
 
 local device = "../resources/meshes/shear_" .. p.snow .. "_"
