@@ -55,12 +55,11 @@ Grid make_grid(const ParticleStore& p, double min_cell) {
 }  // namespace
 
 bool NeighborList::needs_rebuild(const ParticleStore& p) const {
+  if (!built_for(p)) return true;
   const std::size_t n = p.size();
-  if (n != built_at_.size() || builds_ == 0) return true;
-  const double limit2 = 0.25 * skin * skin;
   int moved = 0;
 #pragma omp parallel for reduction(| : moved) schedule(static) num_threads(threads > 0 ? threads : omp_get_max_threads())
-  for (std::size_t i = 0; i < n; ++i) moved |= !((p.position[i] - built_at_[i]).squaredNorm() <= limit2);  // NaN too
+  for (std::size_t i = 0; i < n; ++i) moved |= moved_too_far(i, p.position[i]);
   return moved != 0;
 }
 

@@ -356,7 +356,7 @@ void Simulation::remember_good_state() {
 void Simulation::rebuild_neighbors() {
   const auto t0 = Clock::now();
   ParticleStore& p = particles_;
-  // NaN positions always trigger a rebuild (needs_rebuild), so this is where they show first.
+  // NaN positions always trigger a rebuild (NeighborList::moved_too_far), so this is where they show first.
   check_state();
   remember_good_state();
   const std::size_t hs = static_cast<std::size_t>(hist_);
@@ -754,13 +754,18 @@ void Simulation::step() {
   const std::size_t n = p.size();
   const double dt = config_.timestep, half = 0.5 * dt;
   auto t0 = Clock::now();
-  // Velocity Verlet, first half: kick with the forces of the last step, then drift.
-#pragma omp parallel for schedule(static) num_threads(threads_)
+  // Velocity Verlet, first half: kick with the forces of the last step, then drift. The same
+  // pass checks the neighbour list's rebuild trigger (one parallel region fewer per step).
+  const bool list_built = neighbors_.built_for(p);
+  int moved = 0;
+#pragma omp parallel for schedule(static) num_threads(threads_) reduction(| : moved)
   for (std::size_t i = 0; i < n; ++i) {
-    if (p.flags[i] & ParticleStore::fixed) continue;
-    p.velocity[i] += half * p.inv_mass[i] * p.force[i];
-    p.angular_velocity[i] += half * p.inv_inertia[i] * p.torque[i];
-    p.position[i] += dt * p.velocity[i];
+    if (!(p.flags[i] & ParticleStore::fixed)) {
+      p.velocity[i] += half * p.inv_mass[i] * p.force[i];
+      p.angular_velocity[i] += half * p.inv_inertia[i] * p.torque[i];
+      p.position[i] += dt * p.velocity[i];
+    }
+    if (list_built) moved |= neighbors_.moved_too_far(i, p.position[i]);
   }
   bool wall_moved_far = false;
   for (std::size_t w = 0; w < walls_.size(); ++w) {
@@ -775,7 +780,7 @@ void Simulation::step() {
   }
   stats_.integrate += seconds_since(t0);
 
-  if (wall_moved_far || neighbors_.needs_rebuild(p)) rebuild_neighbors();
+  if (wall_moved_far || !list_built || moved) rebuild_neighbors();
   compute_forces();
 
   t0 = Clock::now();

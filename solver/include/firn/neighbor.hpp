@@ -21,6 +21,14 @@ class NeighborList {
   /// True when a particle has moved more than skin/2 since the last build
   /// (or the particle count changed).
   bool needs_rebuild(const ParticleStore& p) const;
+  /// The two halves of needs_rebuild, for a caller that checks the particles inside a loop
+  /// of its own (the integrator's drift): whether the list was built for these particles at
+  /// all, and whether particle i at x has moved more than skin/2 from where the list saw it
+  /// (true for a non-finite x).
+  bool built_for(const ParticleStore& p) const { return builds_ > 0 && p.size() == built_at_.size(); }
+  bool moved_too_far(std::size_t i, const Vec3& x) const {
+    return !((x - built_at_[i]).squaredNorm() <= 0.25 * skin * skin);
+  }
   void build(const ParticleStore& p);
 
   std::size_t builds() const { return builds_; }
