@@ -27,16 +27,10 @@ class ParallelBond final : public BondLaw {
   }
 
   void bonds(BondBlock& block) const override {
-#if FIRN_AVX2_DISPATCH
-    if (cpu_has_avx2()) return bonds_avx2(block);
-#endif
-    bond_loop(block);
+    run_lanes([&]() FIRN_LAMBDA_INLINE { bond_loop(block); });
   }
 
  private:
-#if FIRN_AVX2_DISPATCH
-  FIRN_TARGET_AVX2 void bonds_avx2(BondBlock& block) const { bond_loop(block); }
-#endif
 
   /// Intact bonds, `lanes` at a time (firn/lanes.hpp).
   FIRN_KERNEL_INLINE void bond_loop(BondBlock& block) const {
@@ -61,20 +55,12 @@ class ParallelBond final : public BondLaw {
     const ParticleStore& p = *block.particles;
     BondStore& s = *block.bonds;
     const double dt = block.dt;
-    Vec3L d{}, vi{}, vj{}, wi{}, wj{}, shear{}, bend{};
-    Lane ri{}, rj{}, mi{}, mj{}, rb{}, kn{}, ks{}, normal_strength{}, shear_strength{}, damping{}, fn{}, twist{};
+    ParticlePairLanes q;
+    Vec3L shear{}, bend{};
+    Lane rb{}, kn{}, ks{}, normal_strength{}, shear_strength{}, damping{}, fn{}, twist{};
     for (int l = 0; l < lanes; ++l) {
       const std::size_t b = batch[l < count ? l : 0];
-      const Index i = s.first[b], j = s.second[b];
-      d.set(l, p.position[i] - p.position[j]);
-      vi.set(l, p.velocity[i]);
-      vj.set(l, p.velocity[j]);
-      wi.set(l, p.angular_velocity[i]);
-      wj.set(l, p.angular_velocity[j]);
-      ri[l] = p.radius[i];
-      rj[l] = p.radius[j];
-      mi[l] = p.mass[i];
-      mj[l] = p.mass[j];
+      q.set(l, p, s.first[b], s.second[b]);
       rb[l] = s.radius[b];
       kn[l] = s.kn[b];  // per area, N/m^3
       ks[l] = s.ks[b];
@@ -86,6 +72,7 @@ class ParallelBond final : public BondLaw {
       twist[l] = s.twist_moment[b];
       bend.set(l, s.bend_moment[b]);
     }
+    const auto& [d, vi, vj, wi, wj, ri, rj, mi, mj] = q;
     const Lane dist = lane_sqrt(d.squared_norm());
     // Divided, not multiplied by 1 / dist: a bond along an axis then has an exact unit normal, and
     // no shear creeps into pure tension.

@@ -73,6 +73,25 @@ struct LaneRows {
   }
 };
 
+/// The two particles i and j of `lanes` pairs (contacts or bonds), gathered lane by lane.
+struct ParticlePairLanes {
+  Vec3L d{};  ///< xi - xj
+  Vec3L vi{}, vj{}, wi{}, wj{};
+  Lane ri{}, rj{}, mi{}, mj{};
+
+  FIRN_LANE_INLINE void set(int l, const ParticleStore& p, Index i, Index j) {
+    d.set(l, p.position[i] - p.position[j]);
+    vi.set(l, p.velocity[i]);
+    vj.set(l, p.velocity[j]);
+    wi.set(l, p.angular_velocity[i]);
+    wj.set(l, p.angular_velocity[j]);
+    ri[l] = p.radius[i];
+    rj[l] = p.radius[j];
+    mi[l] = p.mass[i];
+    mj[l] = p.mass[j];
+  }
+};
+
 /// What the solver gets back for one wall or tool contact: acting on particle i.
 struct ContactResult {
   Vec3 force = Vec3::Zero();           ///< total contact force on i
@@ -148,10 +167,7 @@ template <class Kernel>
 FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
   const ParticleStore& p = *b.particles;
   const Vec3* x = p.position.data();
-  const Vec3* v = p.velocity.data();
-  const Vec3* w = p.angular_velocity.data();
   const double* r = p.radius.data();
-  const double* m = p.mass.data();
   const Index* mat = p.material.data();
   const Index nmat_stride = kernel.material_count();
   constexpr int hs = Kernel::history_size;
@@ -162,23 +178,15 @@ FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
 
   const auto compute = [&](int n) FIRN_LAMBDA_INLINE {
     ContactLanes c{};
-    Vec3L d{}, vi{}, vj{}, wi{}, wj{};
-    Lane ri{}, rj{}, mi{}, mj{};
+    ParticlePairLanes q;
     for (int l = 0; l < lanes; ++l) {
       const std::size_t k = batch[l < n ? l : 0];
       const Index i = b.first[k], j = b.second[k];
-      d.set(l, x[i] - x[j]);
-      vi.set(l, v[i]);
-      vj.set(l, v[j]);
-      wi.set(l, w[i]);
-      wj.set(l, w[j]);
-      ri[l] = r[i];
-      rj[l] = r[j];
-      mi[l] = m[i];
-      mj[l] = m[j];
+      q.set(l, p, i, j);
       c.pair[l] = mat[i] * nmat_stride + mat[j];
       c.history[l] = l < n ? b.history + k * hs : scratch + l * hs;
     }
+    const auto& [d, vi, vj, wi, wj, ri, rj, mi, mj] = q;
     const Lane rsum = ri + rj;
     const Lane dist2 = d.squared_norm();
     const Lane inv_dist = 1.0 / lane_sqrt(dist2);
@@ -256,36 +264,16 @@ FIRN_KERNEL_INLINE void wall_block_loop(const Kernel& kernel, WallBlock& b) {
   }
 }
 
-template <class Kernel>
-void run_pair_block(const Kernel& kernel, PairBlock& b) { pair_block_loop(kernel, b); }
-template <class Kernel>
-void run_wall_block(const Kernel& kernel, WallBlock& b) { wall_block_loop(kernel, b); }
-
-#if FIRN_AVX2_DISPATCH
-// The same loops compiled for AVX2 (4 lanes in one register), chosen at run time on CPUs that
-// have it, so a portable build runs them too (lanes.hpp).
-template <class Kernel>
-FIRN_TARGET_AVX2 void run_pair_block_avx2(const Kernel& kernel, PairBlock& b) { pair_block_loop(kernel, b); }
-template <class Kernel>
-FIRN_TARGET_AVX2 void run_wall_block_avx2(const Kernel& kernel, WallBlock& b) { wall_block_loop(kernel, b); }
-#endif
-
 /// Implements the virtual block interface for a kernel type; a plugin derives from this.
 template <class Kernel>
 class KernelContactLaw : public ContactLaw {
  public:
   int history_size() const override { return Kernel::history_size; }
   void particle_pairs(PairBlock& block) const override {
-#if FIRN_AVX2_DISPATCH
-    if (cpu_has_avx2()) return run_pair_block_avx2(kernel_, block);
-#endif
-    run_pair_block(kernel_, block);
+    run_lanes([&]() FIRN_LAMBDA_INLINE { pair_block_loop(kernel_, block); });
   }
   void wall_contacts(WallBlock& block) const override {
-#if FIRN_AVX2_DISPATCH
-    if (cpu_has_avx2()) return run_wall_block_avx2(kernel_, block);
-#endif
-    run_wall_block(kernel_, block);
+    run_lanes([&]() FIRN_LAMBDA_INLINE { wall_block_loop(kernel_, block); });
   }
 
  protected:

@@ -35,6 +35,23 @@ inline bool cpu_has_avx2() {
 #define FIRN_AVX2_DISPATCH 0
 #endif
 
+#if FIRN_AVX2_DISPATCH
+template <class Loop>
+FIRN_TARGET_AVX2 void run_lanes_avx2(const Loop& loop) {
+  loop();
+}
+#endif
+
+/// Runs `loop`, an always-inline lambda around a loop over lanes, compiled for AVX2 where the
+/// CPU has it and portable elsewhere: the one place the contact and bond loops are dispatched.
+template <class Loop>
+void run_lanes(const Loop& loop) {
+#if FIRN_AVX2_DISPATCH
+  if (cpu_has_avx2()) return run_lanes_avx2(loop);
+#endif
+  loop();
+}
+
 FIRN_LANE_INLINE Lane lane_splat(double x) { return Lane{} + x; }
 
 FIRN_LANE_INLINE Lane lane_sqrt(Lane a) {
