@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstdint>
 
 using Catch::Matchers::Contains;
 using firn::PackingRegion;
@@ -52,6 +53,16 @@ TriangleMesh cube(double a, bool open = false) {
   return TriangleMesh(v, t, "cube");
 }
 
+/// A request for 1 mm spheres in a meshed ball of radius r around c.
+PackingRequest ball_request(const Vec3& c, double r, double density, std::uint64_t seed) {
+  PackingRequest request;
+  request.region = PackingRegion::closed_mesh(ball(c, r));
+  request.diameter = 1e-3;
+  request.target_density = density;
+  request.seed = seed;
+  return request;
+}
+
 }  // namespace
 
 TEST_CASE("the winding number of a closed mesh is 1 inside and 0 outside", "[packing][mesh]") {
@@ -83,11 +94,7 @@ TEST_CASE("a mesh region encloses the mesh's volume and refuses an open mesh", "
 TEST_CASE("a packing inside a meshed ball meets its density with every sphere wholly inside", "[packing][mesh]") {
   constexpr double d = 1e-3, a = 8e-3;
   const Vec3 centre(0.001, -0.002, 0.01);
-  PackingRequest request;
-  request.region = PackingRegion::closed_mesh(ball(centre, a));
-  request.diameter = d;
-  request.target_density = 350;
-  request.seed = 3;
+  const PackingRequest request = ball_request(centre, a, 350, 3);
   const firn::PackingResult result = firn::generate_packing(request);
   INFO("deposited " << result.deposited << " at " << result.deposited_density << " kg/m3, kept "
                     << result.centres.size() << ", coordination " << result.coordination_number);
@@ -112,11 +119,7 @@ TEST_CASE("settling in a meshed ball packs denser than deposition, wholly inside
   // A mesh region is settled as its bounding box and cut to the surface (docs/model.md).
   constexpr double d = 1e-3, a = 5e-3;
   const Vec3 centre(0.002, 0.001, -0.004);
-  PackingRequest request;
-  request.region = PackingRegion::closed_mesh(ball(centre, a));
-  request.diameter = d;
-  request.target_density = 350;
-  request.seed = 2;
+  PackingRequest request = ball_request(centre, a, 350, 2);
   const firn::PackingResult deposited = firn::generate_packing(request);
   // 400 kg/m3 is beyond the deposition here (walls all around: 377 kg/m3).
   request.target_density = 400;
