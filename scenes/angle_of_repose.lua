@@ -54,8 +54,9 @@
 --   seed = 1: random seed of the sieve positions
 --   count = 0, scale = 0, young = 0, timestep = 0: override the fidelity's sphere count, pedestal scale,
 --             Young's modulus (Pa) and time step (s) (0: the fidelity's)
---   fraction = 0: if > 0, the step as this fraction of the spheres' Rayleigh step instead (it follows
---             young and diameter; the fidelities' 5e-6 s at 9 MPa is 0.18)
+--   fraction = 0: if > 0, the step as this fraction of the critical step instead (firn's, from the
+--             first batch: the Rayleigh step here; it follows young and diameter; the fidelities'
+--             5e-6 s at 9 MPa is 0.18)
 --   diameter = 1e-3: sphere diameter (m); the count (when not given) scales with (1 mm / diameter)^3, so
 --             the same volume of snow is sieved; the sieve's batches and the measuring bins follow it
 --   law = hertz_mindlin | linear_spring_dashpot: the contact law
@@ -103,11 +104,6 @@ for _, key in ipairs { "scale", "young", "timestep" } do  -- overrides
 end
 if not (p.diameter > 0) then error("diameter must be > 0 (m), got " .. p.diameter) end
 if p.fraction < 0 then error("fraction must be >= 0 (0: the fidelity's step), got " .. p.fraction) end
-if p.fraction > 0 then
-  level.timestep = dofile((debug.getinfo(1, "S").source:match("^@(.*[/\\])") or "") .. "lib/timestep.lua") {
-    dt = level.timestep, fraction = p.fraction, young = level.young, poisson = 0.3, density = 917,
-    diameter = p.diameter }
-end
 -- The same volume of snow as 1 mm spheres of the fidelity's count.
 level.count = math.max(1, math.floor(level.count * (1e-3 / p.diameter) ^ 3 + 0.5))
 if p.count ~= 0 then level.count = p.count end
@@ -144,8 +140,9 @@ local batch = math.max(1, math.floor(p.coverage * sieve_disc ^ 2 / radius ^ 2))
 local impact_speed = math.sqrt(drop_speed ^ 2 + 2 * g * (sieve_height + pedestal_height))
 print(string.format("angle_of_repose: fidelity %s: pedestal %g mm across (mesh x %g), sieve %g mm above it, "
                     .. "%d spheres, "
-                    .. "E = %g Pa, step %g s, settling up to %g s%s", p.fidelity, 2e3 * pedestal_radius, level.scale,
-                    1e3 * sieve_height, count, level.young, level.timestep, level.settle,
+                    .. "E = %g Pa, step %s, settling up to %g s%s", p.fidelity, 2e3 * pedestal_radius, level.scale,
+                    1e3 * sieve_height, count, level.young,
+                    p.fraction > 0 and p.fraction .. " x critical" or level.timestep .. " s", level.settle,
                     p.fidelity == "paper" and " (the paper's setup)"
                       or " (the paper: 50 mm, 40 mm, 10000, 9e9 Pa, 1e-7 s)"))
 print(string.format("angle_of_repose: friction %g, rolling friction %g (%s); batches of %d every %g s in a disc of "
@@ -157,7 +154,8 @@ local ice = firn.material { name = "ice", density = 917, young = level.young, po
                             restitution = 0.2, rolling_friction = p.rolling }
 -- Skin given: the simulation starts with one batch, and the skin is not re-derived as spheres are
 -- added.
-local sim = firn.simulation { timestep = level.timestep, gravity = {0, 0, -g}, contact = p.law,
+local sim = firn.simulation { timestep = p.fraction == 0 and level.timestep or nil,
+                              timestep_fraction = p.fraction, gravity = {0, 0, -g}, contact = p.law,
                               contact_options = { rolling = p.rolling_model }, expected_speed = 1.2 * impact_speed,
                               skin = 0.3 * radius, sort_every = p.sort_every, unsafe_timestep = p.unsafe }
 -- The pedestal's own material: a contact takes the mean of the two materials' friction coefficients,

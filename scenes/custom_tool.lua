@@ -17,7 +17,8 @@
 --
 -- Parameters (--set key=value):
 --   fidelity = smoke | fast | paper: what changes is only the block's size (and so the default
---              travel); the material, the bonds and the 1e-7 s step are the paper's at every level.
+--              travel); the material and the bonds (Eb = 90 GPa) are the paper's at every level; the step is
+--              0.5 x the critical one, which the stiff bonds set (7.2e-8 s at ratio 0.2; the paper: 1e-7 s).
 --     paper: a 100 x 100 x 50 mm block (about 420,000 spheres, about 250,000 steps at 0.5 m/s:
 --            hours on 2 cores). The default plate (60 mm) then indents the block.
 --     fast:  a 24 x 24 x 12 mm block (about 5,800 spheres, 64,000 steps: minutes on 2 cores).
@@ -184,12 +185,12 @@ local duration = travel / p.velocity
 -- The paper's Table 1 (ice) and Table 2 (bonds).
 local ice = firn.material { name = "ice", density = 917, young = 9e9, poisson = 0.3, friction = 0.3,
                             restitution = 0.2, rolling_friction = 0.2 }
-local sim = firn.simulation { timestep = 1e-7, gravity = { 0, 0, -9.81 }, contact = "hertz_mindlin",
+local sim = firn.simulation { timestep_fraction = 0.5, gravity = { 0, 0, -9.81 }, contact = "hertz_mindlin",
                               contact_options = { rolling = "epsd2" }, expected_speed = 2 * p.velocity }
 local snow = sim:pack { region = firn.box { min = { -half, -half, 0 }, max = { half, half, height } },
                         diameter = 1e-3, density = p.density, material = ice, seed = p.seed }
-sim:bond { particles = snow, distance = 1.1, ratio = p.ratio, stiffness = 9e10, strength = 2e6,
-           shear_strength = 2e6 }
+-- The paper's bonds (Table 2: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
+sim:bond { particles = snow, distance = 1.1, ratio = p.ratio }
 sim:plane { point = { 0, 0, 0 }, normal = { 0, 0, 1 }, material = ice, name = "floor" }
 if math.abs(d[3]) < math.max(math.abs(d[1]), math.abs(d[2])) then
   local k = math.abs(d[1]) >= math.abs(d[2]) and 1 or 2

@@ -20,7 +20,9 @@
 --     fast and smoke change only the size and the speeds (faster loading: more inertia), and
 --     for the high sample the density when the thin scaled box cannot be packed to 500 kg/m3
 --     (it prints a note with the density used);
---     material, bonds, the target stress and the 1e-7 s step stay the paper's (Tables 1 and 2).
+--     material, bonds and the target stress stay the paper's (Tables 1 and 2); fast and smoke
+--     take the step as 0.5 x the critical one (the paper's Eb = 90 GPa bonds limit it: 9.0e-8 s
+--     for the high sample, 6.4e-8 s for the low), paper keeps the paper's 1e-7 s (0.56 and 0.74 x).
 --   packing = auto | deposition | settling: sim:pack's method; auto: deposition for the low
 --     sample, settling for the high one (deposition reaches only 467 kg/m3 in the fast box,
 --     settling 545; the paper's packings start from 570 kg/m3, which needs settling)
@@ -29,16 +31,18 @@
 --   ratio = 0: bond ratio; 0 takes firn.snow.crushed_ice's sintering law (0.23 at 25 h, 0.15 at 3 h)
 --   seed = 1: packing seed
 --   For the speed-accuracy trade (docs/speed-accuracy.md), off the paper's setup:
---   dt = 1e-7: time step (s); fraction = 0: if > 0, the step as this fraction of the spheres'
---   Rayleigh step instead (it follows soften; 1e-7 s is 0.1145 x); unsafe = false: allow a step above critical
+--   dt = 0: if > 0, the time step (s); fraction = 0: if > 0, the step as this fraction of the
+--   critical step (Rayleigh, contact and bonds; it follows soften and ratio); 0 and 0: the
+--   fidelity's; unsafe = false: allow a step above critical
 --   soften = 1: divide the ice's Young's modulus and the bonds' stiffness by this (E / 10, / 100, ...)
---   stiffness = 9e10: the bonds' normal stiffness per area kn (N/m^3; the paper's "90 GPa" read as kn,
---             docs/model.md); 9e13 is the literal reading (kn = 90 GPa / 1 mm), which needs dt 1.5e-8
+--   stiffness = 0: if > 0, every bond's normal stiffness per area kn (N/m^3) instead of the paper's
+--             Eb / L (90 GPa over the bond's length, about 9e13; 9e10 was the reading used here
+--             before, docs/validation.md)
 --   law = hertz_mindlin | linear_spring_dashpot: the contact law
 -- Prints: results peak_shear_stress, residual_shear_stress (kPa), friction_ratio (-), density_at_shear.
 local p = firn.params { fidelity = "smoke", snow = "low", stress = 170e3, rolling = 0.2, ratio = 0.0, seed = 1,
-                        dt = 1e-7, fraction = 0.0, soften = 1.0, law = "hertz_mindlin", unsafe = false,
-                        packing = "auto", stiffness = 9e10 }
+                        dt = 0.0, fraction = 0.0, soften = 1.0, law = "hertz_mindlin", unsafe = false,
+                        packing = "auto", stiffness = 0.0 }
 local here = debug.getinfo(1, "S").source:match("^@(.*[/\\])") or ""
 local timestep = dofile(here .. "lib/timestep.lua")
 
@@ -53,9 +57,9 @@ if method ~= "deposition" and method ~= "settling" then
   error("packing must be auto, deposition or settling, got '" .. p.packing .. "'")
 end
 local levels = {
-  smoke = { scale = 0.25, speed = 1.0, hold = 1e-3 },
-  fast = { scale = 0.5, speed = 0.25, hold = 5e-3 },
-  paper = { scale = 1.0, speed = 0.05, hold = 0.5 },
+  smoke = { scale = 0.25, speed = 1.0, hold = 1e-3, fraction = 0.5 },
+  fast = { scale = 0.5, speed = 0.25, hold = 5e-3, fraction = 0.5 },
+  paper = { scale = 1.0, speed = 0.05, hold = 0.5, dt = 1e-7 },
 }
 local level = levels[p.fidelity]
 if not level then error("fidelity must be smoke, fast or paper, got '" .. p.fidelity .. "'") end
@@ -72,10 +76,9 @@ level.shear = 0.2 * lx
 -- The paper's Table 1.
 local ice = firn.material { name = "ice", density = 917, young = 9e9 / p.soften, poisson = 0.3, friction = 0.3,
                             restitution = 0.2, rolling_friction = snow.rolling_friction }
--- fraction > 0: the step as that fraction of the Rayleigh step of the (softened) 1 mm spheres.
-local dt = timestep { dt = p.dt, fraction = p.fraction, young = 9e9 / p.soften, poisson = 0.3, density = 917,
-                      diameter = 1e-3 }
-local sim = firn.simulation { timestep = dt, gravity = {0, 0, -9.81}, contact = p.law, unsafe_timestep = p.unsafe,
+local step = timestep(p, level)
+local sim = firn.simulation { timestep = step.timestep, timestep_fraction = step.timestep_fraction,
+                              gravity = {0, 0, -9.81}, contact = p.law, unsafe_timestep = p.unsafe,
                               contact_options = { rolling = "epsd2" }, expected_speed = level.speed }
 local region = firn.box { min = {-lx / 2, -ly / 2, 0}, max = {lx / 2, ly / 2, lz} }
 local ok, block = pcall(sim.pack, sim, { region = region, diameter = 1e-3, density = sample.density, material = ice,
@@ -90,8 +93,9 @@ if not ok then
   block = sim:pack { region = region, diameter = 1e-3, density = 0.99 * reached, material = ice, seed = p.seed,
                      method = method }
 end
-sim:bond { particles = block, distance = 1.1, ratio = ratio, stiffness = p.stiffness / p.soften, strength = 2e6,
-           shear_strength = 2e6 }
+-- The paper's bonds (Table 2: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
+sim:bond { particles = block, distance = 1.1, ratio = ratio, young = p.stiffness == 0 and 9e10 / p.soften or nil,
+           stiffness = p.stiffness > 0 and p.stiffness / p.soften or nil }
 
 local device = "../resources/meshes/shear_" .. p.snow .. "_"
 local lower = sim:tool { mesh = device .. "lower.obj", scale = 1e-3 * s, material = ice, name = "lower" }

@@ -20,7 +20,8 @@
 --
 -- Parameters (--set key=value):
 --   fidelity = smoke | fast | paper: what changes is only the size (blade scale, depth, travel);
---              the material, the bonds and the 1e-7 s step are the paper's at every level.
+--              the material and the bonds (Eb = 90 GPa) are the paper's at every level; the step is
+--              0.5 x the critical one, which the stiff bonds set (7.2e-8 s at ratio 0.2; the paper: 1e-7 s).
 --     paper: the full blade (s = 1, 600 mm), 0.1 m of snow, 0.5 m of travel: a realistic
 --            engineering size. About 5e7 spheres and 2.5e6 steps at 2 m/s (1.3e14 particle-steps):
 --            most of a year at Firn's present 5e6 particle-steps/s on 2 cores (even its packing
@@ -89,15 +90,15 @@ local reach = math.sqrt(R ^ 2 - (R - h) ^ 2) * math.abs(math.sin(yaw)) + 0.5 * s
 -- The paper's Table 1 (ice) and Table 2 (bonds).
 local ice = firn.material { name = "ice", density = 917, young = 9e9, poisson = 0.3, friction = 0.3,
                             restitution = 0.2, rolling_friction = 0.2 }
-local sim = firn.simulation { timestep = 1e-7, gravity = { 0, 0, -9.81 }, contact = "hertz_mindlin",
+local sim = firn.simulation { timestep_fraction = 0.5, gravity = { 0, 0, -9.81 }, contact = "hertz_mindlin",
                               contact_options = { rolling = "epsd2" }, expected_speed = 2 * p.speed }
 local x_front = -half_span - gap                     -- the layer's face toward the blade
 local x_back = -(travel + 2 * half_span + level.margin)   -- its far end, beyond the travel's end
 local y_half = reach + level.margin
 local snow = sim:pack { region = firn.box { min = { x_back, -y_half, 0 }, max = { x_front, y_half, depth } },
                         diameter = 1e-3, density = p.density, material = ice, seed = p.seed }
-sim:bond { particles = snow, distance = 1.1, ratio = p.ratio, stiffness = 9e10, strength = 2e6,
-           shear_strength = 2e6 }
+-- The paper's bonds (Table 2: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
+sim:bond { particles = snow, distance = 1.1, ratio = p.ratio }
 sim:plane { point = { 0, 0, 0 }, normal = { 0, 0, 1 }, material = ice, name = "floor" }
 -- Three walls as high as the layer, at its far end and its sides, stand for the snow that goes on
 -- beyond the modelled patch: they hold the intact layer (which would otherwise slide ahead of the

@@ -37,7 +37,8 @@
 -- Parameters (--set key=value):
 --   fidelity = smoke | fast | paper: what changes is only the size (tyre scale, depth, travel) and
 --              the default load (2000 N on the full tyre, scaled by k^2: the same ground pressure);
---              the material, the bonds and the 1e-7 s step are the paper's at every level.
+--              the material and the bonds (Eb = 90 GPa) are the paper's at every level; the step is
+--              0.5 x the critical one, which the stiff bonds set (7.2e-8 s at ratio 0.2; the paper: 1e-7 s).
 --     paper: the full tyre (k = 1), 0.15 m of snow, 1 m of travel: a realistic engineering size,
 --            about 4e7 spheres and 5.5e6 steps (2e14 particle-steps: years at Firn's present
 --            5e6 particle-steps/s on 2 cores; even its packing takes long). It is here as the target.
@@ -93,15 +94,15 @@ local integral_time = 0.02 * s             -- s: and integrates its error with t
 -- The paper's Table 1 (ice) and Table 2 (bonds).
 local ice = firn.material { name = "ice", density = 917, young = 9e9, poisson = 0.3, friction = 0.3,
                             restitution = 0.2, rolling_friction = 0.2 }
-local sim = firn.simulation { timestep = 1e-7, gravity = { 0, 0, -9.81 }, contact = "hertz_mindlin",
+local sim = firn.simulation { timestep_fraction = 0.5, gravity = { 0, 0, -9.81 }, contact = "hertz_mindlin",
                               contact_options = { rolling = "epsd2" }, expected_speed = 2 * omega * R }
 local margin = math.max(1e-3, 0.3 * half_width)   -- beside the tyre, m
 local x_min, x_max = -0.7 * R - margin, travel + 0.7 * R + margin
 local y_half = half_width + margin
 local snow = sim:pack { region = firn.box { min = { x_min, -y_half, 0 }, max = { x_max, y_half, depth } },
                         diameter = 1e-3, density = p.density, material = ice, seed = p.seed }
-sim:bond { particles = snow, distance = 1.1, ratio = p.ratio, stiffness = 9e10, strength = 2e6,
-           shear_strength = 2e6 }
+-- The paper's bonds (Table 2: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
+sim:bond { particles = snow, distance = 1.1, ratio = p.ratio }
 sim:plane { point = { 0, 0, 0 }, normal = { 0, 0, 1 }, material = ice, name = "floor" }
 local length, centre = x_max - x_min, (x_min + x_max) / 2
 for _, side in ipairs { -1, 1 } do

@@ -9,8 +9,11 @@
 --            (about 10,500 spheres, 3 million steps of 1e-7 s: hours on 2 cores)
 --     fast:  a 20 mm x 5 mm sample, plate at 0.1 m/s, to 15 % strain (minutes)
 --     smoke: an 8 mm x 4 mm sample, plate at 0.5 m/s, to 12 % strain (seconds; the test suite)
---     fast and smoke change only the sample size and the plate speed; the material, the
---     bonds and the 1e-7 s step stay the paper's (Tables 1 and 2).
+--     fast and smoke change only the sample size and the plate speed, and take the step as
+--     0.5 x the critical one (7.2e-8 s at ratio 0.2: the paper's Eb = 90 GPa bonds limit it);
+--     paper keeps the paper's 1e-7 s (0.70 x critical at ratio 0.2; refused above about ratio
+--     0.28, where it passes the critical step: --set fraction=0.5 then). The material and the
+--     bonds are the paper's (Tables 1 and 2) at every level.
 --   snow = rounded (350 kg/m3) | faceted (400 kg/m3): the paper's Table 3 densities
 --   ratio = 0.2: bond diameter / particle diameter (the paper fits 0.1, 0.2, 0.3 to its samples)
 --   rolling = 0.3: rolling friction (the paper: 0.3 rounded, 0.2 faceted)
@@ -18,15 +21,17 @@
 --   strain = 0: where the plate stops (0: the fidelity's; the strength needs 0.1 and a little more)
 --   speed = 0: plate speed in m/s (0: the fidelity's; e.g. fast at the paper's 0.01 to see the rate effect)
 --   For the speed-accuracy trade (docs/speed-accuracy.md), off the paper's setup:
---   dt = 1e-7: time step (s); fraction = 0: if > 0, the step as this fraction of the spheres'
---   Rayleigh step instead (it follows soften and diameter); unsafe = false: allow a step above critical
+--   dt = 0: if > 0, the time step (s); fraction = 0: if > 0, the step as this fraction of the
+--   critical step (Rayleigh, contact and bonds; it follows soften, diameter and ratio); 0 and 0:
+--   the fidelity's; unsafe = false: allow a step above critical
 --   soften = 1: divide the ice's Young's modulus and the bonds' stiffness by this (E / 10, / 100, ...)
 --   diameter = 1e-3: sphere diameter (m; the same sample with fewer, larger spheres)
 --   law = hertz_mindlin | linear_spring_dashpot: the contact law
 --   To test readings of the paper's bond model (docs/validation.md), off its setup as read here:
---   stiffness = 9e10: the bonds' normal stiffness per area kn (N/m^3; the paper's "Young's modulus of
---   bond 90 GPa" read as E_b / L with L = 1 mm would be 9e13); compression_breaks = false: whether
---   a bond's compressive normal stress counts toward its failure (the paper's code counted |Fn|)
+--   stiffness = 0: if > 0, every bond's normal stiffness per area kn (N/m^3) instead of the paper's
+--   Eb / L (90 GPa over the bond's length L, about 9e13; 9e10 was the reading used here before,
+--   docs/validation.md); compression_breaks = false: whether a bond's compressive normal stress
+--   counts toward its failure (the paper's code counted |Fn|)
 -- Prints: result compressive_strength (kPa), next to the paper's measured range.
 local here = debug.getinfo(1, "S").source:match("^@(.*[/\\])") or ""
 dofile(here .. "lib/compression.lua") { confined = false }

@@ -822,6 +822,46 @@ TEST_CASE("the bond time-step limit: reported, the limit for the stiffest bonds,
   }
 }
 
+TEST_CASE("timestep_fraction fixes the step at that fraction of the critical one, bonds included", "[bond][timestep]") {
+  firn::BondParameters bp;
+  bp.radius_ratio = 0.5;
+  bp.young = 9e10;  // the literal reading: the bond limits the step
+  double critical = 0;
+  {
+    auto probe = free_pair(bp, 1e-9);
+    probe->prepare();
+    critical = probe->time_step_report().critical;
+    REQUIRE(probe->time_step_report().limited_by == "bond");
+  }
+  auto cfg = config(1.0);  // ignored: the fraction sets the step
+  cfg.timestep_fraction = 0.5;
+  auto sim = make_simulation("hertz_mindlin", cfg);
+  const Index mat = sim->materials().add(ice());
+  SECTION("before particles there is nothing to take it from") {
+    CHECK_THROWS_WITH(sim->timestep(), Catch::Contains("the critical step is not known yet"));
+  }
+  SECTION("fixed by the first call, from what the simulation holds then") {
+    sim->particles().add(Vec3(0.5 * L, 0, 0), R, 917.0, mat);
+    sim->particles().add(Vec3(-0.5 * L, 0, 0), R, 917.0, mat);
+    sim->set_bond_law(make_bond_law());
+    REQUIRE(sim->add_bonds({0, 1}, 1.01 * L, bp) == 1);
+    CHECK_FALSE(sim->timestep_fixed());
+    CHECK(sim->timestep() == Approx(0.5 * critical).epsilon(1e-12));
+    CHECK(sim->timestep_fixed());
+    sim->run_steps(10);  // prepare() keeps it
+    CHECK(sim->config().timestep == Approx(0.5 * critical).epsilon(1e-12));
+    CHECK(sim->time_step_report().fraction() == Approx(0.5).epsilon(1e-12));
+    CHECK(sim->time() == Approx(10 * 0.5 * critical).epsilon(1e-12));
+  }
+  SECTION("above 1 it is refused unless forced") {
+    auto above = config(1.0);
+    above.timestep_fraction = 1.2;
+    CHECK_THROWS_WITH(make_simulation("hertz_mindlin", above), Catch::Contains("above the critical step"));
+    above.unsafe_timestep = true;
+    CHECK_NOTHROW(make_simulation("hertz_mindlin", above));
+  }
+}
+
 namespace {
 
 /// Largest kinetic energy over `steps` steps of a free pair vibrating in every mode, relative to the first.

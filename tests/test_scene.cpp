@@ -195,6 +195,8 @@ TEST_CASE("bad scenes stop with file, line and key in the message", "[scene]") {
       {"bad_negative_radius.lua", {"bad_negative_radius.lua:6: sim:lattice: key 'radius' must be > 0, got -0.001 m"}},
       {"bad_poisson.lua", {"bad_poisson.lua:4: firn.material: key 'poisson' must be in (-1, 0.5), got 0.7"}},
       {"bad_timestep.lua", {"bad_timestep.lua:5: firn.simulation: key 'timestep' must be > 0, got 0 s"}},
+      {"bad_timestep_both.lua",
+       {"bad_timestep_both.lua:5: firn.simulation: give key 'timestep' (s) or key 'timestep_fraction'", "not both"}},
       {"bad_missing_key.lua", {"bad_missing_key.lua:3: firn.material: missing required key 'young'"}},
       {"bad_syntax.lua", {"bad_syntax.lua:4:", "near '='"}},
       {"bad_runtime.lua", {"bad_runtime.lua:5: attempt to index a nil value"}},

@@ -268,7 +268,12 @@ int firn_simulation(lua_State* L) {
   SceneContext& context = SceneContext::of(L);
   Args args(L, 1, schema_of("firn.simulation"));
   SimulationConfig config;
-  config.timestep = args.number("timestep");
+  config.timestep_fraction = args.number("timestep_fraction");
+  if (args.has("timestep") == (config.timestep_fraction > 0))
+    throw ArgError(config.timestep_fraction > 0
+                       ? "give key 'timestep' (s) or key 'timestep_fraction' (of the critical step), not both"
+                       : "key 'timestep' is missing: give the step (s), or timestep_fraction (of the critical step)");
+  if (args.has("timestep")) config.timestep = args.number("timestep");
   config.gravity = args.vec3("gravity");
   config.skin = args.number("skin");
   config.expected_speed = args.number("expected_speed");
@@ -484,17 +489,25 @@ int sim_bond(lua_State* L) {
   }
   BondParameters p;
   p.radius_ratio = args.number("ratio");
-  p.normal_stiffness = args.number("stiffness");
-  p.young = args.number("young");
+  if (args.has("stiffness") && args.has("young"))
+    throw ArgError("give key 'young' (Pa, kn = young / L per bond) or key 'stiffness' (N/m^3, kn itself), not both");
+  if (args.has("stiffness")) {
+    p.normal_stiffness = args.number("stiffness");
+    p.young = 0.0;
+  } else {
+    p.young = args.number("young");
+  }
   p.poisson = args.number("poisson");
   p.normal_strength = args.number("strength");
   p.shear_strength = args.number("shear_strength");
   p.damping = args.number("damping");
   const std::size_t made = members.empty() ? 0 : s.add_bonds(members, args.number("distance") * 2.0 * rmin, p);
-  char line[160];
-  std::snprintf(line, sizeof line, "bond: %zu bonds among %lld particles (%.2f per particle), radius ratio %s",
+  const std::string stiffness = p.young > 0 ? "young " + format_number(p.young) + " Pa (kn = young / L)"
+                                             : "kn " + format_number(p.normal_stiffness) + " N/m^3";
+  char line[240];
+  std::snprintf(line, sizeof line, "bond: %zu bonds among %lld particles (%.2f per particle), radius ratio %s, %s",
                 made, static_cast<long long>(count), count > 0 ? 2.0 * static_cast<double>(made) / static_cast<double>(count) : 0.0,
-                format_number(p.radius_ratio).c_str());
+                format_number(p.radius_ratio).c_str(), stiffness.c_str());
   sim.context.out << line << "\n" << std::flush;
   lua_pushinteger(L, static_cast<lua_Integer>(made));
   return 1;
@@ -601,7 +614,7 @@ int sim_output(lua_State* L) {
     lua_pop(L, 1);
   }
   sim.output.emplace(ParticleOutput{args.has("dir") ? args.string("dir") : "", fields,
-                                    Schedule(args.number("every"), sim.now(), sim.simulation->config().timestep),
+                                    Schedule(args.number("every"), sim.now(), sim.simulation->timestep()),
                                     calling_line(L), nullptr, nullptr, {}});
   return 0;
 }
@@ -675,7 +688,7 @@ int sim_record(lua_State* L) {
   for (const Record& other : sim.records)
     if (other.file == file) throw ArgError("file '" + file + "' is already recorded (at " + other.where + ")");
   sim.records.push_back(Record{file, std::move(columns),
-                               Schedule(args.number("every"), sim.now(), sim.simulation->config().timestep),
+                               Schedule(args.number("every"), sim.now(), sim.simulation->timestep()),
                                calling_line(L), nullptr});
   return 0;
 }
@@ -686,7 +699,7 @@ int sim_every(lua_State* L) {
   args.push("call");
   const int ref = luaL_ref(L, LUA_REGISTRYINDEX);
   sim.callbacks.push_back(
-      Callback{ref, Schedule(args.number("interval"), sim.now(), sim.simulation->config().timestep), calling_line(L)});
+      Callback{ref, Schedule(args.number("interval"), sim.now(), sim.simulation->timestep()), calling_line(L)});
   return 0;
 }
 
@@ -699,7 +712,7 @@ int sim_run(lua_State* L) {
     steps = args.integer("steps");
   } else {
     // A duration that is a whole number of steps up to rounding takes exactly that many.
-    const double exact = args.number("time") / sim.simulation->config().timestep;
+    const double exact = args.number("time") / sim.simulation->timestep();
     if (exact > 9.0e15) throw ArgError("key 'time' is " + format_number(exact) + " steps: too many");
     steps = static_cast<std::int64_t>(std::ceil(exact - 1e-6));
   }

@@ -140,7 +140,12 @@ std::vector<FunctionSchema> build_schema() {
 
   s.push_back({"firn.simulation",
                "Creates a simulation with one contact law (loaded from its plugin).",
-               {key("timestep", number, "s", required, above(0), "integration time step"),
+               {key("timestep", number, "s", "(timestep_fraction x critical)", above(0),
+                    "integration time step; give it or timestep_fraction"),
+                key("timestep_fraction", number, "-", "0", at_least(0),
+                    "> 0: the step as this fraction of the critical step (Rayleigh, contact and bonds), fixed by the "
+                    "first call that needs the step (sim:output, sim:record, sim:every, sim:run, sim:time_step) from "
+                    "the particles and bonds made before it"),
                 key("gravity", vec3, "m/s^2", "{0, 0, 0}", {}, "gravitational acceleration"),
                 key("contact", string, "", required, {}, "contact law plugin, e.g. \"hertz_mindlin\" (firn info lists them)"),
                 key("contact_options", table, "", "{}", {}, "options of the contact law, e.g. { rolling = \"epsd2\" }"),
@@ -207,10 +212,11 @@ std::vector<FunctionSchema> build_schema() {
                     "bonding distance in diameters of the group's smallest particle (the paper: 1.1)"),
                 key("ratio", number, "-", required, between(0, false, 1, true),
                     "bond radius / the smaller particle's radius (the paper: 0.05 - 0.5)"),
-                key("stiffness", number, "N/m^3", "9e10", above(0),
-                    "normal stiffness per area kn (the paper's \"90 GPa\", read as kn: docs/model.md); "
-                    "unused when young is given"),
-                key("young", number, "Pa", "0", at_least(0), "bond Young's modulus Eb; > 0 sets kn = Eb / L per bond"),
+                key("young", number, "Pa", "9e10", above(0),
+                    "bond Young's modulus Eb: kn = Eb / L per bond, L its rest length (the paper's Table 2: "
+                    "90 GPa; docs/model.md)"),
+                key("stiffness", number, "N/m^3", "(young / L)", above(0),
+                    "normal stiffness per area kn, the same for every bond, instead of young"),
                 key("poisson", number, "-", "0.3", between(-1, false, 0.5, false), "sets ks = kn / (2 (1 + poisson))"),
                 key("strength", number, "Pa", "2e6", above(0), "normal (tensile) strength (the paper: 2 MPa, ice)"),
                 key("shear_strength", number, "Pa", "2e6", above(0), "shear strength"),

@@ -4,14 +4,14 @@
 local timestep = dofile((debug.getinfo(1, "S").source:match("^@(.*[/\\])") or "") .. "timestep.lua")
 return function(setup)
   local p = firn.params { fidelity = "smoke", snow = "rounded", ratio = 0.2, rolling = 0.3, seed = 1,
-                          dt = 1e-7, fraction = 0.0, soften = 1.0, diameter = 1e-3, law = "hertz_mindlin",
-                          unsafe = false, stiffness = 9e10, compression_breaks = false,
+                          dt = 0.0, fraction = 0.0, soften = 1.0, diameter = 1e-3, law = "hertz_mindlin",
+                          unsafe = false, stiffness = 0.0, compression_breaks = false,
                           every = 0.0, speed = 0.0, strain = 0.0 }
 
   local levels = {
-    smoke = { radius = 0.004, height = 0.004, speed = 0.5, strain = 0.12 },
-    fast = { radius = 0.010, height = 0.005, speed = 0.1, strain = 0.15 },
-    paper = { radius = 0.020, height = 0.010, speed = 0.01, strain = 0.30 },
+    smoke = { radius = 0.004, height = 0.004, speed = 0.5, strain = 0.12, fraction = 0.5 },
+    fast = { radius = 0.010, height = 0.005, speed = 0.1, strain = 0.15, fraction = 0.5 },
+    paper = { radius = 0.020, height = 0.010, speed = 0.01, strain = 0.30, dt = 1e-7 },
   }
   local level = levels[p.fidelity]
   if not level then error("fidelity must be smoke, fast or paper, got '" .. p.fidelity .. "'") end
@@ -25,15 +25,16 @@ return function(setup)
   -- The paper's Table 1.
   local ice = firn.material { name = "ice", density = 917, young = 9e9 / p.soften, poisson = 0.3, friction = 0.3,
                               restitution = 0.2, rolling_friction = p.rolling }
-  -- fraction > 0: the step as that fraction of the Rayleigh step of the (softened) spheres.
-  local dt = timestep { dt = p.dt, fraction = p.fraction, young = 9e9 / p.soften, poisson = 0.3, density = 917,
-                        diameter = p.diameter }
-  local sim = firn.simulation { timestep = dt, gravity = {0, 0, -9.81}, contact = p.law, unsafe_timestep = p.unsafe,
+  local step = timestep(p, level)
+  local sim = firn.simulation { timestep = step.timestep, timestep_fraction = step.timestep_fraction,
+                                gravity = {0, 0, -9.81}, contact = p.law, unsafe_timestep = p.unsafe,
                                 contact_options = { rolling = "epsd2" }, expected_speed = level.speed }
   local snow = sim:pack { region = firn.cylinder { base = {0, 0, 0}, radius = level.radius, height = level.height },
                           diameter = p.diameter, density = density, material = ice, seed = p.seed }
-  sim:bond { particles = snow, distance = 1.1, ratio = p.ratio, stiffness = p.stiffness / p.soften, strength = 2e6,
-             shear_strength = 2e6, compression_breaks = p.compression_breaks }
+  -- The paper's bonds (Table 2: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
+  sim:bond { particles = snow, distance = 1.1, ratio = p.ratio, compression_breaks = p.compression_breaks,
+             young = p.stiffness == 0 and 9e10 / p.soften or nil,
+             stiffness = p.stiffness > 0 and p.stiffness / p.soften or nil }
   sim:plane { point = {0, 0, 0}, normal = {0, 0, 1}, material = ice, name = "floor" }
   if setup.confined then
     -- The rigid side wall of the sample holder, left in place.

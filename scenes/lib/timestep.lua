@@ -1,16 +1,20 @@
--- The time step of the bonded ice scenes for the speed-accuracy trade (docs/speed-accuracy.md),
--- shared by compression.lua and direct_shear.lua:
+-- The time step of the paper's scenes, shared by compression.lua, direct_shear.lua and
+-- angle_of_repose.lua:
 --
 --   local timestep = dofile(here .. "lib/timestep.lua")
---   local dt = timestep { dt = p.dt, fraction = p.fraction, young = E, poisson = 0.3, density = 917,
---                         diameter = 1e-3 }
+--   local sim = firn.simulation { ..., timestep = ts.timestep, timestep_fraction = ts.timestep_fraction }
+--     with ts = timestep(p, level)
 --
--- returns `dt` when `fraction` <= 0, else `fraction` x the Rayleigh step of spheres of that
--- diameter and material (docs/model.md, "Time step"), which is the limit of these samples (the
--- run's first line prints the critical step firn checked and which limit set it).
-return function(o)
-  if o.fraction <= 0 then return o.dt end
-  local shear_modulus = o.young / (2 * (1 + o.poisson))
-  local rayleigh = math.pi * (o.diameter / 2) * math.sqrt(o.density / shear_modulus) / (0.1631 * o.poisson + 0.8766)
-  return o.fraction * rayleigh
+-- `p.dt` > 0 gives that step (s); else `p.fraction` > 0 gives that fraction of the critical step,
+-- which firn takes from the particles and bonds made before the first output, record or run
+-- (Rayleigh, contact and bond limits: docs/model.md, "Time step"); else the fidelity's `level.dt`
+-- or `level.fraction`. The run's first line prints the step, its fraction and which limit set it.
+return function(p, level)
+  if p.dt < 0 or p.fraction < 0 then
+    error(("dt and fraction must be >= 0 (0: the fidelity's step), got dt = %g, fraction = %g"):format(p.dt, p.fraction))
+  end
+  if p.dt > 0 then return { timestep = p.dt } end
+  if p.fraction > 0 then return { timestep_fraction = p.fraction } end
+  if level.dt then return { timestep = level.dt } end
+  return { timestep_fraction = level.fraction }
 end

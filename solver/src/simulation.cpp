@@ -43,7 +43,13 @@ std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
 }  // namespace
 
 Simulation::Simulation(SimulationConfig config) : config_(std::move(config)) {
-  if (!(config_.timestep > 0.0) || !std::isfinite(config_.timestep))
+  if (config_.timestep_fraction < 0.0 || !std::isfinite(config_.timestep_fraction))
+    throw Error("timestep_fraction must be >= 0, got " + std::to_string(config_.timestep_fraction));
+  if (config_.timestep_fraction > 1.0 && !config_.unsafe_timestep)
+    throw Error("timestep_fraction " + std::to_string(config_.timestep_fraction) +
+                " is above the critical step (1): the run would be unstable; set unsafe_timestep = true to force it");
+  timestep_fixed_ = config_.timestep_fraction == 0.0;
+  if (timestep_fixed_ && (!(config_.timestep > 0.0) || !std::isfinite(config_.timestep)))
     throw Error("timestep must be > 0 s, got " + std::to_string(config_.timestep));
   if (!config_.gravity.allFinite()) throw Error("gravity is not finite");
   if (config_.skin < 0.0) throw Error("skin must be >= 0 m");
@@ -131,9 +137,24 @@ Index Simulation::add_tool(Tool tool) {
   return static_cast<Index>(tools_.size() - 1);
 }
 
+double Simulation::timestep() {
+  if (timestep_fixed_) return config_.timestep;
+  if (law_ && !law_ready_) {  // the contact limit needs the law's material tables
+    law_->prepare(materials_);
+    law_ready_ = true;
+  }
+  const TimeStepReport r = time_step_report();
+  if (!std::isfinite(r.critical))
+    throw Error("timestep_fraction: the critical step is not known yet (" + r.limited_by +
+                "): add the particles and bonds before the first call that needs the time step");
+  config_.timestep = config_.timestep_fraction * r.critical;
+  timestep_fixed_ = true;
+  return config_.timestep;
+}
+
 TimeStepReport Simulation::time_step_report() const {
   TimeStepReport r;
-  r.chosen = config_.timestep;
+  r.chosen = timestep_fixed_ ? config_.timestep : 0.0;
   const double inf = std::numeric_limits<double>::infinity();
   r.rayleigh = inf;
   r.contact = inf;
@@ -238,6 +259,7 @@ void Simulation::prepare() {
     throw Error("the scene has bonds but no bond law (e.g. \"parallel_bond\")");
   if (law_) law_->prepare(materials_);
   law_ready_ = law_ != nullptr;
+  timestep();
   const int history_size = law_ ? law_->history_size() : 0;
   // Prepared before with the same law: particles, walls or tools were added between
   // stages. The contacts keep their history (a heap being filled must not lose its
@@ -1009,7 +1031,12 @@ void Simulation::read_state(StateReader& in) {
   const int history = in.value<int>();
   const int law_history = law_ ? law_->history_size() : 0;
   if (history != law_history) in.fail("another contact law (history size " + std::to_string(history) + ")");
-  if (in.value<double>() != config_.timestep) in.fail("another time step");
+  const double saved_timestep = in.value<double>();
+  if (!timestep_fixed_) {  // a fraction not fixed yet: the run it continues fixed it
+    config_.timestep = saved_timestep;
+    timestep_fixed_ = true;
+  }
+  if (saved_timestep != config_.timestep) in.fail("another time step");
   in.value(config_.skin);
   in.value(time_);
   in.value(step_);

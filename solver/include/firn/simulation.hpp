@@ -17,7 +17,11 @@
 namespace firn {
 
 struct SimulationConfig {
-  double timestep = 1e-7;             ///< s
+  double timestep = 1e-7;             ///< s; ignored when timestep_fraction > 0
+  /// > 0: the step is this fraction of the critical step (time_step_report().critical),
+  /// fixed by the first call of Simulation::timestep() (or prepare()) from what the
+  /// simulation holds then: add particles, bonds and materials before.
+  double timestep_fraction = 0.0;
   Vec3 gravity = Vec3::Zero();        ///< m/s^2
   double skin = 0.0;                  ///< m; 0 chooses 0.2 x the largest radius
   int sort_every = 20;                ///< re-sort along a Morton curve every N list builds (0: never)
@@ -50,6 +54,10 @@ class Simulation {
   Simulation& operator=(const Simulation&) = delete;
 
   const SimulationConfig& config() const { return config_; }
+  /// The integration step (s); with config().timestep_fraction > 0 the first call fixes it
+  /// (throws firn::Error when there is nothing to take the critical step from yet).
+  double timestep();
+  bool timestep_fixed() const { return timestep_fixed_; }
   ParticleStore& particles() { return particles_; }
   const ParticleStore& particles() const { return particles_; }
   MaterialTable& materials() { return materials_; }
@@ -189,6 +197,7 @@ class Simulation {
   std::int64_t step_ = 0;
   bool prepared_ = false;
   bool law_ready_ = false;
+  bool timestep_fixed_ = false;  ///< config_.timestep holds the step (always, without a fraction)
   bool prepared_once_ = false;
   std::size_t prepared_particles_ = 0;  ///< particles at the last prepare()
   const ContactLaw* prepared_law_ = nullptr;  ///< the law the last prepare() set up

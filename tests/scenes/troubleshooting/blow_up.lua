@@ -5,7 +5,7 @@ local sim = firn.simulation { timestep = 5e-6, unsafe_timestep = true, gravity =
                               contact = "hertz_mindlin" }
 local snow = sim:pack { region = firn.box { min = { 0, 0, 0 }, max = { 4e-3, 4e-3, 4e-3 } }, diameter = 1e-3,
                         density = 350, material = ice }
-sim:bond { particles = snow, ratio = 0.2 }
+sim:bond { particles = snow, ratio = 0.2, stiffness = 9e10 }  -- soft bonds: the spheres set the limit
 sim:plane { point = { 0, 0, 0 }, normal = { 0, 0, 1 }, material = ice }
 sim:plane { point = { 0, 0, 4e-3 }, normal = { 0, 0, -1 }, material = ice, velocity = { 0, 0, -0.5 } }
 sim:run { time = 2e-3 }
