@@ -321,7 +321,7 @@ void run_features(const Args& args, PluginRegistry& main_registry, const Particl
       for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<Index>(i);
       BondParameters bond;  // the bonded benchmark's bonds, too strong to break
       bond.radius_ratio = 0.2;
-      bond.normal_stiffness = 9e10;
+      bond.young = 9e10;
       bond.normal_strength = bond.shear_strength = 1e12;
       sim.add_bonds(all, 1.1e-3, bond);
     }
@@ -641,8 +641,8 @@ int run_tools(const Args& args, PluginRegistry& registry) {
 }
 
 // The paper's unconfined compression sample: a cylinder 40 mm across and 10 mm high
-// of 1 mm ice spheres at 400 kg/m^3, bonded within 1.1 d (ratio 0.2, kn 9e10 N/m^3,
-// 2 MPa), between a floor and a plate moving down at 10 mm/s.
+// of 1 mm ice spheres at 400 kg/m^3, bonded within 1.1 d (ratio 0.2, the paper's
+// Eb = 90 GPa: kn = Eb / L, 2 MPa), between a floor and a plate moving down at 10 mm/s.
 int run_bonded(const Args& args, PluginRegistry& registry) {
   const auto t_pack = std::chrono::steady_clock::now();
   PackingRequest request;
@@ -661,7 +661,7 @@ int run_bonded(const Args& args, PluginRegistry& registry) {
     for (const Vec3& x : packing.centres) all.push_back(sim.particles().add(x, packing.radius, 917, mat));
     BondParameters bond;
     bond.radius_ratio = 0.2;
-    bond.normal_stiffness = 9e10;
+    bond.young = 9e10;
     bond.normal_strength = bond.shear_strength = 2e6;
     sim.add_bonds(all, 1.1e-3, bond);
     sim.add_wall(plane("floor", Vec3::Zero(), Vec3::UnitZ()));
