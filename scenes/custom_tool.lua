@@ -18,7 +18,7 @@
 -- Parameters (--set key=value):
 --   fidelity = smoke | fast | paper: what changes is only the block's size (and so the default
 --              travel); the material and the bonds (Eb = 90 GPa) are the paper's at every level; the step is
---              0.5 x the critical one, which the stiff bonds set (7.2e-8 s at ratio 0.2; the paper: 1e-7 s).
+--              0.5 x the critical one, which the stiff bonds set (7.3e-8 s at ratio 0.2; the paper: 1e-7 s).
 --     paper: a 100 x 100 x 50 mm block (about 420,000 spheres, about 250,000 steps at 0.5 m/s:
 --            hours on 2 cores). The default plate (60 mm) then indents the block.
 --     fast:  a 24 x 24 x 12 mm block (about 5,800 spheres, 64,000 steps: minutes on 2 cores).

@@ -21,7 +21,7 @@
 -- Parameters (--set key=value):
 --   fidelity = smoke | fast | paper: what changes is only the size (blade scale, depth, travel);
 --              the material and the bonds (Eb = 90 GPa) are the paper's at every level; the step is
---              0.5 x the critical one, which the stiff bonds set (7.2e-8 s at ratio 0.2; the paper: 1e-7 s).
+--              0.5 x the critical one, which the stiff bonds set (7.3e-8 s at ratio 0.2; the paper: 1e-7 s).
 --     paper: the full blade (s = 1, 600 mm), 0.1 m of snow, 0.5 m of travel: a realistic
 --            engineering size. About 5e7 spheres and 2.5e6 steps at 2 m/s (1.3e14 particle-steps):
 --            most of a year at Firn's present 5e6 particle-steps/s on 2 cores (even its packing

@@ -38,7 +38,7 @@
 --   fidelity = smoke | fast | paper: what changes is only the size (tyre scale, depth, travel) and
 --              the default load (2000 N on the full tyre, scaled by k^2: the same ground pressure);
 --              the material and the bonds (Eb = 90 GPa) are the paper's at every level; the step is
---              0.5 x the critical one, which the stiff bonds set (7.2e-8 s at ratio 0.2; the paper: 1e-7 s).
+--              0.5 x the critical one, which the stiff bonds set (7.3e-8 s at ratio 0.2; the paper: 1e-7 s).
 --     paper: the full tyre (k = 1), 0.15 m of snow, 1 m of travel: a realistic engineering size,
 --            about 4e7 spheres and 5.5e6 steps (2e14 particle-steps: years at Firn's present
 --            5e6 particle-steps/s on 2 cores; even its packing takes long). It is here as the target.

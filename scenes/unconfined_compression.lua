@@ -10,9 +10,9 @@
 --     fast:  a 20 mm x 5 mm sample, plate at 0.1 m/s, to 15 % strain (minutes)
 --     smoke: an 8 mm x 4 mm sample, plate at 0.5 m/s, to 12 % strain (seconds; the test suite)
 --     fast and smoke change only the sample size and the plate speed, and take the step as
---     0.5 x the critical one (7.2e-8 s at ratio 0.2: the paper's Eb = 90 GPa bonds limit it);
---     paper keeps the paper's 1e-7 s (0.70 x critical at ratio 0.2; refused above about ratio
---     0.28, where it passes the critical step: --set fraction=0.5 then). The material and the
+--     0.5 x the critical one (7.3e-8 s at ratio 0.2: the paper's Eb = 90 GPa bonds limit it);
+--     paper keeps the paper's 1e-7 s (0.69 x critical at ratio 0.2; refused above about ratio
+--     0.29, where it passes the critical step: --set fraction=0.5 then). The material and the
 --     bonds are the paper's (Tables 1 and 2) at every level.
 --   snow = rounded (350 kg/m3) | faceted (400 kg/m3): the paper's Table 3 densities
 --   ratio = 0.2: bond diameter / particle diameter (the paper fits 0.1, 0.2, 0.3 to its samples)
