@@ -27,7 +27,7 @@
 --            most of a year at Firn's present 5e6 particle-steps/s on 2 cores (even its packing
 --            takes long). It is here as the target.
 --     fast:  the blade scaled by s = 0.05 (30 mm wide, 15 mm high), 6 mm of snow, 25 mm of travel
---            (about 8,000 spheres, 125,000 steps: about 10 minutes on 2 cores).
+--            (about 8,000 spheres, 180,000 steps of 0.5 x critical: 10-15 minutes on 2 cores).
 --     smoke: the blade scaled by s = 0.02 (12 mm wide, 6 mm high: shrunk so that the layer needs
 --            only a few hundred spheres), 3 mm of snow, 10 mm of travel (seconds; the test suite).
 --            With 3 grains of depth this checks that the scene runs, not the physics.
@@ -134,7 +134,7 @@ firn.result("mean_draft_force", f[1], "N", "mean over the second half of the tra
 firn.result("mean_vertical_force", f[3], "N", "< 0: the lifted snow presses the blade down")
 firn.result("mean_side_force", f[2], "N", "along +y; the snow slides to the trailing (-y) end for angle > 0")
 firn.result("draft_per_area", f[1] / (depth - p.clearance) / swept / 1e3, "kPa",
-            string.format("above rho v^2 = %.3g kPa; the model snow's compressive strength: 40-100 kPa at " ..
-                          "ratio 0.2 (docs/validation.md)", p.density * p.speed ^ 2 / 1e3))
+            string.format("above rho v^2 = %.3g kPa; the model snow's compressive strength: about 1-12 kPa " ..
+                          "at ratio 0.2 (docs/validation.md)", p.density * p.speed ^ 2 / 1e3))
 firn.result("travelled", distance(), "m", tostring(travel))
 firn.result("density", snow.density, "kg/m3", tostring(p.density))

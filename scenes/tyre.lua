@@ -43,7 +43,7 @@
 --            about 4e7 spheres and 5.5e6 steps (2e14 particle-steps: years at Firn's present
 --            5e6 particle-steps/s on 2 cores; even its packing takes long). It is here as the target.
 --     fast:  k = 0.1 (60 mm, 20 mm wide, 1 mm lugs), 6 mm of snow, 20 mm of travel (about 9,000
---            spheres, 130,000 steps: about 10 minutes on 2 cores).
+--            spheres, 180,000 steps of 0.5 x critical: 10-15 minutes on 2 cores).
 --     smoke: k = 0.03 (18 mm, 6 mm wide: shrunk so that the layer needs only a few hundred spheres;
 --            its 0.3 mm lugs are far below the grain size), 4 mm of snow, 8 mm of travel
 --            (seconds; the test suite). It checks that the scene runs, not the physics.
