@@ -27,6 +27,9 @@
 --     sample, settling for the high one (deposition reaches only 467 kg/m3 in the fast box,
 --     settling 545; the paper's packings start from 570 kg/m3, which needs settling)
 --   stress = 170e3: normal stress held (Pa)
+--   speed = 0, hold = 0: the lid's and the frame's speed (m/s) and the hold (s) instead of the
+--             fidelity's (0: the fidelity's); e.g. the paper's block at the fast speeds:
+--             --set fidelity=paper --set speed=0.25 --set hold=0.005
 --   rolling = 0.2: rolling friction (the paper ran 0.2 and 0.3)
 --   ratio = 0: bond ratio; 0 takes firn.snow.crushed_ice's sintering law (0.23 at 25 h, 0.15 at 3 h)
 --   seed = 1: packing seed
@@ -37,12 +40,14 @@
 --   soften = 1: divide the ice's Young's modulus and the bonds' stiffness by this (E / 10, / 100, ...)
 --   stiffness = 0: if > 0, every bond's normal stiffness per area kn (N/m^3) instead of the paper's
 --             Eb / L (90 GPa over the bond's length, about 9e13; 9e10 was the reading used here
---             before, docs/validation.md)
+--             before, docs/validation.md); relaxation = 0: the bonds' relaxation time (s; sim:bond's
+--             relaxation_time; the paper's code: 2e-5 s); compression_breaks = false: sim:bond's
 --   law = hertz_mindlin | linear_spring_dashpot: the contact law
 -- Prints: results peak_shear_stress, residual_shear_stress (kPa), friction_ratio (-), density_at_shear.
 local p = firn.params { fidelity = "smoke", snow = "low", stress = 170e3, rolling = 0.2, ratio = 0.0, seed = 1,
                         dt = 0.0, fraction = 0.0, soften = 1.0, law = "hertz_mindlin", unsafe = false,
-                        packing = "auto", stiffness = 0.0 }
+                        packing = "auto", stiffness = 0.0, speed = 0.0, hold = 0.0, relaxation = 0.0,
+                        compression_breaks = false }
 local here = debug.getinfo(1, "S").source:match("^@(.*[/\\])") or ""
 local timestep = dofile(here .. "lib/timestep.lua")
 
@@ -63,6 +68,9 @@ local levels = {
 }
 local level = levels[p.fidelity]
 if not level then error("fidelity must be smoke, fast or paper, got '" .. p.fidelity .. "'") end
+if p.speed < 0 or p.hold < 0 then error("speed and hold must be >= 0 (0: the fidelity's)") end
+if p.speed > 0 then level.speed = p.speed end
+if p.hold > 0 then level.hold = p.hold end
 
 local snow = firn.snow.crushed_ice { sintering_hours = sample.hours, density = sample.density,
                                      rolling_friction = p.rolling }
@@ -95,7 +103,8 @@ if not ok then
 end
 -- The paper's bonds (Table 2: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
 sim:bond { particles = block, distance = 1.1, ratio = ratio, young = p.stiffness == 0 and 9e10 / p.soften or nil,
-           stiffness = p.stiffness > 0 and p.stiffness / p.soften or nil }
+           stiffness = p.stiffness > 0 and p.stiffness / p.soften or nil, relaxation_time = p.relaxation,
+           compression_breaks = p.compression_breaks }
 
 local device = "../resources/meshes/shear_" .. p.snow .. "_"
 local lower = sim:tool { mesh = device .. "lower.obj", scale = 1e-3 * s, material = ice, name = "lower" }

@@ -31,7 +31,8 @@
 --   stiffness = 0: if > 0, every bond's normal stiffness per area kn (N/m^3) instead of the paper's
 --   Eb / L (90 GPa over the bond's length L, about 9e13; 9e10 was the reading used here before,
 --   docs/validation.md); compression_breaks = false: whether a bond's compressive normal stress
---   counts toward its failure (the paper's code counted |Fn|)
+--   counts toward its failure (the paper's code counted |Fn|); relaxation = 0: the bonds' relaxation
+--   time (s; sim:bond's relaxation_time; the paper's code relaxed them with 2e-5 s, docs/model.md)
 -- Prints: result compressive_strength (kPa), next to the paper's measured range.
 local here = debug.getinfo(1, "S").source:match("^@(.*[/\\])") or ""
 dofile(here .. "lib/compression.lua") { confined = false }

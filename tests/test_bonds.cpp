@@ -126,6 +126,41 @@ TEST_CASE("bonded pair in tension: F = kn A dL until it breaks at the normal str
   CHECK(sim.stats().bonds_broken == 1);
 }
 
+TEST_CASE("relaxation_time: a bond's loads fade as a Maxwell element's, exp(-t / T), and saturate at kn A v T",
+          "[bond]") {
+  // Pulled apart at v, a Maxwell bond (spring kn A, relaxation time T) carries
+  // F = kn A v T (1 - exp(-t / T)) in the limit of small steps; held still, its load fades
+  // as exp(-t / T). Per step the law keeps exp(-dt / T) of the load and adds kn A v dt,
+  // so after k steps F = kn A v dt (1 - q^k) / (1 - q), q = exp(-dt / T): that is checked
+  // to rounding, and the continuous limit to dt / T (0.5 %). Elastic (T = 0) it is kn A v t.
+  const double T = 2e-5, v = 0.01;
+  auto pair = bonded_pair(R, 0.0, pair_bond(NEVER, NEVER), DT, firn::Options{{"relaxation_time", T}});
+  auto& p = pair.sim->particles();
+  const auto& s = pair.sim->bonds();
+  const double kn_a = s.kn[0] * bond_section(s, 0).area, q = std::exp(-DT / T);
+  const int pulled = static_cast<int>(std::lround(3 * T / DT));  // three relaxation times
+  for (int k = 0; k < pulled; ++k) {
+    drive(p, 0, Vec3(v, 0, 0), Vec3::Zero(), DT);
+    pair.sim->step();
+  }
+  const double discrete = kn_a * v * DT * (1 - std::pow(q, pulled)) / (1 - q);
+  const double maxwell = kn_a * v * T * (1 - std::exp(-pulled * DT / T));
+  std::cout << "relaxation: after 3 T pulled -Fn = " << -s.normal_force[0] << " N, discrete " << discrete
+            << " N, Maxwell " << maxwell << " N, elastic kn A v t = " << kn_a * v * pulled * DT << " N\n";
+  CHECK(-s.normal_force[0] == Approx(discrete).epsilon(1e-9));
+  CHECK(-s.normal_force[0] == Approx(maxwell).epsilon(DT / T));
+  const double held_from = s.normal_force[0];
+  const int held = static_cast<int>(std::lround(T / DT));  // one relaxation time, at rest
+  for (int k = 0; k < held; ++k) {
+    drive(p, 0, Vec3::Zero(), Vec3::Zero(), DT);
+    pair.sim->step();
+  }
+  CHECK(s.normal_force[0] / held_from == Approx(std::exp(-1.0)).epsilon(1e-6));
+  SECTION("a bond law with a negative relaxation time is refused") {
+    CHECK_THROWS_WITH(make_bond_law(firn::Options{{"relaxation_time", -1.0}}), Catch::Contains("relaxation_time"));
+  }
+}
+
 TEST_CASE("bonded pair in compression breaks only with compression_breaks = true", "[bond]") {
   const double kn = EB / L;
   const double dl_c = STRENGTH / kn;  // 2.3e-5 m; 1.5 x that (3.5e-5 m) stays inside the 1e-4 m gap

@@ -477,15 +477,19 @@ int sim_bond(lua_State* L) {
   }
   const std::string law = args.string("law");
   const bool compression_breaks = args.boolean("compression_breaks");
+  const double relaxation_time = args.number("relaxation_time");
+  const Options options{{"compression_breaks", compression_breaks}, {"relaxation_time", relaxation_time}};
   if (!s.bond_law()) {
     auto bond_law = sim.context.plugins.create_bond(law);
-    bond_law->configure(Options{{"compression_breaks", compression_breaks}});
+    bond_law->configure(options);
     s.set_bond_law(std::move(bond_law));
-    sim.bond_compression_breaks = compression_breaks;
-  } else if (s.bond_law()->name() != law || sim.bond_compression_breaks != compression_breaks) {
+    sim.bond_options = options;
+  } else if (s.bond_law()->name() != law || sim.bond_options != options) {
     throw ArgError("all bonds of a simulation share one bond law and its options: this sim already uses '" +
                    s.bond_law()->name() + "' with compression_breaks = " +
-                   (*sim.bond_compression_breaks ? "true" : "false"));
+                   (std::get<bool>(sim.bond_options->at("compression_breaks")) ? "true" : "false") +
+                   ", relaxation_time = " + format_number(std::get<double>(sim.bond_options->at("relaxation_time"))) +
+                   " s");
   }
   BondParameters p;
   p.radius_ratio = args.number("ratio");

@@ -91,7 +91,7 @@ struct SceneSim {
   int number;  ///< 1-based, for messages
   std::unique_ptr<Simulation> simulation;
   std::string contact;
-  std::optional<bool> bond_compression_breaks;  ///< set by the first sim:bond, which loads the bond law
+  std::optional<Options> bond_options;  ///< set by the first sim:bond, which loads the bond law
   Options contact_options;
   std::vector<Index> material_ids;  ///< per scene material: id in simulation->materials(), -1 unused
   std::optional<ParticleOutput> output;

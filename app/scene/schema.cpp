@@ -224,6 +224,9 @@ std::vector<FunctionSchema> build_schema() {
                     "viscous damping of the bond springs, fraction of critical"),
                 key("compression_breaks", boolean, "-", "false", {},
                     "count compressive normal stress toward failure (|Fn|, as the paper's code did)"),
+                key("relaxation_time", number, "s", "0", at_least(0),
+                    "> 0: the bonds' loads relax with this time constant (a Maxwell element; the paper's code: "
+                    "2e-5 s, x 0.995 per 1e-7 s step: docs/model.md); 0: elastic"),
                 key("law", string, "", "\"parallel_bond\"", {}, "bond law plugin")},
                "the number of bonds made"});
 

@@ -18,12 +18,18 @@ class ParallelBond final : public BondLaw {
   std::vector<OptionSpec> option_specs() const override {
     return {{"compression_breaks", "boolean", "-", "false",
              "count compressive normal stress toward failure (|Fn|/A, as the paper's code did) instead of "
-             "tension only"}};
+             "tension only"},
+            {"relaxation_time", "number", "s", "0",
+             "> 0: the bond's forces and moments relax with this time constant, exp(-dt / T) per step, "
+             "before each increment (the paper's code: x 0.995 per 1e-7 s step, T = 2e-5 s); 0: elastic"}};
   }
 
   void configure(const Options& options) override {
     check_options("bond law parallel_bond", options, option_specs());
     compression_breaks_ = option_bool(options, "compression_breaks", false);
+    relaxation_time_ = option_number(options, "relaxation_time", 0.0);
+    if (!(relaxation_time_ >= 0.0) || !std::isfinite(relaxation_time_))
+      throw Error("bond law parallel_bond: option 'relaxation_time' must be a number >= 0 (s)");
   }
 
   void bonds(BondBlock& block) const override {
@@ -87,6 +93,13 @@ class ParallelBond final : public BondLaw {
     const Vec3L wb = w - wn * n;
 
     const Lane area = pi * rb * rb, inertia = 0.25 * pi * rb * rb * rb * rb, polar = 2.0 * inertia;
+    if (relaxation_time_ > 0.0) {  // a Maxwell element: the stored loads fade, the increments stay
+      const double keep = std::exp(-dt / relaxation_time_);
+      fn *= keep;
+      shear = keep * shear;
+      twist *= keep;
+      bend = keep * bend;
+    }
     // Incremental update in the bond's current frame.
     fn -= kn * area * vn * dt;
     // The bond also turns about its own axis with the mean spin of its spheres (PFC).
@@ -152,6 +165,7 @@ class ParallelBond final : public BondLaw {
   }
 
   bool compression_breaks_ = false;
+  double relaxation_time_ = 0.0;
 };
 
 }  // namespace

@@ -5,7 +5,7 @@ local timestep = dofile((debug.getinfo(1, "S").source:match("^@(.*[/\\])") or ""
 return function(setup)
   local p = firn.params { fidelity = "smoke", snow = "rounded", ratio = 0.2, rolling = 0.3, seed = 1,
                           dt = 0.0, fraction = 0.0, soften = 1.0, diameter = 1e-3, law = "hertz_mindlin",
-                          unsafe = false, stiffness = 0.0, compression_breaks = false,
+                          unsafe = false, stiffness = 0.0, compression_breaks = false, relaxation = 0.0,
                           every = 0.0, speed = 0.0, strain = 0.0 }
 
   local levels = {
@@ -33,6 +33,7 @@ return function(setup)
                           diameter = p.diameter, density = density, material = ice, seed = p.seed }
   -- The paper's bonds (Table 2: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
   sim:bond { particles = snow, distance = 1.1, ratio = p.ratio, compression_breaks = p.compression_breaks,
+             relaxation_time = p.relaxation,
              young = p.stiffness == 0 and 9e10 / p.soften or nil,
              stiffness = p.stiffness > 0 and p.stiffness / p.soften or nil }
   sim:plane { point = {0, 0, 0}, normal = {0, 0, 1}, material = ice, name = "floor" }
