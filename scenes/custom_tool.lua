@@ -17,11 +17,11 @@
 --
 -- Parameters (--set key=value):
 --   fidelity = smoke | fast | paper: what changes is only the block's size (and so the default
---              travel); the material and the bonds (as the paper's code computes them) are the paper's at every
---              level; the step is 0.5 x the critical one (4.4e-7 s, the spheres' Rayleigh step; the paper: 1e-7 s).
+--              travel); the material and the bonds (Eb = 90 GPa) are the paper's at every level; the step is
+--              0.5 x the critical one, which the stiff bonds set (7.3e-8 s at ratio 0.2; the paper: 1e-7 s).
 --     paper: a 100 x 100 x 50 mm block (about 420,000 spheres, about 250,000 steps at 0.5 m/s:
 --            hours on 2 cores). The default plate (60 mm) then indents the block.
---     fast:  a 24 x 24 x 12 mm block (about 5,800 spheres, 15,000 steps: minutes on 2 cores).
+--     fast:  a 24 x 24 x 12 mm block (about 5,800 spheres, 88,000 steps: minutes on 2 cores).
 --     smoke: a 10 x 10 x 6 mm block (about 500 spheres, seconds; the test suite).
 --   mesh = "../resources/meshes/compression_plate.stl": the tool's mesh file; a relative path is
 --          looked up in the working directory, then next to this scene (so from scenes/, "../...")
@@ -189,7 +189,7 @@ local sim = firn.simulation { timestep_fraction = 0.5, gravity = { 0, 0, -9.81 }
                               contact_options = { rolling = "epsd2" }, expected_speed = 2 * p.velocity }
 local snow = sim:pack { region = firn.box { min = { -half, -half, 0 }, max = { half, half, height } },
                         diameter = 1e-3, density = p.density, material = ice, seed = p.seed }
--- The paper's bonds as its code computes them (sim:bond's defaults, docs/model.md).
+-- The paper's bonds (Table 2: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
 sim:bond { particles = snow, distance = 1.1, ratio = p.ratio }
 sim:plane { point = { 0, 0, 0 }, normal = { 0, 0, 1 }, material = ice, name = "floor" }
 if math.abs(d[3]) < math.max(math.abs(d[1]), math.abs(d[2])) then
@@ -233,8 +233,8 @@ if rows == 0 and sim:step_count() > 0 then error("no record row after the tool r
 local section = level.side * level.side * math.abs(d[3]) + level.side * height * (math.abs(d[1]) + math.abs(d[2]))
 firn.result("peak_force", rows > 0 and peak or 0, "N",
             string.format("> 0 pushes; a tool covering the block's %.3g m2 section: about %.3g - %.3g N " ..
-                          "(the model snow's strength of about 6 - 32 kPa, docs/validation.md)",
-                          section, 6e3 * section, 3.2e4 * section))
+                          "(the model snow's strength of about 1 - 12 kPa, docs/validation.md)",
+                          section, 1e3 * section, 1.2e4 * section))
 firn.result("mean_force", sum / math.max(rows, 1), "N", "mean along the direction after the 0.2 mm gap is closed")
 firn.result("final_displacement", displacement(), "m", string.format("%.4g", travel))
 firn.result("density", snow.density, "kg/m3", tostring(p.density))

@@ -20,9 +20,9 @@
 --     fast and smoke change only the size and the speeds (faster loading: more inertia), and
 --     for the high sample the density when the thin scaled box cannot be packed to 500 kg/m3
 --     (it prints a note with the density used);
---     material, bonds (as the paper's code computes them, docs/model.md) and the target stress
---     stay the paper's (Tables 1 and 2); fast and smoke take the step as 0.5 x the critical one
---     (4.4e-7 s, the spheres' Rayleigh step limits it), paper keeps the paper's 1e-7 s.
+--     material, bonds and the target stress stay the paper's (Tables 1 and 2); fast and smoke
+--     take the step as 0.5 x the critical one (the paper's Eb = 90 GPa bonds limit it: 9.0e-8 s
+--     for the high sample, 6.4e-8 s for the low), paper keeps the paper's 1e-7 s (0.56 and 0.74 x).
 --   packing = auto | deposition | settling: sim:pack's method; auto: deposition for the low
 --     sample, settling for the high one (deposition reaches only 467 kg/m3 in the fast box,
 --     settling 545; the paper's packings start from 570 kg/m3, which needs settling)
@@ -38,16 +38,16 @@
 --   critical step (Rayleigh, contact and bonds; it follows soften and ratio); 0 and 0: the
 --   fidelity's; unsafe = false: allow a step above critical
 --   soften = 1: divide the ice's Young's modulus and the bonds' stiffness by this (E / 10, / 100, ...)
---   stiffness = 9e10: the bonds' normal stiffness per area kn (N/m^3; the paper's "90 GPa" as its
---             code's Sn); young = 0: if > 0, the bonds' Eb instead, kn = Eb / L per bond (9e10:
---             Table 1 read literally); relaxation = 2e-5: the bonds' relaxation time (s, the paper's
---             code's; 0: elastic); compression_breaks = true: sim:bond's (the paper's code's)
+--   stiffness = 0: if > 0, every bond's normal stiffness per area kn (N/m^3) instead of the paper's
+--             Eb / L (90 GPa over the bond's length, about 9e13; 9e10 was the reading used here
+--             before, docs/validation.md); relaxation = 0: the bonds' relaxation time (s; sim:bond's
+--             relaxation_time; the paper's code: 2e-5 s); compression_breaks = false: sim:bond's
 --   law = hertz_mindlin | linear_spring_dashpot: the contact law
 -- Prints: results peak_shear_stress, residual_shear_stress (kPa), friction_ratio (-), density_at_shear.
 local p = firn.params { fidelity = "smoke", snow = "low", stress = 170e3, rolling = 0.2, ratio = 0.0, seed = 1,
                         dt = 0.0, fraction = 0.0, soften = 1.0, law = "hertz_mindlin", unsafe = false,
-                        packing = "auto", stiffness = 9e10, young = 0.0, speed = 0.0, hold = 0.0,
-                        relaxation = 2e-5, compression_breaks = true }
+                        packing = "auto", stiffness = 0.0, speed = 0.0, hold = 0.0, relaxation = 0.0,
+                        compression_breaks = false }
 local here = debug.getinfo(1, "S").source:match("^@(.*[/\\])") or ""
 local timestep = dofile(here .. "lib/timestep.lua")
 
@@ -101,9 +101,9 @@ if not ok then
   block = sim:pack { region = region, diameter = 1e-3, density = 0.99 * reached, material = ice, seed = p.seed,
                      method = method }
 end
--- The paper's bonds as its code computes them (docs/model.md; 2 MPa strengths: sim:bond's default).
-sim:bond { particles = block, distance = 1.1, ratio = ratio, stiffness = p.young == 0 and p.stiffness / p.soften or nil,
-           young = p.young > 0 and p.young / p.soften or nil, relaxation_time = p.relaxation,
+-- The paper's bonds (Table 2: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
+sim:bond { particles = block, distance = 1.1, ratio = ratio, young = p.stiffness == 0 and 9e10 / p.soften or nil,
+           stiffness = p.stiffness > 0 and p.stiffness / p.soften or nil, relaxation_time = p.relaxation,
            compression_breaks = p.compression_breaks }
 
 local device = "../resources/meshes/shear_" .. p.snow .. "_"

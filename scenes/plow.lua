@@ -20,14 +20,14 @@
 --
 -- Parameters (--set key=value):
 --   fidelity = smoke | fast | paper: what changes is only the size (blade scale, depth, travel);
---              the material and the bonds (as the paper's code computes them) are the paper's at every
---              level; the step is 0.5 x the critical one (4.4e-7 s, the spheres' Rayleigh step; the paper: 1e-7 s).
+--              the material and the bonds (Eb = 90 GPa) are the paper's at every level; the step is
+--              0.5 x the critical one, which the stiff bonds set (7.3e-8 s at ratio 0.2; the paper: 1e-7 s).
 --     paper: the full blade (s = 1, 600 mm), 0.1 m of snow, 0.5 m of travel: a realistic
 --            engineering size. About 5e7 spheres and 2.5e6 steps at 2 m/s (1.3e14 particle-steps):
 --            most of a year at Firn's present 5e6 particle-steps/s on 2 cores (even its packing
 --            takes long). It is here as the target.
 --     fast:  the blade scaled by s = 0.05 (30 mm wide, 15 mm high), 6 mm of snow, 25 mm of travel
---            (about 8,000 spheres, 29,000 steps of 0.5 x critical: a few minutes on 2 cores).
+--            (about 8,000 spheres, 180,000 steps of 0.5 x critical: 10-15 minutes on 2 cores).
 --     smoke: the blade scaled by s = 0.02 (12 mm wide, 6 mm high: shrunk so that the layer needs
 --            only a few hundred spheres), 3 mm of snow, 10 mm of travel (seconds; the test suite).
 --            With 3 grains of depth this checks that the scene runs, not the physics.
@@ -97,7 +97,7 @@ local x_back = -(travel + 2 * half_span + level.margin)   -- its far end, beyond
 local y_half = reach + level.margin
 local snow = sim:pack { region = firn.box { min = { x_back, -y_half, 0 }, max = { x_front, y_half, depth } },
                         diameter = 1e-3, density = p.density, material = ice, seed = p.seed }
--- The paper's bonds as its code computes them (sim:bond's defaults, docs/model.md).
+-- The paper's bonds (Table 2: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
 sim:bond { particles = snow, distance = 1.1, ratio = p.ratio }
 sim:plane { point = { 0, 0, 0 }, normal = { 0, 0, 1 }, material = ice, name = "floor" }
 -- Three walls as high as the layer, at its far end and its sides, stand for the snow that goes on
@@ -134,7 +134,7 @@ firn.result("mean_draft_force", f[1], "N", "mean over the second half of the tra
 firn.result("mean_vertical_force", f[3], "N", "< 0: the lifted snow presses the blade down")
 firn.result("mean_side_force", f[2], "N", "along +y; the snow slides to the trailing (-y) end for angle > 0")
 firn.result("draft_per_area", f[1] / (depth - p.clearance) / swept / 1e3, "kPa",
-            string.format("above rho v^2 = %.3g kPa; the model snow's compressive strength: about 6-32 kPa " ..
+            string.format("above rho v^2 = %.3g kPa; the model snow's compressive strength: about 1-12 kPa " ..
                           "at ratio 0.2 (docs/validation.md)", p.density * p.speed ^ 2 / 1e3))
 firn.result("travelled", distance(), "m", tostring(travel))
 firn.result("density", snow.density, "kg/m3", tostring(p.density))

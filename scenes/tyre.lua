@@ -37,13 +37,13 @@
 -- Parameters (--set key=value):
 --   fidelity = smoke | fast | paper: what changes is only the size (tyre scale, depth, travel) and
 --              the default load (2000 N on the full tyre, scaled by k^2: the same ground pressure);
---              the material and the bonds (as the paper's code computes them) are the paper's at every
---              level; the step is 0.5 x the critical one (4.4e-7 s, the spheres' Rayleigh step; the paper: 1e-7 s).
+--              the material and the bonds (Eb = 90 GPa) are the paper's at every level; the step is
+--              0.5 x the critical one, which the stiff bonds set (7.3e-8 s at ratio 0.2; the paper: 1e-7 s).
 --     paper: the full tyre (k = 1), 0.15 m of snow, 1 m of travel: a realistic engineering size,
 --            about 4e7 spheres and 5.5e6 steps (2e14 particle-steps: years at Firn's present
 --            5e6 particle-steps/s on 2 cores; even its packing takes long). It is here as the target.
 --     fast:  k = 0.1 (60 mm, 20 mm wide, 1 mm lugs), 6 mm of snow, 20 mm of travel (about 9,000
---            spheres, 29,000 steps of 0.5 x critical: a few minutes on 2 cores).
+--            spheres, 180,000 steps of 0.5 x critical: 10-15 minutes on 2 cores).
 --     smoke: k = 0.03 (18 mm, 6 mm wide: shrunk so that the layer needs only a few hundred spheres;
 --            its 0.3 mm lugs are far below the grain size), 4 mm of snow, 8 mm of travel
 --            (seconds; the test suite). It checks that the scene runs, not the physics.
@@ -101,7 +101,7 @@ local x_min, x_max = -0.7 * R - margin, travel + 0.7 * R + margin
 local y_half = half_width + margin
 local snow = sim:pack { region = firn.box { min = { x_min, -y_half, 0 }, max = { x_max, y_half, depth } },
                         diameter = 1e-3, density = p.density, material = ice, seed = p.seed }
--- The paper's bonds as its code computes them (sim:bond's defaults, docs/model.md).
+-- The paper's bonds (Table 2: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
 sim:bond { particles = snow, distance = 1.1, ratio = p.ratio }
 sim:plane { point = { 0, 0, 0 }, normal = { 0, 0, 1 }, material = ice, name = "floor" }
 local length, centre = x_max - x_min, (x_min + x_max) / 2

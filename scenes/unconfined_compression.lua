@@ -10,9 +10,10 @@
 --     fast:  a 20 mm x 5 mm sample, plate at 0.1 m/s, to 15 % strain (minutes)
 --     smoke: an 8 mm x 4 mm sample, plate at 0.5 m/s, to 12 % strain (seconds; the test suite)
 --     fast and smoke change only the sample size and the plate speed, and take the step as
---     0.5 x the critical one (4.4e-7 s, the spheres' Rayleigh step limits it); paper keeps the
---     paper's 1e-7 s. The material and the bonds are the paper's (Tables 1 and 2) at every
---     level, the bonds as its code computes them (docs/model.md, "The paper's code").
+--     0.5 x the critical one (7.3e-8 s at ratio 0.2: the paper's Eb = 90 GPa bonds limit it);
+--     paper keeps the paper's 1e-7 s (0.69 x critical at ratio 0.2; refused above about ratio
+--     0.29, where it passes the critical step: --set fraction=0.5 then). The material and the
+--     bonds are the paper's (Tables 1 and 2) at every level.
 --   snow = rounded (350 kg/m3) | faceted (400 kg/m3): the paper's Table 3 densities
 --   ratio = 0.2: bond diameter / particle diameter (the paper fits 0.1, 0.2, 0.3 to its samples)
 --   rolling = 0.3: rolling friction (the paper: 0.3 rounded, 0.2 faceted)
@@ -26,12 +27,12 @@
 --   soften = 1: divide the ice's Young's modulus and the bonds' stiffness by this (E / 10, / 100, ...)
 --   diameter = 1e-3: sphere diameter (m; the same sample with fewer, larger spheres)
 --   law = hertz_mindlin | linear_spring_dashpot: the contact law
---   The bonds, to test readings of the paper's bond model (docs/validation.md):
---   stiffness = 9e10: the bonds' normal stiffness per area kn (N/m^3; the paper's "90 GPa" as its
---   code's Sn); young = 0: if > 0, the bonds' Young's modulus Eb instead, kn = Eb / L per bond
---   (9e10: Table 1 read literally, about 1000 x stiffer); relaxation = 2e-5: the bonds' relaxation
---   time (s; sim:bond's relaxation_time, the paper's code's; 0: elastic); compression_breaks = true:
---   whether a bond's compressive normal stress counts toward its failure (the paper's code: yes)
+--   To test readings of the paper's bond model (docs/validation.md), off its setup as read here:
+--   stiffness = 0: if > 0, every bond's normal stiffness per area kn (N/m^3) instead of the paper's
+--   Eb / L (90 GPa over the bond's length L, about 9e13; 9e10 was the reading used here before,
+--   docs/validation.md); compression_breaks = false: whether a bond's compressive normal stress
+--   counts toward its failure (the paper's code counted |Fn|); relaxation = 0: the bonds' relaxation
+--   time (s; sim:bond's relaxation_time; the paper's code relaxed them with 2e-5 s, docs/model.md)
 -- Prints: result compressive_strength (kPa), next to the paper's measured range.
 local here = debug.getinfo(1, "S").source:match("^@(.*[/\\])") or ""
 dofile(here .. "lib/compression.lua") { confined = false }

@@ -44,7 +44,7 @@ add_test(NAME bonded_scene_short
          COMMAND $<TARGET_FILE:firn> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/bonded.lua --threads 1 --out ${FIRN_BONDED_OUT}
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(bonded_scene_short PROPERTIES FIXTURES_SETUP firn_bonded_out TIMEOUT 300
-                     PASS_REGULAR_EXPRESSION "bond: 733 bonds.*time step [0-9.e+-]+ s = 0.5 x critical [0-9.e+-]+ s .limited by")
+                     PASS_REGULAR_EXPRESSION "bond: 733 bonds.*time step [0-9.e+-]+ s = 0.5 x critical [0-9.e+-]+ s .limited by bond.")
 firn_paraview_check(paraview_reads_bonds firn_bonded_out ${FIRN_BONDED_OUT}/bonds.pvd 1466
                     broken,break_time,stress_ratio,normal_force,shear_force)
 firn_paraview_check(paraview_reads_bonded_particles firn_bonded_out ${FIRN_BONDED_OUT}/particles.pvd 262

@@ -197,7 +197,7 @@ TEST_CASE("bad scenes stop with file, line and key in the message", "[scene]") {
       {"bad_timestep.lua", {"bad_timestep.lua:5: firn.simulation: key 'timestep' must be > 0, got 0 s"}},
       {"bad_bond_options.lua",
        {"bad_bond_options.lua:9: sim:bond: all bonds of a simulation share one bond law and its options",
-        "compression_breaks = true, relaxation_time = 1e-05 s"}},
+        "compression_breaks = false, relaxation_time = 2e-05 s"}},
       {"bad_timestep_both.lua",
        {"bad_timestep_both.lua:5: firn.simulation: give key 'timestep' (s) or key 'timestep_fraction'", "not both"}},
       {"bad_missing_key.lua", {"bad_missing_key.lua:3: firn.material: missing required key 'young'"}},

@@ -55,13 +55,6 @@ Material ice() {
 }
 
 /// The timed runs' set-up: the paper's step (unless told otherwise) and 1 g.
-/// The bond law with the paper's code's options (sim:bond's defaults).
-std::unique_ptr<BondLaw> paper_bond_law(PluginRegistry& registry, const std::string& name) {
-  auto law = registry.create_bond(name);
-  law->configure(Options{{"compression_breaks", true}, {"relaxation_time", 2e-5}});
-  return law;
-}
-
 SimulationConfig bench_config(int threads, double dt = 1e-7) {
   SimulationConfig cfg;
   cfg.timestep = dt;
@@ -322,13 +315,13 @@ void run_features(const Args& args, PluginRegistry& main_registry, const Particl
     auto law = registry.create(v.law);
     law->configure(Options{{"rolling", v.rolling}});
     sim.set_contact_law(std::move(law));
-    if (!v.bond_law.empty()) sim.set_bond_law(paper_bond_law(registry, v.bond_law));
+    if (!v.bond_law.empty()) sim.set_bond_law(registry.create_bond(v.bond_law));
     if (v.bonds) {
       std::vector<Index> all(sim.particles().size());
       for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<Index>(i);
       BondParameters bond;  // the bonded benchmark's bonds, too strong to break
       bond.radius_ratio = 0.2;
-      bond.normal_stiffness = 9e10;
+      bond.young = 9e10;
       bond.normal_strength = bond.shear_strength = 1e12;
       sim.add_bonds(all, 1.1e-3, bond);
     }
@@ -648,9 +641,8 @@ int run_tools(const Args& args, PluginRegistry& registry) {
 }
 
 // The paper's unconfined compression sample: a cylinder 40 mm across and 10 mm high
-// of 1 mm ice spheres at 400 kg/m^3, bonded within 1.1 d (ratio 0.2, the paper's bonds
-// as its code computes them: kn 9e10 N/m^3, relaxation 2e-5 s, |Fn| counted, 2 MPa),
-// between a floor and a plate moving down at 10 mm/s.
+// of 1 mm ice spheres at 400 kg/m^3, bonded within 1.1 d (ratio 0.2, the paper's
+// Eb = 90 GPa: kn = Eb / L, 2 MPa), between a floor and a plate moving down at 10 mm/s.
 int run_bonded(const Args& args, PluginRegistry& registry) {
   const auto t_pack = std::chrono::steady_clock::now();
   PackingRequest request;
@@ -669,7 +661,7 @@ int run_bonded(const Args& args, PluginRegistry& registry) {
     for (const Vec3& x : packing.centres) all.push_back(sim.particles().add(x, packing.radius, 917, mat));
     BondParameters bond;
     bond.radius_ratio = 0.2;
-    bond.normal_stiffness = 9e10;
+    bond.young = 9e10;
     bond.normal_strength = bond.shear_strength = 2e6;
     sim.add_bonds(all, 1.1e-3, bond);
     sim.add_wall(plane("floor", Vec3::Zero(), Vec3::UnitZ()));
@@ -677,7 +669,7 @@ int run_bonded(const Args& args, PluginRegistry& registry) {
     plate.velocity = Vec3(0, 0, -0.01);
     sim.add_wall(plate);
     sim.set_contact_law(hertz(registry));
-    sim.set_bond_law(paper_bond_law(registry, "parallel_bond"));
+    sim.set_bond_law(registry.create_bond("parallel_bond"));
     sim.run_steps(args.relax);
     const StepStats before = sim.stats();
     const auto t0 = std::chrono::steady_clock::now();

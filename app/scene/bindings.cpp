@@ -494,9 +494,13 @@ int sim_bond(lua_State* L) {
   BondParameters p;
   p.radius_ratio = args.number("ratio");
   if (args.has("stiffness") && args.has("young"))
-    throw ArgError("give key 'stiffness' (N/m^3, kn itself) or key 'young' (Pa, kn = young / L per bond), not both");
-  p.normal_stiffness = args.number("stiffness");
-  p.young = args.has("young") ? args.number("young") : 0.0;
+    throw ArgError("give key 'young' (Pa, kn = young / L per bond) or key 'stiffness' (N/m^3, kn itself), not both");
+  if (args.has("stiffness")) {
+    p.normal_stiffness = args.number("stiffness");
+    p.young = 0.0;
+  } else {
+    p.young = args.number("young");
+  }
   p.poisson = args.number("poisson");
   p.normal_strength = args.number("strength");
   p.shear_strength = args.number("shear_strength");

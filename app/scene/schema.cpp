@@ -212,22 +212,21 @@ std::vector<FunctionSchema> build_schema() {
                     "bonding distance in diameters of the group's smallest particle (the paper: 1.1)"),
                 key("ratio", number, "-", required, between(0, false, 1, true),
                     "bond radius / the smaller particle's radius (the paper: 0.05 - 0.5)"),
-                key("stiffness", number, "N/m^3", "9e10", above(0),
-                    "normal stiffness per area kn (the paper's \"90 GPa\", as its code's Sn: docs/model.md)"),
-                key("young", number, "Pa", "(none: stiffness)", above(0),
-                    "bond Young's modulus Eb instead of stiffness: kn = Eb / L per bond, L its rest length "
-                    "(Table 1 of the paper read literally: 9e10)"),
+                key("young", number, "Pa", "9e10", above(0),
+                    "bond Young's modulus Eb: kn = Eb / L per bond, L its rest length (the paper's Table 2: "
+                    "90 GPa; docs/model.md)"),
+                key("stiffness", number, "N/m^3", "(young / L)", above(0),
+                    "normal stiffness per area kn, the same for every bond, instead of young"),
                 key("poisson", number, "-", "0.3", between(-1, false, 0.5, false), "sets ks = kn / (2 (1 + poisson))"),
                 key("strength", number, "Pa", "2e6", above(0), "normal (tensile) strength (the paper: 2 MPa, ice)"),
                 key("shear_strength", number, "Pa", "2e6", above(0), "shear strength"),
                 key("damping", number, "-", "0", between(0, true, 1, true),
                     "viscous damping of the bond springs, fraction of critical"),
-                key("compression_breaks", boolean, "-", "true", {},
-                    "count compressive normal stress toward failure (|Fn|, as the paper's code does); false: "
-                    "tension only"),
-                key("relaxation_time", number, "s", "2e-5", at_least(0),
-                    "the bonds' loads relax with this time constant (a Maxwell element; the paper's code: "
-                    "x 0.995 per 1e-7 s step, 2e-5 s: docs/model.md); 0: elastic"),
+                key("compression_breaks", boolean, "-", "false", {},
+                    "count compressive normal stress toward failure (|Fn|, as the paper's code did)"),
+                key("relaxation_time", number, "s", "0", at_least(0),
+                    "> 0: the bonds' loads relax with this time constant (a Maxwell element; the paper's code: "
+                    "2e-5 s, x 0.995 per 1e-7 s step: docs/model.md); 0: elastic"),
                 key("law", string, "", "\"parallel_bond\"", {}, "bond law plugin")},
                "the number of bonds made"});
 

@@ -5,8 +5,7 @@ local timestep = dofile((debug.getinfo(1, "S").source:match("^@(.*[/\\])") or ""
 return function(setup)
   local p = firn.params { fidelity = "smoke", snow = "rounded", ratio = 0.2, rolling = 0.3, seed = 1,
                           dt = 0.0, fraction = 0.0, soften = 1.0, diameter = 1e-3, law = "hertz_mindlin",
-                          unsafe = false, stiffness = 9e10, young = 0.0, compression_breaks = true,
-                          relaxation = 2e-5,
+                          unsafe = false, stiffness = 0.0, compression_breaks = false, relaxation = 0.0,
                           every = 0.0, speed = 0.0, strain = 0.0 }
 
   local levels = {
@@ -32,10 +31,11 @@ return function(setup)
                                 contact_options = { rolling = "epsd2" }, expected_speed = level.speed }
   local snow = sim:pack { region = firn.cylinder { base = {0, 0, 0}, radius = level.radius, height = level.height },
                           diameter = p.diameter, density = density, material = ice, seed = p.seed }
-  -- The paper's bonds as its code computes them (docs/model.md; 2 MPa strengths: sim:bond's default).
+  -- The paper's bonds (Table 2: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
   sim:bond { particles = snow, distance = 1.1, ratio = p.ratio, compression_breaks = p.compression_breaks,
-             relaxation_time = p.relaxation, stiffness = p.young == 0 and p.stiffness / p.soften or nil,
-             young = p.young > 0 and p.young / p.soften or nil }
+             relaxation_time = p.relaxation,
+             young = p.stiffness == 0 and 9e10 / p.soften or nil,
+             stiffness = p.stiffness > 0 and p.stiffness / p.soften or nil }
   sim:plane { point = {0, 0, 0}, normal = {0, 0, 1}, material = ice, name = "floor" }
   if setup.confined then
     -- The rigid side wall of the sample holder, left in place.

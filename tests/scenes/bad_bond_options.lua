@@ -4,6 +4,6 @@ local sim = firn.simulation { timestep = 1e-8, contact = "hertz_mindlin" }
 local a = sim:lattice { min = { 0, 0, 0 }, max = { 2e-3, 0, 0 }, spacing = 1e-3, radius = 0.5e-3, material = ice }
 local b = sim:lattice { min = { 0, 5e-3, 0 }, max = { 2e-3, 5e-3, 0 }, spacing = 1e-3, radius = 0.5e-3,
                         material = ice }
-sim:bond { particles = a, ratio = 0.2, relaxation_time = 1e-5 }
+sim:bond { particles = a, ratio = 0.2, relaxation_time = 2e-5 }
 
 sim:bond { particles = b, ratio = 0.2 }

@@ -1,6 +1,6 @@
 -- A small bonded snow sample (262 spheres, 733 bonds) crushed by a fast plate:
 -- bonds break, and the bond series must show them (broken flag, break time). The step is
--- half the critical one (timestep_fraction).
+-- half the critical one, which the bonds set (timestep_fraction).
 local ice = firn.material { density = 917, young = 9e9, poisson = 0.3, friction = 0.3, restitution = 0.2,
                             rolling_friction = 0.2 }
 local sim = firn.simulation { timestep_fraction = 0.5, gravity = {0, 0, -9.81}, contact = "hertz_mindlin",
