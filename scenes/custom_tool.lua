@@ -189,7 +189,7 @@ local sim = firn.simulation { timestep_fraction = 0.5, gravity = { 0, 0, -9.81 }
                               contact_options = { rolling = "epsd2" }, expected_speed = 2 * p.velocity }
 local snow = sim:pack { region = firn.box { min = { -half, -half, 0 }, max = { half, half, height } },
                         diameter = 1e-3, density = p.density, material = ice, seed = p.seed }
--- The paper's bonds (Table 2: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
+-- The paper's bonds (Table 1: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
 sim:bond { particles = snow, distance = 1.1, ratio = p.ratio }
 sim:plane { point = { 0, 0, 0 }, normal = { 0, 0, 1 }, material = ice, name = "floor" }
 if math.abs(d[3]) < math.max(math.abs(d[1]), math.abs(d[2])) then

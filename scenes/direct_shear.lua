@@ -101,7 +101,7 @@ if not ok then
   block = sim:pack { region = region, diameter = 1e-3, density = 0.99 * reached, material = ice, seed = p.seed,
                      method = method }
 end
--- The paper's bonds (Table 2: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
+-- The paper's bonds (Table 1: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
 sim:bond { particles = block, distance = 1.1, ratio = ratio, young = p.stiffness == 0 and 9e10 / p.soften or nil,
            stiffness = p.stiffness > 0 and p.stiffness / p.soften or nil, relaxation_time = p.relaxation,
            compression_breaks = p.compression_breaks }

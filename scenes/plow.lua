@@ -97,7 +97,7 @@ local x_back = -(travel + 2 * half_span + level.margin)   -- its far end, beyond
 local y_half = reach + level.margin
 local snow = sim:pack { region = firn.box { min = { x_back, -y_half, 0 }, max = { x_front, y_half, depth } },
                         diameter = 1e-3, density = p.density, material = ice, seed = p.seed }
--- The paper's bonds (Table 2: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
+-- The paper's bonds (Table 1: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
 sim:bond { particles = snow, distance = 1.1, ratio = p.ratio }
 sim:plane { point = { 0, 0, 0 }, normal = { 0, 0, 1 }, material = ice, name = "floor" }
 -- Three walls as high as the layer, at its far end and its sides, stand for the snow that goes on

@@ -101,7 +101,7 @@ local x_min, x_max = -0.7 * R - margin, travel + 0.7 * R + margin
 local y_half = half_width + margin
 local snow = sim:pack { region = firn.box { min = { x_min, -y_half, 0 }, max = { x_max, y_half, depth } },
                         diameter = 1e-3, density = p.density, material = ice, seed = p.seed }
--- The paper's bonds (Table 2: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
+-- The paper's bonds (Table 1: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
 sim:bond { particles = snow, distance = 1.1, ratio = p.ratio }
 sim:plane { point = { 0, 0, 0 }, normal = { 0, 0, 1 }, material = ice, name = "floor" }
 local length, centre = x_max - x_min, (x_min + x_max) / 2

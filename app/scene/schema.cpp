@@ -213,7 +213,7 @@ std::vector<FunctionSchema> build_schema() {
                 key("ratio", number, "-", required, between(0, false, 1, true),
                     "bond radius / the smaller particle's radius (the paper: 0.05 - 0.5)"),
                 key("young", number, "Pa", "9e10", above(0),
-                    "bond Young's modulus Eb: kn = Eb / L per bond, L its rest length (the paper's Table 2: "
+                    "bond Young's modulus Eb: kn = Eb / L per bond, L its rest length (the paper's Table 1: "
                     "90 GPa; docs/model.md)"),
                 key("stiffness", number, "N/m^3", "(young / L)", above(0),
                     "normal stiffness per area kn, the same for every bond, instead of young"),

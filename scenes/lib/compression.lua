@@ -31,7 +31,7 @@ return function(setup)
                                 contact_options = { rolling = "epsd2" }, expected_speed = level.speed }
   local snow = sim:pack { region = firn.cylinder { base = {0, 0, 0}, radius = level.radius, height = level.height },
                           diameter = p.diameter, density = density, material = ice, seed = p.seed }
-  -- The paper's bonds (Table 2: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
+  -- The paper's bonds (Table 1: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
   sim:bond { particles = snow, distance = 1.1, ratio = p.ratio, compression_breaks = p.compression_breaks,
              relaxation_time = p.relaxation,
              young = p.stiffness == 0 and 9e10 / p.soften or nil,
