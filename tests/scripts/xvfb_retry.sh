@@ -1,10 +1,11 @@
 #!/bin/sh
 # Usage: xvfb_retry.sh COMMAND ARGS... (e.g. pvpython paraview_check.py ...)
 #
-# Runs COMMAND with DISPLAY set to an Xvfb server of its own, up to three times while it fails
+# Runs COMMAND with DISPLAY set to an Xvfb server of its own, up to five times while it fails
 # to connect: under load pvpython sometimes aborts with "bad X server connection" although the
-# server was started. Any other failure counts at once. Prints every attempt's output, so
-# ctest's patterns see it.
+# server was started (three tries in a row failed with three CPU-bound jobs beside the tests on
+# 2 cores), so the pause between tries grows (2, 4, 6, 8 s). Any other failure counts at once.
+# Prints every attempt's output, so ctest's patterns see it.
 #
 # The script starts Xvfb itself (not through xvfb-run) so that it knows the server's pid and
 # stops it after every attempt and on any exit: an Xvfb left behind by an aborted attempt kept
@@ -58,8 +59,8 @@ bad X server connection (no display)"
     *"bad X server connection"*) ;;
     *) exit $code ;;
   esac
-  [ $attempt -ge 3 ] && exit 1
-  echo "xvfb_retry: X connection failed, attempt $attempt of 3; retrying"
+  [ $attempt -ge 5 ] && exit 1
+  echo "xvfb_retry: X connection failed, attempt $attempt of 5; retrying"
+  sleep $((2 * attempt))
   attempt=$((attempt + 1))
-  sleep 2
 done
