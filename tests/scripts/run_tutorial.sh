@@ -14,7 +14,7 @@
 # and build*/. The tutorial writes only under out/, which so is WORK/root/out.
 #
 # A block tagged pvpython as well (```sh tested pvpython) needs pvpython and xvfb-run: it
-# is SKIPPED when either is missing, and retried (3 tries) when pvpython aborts with
+# is SKIPPED when either is missing, and retried (5 tries, 2-8 s apart) when pvpython aborts with
 # "bad X server connection" (a race of a fresh Xvfb under load, as in xvfb_retry.sh).
 # A block ```lua file=PATH must equal the file PATH: the tutorial shows its scene in full.
 # Fences must start in the first column. Fails naming the first block that failed.
@@ -91,7 +91,7 @@ for ((i = 1; i <= n; i++)); do
         skipped=$((skipped + 1))
         continue
       fi
-      tries=3
+      tries=5
       ;;
   esac
   for ((try = 1; ; try++)); do
@@ -100,7 +100,7 @@ for ((i = 1; i <= n; i++)); do
     printf '%s\n' "$out"
     [ $rc -ne 0 ] && [ $try -lt $tries ] && [[ $out == *"bad X server connection"* ]] || break
     echo "(X connection failed, try $try of $tries; again)"
-    sleep 2
+    sleep $((2 * try))
   done
   if [ $rc -ne 0 ]; then
     echo "FAILED: the tutorial block at docs/tutorial.md line $at exited with $rc: $first"
