@@ -103,7 +103,6 @@ for _, key in ipairs { "scale", "young", "timestep" } do  -- overrides
   if p[key] > 0 then level[key] = p[key] end
 end
 if not (p.diameter > 0) then error("diameter must be > 0 (m), got " .. p.diameter) end
-if p.fraction < 0 then error("fraction must be >= 0 (0: the fidelity's step), got " .. p.fraction) end
 -- The same volume of snow as 1 mm spheres of the fidelity's count.
 level.count = math.max(1, math.floor(level.count * (1e-3 / p.diameter) ^ 3 + 0.5))
 if p.count ~= 0 then level.count = p.count end
@@ -154,8 +153,11 @@ local ice = firn.material { name = "ice", density = 917, young = level.young, po
                             restitution = 0.2, rolling_friction = p.rolling }
 -- Skin given: the simulation starts with one batch, and the skin is not re-derived as spheres are
 -- added.
-local sim = firn.simulation { timestep = p.fraction == 0 and level.timestep or nil,
-                              timestep_fraction = p.fraction, gravity = {0, 0, -g}, contact = p.law,
+-- The fidelity's step (or --set timestep), or --set fraction of the critical one (lib/timestep.lua).
+local step = dofile((debug.getinfo(1, "S").source:match("^@(.*[/\\])") or "") .. "lib/timestep.lua")(
+  { dt = 0, fraction = p.fraction }, { dt = level.timestep })
+local sim = firn.simulation { timestep = step.timestep, timestep_fraction = step.timestep_fraction,
+                              gravity = {0, 0, -g}, contact = p.law,
                               contact_options = { rolling = p.rolling_model }, expected_speed = 1.2 * impact_speed,
                               skin = 0.3 * radius, sort_every = p.sort_every, unsafe_timestep = p.unsafe }
 -- The pedestal's own material: a contact takes the mean of the two materials' friction coefficients,
