@@ -70,7 +70,7 @@ firn::ParticleStore make_store(int n, int frame) {
   return p;
 }
 
-void check_vectors(vtkPointData* pd, const char* name, const std::vector<Vec3>& v) {
+void check_vectors(vtkPointData* pd, const char* name, const firn::Vec3Array& v) {
   INFO("array " << name);
   vtkDataArray* a = pd->GetArray(name);
   REQUIRE(a != nullptr);

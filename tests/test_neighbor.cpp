@@ -255,7 +255,7 @@ TEST_CASE("needs_rebuild turns true exactly when a particle has moved more than 
   // Every particle moves 0.49 skin in some direction: no rebuild is needed.
   std::mt19937_64 rng(2);
   std::normal_distribution<double> g(0.0, 1.0);
-  const std::vector<Vec3> x0 = p.position;
+  const firn::Vec3Array x0 = p.position;
   for (auto& x : p.position) x += 0.49 * nl.skin * Vec3(g(rng), g(rng), g(rng)).normalized();
   CHECK_FALSE(nl.needs_rebuild(p));
   // ... and the list built before is still complete for contacts: every pair now touching

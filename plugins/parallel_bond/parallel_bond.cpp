@@ -64,9 +64,11 @@ class ParallelBond final : public BondLaw {
     ParticlePairLanes q;
     Vec3L shear{}, bend{};
     Lane rb{}, kn{}, ks{}, normal_strength{}, shear_strength{}, damping{}, fn{}, twist{};
+    Index ii[lanes], jj[lanes];
     for (int l = 0; l < lanes; ++l) {
       const std::size_t b = batch[l < count ? l : 0];
-      q.set(l, p, s.first[b], s.second[b]);
+      ii[l] = s.first[b];
+      jj[l] = s.second[b];
       rb[l] = s.radius[b];
       kn[l] = s.kn[b];  // per area, N/m^3
       ks[l] = s.ks[b];
@@ -78,6 +80,7 @@ class ParallelBond final : public BondLaw {
       twist[l] = s.twist_moment[b];
       bend.set(l, s.bend_moment[b]);
     }
+    q.load(p, ii, jj);
     const auto& [d, vi, vj, wi, wj, ri, rj, mi, mj] = q;
     const Lane dist = lane_sqrt(d.squared_norm());
     // Divided, not multiplied by 1 / dist: a bond along an axis then has an exact unit normal, and
@@ -144,9 +147,11 @@ class ParallelBond final : public BondLaw {
         s.broken[b] = 1;
         s.break_time[b] = block.time;
         ++broke;
+        block.on_first[b] = block.on_second[block.second_slot[b]] = ForceOnParticle{Vec3::Zero(), Vec3::Zero()};
         continue;
       }
-      block.out[b] = BondForce{force.at(l), torque_i.at(l), torque_j.at(l)};
+      block.on_first[b] = ForceOnParticle{force.at(l), torque_i.at(l)};
+      block.on_second[block.second_slot[b]] = ForceOnParticle{-force.at(l), torque_j.at(l)};
     }
     return broke;
   }

@@ -67,7 +67,7 @@ void NeighborList::build(const ParticleStore& p) {
   const std::size_t n = p.size();
   first.clear();
   second.clear();
-  built_at_ = p.position;
+  built_at_.assign(p.position.begin(), p.position.end());
   ++builds_;
   if (n == 0) return;
   const double rmax = *std::max_element(p.radius.begin(), p.radius.end());

@@ -26,8 +26,8 @@ Index ParticleStore::add(const Vec3& x, double r, double density, Index material
 }
 
 namespace {
-template <class T>
-void apply(std::vector<T>& a, const std::vector<Index>& order, std::vector<T>& scratch) {
+template <class Array>
+void apply(Array& a, const std::vector<Index>& order, Array& scratch) {
   scratch.resize(a.size());
   for (std::size_t k = 0; k < order.size(); ++k) scratch[k] = a[static_cast<std::size_t>(order[k])];
   a.swap(scratch);
@@ -36,7 +36,7 @@ void apply(std::vector<T>& a, const std::vector<Index>& order, std::vector<T>& s
 
 void ParticleStore::permute(const std::vector<Index>& order) {
   if (order.size() != size()) throw Error("ParticleStore::permute: order has the wrong size");
-  std::vector<Vec3> sv;
+  Vec3Array sv;
   std::vector<double> sd;
   std::vector<Index> si;
   std::vector<std::int64_t> sl;

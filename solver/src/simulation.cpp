@@ -352,10 +352,10 @@ void Simulation::check_state() const {
   // in one step: its contacts change faster than the step resolves them. A lone
   // sphere may fly as fast as it likes.
   const double dt = config_.timestep;
-  const std::size_t listed = pair_first_start_.empty() ? 0 : pair_first_start_.size() - 1;
+  const std::size_t listed = pair_forces_.first_start.empty() ? 0 : pair_forces_.first_start.size() - 1;
   for (std::size_t i = 0; i < p.size() && i < listed && config_.skin > 0; ++i) {
-    const bool has_neighbours = pair_first_start_[i + 1] > pair_first_start_[i] ||
-                                (i + 1 < pair_second_start_.size() && pair_second_start_[i + 1] > pair_second_start_[i]);
+    const bool has_neighbours = pair_forces_.first_start[i + 1] > pair_forces_.first_start[i] ||
+                                (i + 1 < pair_forces_.second_start.size() && pair_forces_.second_start[i + 1] > pair_forces_.second_start[i]);
     const double limit = std::max(config_.skin, 0.1 * p.radius[i]);
     if (has_neighbours && p.velocity[i].squaredNorm() * dt * dt > limit * limit) {
       std::ostringstream o;
@@ -444,35 +444,26 @@ void Simulation::rebuild_neighbors() {
   stats_.neighbor += seconds_since(t0);
 }
 
+void Simulation::ForcesByParticle::index(std::size_t particles, const std::vector<Index>& first,
+                                         const std::vector<Index>& second) {
+  first_start.assign(particles + 1, 0);
+  second_start.assign(particles + 1, 0);
+  for (Index i : first) ++first_start[static_cast<std::size_t>(i) + 1];
+  for (Index j : second) ++second_start[static_cast<std::size_t>(j) + 1];
+  std::partial_sum(first_start.begin(), first_start.end(), first_start.begin());
+  std::partial_sum(second_start.begin(), second_start.end(), second_start.begin());
+  second_slot.resize(second.size());
+  std::vector<std::size_t> fill(second_start.begin(), second_start.end() - 1);
+  for (std::size_t k = 0; k < second.size(); ++k) second_slot[k] = fill[static_cast<std::size_t>(second[k])]++;
+  const ForceOnParticle zero{Vec3::Zero(), Vec3::Zero()};
+  on_first.assign(first.size(), zero);
+  on_second.assign(second.size(), zero);
+}
+
 void Simulation::index_by_particle() {
-  const std::size_t n = particles_.size();
-  // Pairs are sorted by first: i's pairs as first are a contiguous range.
-  pair_first_start_.assign(n + 1, 0);
-  pair_second_start_.assign(n + 1, 0);
-  for (Index i : neighbors_.first) ++pair_first_start_[static_cast<std::size_t>(i) + 1];
-  for (Index j : neighbors_.second) ++pair_second_start_[static_cast<std::size_t>(j) + 1];
-  std::partial_sum(pair_first_start_.begin(), pair_first_start_.end(), pair_first_start_.begin());
-  std::partial_sum(pair_second_start_.begin(), pair_second_start_.end(), pair_second_start_.begin());
-  pair_second_index_.resize(neighbors_.second.size());
-  {
-    std::vector<std::size_t> fill(pair_second_start_.begin(), pair_second_start_.end() - 1);
-    for (std::size_t k = 0; k < neighbors_.second.size(); ++k)
-      pair_second_index_[fill[static_cast<std::size_t>(neighbors_.second[k])]++] = k;
-  }
-  bond_start_.assign(n + 1, 0);
-  for (std::size_t b = 0; b < bonds_.size(); ++b) {
-    ++bond_start_[static_cast<std::size_t>(bonds_.first[b]) + 1];
-    ++bond_start_[static_cast<std::size_t>(bonds_.second[b]) + 1];
-  }
-  std::partial_sum(bond_start_.begin(), bond_start_.end(), bond_start_.begin());
-  bond_index_.resize(2 * bonds_.size());
-  {
-    std::vector<std::size_t> fill(bond_start_.begin(), bond_start_.end() - 1);
-    for (std::size_t b = 0; b < bonds_.size(); ++b) {
-      bond_index_[fill[static_cast<std::size_t>(bonds_.first[b])]++] = b;
-      bond_index_[fill[static_cast<std::size_t>(bonds_.second[b])]++] = b;
-    }
-  }
+  // Both lists are sorted by first, so a particle's entries as first are a contiguous range.
+  pair_forces_.index(particles_.size(), neighbors_.first, neighbors_.second);
+  bond_forces_.index(particles_.size(), bonds_.first, bonds_.second);
 }
 
 void Simulation::compute_forces(bool advance_bonds) {
@@ -481,8 +472,6 @@ void Simulation::compute_forces(bool advance_bonds) {
   const std::size_t npairs = neighbors_.first.size();
   const std::size_t nbonds = bond_law_ ? bonds_.size() : 0;
   const std::size_t hs = static_cast<std::size_t>(hist_);
-  pair_out_.resize(npairs);
-  bond_out_.resize(nbonds);
   std::size_t touching = 0, broken = 0;
   double bond_seconds = 0.0;
   auto t0 = Clock::now();
@@ -504,7 +493,9 @@ void Simulation::compute_forces(bool advance_bonds) {
                       end - begin,
                       pair_history_.data() + begin * hs,
                       pair_in_contact_.data() + begin,
-                      pair_out_.data() + begin,
+                      pair_forces_.on_first.data() + begin,
+                      pair_forces_.on_second.data(),
+                      pair_forces_.second_slot.data() + begin,
                       config_.timestep};
       law_->particle_pairs(block);
       touching += block.touching;
@@ -513,7 +504,14 @@ void Simulation::compute_forces(bool advance_bonds) {
       const auto tb = Clock::now();
       // prepare()'s pass gives the forces of the bonds' present state: no increment.
       const double bond_dt = advance_bonds ? config_.timestep : 0.0;
-      BondBlock block{&p, &bonds_, nbonds * t / nt, nbonds * (t + 1) / nt, bond_out_.data(), bond_dt,
+      BondBlock block{&p,
+                      &bonds_,
+                      nbonds * t / nt,
+                      nbonds * (t + 1) / nt,
+                      bond_forces_.on_first.data(),
+                      bond_forces_.on_second.data(),
+                      bond_forces_.second_slot.data(),
+                      bond_dt,
                       time_ + bond_dt};
       bond_law_->bonds(block);
       broken += block.newly_broken;
@@ -523,24 +521,8 @@ void Simulation::compute_forces(bool advance_bonds) {
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       Vec3 f = p.mass[i] * config_.gravity, tq = Vec3::Zero();
-      for (std::size_t k = pair_first_start_[i]; k < pair_first_start_[i + 1]; ++k) {
-        if (!pair_in_contact_[k]) continue;
-        f += pair_out_[k].force;
-        tq += pair_out_[k].torque_i;
-      }
-      for (std::size_t q = pair_second_start_[i]; q < pair_second_start_[i + 1]; ++q) {
-        const std::size_t k = pair_second_index_[q];
-        if (!pair_in_contact_[k]) continue;
-        f -= pair_out_[k].force;
-        tq += pair_out_[k].torque_j;
-      }
-      for (std::size_t q = bond_start_[i]; nbonds > 0 && q < bond_start_[i + 1]; ++q) {
-        const std::size_t b = bond_index_[q];
-        if (bonds_.broken[b]) continue;
-        const bool is_first = static_cast<std::size_t>(bonds_.first[b]) == i;
-        f += is_first ? bond_out_[b].force : Vec3(-bond_out_[b].force);
-        tq += is_first ? bond_out_[b].torque_i : bond_out_[b].torque_j;
-      }
+      pair_forces_.add_to(i, f, tq);
+      if (nbonds > 0) bond_forces_.add_to(i, f, tq);
       p.force[i] = f;
       p.torque[i] = tq;
     }

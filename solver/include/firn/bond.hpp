@@ -48,17 +48,16 @@ struct BondStore {
   void renumber(const std::vector<Index>& new_index_of_old);
 };
 
-/// Force of one bond on i (-force on j) and the torques on both.
-struct BondForce {
-  Vec3 force, torque_i, torque_j;
-};
-
-/// A slice [begin, end) of the bond store; the law writes out[b] for each intact bond.
+/// A slice [begin, end) of the bond store. For each intact bond b the law writes what it gives
+/// particle i, on_first[b], and j, on_second[second_slot[b]]; a bond that breaks gets zeros there,
+/// so the solver sums each particle's entries without looking at which bonds are intact.
 struct BondBlock {
   const ParticleStore* particles;
   BondStore* bonds;
   std::size_t begin, end;
-  BondForce* out;
+  ForceOnParticle* on_first;        ///< indexed by bond
+  ForceOnParticle* on_second;       ///< indexed by second_slot[bond]
+  const std::size_t* second_slot;   ///< indexed by bond
   double dt;
   double time;              ///< time at the end of this step (break times)
   std::size_t newly_broken = 0;  ///< out

@@ -73,22 +73,22 @@ struct LaneRows {
   }
 };
 
-/// The two particles i and j of `lanes` pairs (contacts or bonds), gathered lane by lane.
+/// The two particles i and j of `lanes` pairs (contacts or bonds), gathered from the store.
 struct ParticlePairLanes {
   Vec3L d{};  ///< xi - xj
   Vec3L vi{}, vj{}, wi{}, wj{};
   Lane ri{}, rj{}, mi{}, mj{};
 
-  FIRN_LANE_INLINE void set(int l, const ParticleStore& p, Index i, Index j) {
-    d.set(l, p.position[i] - p.position[j]);
-    vi.set(l, p.velocity[i]);
-    vj.set(l, p.velocity[j]);
-    wi.set(l, p.angular_velocity[i]);
-    wj.set(l, p.angular_velocity[j]);
-    ri[l] = p.radius[i];
-    rj[l] = p.radius[j];
-    mi[l] = p.mass[i];
-    mj[l] = p.mass[j];
+  FIRN_LANE_INLINE void load(const ParticleStore& p, const Index* i, const Index* j) {
+    d = gather_vec3s(p.position.data(), i) - gather_vec3s(p.position.data(), j);
+    vi = gather_vec3s(p.velocity.data(), i);
+    vj = gather_vec3s(p.velocity.data(), j);
+    wi = gather_vec3s(p.angular_velocity.data(), i);
+    wj = gather_vec3s(p.angular_velocity.data(), j);
+    ri = gather_lanes(p.radius.data(), i);
+    rj = gather_lanes(p.radius.data(), j);
+    mi = gather_lanes(p.mass.data(), i);
+    mj = gather_lanes(p.mass.data(), j);
   }
 };
 
@@ -98,14 +98,11 @@ struct ContactResult {
   Vec3 rolling_torque = Vec3::Zero();  ///< torque on i, the lever-arm torque of `force` included
 };
 
-/// Force of one pair on i (-force on j) and the torques on both: written per pair
-/// so the solver can sum them per particle in a fixed order, whatever the threads.
-struct PairForce {
-  Vec3 force, torque_i, torque_j;
-};
-
 /// A block of particle-particle pairs from the neighbour list (half list: i < j once).
-/// The law writes out[k] for each touching pair and sets in_contact[k] to whether it touches.
+/// For each touching pair the law writes what it gives i, on_first[k], and j,
+/// on_second[second_slot[k]], and zeroes both when the pair separates (the block loop below
+/// does it for every law), so the solver sums each particle's entries without looking at
+/// which pairs touch. in_contact[k] says whether pair k touched at the last step.
 struct PairBlock {
   const ParticleStore* particles;
   const Index* first;     ///< particle i of each pair
@@ -113,7 +110,9 @@ struct PairBlock {
   std::size_t count;
   double* history;        ///< history_size() doubles per pair, zero for a new contact
   std::uint8_t* in_contact;  ///< per pair: touching at the last step (its history may be non-zero)
-  PairForce* out;
+  ForceOnParticle* on_first;      ///< per pair of the block: on particle i
+  ForceOnParticle* on_second;     ///< the whole list's entries on particles j, at second_slot[k]
+  const std::size_t* second_slot;  ///< per pair of the block
   double dt;
   std::size_t touching = 0;  ///< out: pairs in contact in this block
 };
@@ -178,14 +177,16 @@ FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
 
   const auto compute = [&](int n) FIRN_LAMBDA_INLINE {
     ContactLanes c{};
-    ParticlePairLanes q;
+    Index ii[lanes], jj[lanes];
     for (int l = 0; l < lanes; ++l) {
       const std::size_t k = batch[l < n ? l : 0];
-      const Index i = b.first[k], j = b.second[k];
-      q.set(l, p, i, j);
-      c.pair[l] = mat[i] * nmat_stride + mat[j];
+      ii[l] = b.first[k];
+      jj[l] = b.second[k];
+      c.pair[l] = mat[ii[l]] * nmat_stride + mat[jj[l]];
       c.history[l] = l < n ? b.history + k * hs : scratch + l * hs;
     }
+    ParticlePairLanes q;
+    q.load(p, ii, jj);
     const auto& [d, vi, vj, wi, wj, ri, rj, mi, mj] = q;
     const Lane rsum = ri + rj;
     const Lane dist2 = d.squared_norm();
@@ -205,23 +206,28 @@ FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
     const Vec3L nxf = c.normal.cross(res.force);
     const Vec3L torque_i = -ai * nxf + res.rolling_torque;
     const Vec3L torque_j = -aj * nxf - res.rolling_torque;
-    for (int l = 0; l < n; ++l) b.out[batch[l]] = PairForce{res.force.at(l), torque_i.at(l), torque_j.at(l)};
+    for (int l = 0; l < n; ++l) {
+      const std::size_t k = batch[l];
+      b.on_first[k] = ForceOnParticle{res.force.at(l), torque_i.at(l)};
+      b.on_second[b.second_slot[k]] = ForceOnParticle{-res.force.at(l), torque_j.at(l)};
+    }
   };
 
+  // Whether a listed pair touches is a coin toss: it is counted and batched without a branch.
   for (std::size_t k = 0; k < b.count; ++k) {
     const Index i = b.first[k], j = b.second[k];
     const double rsum = r[i] + r[j];
-    if ((x[i] - x[j]).squaredNorm() >= rsum * rsum) {
-      if (b.in_contact[k]) {  // just separated: the pair forgets its history
-        double* h = b.history + k * hs;
-        for (int q = 0; q < hs; ++q) h[q] = 0.0;
-        b.in_contact[k] = 0;
-      }
-      continue;
+    const std::uint8_t touches = !((x[i] - x[j]).squaredNorm() >= rsum * rsum);  // NaN: touches
+    if (b.in_contact[k] > touches) {  // just separated: the pair forgets its history and force
+      double* h = b.history + k * hs;
+      for (int q = 0; q < hs; ++q) h[q] = 0.0;
+      b.on_first[k] = ForceOnParticle{Vec3::Zero(), Vec3::Zero()};
+      b.on_second[b.second_slot[k]] = ForceOnParticle{Vec3::Zero(), Vec3::Zero()};
     }
-    b.in_contact[k] = 1;
-    ++touching;
-    batch[filled++] = k;
+    b.in_contact[k] = touches;
+    touching += touches;
+    batch[filled] = k;
+    filled += touches;
     if (filled == lanes) {
       compute(lanes);
       filled = 0;

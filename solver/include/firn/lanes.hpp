@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 
 namespace firn {
 
@@ -85,6 +86,30 @@ struct Vec3L {
     z[l] = v.z();
   }
 };
+
+/// base[index[l]] in each lane l.
+FIRN_LANE_INLINE Lane gather_lanes(const double* base, const Index* index) {
+  static_assert(lanes == 4, "the gathers below are written for 4 lanes");
+  return Lane{base[index[0]], base[index[1]], base[index[2]], base[index[3]]};
+}
+
+/// base[index[l]] in each lane l: one 4-double load per lane, then a 4 x 4 transpose (7
+/// shuffles) instead of 12 scalar loads and inserts. The array must come from a
+/// PaddedAllocator (firn/types.hpp): the load at the last element reads 8 bytes past it.
+FIRN_LANE_INLINE Vec3L gather_vec3s(const Vec3* base, const Index* index) {
+  Lane a, b, c, d;
+  std::memcpy(&a, base[index[0]].data(), sizeof(Lane));
+  std::memcpy(&b, base[index[1]].data(), sizeof(Lane));
+  std::memcpy(&c, base[index[2]].data(), sizeof(Lane));
+  std::memcpy(&d, base[index[3]].data(), sizeof(Lane));
+  const Lane ab_even = __builtin_shuffle(a, b, LaneMask{0, 4, 2, 6});  // a0 b0 a2 b2
+  const Lane ab_odd = __builtin_shuffle(a, b, LaneMask{1, 5, 3, 7});   // a1 b1 a3 b3
+  const Lane cd_even = __builtin_shuffle(c, d, LaneMask{0, 4, 2, 6});
+  const Lane cd_odd = __builtin_shuffle(c, d, LaneMask{1, 5, 3, 7});
+  return {__builtin_shuffle(ab_even, cd_even, LaneMask{0, 1, 4, 5}),  // a0 b0 c0 d0
+          __builtin_shuffle(ab_odd, cd_odd, LaneMask{0, 1, 4, 5}),
+          __builtin_shuffle(ab_even, cd_even, LaneMask{2, 3, 6, 7})};
+}
 
 FIRN_LANE_INLINE Vec3L operator*(Lane s, const Vec3L& v) { return {s * v.x, s * v.y, s * v.z}; }
 FIRN_LANE_INLINE Vec3L operator*(double s, const Vec3L& v) { return {s * v.x, s * v.y, s * v.z}; }

@@ -6,8 +6,14 @@
 
 namespace firn {
 
+/// What one contact or bond gives one of its two particles: the force on it and the torque on it
+/// (the lever-arm torque included).
+struct ForceOnParticle {
+  Vec3 force, torque;
+};
+
 struct ParticleStore {
-  std::vector<Vec3> position, velocity, angular_velocity, force, torque;
+  Vec3Array position, velocity, angular_velocity, force, torque;
   std::vector<double> radius, mass, inv_mass, inv_inertia;
   std::vector<Index> material;
   std::vector<std::int64_t> id;      ///< stable identity, survives re-sorting

@@ -156,12 +156,31 @@ class Simulation {
   std::vector<double> pair_history_;          ///< aligned with neighbors_
   std::vector<std::uint8_t> pair_in_contact_;  ///< aligned with neighbors_
   std::vector<std::vector<double>> wall_history_;  ///< per wall, per particle
-  // Per-pair and per-bond results, and each particle's pairs and bonds, so the
-  // forces are summed per particle in a fixed order.
-  std::vector<PairForce> pair_out_;
-  std::vector<BondForce> bond_out_;
-  std::vector<std::size_t> pair_first_start_, pair_second_start_, pair_second_index_;
-  std::vector<std::size_t> bond_start_, bond_index_;
+  // What each pair and bond gives its two particles, stored by particle: particle i's entries
+  // as first (pairs and bonds are sorted by first) are on_first[first_start[i] ..
+  // first_start[i + 1]), as second on_second[second_start[i] .. second_start[i + 1]); pair or
+  // bond k writes its second entry at second_slot[k]. Every particle sums its entries in that
+  // fixed order, whatever the threads, reading memory in sequence.
+  struct ForcesByParticle {
+    std::vector<ForceOnParticle> on_first, on_second;
+    std::vector<std::size_t> first_start, second_start, second_slot;
+    /// Indexes the pairs or bonds (first[k], second[k]) of `particles` particles; all entries zero.
+    void index(std::size_t particles, const std::vector<Index>& first, const std::vector<Index>& second);
+    /// Adds particle i's entries to f and tq: no branch on which touch, zeros where none do.
+    void add_to(std::size_t i, Vec3& f, Vec3& tq) const {
+      const ForceOnParticle* e = on_first.data();
+      for (std::size_t k = first_start[i], end = first_start[i + 1]; k < end; ++k) {
+        f += e[k].force;
+        tq += e[k].torque;
+      }
+      e = on_second.data();
+      for (std::size_t k = second_start[i], end = second_start[i + 1]; k < end; ++k) {
+        f += e[k].force;
+        tq += e[k].torque;
+      }
+    }
+  };
+  ForcesByParticle pair_forces_, bond_forces_;
   int threads_ = 1;
   // Wall candidates: (wall, particle) within reach + skin at the last list build,
   // so a step tests only those. Walls that move count toward the rebuild trigger.

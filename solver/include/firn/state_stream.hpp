@@ -23,8 +23,8 @@ class StateWriter {
   void value(const T& x) {
     bytes_.append(reinterpret_cast<const char*>(&x), sizeof x);
   }
-  template <PlainBytes T>
-  void array(const std::vector<T>& v) {
+  template <PlainBytes T, class Allocator>
+  void array(const std::vector<T, Allocator>& v) {
     value<std::uint64_t>(v.size());
     if (!v.empty()) bytes_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
   }
@@ -53,8 +53,8 @@ class StateReader {
   }
   template <PlainBytes T>
   void value(T& x) { x = value<T>(); }
-  template <PlainBytes T>
-  void array(std::vector<T>& v) {
+  template <PlainBytes T, class Allocator>
+  void array(std::vector<T, Allocator>& v) {
     const auto n = value<std::uint64_t>();
     if (n > (bytes_.size() - at_) / (sizeof(T) > 0 ? sizeof(T) : 1)) fail("an array longer than the file");
     v.resize(n);

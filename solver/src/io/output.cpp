@@ -137,7 +137,8 @@ void PvdIndex::write() const {
 
 namespace {
 
-vtkNew<vtkDoubleArray> vector_array(const char* name, const std::vector<Vec3>& v) {
+template <class Vec3s>  // std::vector<Vec3> or Vec3Array
+vtkNew<vtkDoubleArray> vector_array(const char* name, const Vec3s& v) {
   vtkNew<vtkDoubleArray> a;
   a->SetName(name);
   a->SetNumberOfComponents(3);
