@@ -28,9 +28,7 @@ FIRN_KERNEL_INLINE void turn_into_plane(Vec3L& s, const Vec3L& n) {
   const Lane sn = s.dot(n);
   s -= sn * n;
   const LaneMask turned = sn * sn > 1e-10 * len2;
-  bool any = false;
-  for (int l = 0; l < lanes; ++l) any |= turned[l] != 0;
-  if (!any) return;  // the usual case: no square root, no division
+  if (none_set(turned)) return;  // the usual case: no square root, no division
   const Lane flat2 = s.squared_norm();
   const Lane keep = flat2 <= 0.01 * len2 ? lane_splat(0.0) : lane_sqrt(len2 / flat2);
   s *= turned ? keep : lane_splat(1.0);
@@ -49,7 +47,7 @@ FIRN_KERNEL_INLINE Vec3L tangential_spring(double* const* history, int offset, c
   const Lane elastic2 = kt * kt * s.squared_norm();
   // Sliding: the spring keeps just the Coulomb force; no damping while it slides.
   const LaneMask sliding = elastic2 > limit * limit;
-  s *= sliding ? limit / lane_sqrt(elastic2) : lane_splat(1.0);
+  if (!none_set(sliding)) s *= sliding ? limit / lane_sqrt(elastic2) : lane_splat(1.0);  // most stick
   store_history(history, offset, s);
   const Vec3L elastic = -kt * s;
   return select(sliding, elastic, elastic - gamma_t * vt);
@@ -79,7 +77,8 @@ FIRN_KERNEL_INLINE Vec3L rolling_torque(RollingModel model, double* const* histo
   const Lane kr = model == RollingModel::epsd ? kt * reff * reff : 2.25 * kn * mu_r * mu_r * reff * reff;
   m -= (kr * dt) * wr;
   const Lane mag2 = m.squared_norm();
-  m *= mag2 > limit * limit ? limit / lane_sqrt(mag2) : lane_splat(1.0);
+  const LaneMask rolls = mag2 > limit * limit;
+  if (!none_set(rolls)) m *= rolls ? limit / lane_sqrt(mag2) : lane_splat(1.0);
   store_history(history, offset, m);
   return m;
 }

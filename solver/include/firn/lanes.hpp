@@ -63,6 +63,14 @@ FIRN_LANE_INLINE Lane lane_sqrt(Lane a) {
 
 FIRN_LANE_INLINE Lane lane_abs(Lane a) { return a < 0.0 ? -a : a; }
 
+/// Whether no lane of the mask is set: lets a rare branch (a sliding contact, a turned spring)
+/// skip its square root and division for all lanes at once.
+FIRN_LANE_INLINE bool none_set(LaneMask m) {
+  bool any = false;
+  for (int l = 0; l < lanes; ++l) any |= m[l] != 0;
+  return !any;
+}
+
 /// A 3-vector per lane (structure of arrays).
 struct Vec3L {
   Lane x, y, z;
