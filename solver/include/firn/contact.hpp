@@ -213,24 +213,37 @@ FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
     }
   };
 
-  // Whether a listed pair touches is a coin toss: it is counted and batched without a branch.
-  for (std::size_t k = 0; k < b.count; ++k) {
-    const Index i = b.first[k], j = b.second[k];
-    const double rsum = r[i] + r[j];
-    const std::uint8_t touches = !((x[i] - x[j]).squaredNorm() >= rsum * rsum);  // NaN: touches
-    if (b.in_contact[k] > touches) {  // just separated: the pair forgets its history and force
-      double* h = b.history + k * hs;
-      for (int q = 0; q < hs; ++q) h[q] = 0.0;
-      b.on_first[k] = ForceOnParticle{Vec3::Zero(), Vec3::Zero()};
-      b.on_second[b.second_slot[k]] = ForceOnParticle{Vec3::Zero(), Vec3::Zero()};
+  // The listed pairs are tested `lanes` at a time (lanes past the end repeat the block's first
+  // pair), so a pair gets the same arithmetic wherever the threads' blocks start. Whether a pair
+  // touches is a coin toss: it is counted and batched without a branch.
+  for (std::size_t base = 0; base < b.count; base += lanes) {
+    const int listed = static_cast<int>(std::min<std::size_t>(lanes, b.count - base));
+    Index ii[lanes], jj[lanes];
+    for (int l = 0; l < lanes; ++l) {
+      const std::size_t k = l < listed ? base + l : 0;
+      ii[l] = b.first[k];
+      jj[l] = b.second[k];
     }
-    b.in_contact[k] = touches;
-    touching += touches;
-    batch[filled] = k;
-    filled += touches;
-    if (filled == lanes) {
-      compute(lanes);
-      filled = 0;
+    const Vec3L d = gather_vec3s(x, ii) - gather_vec3s(x, jj);
+    const Lane rsum = gather_lanes(r, ii) + gather_lanes(r, jj);
+    const LaneMask apart = d.squared_norm() >= rsum * rsum;  // NaN: touches
+    for (int l = 0; l < listed; ++l) {
+      const std::size_t k = base + l;
+      const std::uint8_t touches = apart[l] == 0;
+      if (b.in_contact[k] > touches) {  // just separated: the pair forgets its history and force
+        double* h = b.history + k * hs;
+        for (int q = 0; q < hs; ++q) h[q] = 0.0;
+        b.on_first[k] = ForceOnParticle{Vec3::Zero(), Vec3::Zero()};
+        b.on_second[b.second_slot[k]] = ForceOnParticle{Vec3::Zero(), Vec3::Zero()};
+      }
+      b.in_contact[k] = touches;
+      touching += touches;
+      batch[filled] = k;
+      filled += touches;
+      if (filled == lanes) {
+        compute(lanes);
+        filled = 0;
+      }
     }
   }
   if (filled > 0) compute(filled);
