@@ -6,6 +6,7 @@
 #include <firn/plugin.hpp>
 
 #include <cmath>
+#include <cstring>
 
 namespace {
 
@@ -65,20 +66,38 @@ class ParallelBond final : public BondLaw {
     Vec3L shear{}, bend{};
     Lane rb{}, kn{}, ks{}, normal_strength{}, shear_strength{}, damping{}, fn{}, twist{};
     Index ii[lanes], jj[lanes];
-    for (int l = 0; l < lanes; ++l) {
-      const std::size_t b = batch[l < count ? l : 0];
-      ii[l] = s.first[b];
-      jj[l] = s.second[b];
-      rb[l] = s.radius[b];
-      kn[l] = s.kn[b];  // per area, N/m^3
-      ks[l] = s.ks[b];
-      normal_strength[l] = s.normal_strength[b];
-      shear_strength[l] = s.shear_strength[b];
-      damping[l] = s.damping[b];
-      fn[l] = s.normal_force[b];
-      shear.set(l, s.shear_force[b]);
-      twist[l] = s.twist_moment[b];
-      bend.set(l, s.bend_moment[b]);
+    // The usual batch: `lanes` intact bonds in a row, whose state is loaded and stored as vectors.
+    const std::size_t b0 = batch[0];
+    const bool in_a_row = count == lanes && batch[lanes - 1] == b0 + lanes - 1;
+    if (in_a_row) {
+      std::memcpy(ii, &s.first[b0], sizeof ii);
+      std::memcpy(jj, &s.second[b0], sizeof jj);
+      rb = load_run(&s.radius[b0]);
+      kn = load_run(&s.kn[b0]);  // per area, N/m^3
+      ks = load_run(&s.ks[b0]);
+      normal_strength = load_run(&s.normal_strength[b0]);
+      shear_strength = load_run(&s.shear_strength[b0]);
+      damping = load_run(&s.damping[b0]);
+      fn = load_run(&s.normal_force[b0]);
+      shear = load_vec3_run(&s.shear_force[b0]);
+      twist = load_run(&s.twist_moment[b0]);
+      bend = load_vec3_run(&s.bend_moment[b0]);
+    } else {
+      for (int l = 0; l < lanes; ++l) {
+        const std::size_t b = batch[l < count ? l : 0];
+        ii[l] = s.first[b];
+        jj[l] = s.second[b];
+        rb[l] = s.radius[b];
+        kn[l] = s.kn[b];
+        ks[l] = s.ks[b];
+        normal_strength[l] = s.normal_strength[b];
+        shear_strength[l] = s.shear_strength[b];
+        damping[l] = s.damping[b];
+        fn[l] = s.normal_force[b];
+        shear.set(l, s.shear_force[b]);
+        twist[l] = s.twist_moment[b];
+        bend.set(l, s.bend_moment[b]);
+      }
     }
     q.load(p, ii, jj);
     const auto& [d, vi, vj, wi, wj, ri, rj, mi, mj] = q;
@@ -136,13 +155,24 @@ class ParallelBond final : public BondLaw {
     const Vec3L torque_i = -ai * nxf + moment, torque_j = -aj * nxf - moment;
 
     std::size_t broke = 0;
+    if (in_a_row) {
+      store_run(&s.normal_force[b0], fn);
+      store_vec3_run(&s.shear_force[b0], shear);
+      store_run(&s.twist_moment[b0], twist);
+      store_vec3_run(&s.bend_moment[b0], bend);
+      store_run(&s.stress_ratio[b0], stress_ratio);
+    } else {
+      for (int l = 0; l < count; ++l) {
+        const std::size_t b = batch[l];
+        s.normal_force[b] = fn[l];
+        s.shear_force[b] = shear.at(l);
+        s.twist_moment[b] = twist[l];
+        s.bend_moment[b] = bend.at(l);
+        s.stress_ratio[b] = stress_ratio[l];
+      }
+    }
     for (int l = 0; l < count; ++l) {
       const std::size_t b = batch[l];
-      s.normal_force[b] = fn[l];
-      s.shear_force[b] = shear.at(l);
-      s.twist_moment[b] = twist[l];
-      s.bend_moment[b] = bend.at(l);
-      s.stress_ratio[b] = stress_ratio[l];
       if (breaks[l]) {  // a broken bond carries nothing from this step on
         s.broken[b] = 1;
         s.break_time[b] = block.time;

@@ -119,6 +119,33 @@ FIRN_LANE_INLINE Vec3L gather_vec3s(const Vec3* base, const Index* index) {
           __builtin_shuffle(ab_even, cd_even, LaneMask{2, 3, 6, 7})};
 }
 
+/// p[0 .. lanes) in the lanes, and back: for state stored in the order it is computed (bonds).
+FIRN_LANE_INLINE Lane load_run(const double* p) {
+  Lane v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+FIRN_LANE_INLINE void store_run(double* p, Lane v) { std::memcpy(p, &v, sizeof v); }
+
+/// p[0 .. 4) of an array of Vec3 (12 doubles: 3 loads) transposed into the lanes, and back.
+FIRN_LANE_INLINE Vec3L load_vec3_run(const Vec3* p) {
+  const double* q = p->data();
+  const Lane a = load_run(q), b = load_run(q + 4), c = load_run(q + 8);  // x0 y0 z0 x1 | y1 z1 x2 y2 | z2 x3 y3 z3
+  const Lane x = __builtin_shuffle(a, b, LaneMask{0, 3, 6, 6}), y = __builtin_shuffle(a, b, LaneMask{1, 4, 7, 7}),
+             z = __builtin_shuffle(a, b, LaneMask{2, 5, 5, 5});
+  return {__builtin_shuffle(x, c, LaneMask{0, 1, 2, 5}), __builtin_shuffle(y, c, LaneMask{0, 1, 2, 6}),
+          __builtin_shuffle(z, c, LaneMask{0, 1, 4, 7})};
+}
+FIRN_LANE_INLINE void store_vec3_run(Vec3* p, const Vec3L& v) {
+  double* q = p->data();
+  const Lane xy = __builtin_shuffle(v.x, v.y, LaneMask{0, 4, 1, 5});  // x0 y0 x1 y1
+  const Lane yz = __builtin_shuffle(v.y, v.z, LaneMask{1, 5, 2, 6});  // y1 z1 y2 z2
+  const Lane zx = __builtin_shuffle(v.z, v.x, LaneMask{2, 7, 3, 7});  // z2 x3 z3 x3
+  store_run(q, __builtin_shuffle(xy, v.z, LaneMask{0, 1, 4, 2}));      // x0 y0 z0 x1
+  store_run(q + 4, __builtin_shuffle(yz, v.x, LaneMask{0, 1, 6, 2}));  // y1 z1 x2 y2
+  store_run(q + 8, __builtin_shuffle(zx, v.y, LaneMask{0, 1, 7, 2}));  // z2 x3 y3 z3
+}
+
 FIRN_LANE_INLINE Vec3L operator*(Lane s, const Vec3L& v) { return {s * v.x, s * v.y, s * v.z}; }
 FIRN_LANE_INLINE Vec3L operator*(double s, const Vec3L& v) { return {s * v.x, s * v.y, s * v.z}; }
 /// Per lane: where the mask is set a, elsewhere b.

@@ -1,0 +1,53 @@
+// The lane gathers and transposes the contact and bond loops use (firn/lanes.hpp): each lane
+// must get exactly its own element, the last element of a padded array included.
+#include <firn/lanes.hpp>
+
+#include <catch2/catch.hpp>
+
+using firn::Index;
+using firn::Lane;
+using firn::lanes;
+using firn::Vec3;
+using firn::Vec3Array;
+using firn::Vec3L;
+
+namespace {
+Vec3 numbered(int i) { return Vec3(10.0 * i + 1.0, 10.0 * i + 2.0, 10.0 * i + 3.0); }
+}  // namespace
+
+TEST_CASE("gather_vec3s and gather_lanes give each lane its own element, the last one included") {
+  Vec3Array v;
+  std::vector<double> s;
+  for (int i = 0; i < 7; ++i) {
+    v.push_back(numbered(i));
+    s.push_back(0.5 * i);
+  }
+  const Index index[lanes] = {6, 0, 3, 6};  // the last element, twice
+  const Vec3L g = firn::gather_vec3s(v.data(), index);
+  const Lane d = firn::gather_lanes(s.data(), index);
+  for (int l = 0; l < lanes; ++l) {
+    CHECK(g.at(l) == v[static_cast<std::size_t>(index[l])]);
+    CHECK(d[l] == s[static_cast<std::size_t>(index[l])]);
+  }
+}
+
+TEST_CASE("load_vec3_run and store_vec3_run transpose four consecutive vectors both ways") {
+  std::vector<Vec3> v;
+  for (int i = 0; i < 6; ++i) v.push_back(numbered(i));
+  const Vec3L run = firn::load_vec3_run(&v[1]);
+  for (int l = 0; l < lanes; ++l) CHECK(run.at(l) == v[static_cast<std::size_t>(l) + 1]);
+
+  std::vector<Vec3> out(6, Vec3::Constant(-1.0));
+  firn::store_vec3_run(&out[1], run);
+  CHECK(out[0] == Vec3::Constant(-1.0));  // its neighbours are untouched
+  CHECK(out[5] == Vec3::Constant(-1.0));
+  for (int l = 0; l < lanes; ++l) CHECK(out[static_cast<std::size_t>(l) + 1] == v[static_cast<std::size_t>(l) + 1]);
+
+  double scalars[6] = {0, 1, 2, 3, 4, 5};
+  const Lane r = firn::load_run(scalars + 1);
+  for (int l = 0; l < lanes; ++l) CHECK(r[l] == scalars[l + 1]);
+  firn::store_run(scalars + 2, r);
+  CHECK(scalars[1] == 1.0);
+  CHECK(scalars[2] == 1.0);
+  CHECK(scalars[5] == 4.0);
+}
