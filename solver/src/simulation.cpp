@@ -426,7 +426,6 @@ void Simulation::rebuild_neighbors() {
       }
     }
   }
-  index_by_particle();
   for (auto& wh : wall_history_) wh.resize(p.size() * hs, 0.0);  // particles may have been added
   candidate_wall_.clear();
   candidate_particle_.clear();
@@ -437,6 +436,7 @@ void Simulation::rebuild_neighbors() {
         candidate_particle_.push_back(static_cast<Index>(i));
       }
   }
+  index_by_particle();
   wall_travel_.assign(walls_.size(), 0.0);
   find_tool_candidates(new_index);
   ++stats_.rebuilds;
@@ -464,6 +464,14 @@ void Simulation::index_by_particle() {
   // Both lists are sorted by first, so a particle's entries as first are a contiguous range.
   pair_forces_.index(particles_.size(), neighbors_.first, neighbors_.second);
   bond_forces_.index(particles_.size(), bonds_.first, bonds_.second);
+  const std::size_t n = particles_.size();
+  candidate_start_.assign(n + 1, 0);
+  for (Index i : candidate_particle_) ++candidate_start_[static_cast<std::size_t>(i) + 1];
+  std::partial_sum(candidate_start_.begin(), candidate_start_.end(), candidate_start_.begin());
+  candidate_of_particle_.resize(candidate_particle_.size());
+  std::vector<std::size_t> fill(candidate_start_.begin(), candidate_start_.end() - 1);
+  for (std::size_t k = 0; k < candidate_particle_.size(); ++k)
+    candidate_of_particle_[fill[static_cast<std::size_t>(candidate_particle_[k])]++] = k;
 }
 
 void Simulation::compute_forces(bool advance_bonds) {
@@ -472,13 +480,17 @@ void Simulation::compute_forces(bool advance_bonds) {
   const std::size_t npairs = neighbors_.first.size();
   const std::size_t nbonds = bond_law_ ? bonds_.size() : 0;
   const std::size_t hs = static_cast<std::size_t>(hist_);
-  std::size_t touching = 0, broken = 0;
-  double bond_seconds = 0.0;
+  const std::size_t ncand = law_ ? candidate_particle_.size() : 0;
+  candidate_result_.resize(ncand);
+  wall_scratch_.resize(static_cast<std::size_t>(std::max(threads_, 1)));
+  std::size_t touching = 0, broken = 0, wall_touching = 0;
+  double bond_seconds = 0.0, wall_seconds = 0.0;
   auto t0 = Clock::now();
-  // Each pair and bond writes its own result; every particle then sums its
-  // results in list order. No thread writes where another does, and the sums
-  // do not depend on the number of threads.
-#pragma omp parallel num_threads(threads_) reduction(+ : touching, broken)
+  // Each pair, bond and wall contact writes its own result; every particle then sums its
+  // results in a fixed order. No thread writes where another does, and the sums do not
+  // depend on the number of threads. One parallel region: a barrier costs more than the
+  // walls' work on a loaded machine.
+#pragma omp parallel num_threads(threads_) reduction(+ : touching, broken, wall_touching)
   {
     const std::size_t t = static_cast<std::size_t>(thread_id());
     std::size_t nt = 1;
@@ -517,25 +529,35 @@ void Simulation::compute_forces(bool advance_bonds) {
       broken += block.newly_broken;
       if (t == 0) bond_seconds = seconds_since(tb);
     }
+    if (ncand > 0) {
+      const auto tw = Clock::now();
+      wall_touching += wall_contacts_of(ncand * t / nt, ncand * (t + 1) / nt, wall_scratch_[t]);
+      if (t == 0) wall_seconds = seconds_since(tw);
+    }
 #pragma omp barrier
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       Vec3 f = p.mass[i] * config_.gravity, tq = Vec3::Zero();
       pair_forces_.add_to(i, f, tq);
       if (nbonds > 0) bond_forces_.add_to(i, f, tq);
+      for (std::size_t q = candidate_start_[i]; ncand > 0 && q < candidate_start_[i + 1]; ++q) {
+        const ContactResult& r = candidate_result_[candidate_of_particle_[q]];
+        f += r.force;
+        tq += r.rolling_torque;
+      }
       p.force[i] = f;
       p.torque[i] = tq;
     }
   }
+  for (auto& wall : walls_) wall.force.setZero();
+  for (std::size_t k = 0; k < ncand; ++k)
+    walls_[static_cast<std::size_t>(candidate_wall_[k])].force -= candidate_result_[k].force;
+  stats_.wall_touching = wall_touching;
   stats_.pairs_touching = touching;
   stats_.bonds_broken += broken;
   stats_.bonds += bond_seconds;
-  stats_.pairs += seconds_since(t0);
-  if (!walls_.empty()) {
-    t0 = Clock::now();
-    compute_wall_contacts();
-    stats_.walls += seconds_since(t0);
-  }
+  stats_.walls += wall_seconds;
+  stats_.pairs += seconds_since(t0) - wall_seconds;
   if (!tools_.empty()) {
     t0 = Clock::now();
     compute_tool_contacts();
@@ -709,45 +731,33 @@ void Simulation::run_wall_law(const std::vector<WallContact>& contacts, std::vec
   }
 }
 
-void Simulation::compute_wall_contacts() {
-  ParticleStore& p = particles_;
+std::size_t Simulation::wall_contacts_of(std::size_t begin, std::size_t end, WallScratch& scratch) {
+  const ParticleStore& p = particles_;
   const std::size_t hs = static_cast<std::size_t>(hist_);
-  const std::size_t ncand = candidate_particle_.size();
-  candidate_hit_.resize(ncand);
-  candidate_geometry_.resize(ncand);
-#pragma omp parallel for schedule(static) num_threads(threads_)
-  for (std::size_t k = 0; k < ncand; ++k) {
+  scratch.contacts.clear();
+  scratch.candidate.clear();
+  for (std::size_t k = begin; k < end; ++k) {
     const std::size_t i = static_cast<std::size_t>(candidate_particle_[k]);
-    const auto hit = walls_[static_cast<std::size_t>(candidate_wall_[k])].hit(p.position[i], p.radius[i]);
-    candidate_hit_[k] = hit.has_value();
-    if (hit) {
-      candidate_geometry_[k] = *hit;
-    } else if (hs > 0) {
-      double* h = &wall_history_[static_cast<std::size_t>(candidate_wall_[k])][i * hs];
-      for (std::size_t q = 0; q < hs; ++q) h[q] = 0.0;  // separated: forget the history
+    const std::size_t w = static_cast<std::size_t>(candidate_wall_[k]);
+    double* h = hs > 0 ? &wall_history_[w][i * hs] : nullptr;
+    const auto hit = walls_[w].hit(p.position[i], p.radius[i]);
+    if (!hit) {
+      candidate_result_[k] = ContactResult{};
+      if (h) std::fill(h, h + hs, 0.0);  // separated: forget the history
+      continue;
     }
+    scratch.contacts.push_back(WallContact{static_cast<Index>(i), hit->normal, hit->overlap, walls_[w].velocity,
+                                           materials_.pair_index(p.material[i], walls_[w].material), h});
+    scratch.candidate.push_back(k);
   }
-  wall_contacts_.clear();
-  wall_contact_wall_.clear();
-  for (std::size_t k = 0; k < ncand; ++k) {
-    if (!candidate_hit_[k]) continue;
-    const Index i = candidate_particle_[k], w = candidate_wall_[k];
-    const Wall& wall = walls_[static_cast<std::size_t>(w)];
-    double* h = hs > 0 ? &wall_history_[static_cast<std::size_t>(w)][static_cast<std::size_t>(i) * hs] : nullptr;
-    wall_contacts_.push_back(WallContact{i, candidate_geometry_[k].normal, candidate_geometry_[k].overlap,
-                                         wall.velocity, materials_.pair_index(p.material[i], wall.material), h});
-    wall_contact_wall_.push_back(w);
+  const std::size_t count = scratch.contacts.size();
+  scratch.results.resize(count);
+  if (count > 0) {
+    WallBlock block{&p, scratch.contacts.data(), count, scratch.results.data(), config_.timestep};
+    law_->wall_contacts(block);
   }
-  const std::size_t count = wall_contacts_.size();
-  run_wall_law(wall_contacts_, wall_results_);
-  for (auto& wall : walls_) wall.force.setZero();
-  for (std::size_t k = 0; k < count; ++k) {
-    const Index i = wall_contacts_[k].particle;
-    p.force[i] += wall_results_[k].force;
-    p.torque[i] += wall_results_[k].rolling_torque;
-    walls_[static_cast<std::size_t>(wall_contact_wall_[k])].force -= wall_results_[k].force;
-  }
-  stats_.wall_touching = count;
+  for (std::size_t c = 0; c < count; ++c) candidate_result_[scratch.candidate[c]] = scratch.results[c];
+  return count;
 }
 
 void Simulation::step() {

@@ -139,7 +139,14 @@ class Simulation {
   template <class Stream, class Sim>
   static void mirrored_fields(Stream& s, Sim& sim);
   void rebuild_neighbors();
-  void compute_wall_contacts();
+  /// Per thread: the touching candidates of its slice, as the law sees them.
+  struct WallScratch {
+    std::vector<WallContact> contacts;
+    std::vector<ContactResult> results;
+    std::vector<std::size_t> candidate;
+  };
+  /// The wall contacts of candidates [begin, end): candidate_result_ for each; returns how many touch.
+  std::size_t wall_contacts_of(std::size_t begin, std::size_t end, WallScratch& scratch);
   void compute_tool_contacts();
   /// The contact law on wall or tool contacts, split across the threads.
   void run_wall_law(const std::vector<WallContact>& contacts, std::vector<ContactResult>& results) const;
@@ -185,12 +192,11 @@ class Simulation {
   // Wall candidates: (wall, particle) within reach + skin at the last list build,
   // so a step tests only those. Walls that move count toward the rebuild trigger.
   std::vector<Index> candidate_wall_, candidate_particle_;
-  std::vector<char> candidate_hit_;
-  std::vector<WallGeometryHit> candidate_geometry_;
+  std::vector<ContactResult> candidate_result_;  ///< on the particle; zero where it does not touch
+  /// Each particle's candidates, in candidate order (CSR): its wall forces are summed with the rest.
+  std::vector<std::size_t> candidate_start_, candidate_of_particle_;
+  std::vector<WallScratch> wall_scratch_;
   std::vector<double> wall_travel_;  ///< distance each wall moved since the last build
-  std::vector<WallContact> wall_contacts_;
-  std::vector<ContactResult> wall_results_;
-  std::vector<Index> wall_contact_wall_;
   // Tools: per tool, the particles near it at the last list build, their candidate
   // triangles (CSR), and each one's contacts with their history, matched step to
   // step by mesh feature (or, when a contact slides onto a neighbouring triangle,
