@@ -474,7 +474,7 @@ void Simulation::index_by_particle() {
     candidate_of_particle_[fill[static_cast<std::size_t>(candidate_particle_[k])]++] = k;
 }
 
-void Simulation::compute_forces(bool advance_bonds) {
+void Simulation::compute_forces(bool advance_bonds, double kick) {
   ParticleStore& p = particles_;
   const std::size_t n = p.size();
   const std::size_t npairs = neighbors_.first.size();
@@ -547,6 +547,10 @@ void Simulation::compute_forces(bool advance_bonds) {
       }
       p.force[i] = f;
       p.torque[i] = tq;
+      if (kick > 0.0 && !(p.flags[i] & ParticleStore::fixed)) {
+        p.velocity[i] += kick * p.inv_mass[i] * f;
+        p.angular_velocity[i] += kick * p.inv_inertia[i] * tq;
+      }
     }
   }
   for (auto& wall : walls_) wall.force.setZero();
@@ -795,16 +799,20 @@ void Simulation::step() {
   stats_.integrate += seconds_since(t0);
 
   if (wall_moved_far || !list_built || moved) rebuild_neighbors();
-  compute_forces();
+  // Velocity Verlet, second half: the kick with the new forces, in the force pass itself
+  // unless tools add their forces after it (a parallel region fewer per step).
+  compute_forces(/*advance_bonds=*/true, tools_.empty() ? half : 0.0);
 
-  t0 = Clock::now();
+  if (!tools_.empty()) {
+    t0 = Clock::now();
 #pragma omp parallel for schedule(static) num_threads(threads_)
-  for (std::size_t i = 0; i < n; ++i) {
-    if (p.flags[i] & ParticleStore::fixed) continue;
-    p.velocity[i] += half * p.inv_mass[i] * p.force[i];
-    p.angular_velocity[i] += half * p.inv_inertia[i] * p.torque[i];
+    for (std::size_t i = 0; i < n; ++i) {
+      if (p.flags[i] & ParticleStore::fixed) continue;
+      p.velocity[i] += half * p.inv_mass[i] * p.force[i];
+      p.angular_velocity[i] += half * p.inv_inertia[i] * p.torque[i];
+    }
+    stats_.integrate += seconds_since(t0);
   }
-  stats_.integrate += seconds_since(t0);
   // Work the walls and tools did on the particles this step (for the energy watchdog).
   for (const Wall& w : walls_) work_in_ -= dt * w.force.dot(w.velocity);
   for (const Tool& t : tools_) work_in_ -= dt * (t.force.dot(t.velocity()) + t.torque.dot(t.angular_velocity()));

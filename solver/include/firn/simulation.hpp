@@ -118,7 +118,9 @@ class Simulation {
   void read_state(StateReader& in);
 
  private:
-  void compute_forces(bool advance_bonds = true);
+  /// The forces and torques of this step. kick > 0 (a step without tools, whose forces come
+  /// later) also gives each particle the second half kick, v += kick F / m, in the same pass.
+  void compute_forces(bool advance_bonds = true, double kick = 0.0);
   /// The watchdog: throws firn::Error naming the step, the particle and the likely
   /// cause when a position or velocity is not finite, or a particle runs away at
   /// more than runaway_factor x the speed the time step was checked for (and more
