@@ -445,7 +445,7 @@ void Simulation::rebuild_neighbors() {
 }
 
 void Simulation::ForcesByParticle::index(std::size_t particles, const std::vector<Index>& first,
-                                         const std::vector<Index>& second) {
+                                         const std::vector<Index>& second, bool keep_first) {
   first_start.assign(particles + 1, 0);
   second_start.assign(particles + 1, 0);
   for (Index i : first) ++first_start[static_cast<std::size_t>(i) + 1];
@@ -456,14 +456,14 @@ void Simulation::ForcesByParticle::index(std::size_t particles, const std::vecto
   std::vector<std::size_t> fill(second_start.begin(), second_start.end() - 1);
   for (std::size_t k = 0; k < second.size(); ++k) second_slot[k] = fill[static_cast<std::size_t>(second[k])]++;
   const ForceOnParticle zero{Vec3::Zero(), Vec3::Zero()};
-  on_first.assign(first.size(), zero);
+  on_first.assign(keep_first ? first.size() : 0, zero);
   on_second.assign(second.size(), zero);
 }
 
 void Simulation::index_by_particle() {
   // Both lists are sorted by first, so a particle's entries as first are a contiguous range.
-  pair_forces_.index(particles_.size(), neighbors_.first, neighbors_.second);
-  bond_forces_.index(particles_.size(), bonds_.first, bonds_.second);
+  pair_forces_.index(particles_.size(), neighbors_.first, neighbors_.second, /*keep_first=*/false);
+  bond_forces_.index(particles_.size(), bonds_.first, bonds_.second, /*keep_first=*/true);
   const std::size_t n = particles_.size();
   candidate_start_.assign(n + 1, 0);
   for (Index i : candidate_particle_) ++candidate_start_[static_cast<std::size_t>(i) + 1];
@@ -497,7 +497,21 @@ void Simulation::compute_forces(bool advance_bonds, double kick) {
 #ifdef FIRN_WITH_OPENMP
     nt = static_cast<std::size_t>(omp_get_num_threads());
 #endif
-    const std::size_t begin = npairs * t / nt, end = npairs * (t + 1) / nt;
+    // The thread's particles, and their pairs as first: a split at a particle boundary near
+    // npairs * t / nt, so the pair law can add to particle i's force while no other thread does.
+    const auto split = [&](std::size_t part) {
+      if (part == 0) return std::size_t{0};
+      if (part == nt) return n;
+      const auto& start = pair_forces_.first_start;
+      return static_cast<std::size_t>(std::lower_bound(start.begin(), start.end(), npairs * part / nt) - start.begin());
+    };
+    const std::size_t first_particle = split(t), end_particle = split(t + 1);
+    for (std::size_t i = first_particle; i < end_particle; ++i) {
+      p.force[i] = p.mass[i] * config_.gravity;
+      p.torque[i] = Vec3::Zero();
+    }
+    const std::size_t begin = n > 0 ? pair_forces_.first_start[first_particle] : 0;
+    const std::size_t end = n > 0 ? pair_forces_.first_start[end_particle] : 0;
     if (law_ && end > begin) {
       PairBlock block{&p,
                       neighbors_.first.data() + begin,
@@ -505,7 +519,8 @@ void Simulation::compute_forces(bool advance_bonds, double kick) {
                       end - begin,
                       pair_history_.data() + begin * hs,
                       pair_in_contact_.data() + begin,
-                      pair_forces_.on_first.data() + begin,
+                      p.force.data(),
+                      p.torque.data(),
                       pair_forces_.on_second.data(),
                       pair_forces_.second_slot.data() + begin,
                       config_.timestep};
@@ -537,9 +552,12 @@ void Simulation::compute_forces(bool advance_bonds, double kick) {
 #pragma omp barrier
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
-      Vec3 f = p.mass[i] * config_.gravity, tq = Vec3::Zero();
-      pair_forces_.add_to(i, f, tq);
-      if (nbonds > 0) bond_forces_.add_to(i, f, tq);
+      Vec3 f = p.force[i], tq = p.torque[i];  // gravity and the pairs as first (above)
+      pair_forces_.add_second_to(i, f, tq);
+      if (nbonds > 0) {
+        bond_forces_.add_first_to(i, f, tq);
+        bond_forces_.add_second_to(i, f, tq);
+      }
       for (std::size_t q = candidate_start_[i]; ncand > 0 && q < candidate_start_[i + 1]; ++q) {
         const ContactResult& r = candidate_result_[candidate_of_particle_[q]];
         f += r.force;

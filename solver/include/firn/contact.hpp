@@ -98,11 +98,13 @@ struct ContactResult {
   Vec3 rolling_torque = Vec3::Zero();  ///< torque on i, the lever-arm torque of `force` included
 };
 
-/// A block of particle-particle pairs from the neighbour list (half list: i < j once).
-/// For each touching pair the law writes what it gives i, on_first[k], and j,
-/// on_second[second_slot[k]], and zeroes both when the pair separates (the block loop below
-/// does it for every law), so the solver sums each particle's entries without looking at
-/// which pairs touch. in_contact[k] says whether pair k touched at the last step.
+/// A block of particle-particle pairs from the neighbour list (half list: i < j once, sorted
+/// by i). For each touching pair the law adds what it gives particle i to force_first[i] and
+/// torque_first[i] (the block holds all of i's pairs, in order, so the sum does not depend on
+/// the threads), writes what it gives j at on_second[second_slot[k]], and zeroes that entry
+/// when the pair separates (the block loop below does all this for every law): the solver
+/// then sums each particle's entries without looking at which pairs touch. in_contact[k]
+/// says whether pair k touched at the last step.
 struct PairBlock {
   const ParticleStore* particles;
   const Index* first;     ///< particle i of each pair
@@ -110,7 +112,8 @@ struct PairBlock {
   std::size_t count;
   double* history;        ///< history_size() doubles per pair, zero for a new contact
   std::uint8_t* in_contact;  ///< per pair: touching at the last step (its history may be non-zero)
-  ForceOnParticle* on_first;      ///< per pair of the block: on particle i
+  Vec3* force_first;              ///< per particle (all of them): the law adds the force on i
+  Vec3* torque_first;             ///< per particle: the law adds the torque on i
   ForceOnParticle* on_second;     ///< the whole list's entries on particles j, at second_slot[k]
   const std::size_t* second_slot;  ///< per pair of the block
   double dt;
@@ -208,7 +211,8 @@ FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
     const Vec3L torque_j = -aj * nxf - res.rolling_torque;
     for (int l = 0; l < n; ++l) {
       const std::size_t k = batch[l];
-      b.on_first[k] = ForceOnParticle{res.force.at(l), torque_i.at(l)};
+      b.force_first[ii[l]] += res.force.at(l);
+      b.torque_first[ii[l]] += torque_i.at(l);
       b.on_second[b.second_slot[k]] = ForceOnParticle{-res.force.at(l), torque_j.at(l)};
     }
   };
@@ -233,7 +237,6 @@ FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
       if (b.in_contact[k] > touches) {  // just separated: the pair forgets its history and force
         double* h = b.history + k * hs;
         for (int q = 0; q < hs; ++q) h[q] = 0.0;
-        b.on_first[k] = ForceOnParticle{Vec3::Zero(), Vec3::Zero()};
         b.on_second[b.second_slot[k]] = ForceOnParticle{Vec3::Zero(), Vec3::Zero()};
       }
       b.in_contact[k] = touches;

@@ -169,20 +169,25 @@ class Simulation {
   // as first (pairs and bonds are sorted by first) are on_first[first_start[i] ..
   // first_start[i + 1]), as second on_second[second_start[i] .. second_start[i + 1]); pair or
   // bond k writes its second entry at second_slot[k]. Every particle sums its entries in that
-  // fixed order, whatever the threads, reading memory in sequence.
+  // fixed order, whatever the threads, reading memory in sequence. (The pair law adds the
+  // entries as first straight into the particle's force: pairs keep no on_first.)
   struct ForcesByParticle {
     std::vector<ForceOnParticle> on_first, on_second;
     std::vector<std::size_t> first_start, second_start, second_slot;
     /// Indexes the pairs or bonds (first[k], second[k]) of `particles` particles; all entries zero.
-    void index(std::size_t particles, const std::vector<Index>& first, const std::vector<Index>& second);
-    /// Adds particle i's entries to f and tq: no branch on which touch, zeros where none do.
-    void add_to(std::size_t i, Vec3& f, Vec3& tq) const {
+    void index(std::size_t particles, const std::vector<Index>& first, const std::vector<Index>& second,
+               bool keep_first);
+    /// Adds particle i's entries as first to f and tq.
+    void add_first_to(std::size_t i, Vec3& f, Vec3& tq) const {
       const ForceOnParticle* e = on_first.data();
       for (std::size_t k = first_start[i], end = first_start[i + 1]; k < end; ++k) {
         f += e[k].force;
         tq += e[k].torque;
       }
-      e = on_second.data();
+    }
+    /// Adds particle i's entries as second: no branch on which touch, zeros where none do.
+    void add_second_to(std::size_t i, Vec3& f, Vec3& tq) const {
+      const ForceOnParticle* e = on_second.data();
       for (std::size_t k = second_start[i], end = second_start[i + 1]; k < end; ++k) {
         f += e[k].force;
         tq += e[k].torque;
