@@ -177,10 +177,11 @@ class ParallelBond final : public BondLaw {
         s.broken[b] = 1;
         s.break_time[b] = block.time;
         ++broke;
-        block.on_first[b] = block.on_second[block.second_slot[b]] = ForceOnParticle{Vec3::Zero(), Vec3::Zero()};
+        block.on_second[block.second_slot[b]] = ForceOnParticle{Vec3::Zero(), Vec3::Zero()};
         continue;
       }
-      block.on_first[b] = ForceOnParticle{force.at(l), torque_i.at(l)};
+      block.force_first[ii[l]] += force.at(l);
+      block.torque_first[ii[l]] += torque_i.at(l);
       block.on_second[block.second_slot[b]] = ForceOnParticle{-force.at(l), torque_j.at(l)};
     }
     return broke;

@@ -445,7 +445,7 @@ void Simulation::rebuild_neighbors() {
 }
 
 void Simulation::ForcesByParticle::index(std::size_t particles, const std::vector<Index>& first,
-                                         const std::vector<Index>& second, bool keep_first) {
+                                         const std::vector<Index>& second) {
   first_start.assign(particles + 1, 0);
   second_start.assign(particles + 1, 0);
   for (Index i : first) ++first_start[static_cast<std::size_t>(i) + 1];
@@ -456,14 +456,13 @@ void Simulation::ForcesByParticle::index(std::size_t particles, const std::vecto
   std::vector<std::size_t> fill(second_start.begin(), second_start.end() - 1);
   for (std::size_t k = 0; k < second.size(); ++k) second_slot[k] = fill[static_cast<std::size_t>(second[k])]++;
   const ForceOnParticle zero{Vec3::Zero(), Vec3::Zero()};
-  on_first.assign(keep_first ? first.size() : 0, zero);
   on_second.assign(second.size(), zero);
 }
 
 void Simulation::index_by_particle() {
   // Both lists are sorted by first, so a particle's entries as first are a contiguous range.
-  pair_forces_.index(particles_.size(), neighbors_.first, neighbors_.second, /*keep_first=*/false);
-  bond_forces_.index(particles_.size(), bonds_.first, bonds_.second, /*keep_first=*/true);
+  pair_forces_.index(particles_.size(), neighbors_.first, neighbors_.second);
+  bond_forces_.index(particles_.size(), bonds_.first, bonds_.second);
   const std::size_t n = particles_.size();
   candidate_start_.assign(n + 1, 0);
   for (Index i : candidate_particle_) ++candidate_start_[static_cast<std::size_t>(i) + 1];
@@ -531,11 +530,13 @@ void Simulation::compute_forces(bool advance_bonds, double kick) {
       const auto tb = Clock::now();
       // prepare()'s pass gives the forces of the bonds' present state: no increment.
       const double bond_dt = advance_bonds ? config_.timestep : 0.0;
+      // The bonds of the same particles as first: bonds_ is sorted by first too.
       BondBlock block{&p,
                       &bonds_,
-                      nbonds * t / nt,
-                      nbonds * (t + 1) / nt,
-                      bond_forces_.on_first.data(),
+                      bond_forces_.first_start[first_particle],
+                      bond_forces_.first_start[end_particle],
+                      p.force.data(),
+                      p.torque.data(),
                       bond_forces_.on_second.data(),
                       bond_forces_.second_slot.data(),
                       bond_dt,
@@ -552,12 +553,9 @@ void Simulation::compute_forces(bool advance_bonds, double kick) {
 #pragma omp barrier
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
-      Vec3 f = p.force[i], tq = p.torque[i];  // gravity and the pairs as first (above)
+      Vec3 f = p.force[i], tq = p.torque[i];  // gravity, the pairs and bonds as first (above)
       pair_forces_.add_second_to(i, f, tq);
-      if (nbonds > 0) {
-        bond_forces_.add_first_to(i, f, tq);
-        bond_forces_.add_second_to(i, f, tq);
-      }
+      if (nbonds > 0) bond_forces_.add_second_to(i, f, tq);
       for (std::size_t q = candidate_start_[i]; ncand > 0 && q < candidate_start_[i + 1]; ++q) {
         const ContactResult& r = candidate_result_[candidate_of_particle_[q]];
         f += r.force;

@@ -48,14 +48,17 @@ struct BondStore {
   void renumber(const std::vector<Index>& new_index_of_old);
 };
 
-/// A slice [begin, end) of the bond store. For each intact bond b the law writes what it gives
-/// particle i, on_first[b], and j, on_second[second_slot[b]]; a bond that breaks gets zeros there,
-/// so the solver sums each particle's entries without looking at which bonds are intact.
+/// A slice [begin, end) of the bond store, sorted by first particle: all the bonds of the
+/// particles it starts from. For each intact bond b the law adds what it gives particle i to
+/// force_first[i] and torque_first[i], and writes what it gives j at on_second[second_slot[b]];
+/// a bond that breaks gets zeros there, so the solver sums each particle's entries without
+/// looking at which bonds are intact.
 struct BondBlock {
   const ParticleStore* particles;
   BondStore* bonds;
   std::size_t begin, end;
-  ForceOnParticle* on_first;        ///< indexed by bond
+  Vec3* force_first;                ///< per particle: the law adds the force on i
+  Vec3* torque_first;               ///< per particle: the law adds the torque on i
   ForceOnParticle* on_second;       ///< indexed by second_slot[bond]
   const std::size_t* second_slot;   ///< indexed by bond
   double dt;

@@ -165,30 +165,21 @@ class Simulation {
   std::vector<double> pair_history_;          ///< aligned with neighbors_
   std::vector<std::uint8_t> pair_in_contact_;  ///< aligned with neighbors_
   std::vector<std::vector<double>> wall_history_;  ///< per wall, per particle
-  // What each pair and bond gives its two particles, stored by particle: particle i's entries
-  // as first (pairs and bonds are sorted by first) are on_first[first_start[i] ..
-  // first_start[i + 1]), as second on_second[second_start[i] .. second_start[i + 1]); pair or
-  // bond k writes its second entry at second_slot[k]. Every particle sums its entries in that
-  // fixed order, whatever the threads, reading memory in sequence. (The pair law adds the
-  // entries as first straight into the particle's force: pairs keep no on_first.)
+  // What each pair and bond gives its two particles. The laws add what it gives particle i
+  // (its first) straight into i's force: pairs and bonds are sorted by first, and each thread
+  // takes all the pairs and bonds of a range of particles, so every sum keeps its order
+  // whatever the threads. What it gives j is stored by particle: j's entries are
+  // on_second[second_start[j] .. second_start[j + 1]), pair or bond k writes its entry at
+  // second_slot[k], and j sums them in that fixed order, reading memory in sequence.
   struct ForcesByParticle {
-    std::vector<ForceOnParticle> on_first, on_second;
+    std::vector<ForceOnParticle> on_second;
     std::vector<std::size_t> first_start, second_start, second_slot;
     /// Indexes the pairs or bonds (first[k], second[k]) of `particles` particles; all entries zero.
-    void index(std::size_t particles, const std::vector<Index>& first, const std::vector<Index>& second,
-               bool keep_first);
-    /// Adds particle i's entries as first to f and tq.
-    void add_first_to(std::size_t i, Vec3& f, Vec3& tq) const {
-      const ForceOnParticle* e = on_first.data();
-      for (std::size_t k = first_start[i], end = first_start[i + 1]; k < end; ++k) {
-        f += e[k].force;
-        tq += e[k].torque;
-      }
-    }
-    /// Adds particle i's entries as second: no branch on which touch, zeros where none do.
-    void add_second_to(std::size_t i, Vec3& f, Vec3& tq) const {
+    void index(std::size_t particles, const std::vector<Index>& first, const std::vector<Index>& second);
+    /// Adds particle j's entries to f and tq: no branch on which touch, zeros where none do.
+    void add_second_to(std::size_t j, Vec3& f, Vec3& tq) const {
       const ForceOnParticle* e = on_second.data();
-      for (std::size_t k = second_start[i], end = second_start[i + 1]; k < end; ++k) {
+      for (std::size_t k = second_start[j], end = second_start[j + 1]; k < end; ++k) {
         f += e[k].force;
         tq += e[k].torque;
       }
