@@ -679,9 +679,10 @@ int run_bonded(const Args& args, PluginRegistry& registry) {
     const double n = static_cast<double>(sim.particles().size());
     const double rate = n * static_cast<double>(args.steps) / wall;
     std::printf("threads=%d: %.3f s for %lld steps, %.3g particle-steps/s; %zu bonds (%zu broken), bond pass %.0f%% "
-                "of the time, touching %.2f pairs/particle\n",
+                "of the time, pairs listed %.2f/particle, touching %.2f/particle\n",
                 threads, wall, static_cast<long long>(args.steps), rate, sim.bonds().size(), st.bonds_broken,
-                100.0 * (st.bonds - before.bonds) / wall, static_cast<double>(st.pairs_touching) / n);
+                100.0 * (st.bonds - before.bonds) / wall, static_cast<double>(st.pairs_listed) / n,
+                static_cast<double>(st.pairs_touching) / n);
     summary << "bench bonded threads=" << threads << " particles=" << sim.particles().size()
             << " bonds=" << sim.bonds().size() << " steps=" << args.steps << " particle_steps_per_s=" << rate << "\n";
   }
