@@ -20,6 +20,19 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
+/// Groups items by the particle each belongs to: particle i's slots are start[i] .. start[i + 1],
+/// and (when asked) item k's slot is slot[k], each particle's items kept in item order.
+void group_by_particle(std::size_t particles, const std::vector<Index>& owner, std::vector<std::size_t>& start,
+                       std::vector<std::size_t>* slot = nullptr) {
+  start.assign(particles + 1, 0);
+  for (Index i : owner) ++start[static_cast<std::size_t>(i) + 1];
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  if (!slot) return;
+  slot->resize(owner.size());
+  std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+  for (std::size_t k = 0; k < owner.size(); ++k) (*slot)[k] = fill[static_cast<std::size_t>(owner[k])]++;
+}
+
 int thread_count() {
 #ifdef FIRN_WITH_OPENMP
   return omp_get_max_threads();
@@ -446,15 +459,8 @@ void Simulation::rebuild_neighbors() {
 
 void Simulation::ForcesByParticle::index(std::size_t particles, const std::vector<Index>& first,
                                          const std::vector<Index>& second) {
-  first_start.assign(particles + 1, 0);
-  second_start.assign(particles + 1, 0);
-  for (Index i : first) ++first_start[static_cast<std::size_t>(i) + 1];
-  for (Index j : second) ++second_start[static_cast<std::size_t>(j) + 1];
-  std::partial_sum(first_start.begin(), first_start.end(), first_start.begin());
-  std::partial_sum(second_start.begin(), second_start.end(), second_start.begin());
-  second_slot.resize(second.size());
-  std::vector<std::size_t> fill(second_start.begin(), second_start.end() - 1);
-  for (std::size_t k = 0; k < second.size(); ++k) second_slot[k] = fill[static_cast<std::size_t>(second[k])]++;
+  group_by_particle(particles, first, first_start);
+  group_by_particle(particles, second, second_start, &second_slot);
   const ForceOnParticle zero{Vec3::Zero(), Vec3::Zero()};
   on_second.assign(second.size(), zero);
 }
@@ -463,14 +469,8 @@ void Simulation::index_by_particle() {
   // Both lists are sorted by first, so a particle's entries as first are a contiguous range.
   pair_forces_.index(particles_.size(), neighbors_.first, neighbors_.second);
   bond_forces_.index(particles_.size(), bonds_.first, bonds_.second);
-  const std::size_t n = particles_.size();
-  candidate_start_.assign(n + 1, 0);
-  for (Index i : candidate_particle_) ++candidate_start_[static_cast<std::size_t>(i) + 1];
-  std::partial_sum(candidate_start_.begin(), candidate_start_.end(), candidate_start_.begin());
-  candidate_of_particle_.resize(candidate_particle_.size());
-  std::vector<std::size_t> fill(candidate_start_.begin(), candidate_start_.end() - 1);
-  for (std::size_t k = 0; k < candidate_particle_.size(); ++k)
-    candidate_of_particle_[fill[static_cast<std::size_t>(candidate_particle_[k])]++] = k;
+  group_by_particle(particles_.size(), candidate_particle_, candidate_start_, &candidate_slot_);
+  candidate_result_.assign(candidate_particle_.size(), ContactResult{});
 }
 
 void Simulation::compute_forces(bool advance_bonds, double kick) {
@@ -480,7 +480,6 @@ void Simulation::compute_forces(bool advance_bonds, double kick) {
   const std::size_t nbonds = bond_law_ ? bonds_.size() : 0;
   const std::size_t hs = static_cast<std::size_t>(hist_);
   const std::size_t ncand = law_ ? candidate_particle_.size() : 0;
-  candidate_result_.resize(ncand);
   wall_scratch_.resize(static_cast<std::size_t>(std::max(threads_, 1)));
   std::size_t touching = 0, broken = 0, wall_touching = 0;
   double bond_seconds = 0.0, wall_seconds = 0.0;
@@ -557,9 +556,8 @@ void Simulation::compute_forces(bool advance_bonds, double kick) {
       pair_forces_.add_second_to(i, f, tq);
       if (nbonds > 0) bond_forces_.add_second_to(i, f, tq);
       for (std::size_t q = candidate_start_[i]; ncand > 0 && q < candidate_start_[i + 1]; ++q) {
-        const ContactResult& r = candidate_result_[candidate_of_particle_[q]];
-        f += r.force;
-        tq += r.rolling_torque;
+        f += candidate_result_[q].force;
+        tq += candidate_result_[q].rolling_torque;
       }
       p.force[i] = f;
       p.torque[i] = tq;
@@ -571,7 +569,7 @@ void Simulation::compute_forces(bool advance_bonds, double kick) {
   }
   for (auto& wall : walls_) wall.force.setZero();
   for (std::size_t k = 0; k < ncand; ++k)
-    walls_[static_cast<std::size_t>(candidate_wall_[k])].force -= candidate_result_[k].force;
+    walls_[static_cast<std::size_t>(candidate_wall_[k])].force -= candidate_result_[candidate_slot_[k]].force;
   stats_.wall_touching = wall_touching;
   stats_.pairs_touching = touching;
   stats_.bonds_broken += broken;
@@ -762,7 +760,7 @@ std::size_t Simulation::wall_contacts_of(std::size_t begin, std::size_t end, Wal
     double* h = hs > 0 ? &wall_history_[w][i * hs] : nullptr;
     const auto hit = walls_[w].hit(p.position[i], p.radius[i]);
     if (!hit) {
-      candidate_result_[k] = ContactResult{};
+      candidate_result_[candidate_slot_[k]] = ContactResult{};
       if (h) std::fill(h, h + hs, 0.0);  // separated: forget the history
       continue;
     }
@@ -776,7 +774,7 @@ std::size_t Simulation::wall_contacts_of(std::size_t begin, std::size_t end, Wal
     WallBlock block{&p, scratch.contacts.data(), count, scratch.results.data(), config_.timestep};
     law_->wall_contacts(block);
   }
-  for (std::size_t c = 0; c < count; ++c) candidate_result_[scratch.candidate[c]] = scratch.results[c];
+  for (std::size_t c = 0; c < count; ++c) candidate_result_[candidate_slot_[scratch.candidate[c]]] = scratch.results[c];
   return count;
 }
 

@@ -147,10 +147,10 @@ class Simulation {
     std::vector<ContactResult> results;
     std::vector<std::size_t> candidate;
   };
-  /// The wall contacts of candidates [begin, end): candidate_result_ for each; returns how many touch.
+  /// The wall contacts of candidates [begin, end): their candidate_result_; returns how many touch.
   std::size_t wall_contacts_of(std::size_t begin, std::size_t end, WallScratch& scratch);
   void compute_tool_contacts();
-  /// The contact law on wall or tool contacts, split across the threads.
+  /// The contact law on tool contacts, split across the threads.
   void run_wall_law(const std::vector<WallContact>& contacts, std::vector<ContactResult>& results) const;
   void find_tool_candidates(const std::vector<Index>& new_index);
 
@@ -190,9 +190,11 @@ class Simulation {
   // Wall candidates: (wall, particle) within reach + skin at the last list build,
   // so a step tests only those. Walls that move count toward the rebuild trigger.
   std::vector<Index> candidate_wall_, candidate_particle_;
-  std::vector<ContactResult> candidate_result_;  ///< on the particle; zero where it does not touch
-  /// Each particle's candidates, in candidate order (CSR): its wall forces are summed with the rest.
-  std::vector<std::size_t> candidate_start_, candidate_of_particle_;
+  /// The candidates' results grouped by particle (as ForcesByParticle's entries): particle i's are
+  /// candidate_result_[candidate_start_[i] .. candidate_start_[i + 1]), candidate k's at
+  /// candidate_slot_[k]; zero where it does not touch.
+  std::vector<ContactResult> candidate_result_;
+  std::vector<std::size_t> candidate_start_, candidate_slot_;
   std::vector<WallScratch> wall_scratch_;
   std::vector<double> wall_travel_;  ///< distance each wall moved since the last build
   // Tools: per tool, the particles near it at the last list build, their candidate

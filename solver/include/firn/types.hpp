@@ -16,7 +16,7 @@ using Index = std::int32_t;
 
 /// std::allocator with room for one element more than asked: a 4-double load at the last
 /// Vec3 of an array (its 3 doubles and the next 8 bytes) stays inside the allocation, so the
-/// contact and bond loops gather a Vec3 with one vector load (firn/lanes.hpp, load_vec3s).
+/// contact and bond loops gather a Vec3 with one vector load (firn/lanes.hpp, gather_vec3s).
 template <class T>
 struct PaddedAllocator {
   using value_type = T;
