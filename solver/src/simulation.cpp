@@ -68,6 +68,7 @@ Simulation::Simulation(SimulationConfig config) : config_(std::move(config)) {
   if (config_.skin < 0.0) throw Error("skin must be >= 0 m");
   threads_ = config_.threads > 0 ? config_.threads : thread_count();
   neighbors_.threads = threads_;
+  wall_scratch_.resize(static_cast<std::size_t>(std::max(threads_, 1)));
 }
 
 Simulation::~Simulation() = default;
@@ -474,21 +475,25 @@ void Simulation::index_by_particle() {
 }
 
 void Simulation::compute_forces(bool advance_bonds, double kick) {
+  const auto t0 = Clock::now();
+  ForcePassCounts counts;
+#pragma omp parallel num_threads(threads_)
+  force_pass(advance_bonds, kick, counts);
+  finish_force_pass(counts, seconds_since(t0));
+}
+
+void Simulation::force_pass(bool advance_bonds, double kick, ForcePassCounts& counts) {
   ParticleStore& p = particles_;
   const std::size_t n = p.size();
   const std::size_t npairs = neighbors_.first.size();
   const std::size_t nbonds = bond_law_ ? bonds_.size() : 0;
   const std::size_t hs = static_cast<std::size_t>(hist_);
   const std::size_t ncand = law_ ? candidate_particle_.size() : 0;
-  wall_scratch_.resize(static_cast<std::size_t>(std::max(threads_, 1)));
   std::size_t touching = 0, broken = 0, wall_touching = 0;
-  double bond_seconds = 0.0, wall_seconds = 0.0;
-  auto t0 = Clock::now();
   // Each pair, bond and wall contact writes its own result; every particle then sums its
   // results in a fixed order. No thread writes where another does, and the sums do not
-  // depend on the number of threads. One parallel region: a barrier costs more than the
-  // walls' work on a loaded machine.
-#pragma omp parallel num_threads(threads_) reduction(+ : touching, broken, wall_touching)
+  // depend on the number of threads. One parallel region: on a loaded machine each place
+  // where the threads wait for each other costs more than the walls' work.
   {
     const std::size_t t = static_cast<std::size_t>(thread_id());
     std::size_t nt = 1;
@@ -542,12 +547,12 @@ void Simulation::compute_forces(bool advance_bonds, double kick) {
                       time_ + bond_dt};
       bond_law_->bonds(block);
       broken += block.newly_broken;
-      if (t == 0) bond_seconds = seconds_since(tb);
+      if (t == 0) counts.bond_seconds = seconds_since(tb);
     }
     if (ncand > 0) {
       const auto tw = Clock::now();
       wall_touching += wall_contacts_of(ncand * t / nt, ncand * (t + 1) / nt, wall_scratch_[t]);
-      if (t == 0) wall_seconds = seconds_since(tw);
+      if (t == 0) counts.wall_seconds = seconds_since(tw);
     }
 #pragma omp barrier
 #pragma omp for schedule(static)
@@ -567,17 +572,27 @@ void Simulation::compute_forces(bool advance_bonds, double kick) {
       }
     }
   }
+#pragma omp atomic
+  counts.touching += touching;
+#pragma omp atomic
+  counts.broken += broken;
+#pragma omp atomic
+  counts.wall_touching += wall_touching;
+}
+
+void Simulation::finish_force_pass(const ForcePassCounts& counts, double seconds) {
+  const std::size_t ncand = law_ ? candidate_particle_.size() : 0;
   for (auto& wall : walls_) wall.force.setZero();
   for (std::size_t k = 0; k < ncand; ++k)
     walls_[static_cast<std::size_t>(candidate_wall_[k])].force -= candidate_result_[candidate_slot_[k]].force;
-  stats_.wall_touching = wall_touching;
-  stats_.pairs_touching = touching;
-  stats_.bonds_broken += broken;
-  stats_.bonds += bond_seconds;
-  stats_.walls += wall_seconds;
-  stats_.pairs += seconds_since(t0) - wall_seconds;
+  stats_.wall_touching = counts.wall_touching;
+  stats_.pairs_touching = counts.touching;
+  stats_.bonds_broken += counts.broken;
+  stats_.bonds += counts.bond_seconds;
+  stats_.walls += counts.wall_seconds;
+  stats_.pairs += seconds - counts.wall_seconds;
   if (!tools_.empty()) {
-    t0 = Clock::now();
+    const auto t0 = Clock::now();
     compute_tool_contacts();
     stats_.tools += seconds_since(t0);
   }
@@ -785,20 +800,8 @@ void Simulation::step() {
   ParticleStore& p = particles_;
   const std::size_t n = p.size();
   const double dt = config_.timestep, half = 0.5 * dt;
-  auto t0 = Clock::now();
-  // Velocity Verlet, first half: kick with the forces of the last step, then drift. The same
-  // pass checks the neighbour list's rebuild trigger (one parallel region fewer per step).
-  const bool list_built = neighbors_.built_for(p);
-  int moved = 0;
-#pragma omp parallel for schedule(static) num_threads(threads_) reduction(| : moved)
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!(p.flags[i] & ParticleStore::fixed)) {
-      p.velocity[i] += half * p.inv_mass[i] * p.force[i];
-      p.angular_velocity[i] += half * p.inv_inertia[i] * p.torque[i];
-      p.position[i] += dt * p.velocity[i];
-    }
-    if (list_built) moved |= neighbors_.moved_too_far(i, p.position[i]);
-  }
+  // Walls and tools move first: they do not depend on the particles, and whether one moved
+  // far enough to need a new list is then known before the particles move.
   bool wall_moved_far = false;
   for (std::size_t w = 0; w < walls_.size(); ++w) {
     walls_[w].translate(dt * walls_[w].velocity);
@@ -810,22 +813,49 @@ void Simulation::step() {
     tool_candidates_[t].travel += tools_[t].advance(dt);
     wall_moved_far |= tool_candidates_[t].travel > 0.5 * config_.skin;
   }
-  stats_.integrate += seconds_since(t0);
-
-  if (wall_moved_far || !list_built || moved) rebuild_neighbors();
-  // Velocity Verlet, second half: the kick with the new forces, in the force pass itself
-  // unless tools add their forces after it (a parallel region fewer per step).
-  compute_forces(/*advance_bonds=*/true, tools_.empty() ? half : 0.0);
-
-  if (!tools_.empty()) {
-    t0 = Clock::now();
+  // Velocity Verlet: kick with the forces of the last step and drift, in a pass that also checks
+  // the neighbour list's rebuild trigger; then the new forces and the second half kick (in the
+  // force pass itself unless tools add their forces after it). Without a rebuild both passes
+  // run in one parallel region: a step's threads wait for each other three times.
+  const bool list_built = neighbors_.built_for(p);
+  const bool rebuild = wall_moved_far || !list_built;
+  const double kick = tools_.empty() ? half : 0.0;
+  int moved = 0;
+  double drift_seconds = 0.0;
+  ForcePassCounts counts;
+  const auto t0 = Clock::now();
+#pragma omp parallel num_threads(threads_)
+  {
+    const auto td = Clock::now();
+#pragma omp for schedule(static) reduction(| : moved)
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!(p.flags[i] & ParticleStore::fixed)) {
+        p.velocity[i] += half * p.inv_mass[i] * p.force[i];
+        p.angular_velocity[i] += half * p.inv_inertia[i] * p.torque[i];
+        p.position[i] += dt * p.velocity[i];
+      }
+      if (list_built) moved |= neighbors_.moved_too_far(i, p.position[i]);
+    }
+    // `moved` is the whole team's here, after the loop's barrier.
+    if (thread_id() == 0) drift_seconds = seconds_since(td);
+    if (!rebuild && !moved) force_pass(/*advance_bonds=*/true, kick, counts);
+  }
+  stats_.integrate += drift_seconds;
+  if (rebuild || moved) {
+    rebuild_neighbors();
+    compute_forces(/*advance_bonds=*/true, kick);
+  } else {
+    finish_force_pass(counts, seconds_since(t0) - drift_seconds);
+  }
+  if (kick == 0.0) {
+    const auto tk = Clock::now();
 #pragma omp parallel for schedule(static) num_threads(threads_)
     for (std::size_t i = 0; i < n; ++i) {
       if (p.flags[i] & ParticleStore::fixed) continue;
       p.velocity[i] += half * p.inv_mass[i] * p.force[i];
       p.angular_velocity[i] += half * p.inv_inertia[i] * p.torque[i];
     }
-    stats_.integrate += seconds_since(t0);
+    stats_.integrate += seconds_since(tk);
   }
   // Work the walls and tools did on the particles this step (for the energy watchdog).
   for (const Wall& w : walls_) work_in_ -= dt * w.force.dot(w.velocity);

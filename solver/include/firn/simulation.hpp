@@ -121,6 +121,16 @@ class Simulation {
   /// The forces and torques of this step. kick > 0 (a step without tools, whose forces come
   /// later) also gives each particle the second half kick, v += kick F / m, in the same pass.
   void compute_forces(bool advance_bonds = true, double kick = 0.0);
+  /// What the threads of a force pass add up.
+  struct ForcePassCounts {
+    std::size_t touching = 0, broken = 0, wall_touching = 0;
+    double bond_seconds = 0.0, wall_seconds = 0.0;  ///< thread 0's
+  };
+  /// One thread's share of compute_forces: called by every thread of a parallel region (it
+  /// waits for the others once, and shares a loop over the particles with them).
+  void force_pass(bool advance_bonds, double kick, ForcePassCounts& counts);
+  /// After the force pass: the walls' reaction forces, the statistics, the tools' contacts.
+  void finish_force_pass(const ForcePassCounts& counts, double seconds);
   /// The watchdog: throws firn::Error naming the step, the particle and the likely
   /// cause when a position or velocity is not finite, or a particle runs away at
   /// more than runaway_factor x the speed the time step was checked for (and more
