@@ -20,6 +20,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
+/// Velocity Verlet's half kick of particle i with its present force and torque (h = dt / 2).
+inline void kick(ParticleStore& p, std::size_t i, double h) {
+  p.velocity[i] += h * p.inv_mass[i] * p.force[i];
+  p.angular_velocity[i] += h * p.inv_inertia[i] * p.torque[i];
+}
+
 /// Groups items by the particle each belongs to: particle i's slots are start[i] .. start[i + 1],
 /// and (when asked) item k's slot is slot[k], each particle's items kept in item order.
 void group_by_particle(std::size_t particles, const std::vector<Index>& owner, std::vector<std::size_t>& start,
@@ -474,15 +480,15 @@ void Simulation::index_by_particle() {
   candidate_result_.assign(candidate_particle_.size(), ContactResult{});
 }
 
-void Simulation::compute_forces(bool advance_bonds, double kick) {
+void Simulation::compute_forces(bool advance_bonds, double half_kick) {
   const auto t0 = Clock::now();
   ForcePassCounts counts;
 #pragma omp parallel num_threads(threads_)
-  force_pass(advance_bonds, kick, counts);
+  force_pass(advance_bonds, half_kick, counts);
   finish_force_pass(counts, seconds_since(t0));
 }
 
-void Simulation::force_pass(bool advance_bonds, double kick, ForcePassCounts& counts) {
+void Simulation::force_pass(bool advance_bonds, double half_kick, ForcePassCounts& counts) {
   ParticleStore& p = particles_;
   const std::size_t n = p.size();
   const std::size_t npairs = neighbors_.first.size();
@@ -566,10 +572,7 @@ void Simulation::force_pass(bool advance_bonds, double kick, ForcePassCounts& co
       }
       p.force[i] = f;
       p.torque[i] = tq;
-      if (kick > 0.0 && !(p.flags[i] & ParticleStore::fixed)) {
-        p.velocity[i] += kick * p.inv_mass[i] * f;
-        p.angular_velocity[i] += kick * p.inv_inertia[i] * tq;
-      }
+      if (half_kick > 0.0 && !(p.flags[i] & ParticleStore::fixed)) kick(p, i, half_kick);
     }
   }
 #pragma omp atomic
@@ -816,10 +819,10 @@ void Simulation::step() {
   // Velocity Verlet: kick with the forces of the last step and drift, in a pass that also checks
   // the neighbour list's rebuild trigger; then the new forces and the second half kick (in the
   // force pass itself unless tools add their forces after it). Without a rebuild both passes
-  // run in one parallel region: a step's threads wait for each other three times.
+  // run in one parallel region: its threads are woken 4 times (start, 2 barriers, end).
   const bool list_built = neighbors_.built_for(p);
   const bool rebuild = wall_moved_far || !list_built;
-  const double kick = tools_.empty() ? half : 0.0;
+  const double second_kick = tools_.empty() ? half : 0.0;
   int moved = 0;
   double drift_seconds = 0.0;
   ForcePassCounts counts;
@@ -830,31 +833,27 @@ void Simulation::step() {
 #pragma omp for schedule(static) reduction(| : moved)
     for (std::size_t i = 0; i < n; ++i) {
       if (!(p.flags[i] & ParticleStore::fixed)) {
-        p.velocity[i] += half * p.inv_mass[i] * p.force[i];
-        p.angular_velocity[i] += half * p.inv_inertia[i] * p.torque[i];
+        kick(p, i, half);
         p.position[i] += dt * p.velocity[i];
       }
       if (list_built) moved |= neighbors_.moved_too_far(i, p.position[i]);
     }
     // `moved` is the whole team's here, after the loop's barrier.
     if (thread_id() == 0) drift_seconds = seconds_since(td);
-    if (!rebuild && !moved) force_pass(/*advance_bonds=*/true, kick, counts);
+    if (!rebuild && !moved) force_pass(/*advance_bonds=*/true, second_kick, counts);
   }
   stats_.integrate += drift_seconds;
   if (rebuild || moved) {
     rebuild_neighbors();
-    compute_forces(/*advance_bonds=*/true, kick);
+    compute_forces(/*advance_bonds=*/true, second_kick);
   } else {
     finish_force_pass(counts, seconds_since(t0) - drift_seconds);
   }
-  if (kick == 0.0) {
+  if (second_kick == 0.0) {
     const auto tk = Clock::now();
 #pragma omp parallel for schedule(static) num_threads(threads_)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (p.flags[i] & ParticleStore::fixed) continue;
-      p.velocity[i] += half * p.inv_mass[i] * p.force[i];
-      p.angular_velocity[i] += half * p.inv_inertia[i] * p.torque[i];
-    }
+    for (std::size_t i = 0; i < n; ++i)
+      if (!(p.flags[i] & ParticleStore::fixed)) kick(p, i, half);
     stats_.integrate += seconds_since(tk);
   }
   // Work the walls and tools did on the particles this step (for the energy watchdog).

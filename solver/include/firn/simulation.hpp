@@ -118,9 +118,9 @@ class Simulation {
   void read_state(StateReader& in);
 
  private:
-  /// The forces and torques of this step. kick > 0 (a step without tools, whose forces come
-  /// later) also gives each particle the second half kick, v += kick F / m, in the same pass.
-  void compute_forces(bool advance_bonds = true, double kick = 0.0);
+  /// The forces and torques of this step. half_kick > 0 (a step without tools, whose forces
+  /// come later) also gives each particle the second half kick, v += half_kick F / m, in the same pass.
+  void compute_forces(bool advance_bonds = true, double half_kick = 0.0);
   /// What the threads of a force pass add up.
   struct ForcePassCounts {
     std::size_t touching = 0, broken = 0, wall_touching = 0;
@@ -128,7 +128,7 @@ class Simulation {
   };
   /// One thread's share of compute_forces: called by every thread of a parallel region (it
   /// waits for the others once, and shares a loop over the particles with them).
-  void force_pass(bool advance_bonds, double kick, ForcePassCounts& counts);
+  void force_pass(bool advance_bonds, double half_kick, ForcePassCounts& counts);
   /// After the force pass: the walls' reaction forces, the statistics, the tools' contacts.
   void finish_force_pass(const ForcePassCounts& counts, double seconds);
   /// The watchdog: throws firn::Error naming the step, the particle and the likely
