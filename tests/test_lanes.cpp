@@ -51,3 +51,28 @@ TEST_CASE("load_vec3_run and store_vec3_run transpose four consecutive vectors b
   CHECK(scalars[2] == 1.0);
   CHECK(scalars[5] == 4.0);
 }
+
+TEST_CASE("lane_bits, lane_sets and the flag bits agree with a lane-by-lane count for every mask") {
+  for (unsigned bits = 0; bits < (1u << lanes); ++bits) {
+    firn::LaneMask m{};
+    std::uint8_t flags[lanes + 1];
+    for (int l = 0; l < lanes; ++l) {
+      m[l] = (bits >> l & 1u) ? -1 : 0;  // as a comparison sets it
+      flags[l] = static_cast<std::uint8_t>(bits >> l & 1u);
+    }
+    flags[lanes] = 7;  // past the flags: never read as one, never written
+    CHECK(firn::lane_bits(m) == bits);
+    const firn::LaneSet& set = firn::lane_sets[bits];
+    int count = 0;
+    for (int l = 0; l < lanes; ++l)
+      if (bits >> l & 1u) CHECK(set.lane[count++] == l);
+    CHECK(set.count == count);
+    for (int n = 0; n <= lanes; ++n) {
+      const unsigned first_n = bits & ((1u << n) - 1);
+      CHECK(firn::load_flag_bits(flags, n) == first_n);
+      std::uint8_t out[lanes + 1] = {9, 9, 9, 9, 9};
+      firn::store_flag_bits(out, n, bits);
+      for (int l = 0; l <= lanes; ++l) CHECK(out[l] == (l < n ? flags[l] : 9));
+    }
+  }
+}

@@ -174,7 +174,7 @@ FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
   const Index nmat_stride = kernel.material_count();
   constexpr int hs = Kernel::history_size;
   double scratch[lanes * (hs > 0 ? hs : 1)] = {};  // the history of lanes past the end
-  std::size_t batch[lanes];
+  std::size_t batch[2 * lanes];  // the touching pairs not yet computed, room for one more test
   int filled = 0;
   std::size_t touching = 0;
 
@@ -219,7 +219,8 @@ FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
 
   // The listed pairs are tested `lanes` at a time (lanes past the end repeat the block's first
   // pair), so a pair gets the same arithmetic wherever the threads' blocks start. Whether a pair
-  // touches is a coin toss: it is counted and batched without a branch.
+  // touches is a coin toss: the touching ones are appended to the batch without a branch (a
+  // table gives the set lanes of each mask), and only a pair that just separated is handled alone.
   for (std::size_t base = 0; base < b.count; base += lanes) {
     const int listed = static_cast<int>(std::min<std::size_t>(lanes, b.count - base));
     Index ii[lanes], jj[lanes];
@@ -230,23 +231,26 @@ FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
     }
     const Vec3L d = gather_vec3s(x, ii) - gather_vec3s(x, jj);
     const Lane rsum = gather_lanes(r, ii) + gather_lanes(r, jj);
-    const LaneMask apart = d.squared_norm() >= rsum * rsum;  // NaN: touches
-    for (int l = 0; l < listed; ++l) {
-      const std::size_t k = base + l;
-      const std::uint8_t touches = apart[l] == 0;
-      if (b.in_contact[k] > touches) {  // just separated: the pair forgets its history and force
-        double* h = b.history + k * hs;
-        for (int q = 0; q < hs; ++q) h[q] = 0.0;
-        b.on_second[b.second_slot[k]] = ForceOnParticle{Vec3::Zero(), Vec3::Zero()};
-      }
-      b.in_contact[k] = touches;
-      touching += touches;
-      batch[filled] = k;
-      filled += touches;
-      if (filled == lanes) {
-        compute(lanes);
-        filled = 0;
-      }
+    const unsigned listed_bits = (1u << listed) - 1;
+    const unsigned touches = ~lane_bits(d.squared_norm() >= rsum * rsum) & listed_bits;  // NaN: touches
+    std::uint8_t* in_contact = b.in_contact + base;
+    const unsigned touched = load_flag_bits(in_contact, listed);  // at the last step
+    for (unsigned separated = touched & ~touches; separated != 0; separated &= separated - 1) {
+      // Just separated: the pair forgets its history and its force on j.
+      const std::size_t k = base + static_cast<std::size_t>(__builtin_ctz(separated));
+      double* h = b.history + k * hs;
+      for (int q = 0; q < hs; ++q) h[q] = 0.0;
+      b.on_second[b.second_slot[k]] = ForceOnParticle{Vec3::Zero(), Vec3::Zero()};
+    }
+    store_flag_bits(in_contact, listed, touches);
+    const LaneSet& set = lane_sets[touches];
+    for (int l = 0; l < lanes; ++l) batch[filled + l] = base + set.lane[l];
+    filled += set.count;
+    touching += static_cast<std::size_t>(set.count);
+    if (filled >= lanes) {
+      compute(lanes);
+      filled -= lanes;
+      for (int l = 0; l < lanes; ++l) batch[l] = batch[lanes + l];  // the first `filled` matter
     }
   }
   if (filled > 0) compute(filled);

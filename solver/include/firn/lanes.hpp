@@ -5,6 +5,7 @@
 // contact's result does not depend on which lane or batch it was computed in.
 #include <firn/types.hpp>
 
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -70,6 +71,51 @@ FIRN_LANE_INLINE bool none_set(LaneMask m) {
   for (int l = 0; l < lanes; ++l) any |= m[l] != 0;
   return !any;
 }
+
+/// Bit l set where lane l of the mask is set.
+FIRN_LANE_INLINE unsigned lane_bits(LaneMask m) {
+  static_assert(lanes == 4, "lane_bits and the flag bits below are written for 4 lanes");
+  const LaneMask b = m & LaneMask{1, 2, 4, 8};
+  return static_cast<unsigned>(b[0] | b[1] | b[2] | b[3]);
+}
+
+/// Flags of 0 or 1, one byte each, as bits (bit l for flag[l]) and back, for `count` <= 4
+/// flags: one 4-byte load or store and a multiplication that moves every bit to its place.
+FIRN_LANE_INLINE unsigned load_flag_bits(const std::uint8_t* flag, int count) {
+  static_assert(std::endian::native == std::endian::little);
+  if (count < lanes) {
+    unsigned bits = 0;
+    for (int l = 0; l < count; ++l) bits |= unsigned{flag[l]} << l;
+    return bits;
+  }
+  std::uint32_t w;
+  std::memcpy(&w, flag, sizeof w);
+  return (w * 0x01020408u) >> 24;  // byte l's bit lands at 24 + l; every other product bit below 24 or past 31
+}
+FIRN_LANE_INLINE void store_flag_bits(std::uint8_t* flag, int count, unsigned bits) {
+  if (count < lanes) {
+    for (int l = 0; l < count; ++l) flag[l] = static_cast<std::uint8_t>(bits >> l & 1u);
+    return;
+  }
+  const std::uint32_t w = (bits * 0x00204081u) & 0x01010101u;  // bit l lands at 8 l, the copies elsewhere
+  std::memcpy(flag, &w, sizeof w);
+}
+
+/// The set lanes of a `lane_bits` value, in order: lane[0 .. count). The rest repeat 0.
+struct LaneSet {
+  std::uint8_t lane[lanes];
+  int count;
+};
+inline constexpr LaneSet lane_set_of(unsigned bits) {
+  LaneSet s{{0, 0, 0, 0}, 0};
+  for (int l = 0; l < lanes; ++l)
+    if (bits >> l & 1u) s.lane[s.count++] = static_cast<std::uint8_t>(l);
+  return s;
+}
+inline constexpr LaneSet lane_sets[1 << lanes] = {
+    lane_set_of(0),  lane_set_of(1),  lane_set_of(2),  lane_set_of(3),  lane_set_of(4),  lane_set_of(5),
+    lane_set_of(6),  lane_set_of(7),  lane_set_of(8),  lane_set_of(9),  lane_set_of(10), lane_set_of(11),
+    lane_set_of(12), lane_set_of(13), lane_set_of(14), lane_set_of(15)};
 
 /// A 3-vector per lane (structure of arrays).
 struct Vec3L {
