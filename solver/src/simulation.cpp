@@ -1,5 +1,7 @@
 #include <firn/simulation.hpp>
 
+#include "particle_passes.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -19,12 +21,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-/// Velocity Verlet's half kick of particle i with its present force and torque (h = dt / 2).
-inline void kick(ParticleStore& p, std::size_t i, double h) {
-  p.velocity[i] += h * p.inv_mass[i] * p.force[i];
-  p.angular_velocity[i] += h * p.inv_inertia[i] * p.torque[i];
-}
 
 /// Groups items by the particle each belongs to: particle i's slots are start[i] .. start[i + 1],
 /// and (when asked) item k's slot is slot[k], each particle's items kept in item order.
@@ -46,6 +42,17 @@ int thread_count() {
   return 1;
 #endif
 }
+/// The calling thread's share of n particles, in whole lanes but the last (a static schedule).
+std::pair<std::size_t, std::size_t> lane_share(std::size_t n) {
+  std::size_t t = 0, nt = 1;
+#ifdef FIRN_WITH_OPENMP
+  t = static_cast<std::size_t>(omp_get_thread_num());
+  nt = static_cast<std::size_t>(omp_get_num_threads());
+#endif
+  const std::size_t runs = (n + lanes - 1) / lanes;
+  return {std::min(n, runs * t / nt * lanes), std::min(n, runs * (t + 1) / nt * lanes)};
+}
+
 int thread_id() {
 #ifdef FIRN_WITH_OPENMP
   return omp_get_thread_num();
@@ -561,19 +568,16 @@ void Simulation::force_pass(bool advance_bonds, double half_kick, ForcePassCount
       if (t == 0) counts.wall_seconds = seconds_since(tw);
     }
 #pragma omp barrier
-#pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      Vec3 f = p.force[i], tq = p.torque[i];  // gravity, the pairs and bonds as first (above)
-      pair_forces_.add_second_to(i, f, tq);
-      if (nbonds > 0) bond_forces_.add_second_to(i, f, tq);
-      for (std::size_t q = candidate_start_[i]; ncand > 0 && q < candidate_start_[i + 1]; ++q) {
-        f += candidate_result_[q].force;
-        tq += candidate_result_[q].rolling_torque;
-      }
-      p.force[i] = f;
-      p.torque[i] = tq;
-      if (half_kick > 0.0 && !(p.flags[i] & ParticleStore::fixed)) kick(p, i, half_kick);
-    }
+    // Each particle adds its entries (as second particle, against walls) to what gravity, the
+    // pairs and bonds as first gave it above.
+    const passes::ParticleEntries entries{pair_forces_.on_second.data(),
+                                          pair_forces_.second_start.data(),
+                                          nbonds > 0 ? bond_forces_.on_second.data() : nullptr,
+                                          bond_forces_.second_start.data(),
+                                          ncand > 0 ? candidate_result_.data() : nullptr,
+                                          candidate_start_.data()};
+    const auto [share_begin, share_end] = lane_share(n);
+    run_lanes([&]() FIRN_LAMBDA_INLINE { passes::sum_and_kick(p, share_begin, share_end, entries, half_kick); });
   }
 #pragma omp atomic
   counts.touching += touching;
@@ -830,15 +834,18 @@ void Simulation::step() {
 #pragma omp parallel num_threads(threads_)
   {
     const auto td = Clock::now();
-#pragma omp for schedule(static) reduction(| : moved)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!(p.flags[i] & ParticleStore::fixed)) {
-        kick(p, i, half);
-        p.position[i] += dt * p.velocity[i];
-      }
-      if (list_built) moved |= neighbors_.moved_too_far(i, p.position[i]);
+    const auto [share_begin, share_end] = lane_share(n);
+    const Vec3* built_at = list_built ? neighbors_.built_at().data() : nullptr;
+    bool moved_mine = false;
+    run_lanes([&]() FIRN_LAMBDA_INLINE {
+      moved_mine = passes::kick_and_drift(p, share_begin, share_end, half, dt, built_at, neighbors_.rebuild_reach2());
+    });
+    if (moved_mine) {
+#pragma omp atomic
+      moved |= 1;
     }
-    // `moved` is the whole team's here, after the loop's barrier.
+#pragma omp barrier
+    // `moved` is the whole team's here, after the barrier.
     if (thread_id() == 0) drift_seconds = seconds_since(td);
     if (!rebuild && !moved) force_pass(/*advance_bonds=*/true, second_kick, counts);
   }
@@ -853,7 +860,7 @@ void Simulation::step() {
     const auto tk = Clock::now();
 #pragma omp parallel for schedule(static) num_threads(threads_)
     for (std::size_t i = 0; i < n; ++i)
-      if (!(p.flags[i] & ParticleStore::fixed)) kick(p, i, half);
+      if (!(p.flags[i] & ParticleStore::fixed)) passes::kick(p, i, half);
     stats_.integrate += seconds_since(tk);
   }
   // Work the walls and tools did on the particles this step (for the energy watchdog).

@@ -27,8 +27,10 @@ class NeighborList {
   /// (true for a non-finite x).
   bool built_for(const ParticleStore& p) const { return builds_ > 0 && p.size() == built_at_.size(); }
   bool moved_too_far(std::size_t i, const Vec3& x) const {
-    return !((x - built_at_[i]).squaredNorm() <= 0.25 * skin * skin);
+    return !((x - built_at_[i]).squaredNorm() <= rebuild_reach2());
   }
+  /// The square of how far a particle may move from built_at() before the list is rebuilt.
+  double rebuild_reach2() const { return 0.25 * skin * skin; }
   void build(const ParticleStore& p);
 
   std::size_t builds() const { return builds_; }

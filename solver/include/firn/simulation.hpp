@@ -186,14 +186,6 @@ class Simulation {
     std::vector<std::size_t> first_start, second_start, second_slot;
     /// Indexes the pairs or bonds (first[k], second[k]) of `particles` particles; all entries zero.
     void index(std::size_t particles, const std::vector<Index>& first, const std::vector<Index>& second);
-    /// Adds particle j's entries to f and tq: no branch on which touch, zeros where none do.
-    void add_second_to(std::size_t j, Vec3& f, Vec3& tq) const {
-      const ForceOnParticle* e = on_second.data();
-      for (std::size_t k = second_start[j], end = second_start[j + 1]; k < end; ++k) {
-        f += e[k].force;
-        tq += e[k].torque;
-      }
-    }
   };
   ForcesByParticle pair_forces_, bond_forces_;
   int threads_ = 1;

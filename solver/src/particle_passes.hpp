@@ -1,0 +1,141 @@
+#pragma once
+// The per-particle passes of a step: Velocity Verlet's half kicks and drift, and the sum of
+// each particle's force entries. Four particles at a time in lanes (firn/lanes.hpp), compiled
+// for AVX2 where the CPU has it; a range's last few particles one at a time, with the same
+// IEEE operations, so a particle's result does not depend on where the threads' ranges start.
+#include <firn/contact.hpp>
+#include <firn/lanes.hpp>
+#include <firn/particles.hpp>
+
+#include <cstddef>
+#include <cstring>
+
+namespace firn::passes {
+
+/// Velocity Verlet's half kick of particle i with its present force and torque (h = dt / 2).
+inline void kick(ParticleStore& p, std::size_t i, double h) {
+  p.velocity[i] += h * p.inv_mass[i] * p.force[i];
+  p.angular_velocity[i] += h * p.inv_inertia[i] * p.torque[i];
+}
+
+/// Where the lanes' particles (4 from `first`) are fixed: not integrated.
+FIRN_LANE_INLINE LaneMask fixed_lanes(const ParticleStore& p, std::size_t first) {
+  LaneMask m;
+  for (int l = 0; l < lanes; ++l) m[l] = p.flags[first + static_cast<std::size_t>(l)] & ParticleStore::fixed;
+  return m != 0;
+}
+
+/// The half kick of the lanes' particles, force f and torque t, where they are not fixed;
+/// returns their velocities.
+FIRN_LANE_INLINE Vec3L kick_lanes(ParticleStore& p, std::size_t i, double h, LaneMask fixed, const Vec3L& f,
+                                  const Vec3L& t) {
+  const Vec3L v0 = load_vec3_run(&p.velocity[i]), w0 = load_vec3_run(&p.angular_velocity[i]);
+  // (h / m) f as the one-particle kick computes it: bitwise the same.
+  const Vec3L v = select(fixed, v0, v0 + (h * load_run(&p.inv_mass[i])) * f);
+  store_vec3_run(&p.velocity[i], v);
+  store_vec3_run(&p.angular_velocity[i], select(fixed, w0, w0 + (h * load_run(&p.inv_inertia[i])) * t));
+  return v;
+}
+
+/// The first half kick and the drift of particles [begin, end); returns whether one of them is
+/// now farther than sqrt(reach2) from where `built_at` says it was (nullptr: not checked).
+FIRN_LANE_INLINE bool kick_and_drift(ParticleStore& p, std::size_t begin, std::size_t end, double h, double dt,
+                                     const Vec3* built_at, double reach2) {
+  LaneMask moved{};
+  std::size_t i = begin;
+  for (; i + lanes <= end; i += lanes) {
+    const LaneMask fixed = fixed_lanes(p, i);
+    const Vec3L v = kick_lanes(p, i, h, fixed, load_vec3_run(&p.force[i]), load_vec3_run(&p.torque[i]));
+    const Vec3L x = load_vec3_run(&p.position[i]);
+    const Vec3L moved_to = select(fixed, x, x + dt * v);
+    store_vec3_run(&p.position[i], moved_to);
+    if (built_at) moved |= ~((moved_to - load_vec3_run(built_at + i)).squared_norm() <= reach2);  // NaN: moved
+  }
+  bool any = !none_set(moved);
+  for (; i < end; ++i) {
+    if (!(p.flags[i] & ParticleStore::fixed)) {
+      kick(p, i, h);
+      p.position[i] += dt * p.velocity[i];
+    }
+    if (built_at) any |= !((p.position[i] - built_at[i]).squaredNorm() <= reach2);
+  }
+  return any;
+}
+
+/// A force and a torque, 6 doubles, as one 4-double and one 2-double vector: (fx fy fz tx) (ty tz).
+using Lane2 = double __attribute__((vector_size(2 * sizeof(double))));
+struct Wrench {
+  Lane a;
+  Lane2 b;
+};
+static_assert(sizeof(ForceOnParticle) == 6 * sizeof(double) && sizeof(ContactResult) == 6 * sizeof(double),
+              "entries are summed as 6 consecutive doubles: force, then torque");
+
+/// Adds entries [begin, end) of an array of ForceOnParticle or ContactResult, in order, to (a, b).
+template <class Entry>
+FIRN_LANE_INLINE void add_entries(Lane& a, Lane2& b, const Entry* e, std::size_t begin, std::size_t end) {
+  for (std::size_t k = begin; k < end; ++k) {
+    const double* q = e[k].force.data();
+    Lane ea;
+    Lane2 eb;
+    std::memcpy(&ea, q, sizeof ea);
+    std::memcpy(&eb, q + 4, sizeof eb);
+    a += ea;
+    b += eb;
+  }
+}
+
+/// The entries each particle sums after its own force and torque: the pairs' and bonds' as
+/// second particle, the wall contacts' (start arrays as Simulation::ForcesByParticle's).
+struct ParticleEntries {
+  const ForceOnParticle* pair;
+  const std::size_t* pair_start;
+  const ForceOnParticle* bond;  ///< nullptr: no bonds
+  const std::size_t* bond_start;
+  const ContactResult* wall;    ///< nullptr: no wall candidates
+  const std::size_t* wall_start;
+};
+
+/// Particle i's force and torque plus its entries, summed in the order entries are listed.
+FIRN_LANE_INLINE Wrench summed(const ParticleStore& p, std::size_t i, const ParticleEntries& e) {
+  const Vec3& f = p.force[i];
+  const Vec3& t = p.torque[i];
+  Lane a{f.x(), f.y(), f.z(), t.x()};
+  Lane2 b{t.y(), t.z()};
+  add_entries(a, b, e.pair, e.pair_start[i], e.pair_start[i + 1]);
+  if (e.bond) add_entries(a, b, e.bond, e.bond_start[i], e.bond_start[i + 1]);
+  if (e.wall) add_entries(a, b, e.wall, e.wall_start[i], e.wall_start[i + 1]);
+  return {a, b};
+}
+
+/// Sums every entry into the force and torque of particles [begin, end), then (half_kick > 0)
+/// gives them the second half kick.
+FIRN_LANE_INLINE void sum_and_kick(ParticleStore& p, std::size_t begin, std::size_t end, const ParticleEntries& e,
+                                   double half_kick) {
+  std::size_t i = begin;
+  for (; i + lanes <= end; i += lanes) {
+    const Wrench w[lanes] = {summed(p, i, e), summed(p, i + 1, e), summed(p, i + 2, e), summed(p, i + 3, e)};
+    // Transposed into the lanes: w[l].a = (fx fy fz tx) of lane l, w[l].b = (ty tz).
+    const Lane ab_even = __builtin_shuffle(w[0].a, w[1].a, LaneMask{0, 4, 2, 6});
+    const Lane ab_odd = __builtin_shuffle(w[0].a, w[1].a, LaneMask{1, 5, 3, 7});
+    const Lane cd_even = __builtin_shuffle(w[2].a, w[3].a, LaneMask{0, 4, 2, 6});
+    const Lane cd_odd = __builtin_shuffle(w[2].a, w[3].a, LaneMask{1, 5, 3, 7});
+    const Vec3L f{__builtin_shuffle(ab_even, cd_even, LaneMask{0, 1, 4, 5}),
+                  __builtin_shuffle(ab_odd, cd_odd, LaneMask{0, 1, 4, 5}),
+                  __builtin_shuffle(ab_even, cd_even, LaneMask{2, 3, 6, 7})};
+    const Lane tx = __builtin_shuffle(ab_odd, cd_odd, LaneMask{2, 3, 6, 7});
+    const Vec3L t{tx, Lane{w[0].b[0], w[1].b[0], w[2].b[0], w[3].b[0]},
+                  Lane{w[0].b[1], w[1].b[1], w[2].b[1], w[3].b[1]}};
+    store_vec3_run(&p.force[i], f);
+    store_vec3_run(&p.torque[i], t);
+    if (half_kick > 0.0) kick_lanes(p, i, half_kick, fixed_lanes(p, i), f, t);
+  }
+  for (; i < end; ++i) {
+    const Wrench w = summed(p, i, e);
+    p.force[i] = Vec3(w.a[0], w.a[1], w.a[2]);
+    p.torque[i] = Vec3(w.a[3], w.b[0], w.b[1]);
+    if (half_kick > 0.0 && !(p.flags[i] & ParticleStore::fixed)) kick(p, i, half_kick);
+  }
+}
+
+}  // namespace firn::passes
