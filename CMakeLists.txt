@@ -36,6 +36,9 @@ endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
 # sqrt may then compile to one instruction: no branch to set errno for a negative argument.
 add_compile_options(-fno-math-errno)
+# No fused multiply-adds where a CPU has them (AVX-512's lane loops, -march=native): a * b + c
+# rounded twice everywhere, so every version of the loops gives the same results (firn/lanes.hpp).
+add_compile_options(-ffp-contract=off)
 if(FIRN_NATIVE)
   add_compile_options(-march=native)
 endif()

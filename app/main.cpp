@@ -70,7 +70,7 @@ void print_info(firn::PluginRegistry& registry) {
   const firn::BuildInfo b = firn::build_info();
   std::cout << "firn " << b.version << "\n"
             << "build: OpenMP " << (b.openmp ? "on (" + std::to_string(b.max_threads) + " threads)" : "off")
-            << ", " << b.compiler << "\n"
+            << ", " << b.compiler << ", lane loops " << b.lane_loops << "\n"
             << "plugin search directories, in order (FIRN_PLUGIN_PATH first):\n";
   for (const auto& dir : registry.search_dirs()) {
     std::error_code error;

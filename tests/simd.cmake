@@ -1,4 +1,4 @@
-# The AVX2 contact and bond loops give the same files as the portable ones, byte for byte
+# The AVX2 and AVX-512 contact, bond and particle loops give the same files as the portable ones, byte for byte
 # (tests/scripts/simd_check.sh): a bonded sample under a plate, and a heap on a meshed pedestal.
 function(firn_simd_test name scene)
   add_test(NAME simd_same_results_${name}

@@ -729,8 +729,8 @@ int main(int argc, char** argv) {
     }
   }
   const BuildInfo info = build_info();
-  std::printf("firn-bench %s, %s, OpenMP %s, up to %d threads\n", info.version.c_str(), info.compiler.c_str(),
-              info.openmp ? "on" : "off", info.max_threads);
+  std::printf("firn-bench %s, %s, OpenMP %s, up to %d threads, lane loops %s\n", info.version.c_str(),
+              info.compiler.c_str(), info.openmp ? "on" : "off", info.max_threads, info.lane_loops.c_str());
   try {
     PluginRegistry registry({args.plugins});
     int rc = 0;

@@ -1,4 +1,5 @@
 #include <firn/build_info.hpp>
+#include <firn/lanes.hpp>
 
 #ifdef FIRN_WITH_OPENMP
 #include <omp.h>
@@ -18,6 +19,7 @@ BuildInfo build_info() {
 #endif
   b.install_plugin_dir = FIRN_INSTALL_PLUGIN_DIR;
   b.compiler = std::string("g++ ") + __VERSION__;
+  b.lane_loops = lane_code_name(lane_code());
   return b;
 }
 

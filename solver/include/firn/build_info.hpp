@@ -10,6 +10,7 @@ struct BuildInfo {
   int max_threads;
   std::string install_plugin_dir;  ///< where `cmake --install` puts plugins
   std::string compiler;
+  std::string lane_loops;  ///< the version of the contact, bond and particle loops this CPU runs (firn/lanes.hpp)
 };
 
 BuildInfo build_info();

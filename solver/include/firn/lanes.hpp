@@ -21,35 +21,67 @@ using LaneMask = std::int64_t __attribute__((vector_size(lanes * sizeof(std::int
 #define FIRN_LAMBDA_INLINE __attribute__((always_inline))
 
 // A build for x86-64 without AVX2 (the portable one) also compiles the contact and bond loops
-// for AVX2 and picks them at run time (contact.hpp). Without FMA: the AVX2 loops do the same
-// IEEE operations as the portable ones, so results do not depend on the CPU, and terms that
-// cancel exactly (a bond bent symmetrically has no shear) still do. FIRN_NO_AVX2_DISPATCH
-// turns the dispatch off at build time, the environment variable FIRN_NO_AVX2=1 at run time.
+// for AVX2, and for AVX2 with AVX-512's 32 vector registers (still 4-lane, 256-bit vectors: the
+// loops' values stay in registers instead of the stack), and picks one at run time. Without FMA:
+// every version does the same IEEE operations as the portable one, so results do not depend on
+// the CPU, and terms that cancel exactly (a bond bent symmetrically has no shear) still do.
+// FIRN_NO_AVX2_DISPATCH turns the dispatch off at build time; at run time the environment
+// variable FIRN_NO_AVX512=1 keeps to the AVX2 loops, FIRN_NO_AVX2=1 to the portable ones.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__AVX2__) && !defined(FIRN_NO_AVX2_DISPATCH)
 #define FIRN_AVX2_DISPATCH 1
 #define FIRN_TARGET_AVX2 __attribute__((target("avx2")))
-/// Whether to run the AVX2 loops: the CPU has AVX2 and FIRN_NO_AVX2 is not set (checked once).
-inline bool cpu_has_avx2() {
-  static const bool has = __builtin_cpu_supports("avx2") && !std::getenv("FIRN_NO_AVX2");
-  return has;
-}
+#define FIRN_TARGET_AVX512 __attribute__((target("avx2,avx512f,avx512vl")))
 #else
 #define FIRN_AVX2_DISPATCH 0
 #endif
+
+/// Which compiled version of the lane loops runs.
+enum class LaneCode { portable, avx2, avx512 };
+
+/// The best version the CPU runs, less what FIRN_NO_AVX2 / FIRN_NO_AVX512 rule out (chosen once).
+inline LaneCode lane_code() {
+#if FIRN_AVX2_DISPATCH
+  static const LaneCode code = [] {
+    if (!__builtin_cpu_supports("avx2") || std::getenv("FIRN_NO_AVX2")) return LaneCode::portable;
+    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") && !std::getenv("FIRN_NO_AVX512"))
+      return LaneCode::avx512;
+    return LaneCode::avx2;
+  }();
+  return code;
+#else
+  return LaneCode::portable;
+#endif
+}
+
+inline const char* lane_code_name(LaneCode code) {
+  switch (code) {
+    case LaneCode::avx2: return "avx2";
+    case LaneCode::avx512: return "avx2+avx512vl";
+    default: return "portable";
+  }
+}
 
 #if FIRN_AVX2_DISPATCH
 template <class Loop>
 FIRN_TARGET_AVX2 void run_lanes_avx2(const Loop& loop) {
   loop();
 }
+template <class Loop>
+FIRN_TARGET_AVX512 void run_lanes_avx512(const Loop& loop) {
+  loop();
+}
 #endif
 
-/// Runs `loop`, an always-inline lambda around a loop over lanes, compiled for AVX2 where the
-/// CPU has it and portable elsewhere: the one place the contact and bond loops are dispatched.
+/// Runs `loop`, an always-inline lambda around a loop over lanes, in the version lane_code()
+/// picks: the one place the contact, bond and particle loops are dispatched.
 template <class Loop>
 void run_lanes(const Loop& loop) {
 #if FIRN_AVX2_DISPATCH
-  if (cpu_has_avx2()) return run_lanes_avx2(loop);
+  switch (lane_code()) {
+    case LaneCode::avx512: return run_lanes_avx512(loop);
+    case LaneCode::avx2: return run_lanes_avx2(loop);
+    default: break;
+  }
 #endif
   loop();
 }
