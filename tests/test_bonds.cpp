@@ -514,6 +514,22 @@ TEST_CASE("a loaded bonded pair spinning about its own axis keeps its loads in t
   }
 }
 
+TEST_CASE("a loaded bonded pair spinning by more than 1e-3 rad a step keeps its loads in the body frame",
+          "[bond][objectivity]") {
+  // 2e4 rad/s about the bond axis: 2e-3 rad a step, past the Taylor series' range, so the bond
+  // law takes its out-of-line batch with libm's cos and sin (parallel_bond's update_spinning).
+  const Vec3 omega(2e4, 0, 0);
+  BondedPair pair = bonded_pair(R, GAP, pair_bond(NEVER, NEVER), DT);
+  preload(pair);
+  const SpinResult r = spin(pair, omega, 0.25);
+  std::cout << "rigid spin about x at 2e-3 rad a step, loaded, quarter turn: rel. change Fn " << r.fn << ", Mt "
+            << r.mt << ", Fs (body frame) " << r.fs << ", Mb (body frame) " << r.mb << "\n";
+  CHECK(r.fn < 1e-9);
+  CHECK(r.mt < 1e-9);
+  CHECK(r.fs < 1e-3);
+  CHECK(r.mb < 1e-3);
+}
+
 // ---------------------------------------------------------------------------------------------
 // 6. Cantilever chain against Euler-Bernoulli
 // ---------------------------------------------------------------------------------------------

@@ -44,63 +44,56 @@ class ParallelBond final : public BondLaw {
     std::size_t batch[lanes];
     int filled = 0;
     std::size_t newly_broken = 0;
+    // What the loads keep of themselves over the step (relaxation), computed once: a call to
+    // libm inside the batch loop would keep its values on the stack.
+    const double keep = relaxation_time_ > 0.0 ? std::exp(-block.dt / relaxation_time_) : 1.0;
     for (std::size_t b = block.begin; b < block.end; ++b) {
       if (block.bonds->broken[b]) continue;
       batch[filled++] = b;
       if (filled == lanes) {
-        newly_broken += update(block, batch, lanes);
+        newly_broken += update_batch(block, batch, lanes, keep);
         filled = 0;
       }
     }
-    if (filled > 0) newly_broken += update(block, batch, filled);
+    if (filled > 0) newly_broken += update_batch(block, batch, filled, keep);
     block.newly_broken = newly_broken;
   }
 
-  /// Updates bonds batch[0..count) (lanes past count repeat bond batch[0] and are not stored);
-  /// returns how many broke.
-  FIRN_KERNEL_INLINE std::size_t update(BondBlock& block, const std::size_t* batch, int count) const {
+  /// Updates bonds batch[0..count) (lanes past count repeat bond batch[0] and are not stored), the
+  /// loads first scaled by `keep`; returns how many broke.
+  template <bool libm_trig>
+  FIRN_KERNEL_INLINE std::size_t update(BondBlock& block, const std::size_t* batch, int count, double keep) const {
     const ParticleStore& p = *block.particles;
     BondStore& s = *block.bonds;
     const double dt = block.dt;
-    ParticlePairLanes q;
-    Vec3L shear{}, bend{};
-    Lane rb{}, kn{}, ks{}, normal_strength{}, shear_strength{}, damping{}, fn{}, twist{};
     Index ii[lanes], jj[lanes];
     // The usual batch: `lanes` intact bonds in a row, whose state is loaded and stored as vectors.
     const std::size_t b0 = batch[0];
     const bool in_a_row = count == lanes && batch[lanes - 1] == b0 + lanes - 1;
-    if (in_a_row) {
-      std::memcpy(ii, &s.first[b0], sizeof ii);
-      std::memcpy(jj, &s.second[b0], sizeof jj);
-      rb = load_run(&s.radius[b0]);
-      kn = load_run(&s.kn[b0]);  // per area, N/m^3
-      ks = load_run(&s.ks[b0]);
-      normal_strength = load_run(&s.normal_strength[b0]);
-      shear_strength = load_run(&s.shear_strength[b0]);
-      damping = load_run(&s.damping[b0]);
-      fn = load_run(&s.normal_force[b0]);
-      shear = load_vec3_run(&s.shear_force[b0]);
-      twist = load_run(&s.twist_moment[b0]);
-      bend = load_vec3_run(&s.bend_moment[b0]);
-    } else {
-      for (int l = 0; l < lanes; ++l) {
-        const std::size_t b = batch[l < count ? l : 0];
-        ii[l] = s.first[b];
-        jj[l] = s.second[b];
-        rb[l] = s.radius[b];
-        kn[l] = s.kn[b];
-        ks[l] = s.ks[b];
-        normal_strength[l] = s.normal_strength[b];
-        shear_strength[l] = s.shear_strength[b];
-        damping[l] = s.damping[b];
-        fn[l] = s.normal_force[b];
-        shear.set(l, s.shear_force[b]);
-        twist[l] = s.twist_moment[b];
-        bend.set(l, s.bend_moment[b]);
-      }
+    std::size_t bb[lanes];
+    for (int l = 0; l < lanes; ++l) {
+      bb[l] = batch[l < count ? l : 0];
+      ii[l] = s.first[bb[l]];
+      jj[l] = s.second[bb[l]];
     }
+    // Each value built whole (not lane by lane), so that it can stay in a register.
+    const auto row = [&](const std::vector<double>& v) FIRN_LAMBDA_INLINE {
+      return in_a_row ? load_run(&v[b0]) : Lane{v[bb[0]], v[bb[1]], v[bb[2]], v[bb[3]]};
+    };
+    const auto vec3_row = [&](const std::vector<Vec3>& v) FIRN_LAMBDA_INLINE {
+      if (in_a_row) return load_vec3_run(&v[b0]);
+      const Vec3 &a = v[bb[0]], &b = v[bb[1]], &c = v[bb[2]], &d = v[bb[3]];
+      return Vec3L{Lane{a.x(), b.x(), c.x(), d.x()}, Lane{a.y(), b.y(), c.y(), d.y()},
+                   Lane{a.z(), b.z(), c.z(), d.z()}};
+    };
+    const Lane rb = row(s.radius), kn = row(s.kn) /* per area, N/m^3 */, ks = row(s.ks);
+    const Lane normal_strength = row(s.normal_strength), shear_strength = row(s.shear_strength);
+    const Lane damping = row(s.damping);
+    Lane fn = row(s.normal_force), twist = row(s.twist_moment);
+    Vec3L shear = vec3_row(s.shear_force), bend = vec3_row(s.bend_moment);
+    ParticlePairLanes q;
     q.load(p, ii, jj);
-    const auto& [d, vi, vj, wi, wj, ri, rj, mi, mj] = q;
+    const auto [d, vi, vj, wi, wj, ri, rj, mi, mj] = q;  // copies: values, not references into q
     const Lane dist = lane_sqrt(d.squared_norm());
     // Divided, not multiplied by 1 / dist: a bond along an axis then has an exact unit normal, and
     // no shear creeps into pure tension.
@@ -115,8 +108,7 @@ class ParallelBond final : public BondLaw {
     const Vec3L wb = w - wn * n;
 
     const Lane area = pi * rb * rb, inertia = 0.25 * pi * rb * rb * rb * rb, polar = 2.0 * inertia;
-    if (relaxation_time_ > 0.0) {  // a Maxwell element: the stored loads fade, the increments stay
-      const double keep = std::exp(-dt / relaxation_time_);
+    if (keep < 1.0) {  // a Maxwell element: the stored loads fade, the increments stay
       fn *= keep;
       shear = keep * shear;
       twist *= keep;
@@ -127,7 +119,7 @@ class ParallelBond final : public BondLaw {
     // The bond also turns about its own axis with the mean spin of its spheres (PFC).
     const Lane spin = 0.5 * (wi + wj).dot(n) * dt;
     Lane cs, sn;
-    small_angle_cos_sin(spin, cs, sn);
+    if (!small_angle_cos_sin<libm_trig>(spin, cs, sn)) return spinning;  // before anything is stored
     turn_into_plane(shear, n);
     shear = cs * shear + sn * n.cross(shear);
     shear -= (ks * area * dt) * vt;
@@ -189,16 +181,41 @@ class ParallelBond final : public BondLaw {
 
   /// cos and sin of the bond's spin in one step: a few 1e-4 rad, where their Taylor series to
   /// the 5th order is exact to rounding (error below 1e-20 under 1e-3 rad); libm past that.
-  FIRN_KERNEL_INLINE static void small_angle_cos_sin(Lane a, Lane& c, Lane& s) {
+  /// Returns false, c and s unset, where a lane's angle is past that and `libm` is false.
+  template <bool libm>
+  FIRN_KERNEL_INLINE static bool small_angle_cos_sin(Lane a, Lane& c, Lane& s) {
+    const LaneMask large = ~(lane_abs(a) < 1e-3);  // NaN too
+    if constexpr (!libm) {
+      if (!none_set(large)) return false;
+    }
     const Lane a2 = a * a;
     c = 1.0 - a2 * (0.5 - a2 * (1.0 / 24.0));
     s = a * (1.0 - a2 * (1.0 / 6.0 - a2 * (1.0 / 120.0)));
-    for (int l = 0; l < lanes; ++l)
-      if (!(std::abs(a[l]) < 1e-3)) {
-        c[l] = std::cos(a[l]);
-        s[l] = std::sin(a[l]);
-      }
+    if constexpr (libm) {
+      for (int l = 0; l < lanes; ++l)
+        if (large[l]) {
+          c[l] = std::cos(a[l]);
+          s[l] = std::sin(a[l]);
+        }
+    }
+    return true;
   }
+
+  /// A batch with a bond spinning by more than 1e-3 rad in a step (rare): update<true>, out of
+  /// line, so that the usual batch loop calls no libm function and keeps its values in registers
+  /// (a call clobbers every vector register). Portable code, the same IEEE operations.
+  __attribute__((noinline)) std::size_t update_spinning(BondBlock& block, const std::size_t* batch, int count,
+                                                        double keep) const {
+    return update<true>(block, batch, count, keep);
+  }
+
+  /// update<false>, or update_spinning where a bond of the batch spins too fast for it.
+  FIRN_KERNEL_INLINE std::size_t update_batch(BondBlock& block, const std::size_t* batch, int count,
+                                              double keep) const {
+    const std::size_t broke = update<false>(block, batch, count, keep);
+    return broke != spinning ? broke : update_spinning(block, batch, count, keep);
+  }
+  static constexpr std::size_t spinning = ~std::size_t{0};  ///< update<false>: nothing done, see update_spinning
 
   bool compression_breaks_ = false;
   double relaxation_time_ = 0.0;
