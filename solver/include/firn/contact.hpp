@@ -59,14 +59,16 @@ FIRN_LANE_INLINE void store_history(double* const* history, int offset, const Ve
 }
 
 /// The rows of a per-material-pair coefficient table for the lanes' pairs; `rows(&T::field)`
-/// gathers one coefficient.
+/// gathers one coefficient. With one material (a table of one row) it is broadcast instead.
 template <class T>
 struct LaneRows {
   const T* row[lanes];
-  LaneRows(const std::vector<T>& table, const Index* pair) {
-    for (int l = 0; l < lanes; ++l) row[l] = &table[static_cast<std::size_t>(pair[l])];
+  bool one_row;
+  LaneRows(const std::vector<T>& table, const Index* pair) : one_row(table.size() == 1) {
+    for (int l = 0; l < lanes; ++l) row[l] = &table[one_row ? 0 : static_cast<std::size_t>(pair[l])];
   }
   FIRN_LANE_INLINE Lane operator()(double T::*field) const {
+    if (one_row) return lane_splat(row[0]->*field);
     Lane v;
     for (int l = 0; l < lanes; ++l) v[l] = row[l]->*field;
     return v;
@@ -185,7 +187,7 @@ FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
       const std::size_t k = batch[l < n ? l : 0];
       ii[l] = b.first[k];
       jj[l] = b.second[k];
-      c.pair[l] = mat[ii[l]] * nmat_stride + mat[jj[l]];
+      c.pair[l] = nmat_stride == 1 ? 0 : mat[ii[l]] * nmat_stride + mat[jj[l]];
       c.history[l] = l < n ? b.history + k * hs : scratch + l * hs;
     }
     ParticlePairLanes q;
