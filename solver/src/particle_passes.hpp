@@ -1,19 +1,21 @@
 #pragma once
 // The per-particle passes of a step: Velocity Verlet's half kicks and drift, and the sum of
-// each particle's force entries. Four particles at a time in lanes (firn/lanes.hpp), compiled
-// for AVX2 where the CPU has it; a range's last few particles one at a time, with the same
-// IEEE operations, so a particle's result does not depend on where the threads' ranges start.
+// each particle's force entries. Four particles at a time in lanes (firn/lanes.hpp) where the
+// CPU has AVX2 (`run` below); a range's last few particles, and every particle in the portable
+// build, one at a time with the same IEEE operations, so a particle's result does not depend on
+// where the threads' ranges start or on the CPU.
 #include <firn/contact.hpp>
 #include <firn/lanes.hpp>
 #include <firn/particles.hpp>
 
 #include <cstddef>
 #include <cstring>
+#include <type_traits>
 
 namespace firn::passes {
 
 /// Velocity Verlet's half kick of particle i with its present force and torque (h = dt / 2).
-inline void kick(ParticleStore& p, std::size_t i, double h) {
+FIRN_LANE_INLINE void kick(ParticleStore& p, std::size_t i, double h) {
   p.velocity[i] += h * p.inv_mass[i] * p.force[i];
   p.angular_velocity[i] += h * p.inv_inertia[i] * p.torque[i];
 }
@@ -39,11 +41,14 @@ FIRN_LANE_INLINE Vec3L kick_lanes(ParticleStore& p, std::size_t i, double h, Lan
 
 /// The first half kick and the drift of particles [begin, end); returns whether one of them is
 /// now farther than sqrt(reach2) from where `built_at` says it was (nullptr: not checked).
+/// in_lanes = false: one particle at a time, for the portable build (SSE2 has no shuffles of
+/// 4 doubles, so the transposes would cost more than they save).
+template <bool in_lanes>
 FIRN_LANE_INLINE bool kick_and_drift(ParticleStore& p, std::size_t begin, std::size_t end, double h, double dt,
                                      const Vec3* built_at, double reach2) {
   LaneMask moved{};
   std::size_t i = begin;
-  for (; i + lanes <= end; i += lanes) {
+  for (; in_lanes && i + lanes <= end; i += lanes) {
     const LaneMask fixed = fixed_lanes(p, i);
     const Vec3L v = kick_lanes(p, i, h, fixed, load_vec3_run(&p.force[i]), load_vec3_run(&p.torque[i]));
     const Vec3L x = load_vec3_run(&p.position[i]);
@@ -85,6 +90,10 @@ FIRN_LANE_INLINE void add_entries(Lane& a, Lane2& b, const Entry* e, std::size_t
   }
 }
 
+/// The torque member of each kind of entry.
+constexpr Vec3 ForceOnParticle::*torque_of(const ForceOnParticle*) { return &ForceOnParticle::torque; }
+constexpr Vec3 ContactResult::*torque_of(const ContactResult*) { return &ContactResult::rolling_torque; }
+
 /// The entries each particle sums after its own force and torque: the pairs' and bonds' as
 /// second particle, the wall contacts' (start arrays as Simulation::ForcesByParticle's).
 struct ParticleEntries {
@@ -109,11 +118,12 @@ FIRN_LANE_INLINE Wrench summed(const ParticleStore& p, std::size_t i, const Part
 }
 
 /// Sums every entry into the force and torque of particles [begin, end), then (half_kick > 0)
-/// gives them the second half kick.
+/// gives them the second half kick (in_lanes: as for kick_and_drift).
+template <bool in_lanes>
 FIRN_LANE_INLINE void sum_and_kick(ParticleStore& p, std::size_t begin, std::size_t end, const ParticleEntries& e,
                                    double half_kick) {
   std::size_t i = begin;
-  for (; i + lanes <= end; i += lanes) {
+  for (; in_lanes && i + lanes <= end; i += lanes) {
     const Wrench w[lanes] = {summed(p, i, e), summed(p, i + 1, e), summed(p, i + 2, e), summed(p, i + 3, e)};
     // Transposed into the lanes: w[l].a = (fx fy fz tx) of lane l, w[l].b = (ty tz).
     const Lane ab_even = __builtin_shuffle(w[0].a, w[1].a, LaneMask{0, 4, 2, 6});
@@ -130,12 +140,29 @@ FIRN_LANE_INLINE void sum_and_kick(ParticleStore& p, std::size_t begin, std::siz
     store_vec3_run(&p.torque[i], t);
     if (half_kick > 0.0) kick_lanes(p, i, half_kick, fixed_lanes(p, i), f, t);
   }
-  for (; i < end; ++i) {
-    const Wrench w = summed(p, i, e);
-    p.force[i] = Vec3(w.a[0], w.a[1], w.a[2]);
-    p.torque[i] = Vec3(w.a[3], w.b[0], w.b[1]);
+  for (; i < end; ++i) {  // the same sums with Eigen's 3-vectors
+    Vec3 f = p.force[i], t = p.torque[i];
+    const auto add = [&](const auto* entry, const std::size_t* start) FIRN_LAMBDA_INLINE {
+      for (std::size_t k = start[i]; k < start[i + 1]; ++k) {
+        f += entry[k].force;
+        t += entry[k].*torque_of(entry);
+      }
+    };
+    add(e.pair, e.pair_start);
+    if (e.bond) add(e.bond, e.bond_start);
+    if (e.wall) add(e.wall, e.wall_start);
+    p.force[i] = f;
+    p.torque[i] = t;
     if (half_kick > 0.0 && !(p.flags[i] & ParticleStore::fixed)) kick(p, i, half_kick);
   }
+}
+
+/// Runs pass(std::true_type) in lanes where the lane loops are compiled for AVX2 or better, else
+/// pass(std::false_type) one particle at a time.
+template <class Pass>
+void run(const Pass& pass) {
+  if (lane_code() == LaneCode::portable) return pass(std::false_type{});
+  run_lanes([&]() FIRN_LAMBDA_INLINE { pass(std::true_type{}); });
 }
 
 }  // namespace firn::passes

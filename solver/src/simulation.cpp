@@ -577,7 +577,9 @@ void Simulation::force_pass(bool advance_bonds, double half_kick, ForcePassCount
                                           ncand > 0 ? candidate_result_.data() : nullptr,
                                           candidate_start_.data()};
     const auto [share_begin, share_end] = lane_share(n);
-    run_lanes([&]() FIRN_LAMBDA_INLINE { passes::sum_and_kick(p, share_begin, share_end, entries, half_kick); });
+    passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
+      passes::sum_and_kick<in_lanes>(p, share_begin, share_end, entries, half_kick);
+    });
   }
 #pragma omp atomic
   counts.touching += touching;
@@ -837,8 +839,9 @@ void Simulation::step() {
     const auto [share_begin, share_end] = lane_share(n);
     const Vec3* built_at = list_built ? neighbors_.built_at().data() : nullptr;
     bool moved_mine = false;
-    run_lanes([&]() FIRN_LAMBDA_INLINE {
-      moved_mine = passes::kick_and_drift(p, share_begin, share_end, half, dt, built_at, neighbors_.rebuild_reach2());
+    passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
+      moved_mine =
+          passes::kick_and_drift<in_lanes>(p, share_begin, share_end, half, dt, built_at, neighbors_.rebuild_reach2());
     });
     if (moved_mine) {
 #pragma omp atomic
