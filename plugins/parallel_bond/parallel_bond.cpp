@@ -6,7 +6,6 @@
 #include <firn/plugin.hpp>
 
 #include <cmath>
-#include <cstring>
 
 namespace {
 
