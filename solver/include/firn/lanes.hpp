@@ -48,6 +48,10 @@ inline LaneCode lane_code() {
     return LaneCode::avx2;
   }();
   return code;
+#elif defined(__AVX512VL__)  // a build for this CPU (-march=native): one version, the compiler's
+  return LaneCode::avx512;
+#elif defined(__AVX2__)
+  return LaneCode::avx2;
 #else
   return LaneCode::portable;
 #endif
