@@ -42,23 +42,28 @@ int thread_count() {
   return 1;
 #endif
 }
-/// The calling thread's share of n particles, in whole lanes but the last (a static schedule).
-std::pair<std::size_t, std::size_t> lane_share(std::size_t n) {
-  std::size_t t = 0, nt = 1;
-#ifdef FIRN_WITH_OPENMP
-  t = static_cast<std::size_t>(omp_get_thread_num());
-  nt = static_cast<std::size_t>(omp_get_num_threads());
-#endif
-  const std::size_t runs = (n + lanes - 1) / lanes;
-  return {std::min(n, runs * t / nt * lanes), std::min(n, runs * (t + 1) / nt * lanes)};
-}
-
 int thread_id() {
 #ifdef FIRN_WITH_OPENMP
   return omp_get_thread_num();
 #else
   return 0;
 #endif
+}
+
+/// Threads in the calling parallel region (1 outside one).
+std::size_t team_size() {
+#ifdef FIRN_WITH_OPENMP
+  return static_cast<std::size_t>(omp_get_num_threads());
+#else
+  return 1;
+#endif
+}
+
+/// The calling thread's share of n particles, in whole lanes but the last (a static schedule).
+std::pair<std::size_t, std::size_t> lane_share(std::size_t n) {
+  const std::size_t t = static_cast<std::size_t>(thread_id()), nt = team_size();
+  const std::size_t runs = (n + lanes - 1) / lanes;
+  return {std::min(n, runs * t / nt * lanes), std::min(n, runs * (t + 1) / nt * lanes)};
 }
 
 std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
@@ -508,11 +513,7 @@ void Simulation::force_pass(bool advance_bonds, double half_kick, ForcePassCount
   // depend on the number of threads. One parallel region: on a loaded machine each place
   // where the threads wait for each other costs more than the walls' work.
   {
-    const std::size_t t = static_cast<std::size_t>(thread_id());
-    std::size_t nt = 1;
-#ifdef FIRN_WITH_OPENMP
-    nt = static_cast<std::size_t>(omp_get_num_threads());
-#endif
+    const std::size_t t = static_cast<std::size_t>(thread_id()), nt = team_size();
     // The thread's particles, and their pairs as first: a split at a particle boundary near
     // npairs * t / nt, so the pair law can add to particle i's force while no other thread does.
     const auto split = [&](std::size_t part) {
@@ -762,12 +763,8 @@ void Simulation::run_wall_law(const std::vector<WallContact>& contacts, std::vec
   // One block per thread: the law's virtual call once per block.
 #pragma omp parallel num_threads(threads_)
   {
-    int t = thread_id(), nt = 1;
-#ifdef FIRN_WITH_OPENMP
-    nt = omp_get_num_threads();
-#endif
-    const std::size_t begin = count * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
-    const std::size_t end = count * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
+    const std::size_t t = static_cast<std::size_t>(thread_id()), nt = team_size();
+    const std::size_t begin = count * t / nt, end = count * (t + 1) / nt;
     WallBlock block{&particles_, contacts.data() + begin, end - begin, results.data() + begin, config_.timestep};
     if (block.count > 0) law_->wall_contacts(block);
   }
