@@ -6,6 +6,7 @@
 // where the threads' ranges start or on the CPU.
 #include <firn/contact.hpp>
 #include <firn/lanes.hpp>
+#include <firn/neighbor.hpp>
 #include <firn/particles.hpp>
 
 #include <cstddef>
@@ -39,13 +40,15 @@ FIRN_LANE_INLINE Vec3L kick_lanes(ParticleStore& p, std::size_t i, double h, Lan
   return v;
 }
 
-/// The first half kick and the drift of particles [begin, end); returns whether one of them is
-/// now farther than sqrt(reach2) from where `built_at` says it was (nullptr: not checked).
+/// The first half kick and the drift of particles [begin, end); returns whether one of them
+/// moved too far since `list` was built (NeighborList::moved_too_far; nullptr: not checked).
 /// in_lanes = false: one particle at a time, for the portable build (SSE2 has no shuffles of
 /// 4 doubles, so the transposes would cost more than they save).
 template <bool in_lanes>
 FIRN_LANE_INLINE bool kick_and_drift(ParticleStore& p, std::size_t begin, std::size_t end, double h, double dt,
-                                     const Vec3* built_at, double reach2) {
+                                     const NeighborList* list) {
+  const Vec3* built_at = list ? list->built_at().data() : nullptr;
+  const double reach2 = list ? list->rebuild_reach2() : 0.0;
   LaneMask moved{};
   std::size_t i = begin;
   for (; in_lanes && i + lanes <= end; i += lanes) {
@@ -54,7 +57,8 @@ FIRN_LANE_INLINE bool kick_and_drift(ParticleStore& p, std::size_t begin, std::s
     const Vec3L x = load_vec3_run(&p.position[i]);
     const Vec3L moved_to = select(fixed, x, x + dt * v);
     store_vec3_run(&p.position[i], moved_to);
-    if (built_at) moved |= ~((moved_to - load_vec3_run(built_at + i)).squared_norm() <= reach2);  // NaN: moved
+    // moved_too_far in lanes (NaN: moved).
+    if (built_at) moved |= ~((moved_to - load_vec3_run(built_at + i)).squared_norm() <= reach2);
   }
   bool any = !none_set(moved);
   for (; i < end; ++i) {
@@ -62,7 +66,7 @@ FIRN_LANE_INLINE bool kick_and_drift(ParticleStore& p, std::size_t begin, std::s
       kick(p, i, h);
       p.position[i] += dt * p.velocity[i];
     }
-    if (built_at) any |= !((p.position[i] - built_at[i]).squaredNorm() <= reach2);
+    if (list) any |= list->moved_too_far(i, p.position[i]);
   }
   return any;
 }

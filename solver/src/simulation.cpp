@@ -834,11 +834,10 @@ void Simulation::step() {
   {
     const auto td = Clock::now();
     const auto [share_begin, share_end] = lane_share(n);
-    const Vec3* built_at = list_built ? neighbors_.built_at().data() : nullptr;
+    const NeighborList* list = list_built ? &neighbors_ : nullptr;
     bool moved_mine = false;
     passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
-      moved_mine =
-          passes::kick_and_drift<in_lanes>(p, share_begin, share_end, half, dt, built_at, neighbors_.rebuild_reach2());
+      moved_mine = passes::kick_and_drift<in_lanes>(p, share_begin, share_end, half, dt, list);
     });
     if (moved_mine) {
 #pragma omp atomic
