@@ -76,3 +76,43 @@ TEST_CASE("lane_bits, lane_sets and the flag bits agree with a lane-by-lane coun
     }
   }
 }
+
+TEST_CASE("the 8-lane gathers, lane bits, lane sets and flag bits of the AVX-512 contact loops") {
+  constexpr int w = firn::wide_lanes;
+  Vec3Array v;
+  std::vector<double> s;
+  for (int i = 0; i < 11; ++i) {
+    v.push_back(numbered(i));
+    s.push_back(0.5 * i);
+  }
+  const Index index[w] = {10, 0, 3, 10, 7, 2, 9, 1};  // the last element, twice
+  const firn::Vec3Of<w> g = firn::gather_vec3s<w>(v.data(), index);
+  const firn::LaneOf<w> d = firn::gather_lanes<w>(s.data(), index);
+  for (int l = 0; l < w; ++l) {
+    CHECK(g.at(l) == v[static_cast<std::size_t>(index[l])]);
+    CHECK(d[l] == s[static_cast<std::size_t>(index[l])]);
+  }
+
+  for (unsigned bits = 0; bits < (1u << w); ++bits) {
+    firn::LaneMaskOf<w> m{};
+    std::uint8_t flags[w + 1];
+    for (int l = 0; l < w; ++l) {
+      m[l] = (bits >> l & 1u) ? -1 : 0;
+      flags[l] = static_cast<std::uint8_t>(bits >> l & 1u);
+    }
+    flags[w] = 7;
+    REQUIRE(firn::lane_bits(m) == bits);
+    const firn::LaneSetOf<w>& set = firn::lane_set_table<w>[bits];
+    int count = 0;
+    for (int l = 0; l < w; ++l)
+      if (bits >> l & 1u) REQUIRE(set.lane[count++] == l);
+    REQUIRE(set.count == count);
+    for (int n = 0; n <= w; ++n) {
+      REQUIRE(firn::load_flag_bits<w>(flags, n) == (bits & ((1u << n) - 1)));
+      std::uint8_t out[w + 1];
+      for (auto& o : out) o = 9;
+      firn::store_flag_bits<w>(out, n, bits);
+      for (int l = 0; l <= w; ++l) REQUIRE(out[l] == (l < n ? flags[l] : 9));
+    }
+  }
+}

@@ -13,8 +13,10 @@ struct ExampleKernel {
 
   firn::Index material_count() const { return materials; }
   bool rolling() const { return false; }
-  // Called for firn::lanes contacts at a time: each firn::Lane holds one value per contact.
-  FIRN_KERNEL_INLINE void operator()(const firn::ContactLanes& c, double, firn::ResultLanes& out) const {
+  // Called for W contacts at a time (4, or 8 where the CPU has AVX-512): each firn::LaneOf<W>
+  // holds one value per contact.
+  template <int W>
+  FIRN_KERNEL_INLINE void operator()(const firn::ContactLanes<W>& c, double, firn::ResultLanes<W>& out) const {
     out.force = (stiffness * c.overlap) * c.normal;
   }
 };

@@ -28,15 +28,17 @@ struct HertzMindlinKernel {
   Index material_count() const { return materials; }
   bool rolling() const { return any_rolling; }
 
-  FIRN_KERNEL_INLINE void operator()(const ContactLanes& c, double dt, ResultLanes& out) const {
-    const LaneRows<Coefficients> q(pairs, c.pair);
-    const Lane root = lane_sqrt(c.radius_eff * c.overlap);
-    const Lane kn = q(&Coefficients::four_thirds_young) * root;  // Fn = kn * overlap = 4/3 E* sqrt(R*) d^1.5
-    const Lane st = q(&Coefficients::eight_shear) * root;        // St = 8 G* sqrt(R* d)
+  template <int W>
+  FIRN_KERNEL_INLINE void operator()(const ContactLanes<W>& c, double dt, ResultLanes<W>& out) const {
+    using L = LaneOf<W>;
+    const LaneRows<Coefficients, W> q(pairs, c.pair);
+    const L root = lane_sqrt(c.radius_eff * c.overlap);
+    const L kn = q(&Coefficients::four_thirds_young) * root;  // Fn = kn * overlap = 4/3 E* sqrt(R*) d^1.5
+    const L st = q(&Coefficients::eight_shear) * root;        // St = 8 G* sqrt(R* d)
     // gamma = 2 sqrt(5/6) |beta| sqrt(S m*), S = 2 E* root or 8 G* root: one shared sqrt.
-    const Lane root_m = lane_sqrt(root * c.mass_eff);
-    const Lane vn = c.velocity.dot(c.normal);
-    const Lane fn = kn * c.overlap - q(&Coefficients::normal_damping) * root_m * vn;
+    const L root_m = lane_sqrt(root * c.mass_eff);
+    const L vn = c.velocity.dot(c.normal);
+    const L fn = kn * c.overlap - q(&Coefficients::normal_damping) * root_m * vn;
     apply_friction(c, dt, fn, vn, rolling_model, any_rolling,
                    {st, q(&Coefficients::tangential_damping) * root_m, kn, q(&Coefficients::friction),
                     q(&Coefficients::rolling_friction)},

@@ -27,13 +27,15 @@ struct LinearKernel {
   Index material_count() const { return materials; }
   bool rolling() const { return any_rolling; }
 
-  FIRN_KERNEL_INLINE void operator()(const ContactLanes& c, double dt, ResultLanes& out) const {
-    const LaneRows<Coefficients> q(pairs, c.pair);
-    const Lane kn = q(&Coefficients::stiffness_per_radius) * c.radius_eff;
-    const Lane kt = tangential_ratio * kn;
-    const Lane damping = q(&Coefficients::damping);
-    const Lane vn = c.velocity.dot(c.normal);
-    const Lane fn = kn * c.overlap - damping * lane_sqrt(kn * c.mass_eff) * vn;
+  template <int W>
+  FIRN_KERNEL_INLINE void operator()(const ContactLanes<W>& c, double dt, ResultLanes<W>& out) const {
+    using L = LaneOf<W>;
+    const LaneRows<Coefficients, W> q(pairs, c.pair);
+    const L kn = q(&Coefficients::stiffness_per_radius) * c.radius_eff;
+    const L kt = tangential_ratio * kn;
+    const L damping = q(&Coefficients::damping);
+    const L vn = c.velocity.dot(c.normal);
+    const L fn = kn * c.overlap - damping * lane_sqrt(kn * c.mass_eff) * vn;
     apply_friction(c, dt, fn, vn, rolling_model, any_rolling,
                    {kt, damping * lane_sqrt(kt * c.mass_eff), kn, q(&Coefficients::friction),
                     q(&Coefficients::rolling_friction)},

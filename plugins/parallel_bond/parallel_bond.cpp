@@ -33,7 +33,7 @@ class ParallelBond final : public BondLaw {
   }
 
   void bonds(BondBlock& block) const override {
-    run_lanes([&]() FIRN_LAMBDA_INLINE { bond_loop(block); });
+    run_lanes([&](auto) FIRN_LAMBDA_INLINE { bond_loop(block); });  // 4 lanes in every version
   }
 
  private:
@@ -90,7 +90,7 @@ class ParallelBond final : public BondLaw {
     const Lane damping = row(s.damping);
     Lane fn = row(s.normal_force), twist = row(s.twist_moment);
     Vec3L shear = vec3_row(s.shear_force), bend = vec3_row(s.bend_moment);
-    ParticlePairLanes q;
+    ParticlePairLanes<lanes> q;
     q.load(p, ii, jj);
     const auto [d, vi, vj, wi, wj, ri, rj, mi, mj] = q;  // copies: values, not references into q
     const Lane dist = lane_sqrt(d.squared_norm());

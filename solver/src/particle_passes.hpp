@@ -166,7 +166,7 @@ FIRN_LANE_INLINE void sum_and_kick(ParticleStore& p, std::size_t begin, std::siz
 template <class Pass>
 void run(const Pass& pass) {
   if (lane_code() == LaneCode::portable) return pass(std::false_type{});
-  run_lanes([&]() FIRN_LAMBDA_INLINE { pass(std::true_type{}); });
+  run_lanes([&](auto) FIRN_LAMBDA_INLINE { pass(std::true_type{}); });  // 4 lanes in every version
 }
 
 }  // namespace firn::passes

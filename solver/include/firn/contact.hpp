@@ -19,30 +19,33 @@
 
 namespace firn {
 
-/// Up to `lanes` contacts as a law sees them (one per lane): geometry and kinematics in the
-/// world frame. Lanes past the block's end repeat lane 0 with a scratch history; their
-/// results are dropped.
+/// Up to W contacts as a law sees them (one per lane; W is `lanes` or `wide_lanes`, see
+/// run_lanes): geometry and kinematics in the world frame. Lanes past the block's end repeat
+/// lane 0 with a scratch history; their results are dropped.
+template <int W>
 struct ContactLanes {
-  Vec3L normal;            ///< unit normal, pointing from the other body toward particle i
-  Lane overlap;            ///< m, > 0
-  Lane radius_eff;         ///< R* = Ri Rj / (Ri + Rj), or Ri against a wall
-  Lane mass_eff;           ///< m* = mi mj / (mi + mj), or mi against a wall
-  Vec3L velocity;          ///< velocity of i's material point at the contact relative to the other body's
-  Vec3L angular_velocity;  ///< wi - wj (rolling); wi against a wall
-  Index pair[lanes];       ///< index into the material pair table
-  double* history[lanes];  ///< the law's history_size() doubles of each contact, zero for a new one
+  Vec3Of<W> normal;            ///< unit normal, pointing from the other body toward particle i
+  LaneOf<W> overlap;           ///< m, > 0
+  LaneOf<W> radius_eff;        ///< R* = Ri Rj / (Ri + Rj), or Ri against a wall
+  LaneOf<W> mass_eff;          ///< m* = mi mj / (mi + mj), or mi against a wall
+  Vec3Of<W> velocity;          ///< velocity of i's material point at the contact relative to the other body's
+  Vec3Of<W> angular_velocity;  ///< wi - wj (rolling); wi against a wall
+  Index pair[W];               ///< index into the material pair table
+  double* history[W];          ///< the law's history_size() doubles of each contact, zero for a new one
 };
 
 /// What the law returns for its contacts: acting on particle i.
+template <int W>
 struct ResultLanes {
-  Vec3L force{};           ///< total contact force on i
-  Vec3L rolling_torque{};  ///< torque on i besides the lever-arm torque of `force`
+  Vec3Of<W> force{};           ///< total contact force on i
+  Vec3Of<W> rolling_torque{};  ///< torque on i besides the lever-arm torque of `force`
 };
 
 /// Reads 3 doubles at `offset` of every lane's history.
-FIRN_LANE_INLINE Vec3L load_history(double* const* history, int offset) {
-  Vec3L v;
-  for (int l = 0; l < lanes; ++l) {
+template <int W>
+FIRN_LANE_INLINE Vec3Of<W> load_history(double* const* history, int offset) {
+  Vec3Of<W> v;
+  for (int l = 0; l < W; ++l) {
     v.x[l] = history[l][offset];
     v.y[l] = history[l][offset + 1];
     v.z[l] = history[l][offset + 2];
@@ -50,8 +53,9 @@ FIRN_LANE_INLINE Vec3L load_history(double* const* history, int offset) {
   return v;
 }
 
-FIRN_LANE_INLINE void store_history(double* const* history, int offset, const Vec3L& v) {
-  for (int l = 0; l < lanes; ++l) {
+template <int W>
+FIRN_LANE_INLINE void store_history(double* const* history, int offset, const Vec3Of<W>& v) {
+  for (int l = 0; l < W; ++l) {
     history[l][offset] = v.x[l];
     history[l][offset + 1] = v.y[l];
     history[l][offset + 2] = v.z[l];
@@ -60,37 +64,38 @@ FIRN_LANE_INLINE void store_history(double* const* history, int offset, const Ve
 
 /// The rows of a per-material-pair coefficient table for the lanes' pairs; `rows(&T::field)`
 /// gathers one coefficient. With one material (a table of one row) it is broadcast instead.
-template <class T>
+template <class T, int W>
 struct LaneRows {
-  const T* row[lanes];
+  const T* row[W];
   bool one_row;
   LaneRows(const std::vector<T>& table, const Index* pair) : one_row(table.size() == 1) {
-    for (int l = 0; l < lanes; ++l) row[l] = &table[one_row ? 0 : static_cast<std::size_t>(pair[l])];
+    for (int l = 0; l < W; ++l) row[l] = &table[one_row ? 0 : static_cast<std::size_t>(pair[l])];
   }
-  FIRN_LANE_INLINE Lane operator()(double T::*field) const {
-    if (one_row) return lane_splat(row[0]->*field);
-    Lane v;
-    for (int l = 0; l < lanes; ++l) v[l] = row[l]->*field;
+  FIRN_LANE_INLINE LaneOf<W> operator()(double T::*field) const {
+    if (one_row) return lane_splat<W>(row[0]->*field);
+    LaneOf<W> v;
+    for (int l = 0; l < W; ++l) v[l] = row[l]->*field;
     return v;
   }
 };
 
-/// The two particles i and j of `lanes` pairs (contacts or bonds), gathered from the store.
+/// The two particles i and j of W pairs (contacts or bonds), gathered from the store.
+template <int W = lanes>
 struct ParticlePairLanes {
-  Vec3L d{};  ///< xi - xj
-  Vec3L vi{}, vj{}, wi{}, wj{};
-  Lane ri{}, rj{}, mi{}, mj{};
+  Vec3Of<W> d{};  ///< xi - xj
+  Vec3Of<W> vi{}, vj{}, wi{}, wj{};
+  LaneOf<W> ri{}, rj{}, mi{}, mj{};
 
   FIRN_LANE_INLINE void load(const ParticleStore& p, const Index* i, const Index* j) {
-    d = gather_vec3s(p.position.data(), i) - gather_vec3s(p.position.data(), j);
-    vi = gather_vec3s(p.velocity.data(), i);
-    vj = gather_vec3s(p.velocity.data(), j);
-    wi = gather_vec3s(p.angular_velocity.data(), i);
-    wj = gather_vec3s(p.angular_velocity.data(), j);
-    ri = gather_lanes(p.radius.data(), i);
-    rj = gather_lanes(p.radius.data(), j);
-    mi = gather_lanes(p.mass.data(), i);
-    mj = gather_lanes(p.mass.data(), j);
+    d = gather_vec3s<W>(p.position.data(), i) - gather_vec3s<W>(p.position.data(), j);
+    vi = gather_vec3s<W>(p.velocity.data(), i);
+    vj = gather_vec3s<W>(p.velocity.data(), j);
+    wi = gather_vec3s<W>(p.angular_velocity.data(), i);
+    wj = gather_vec3s<W>(p.angular_velocity.data(), j);
+    ri = gather_lanes<W>(p.radius.data(), i);
+    rj = gather_lanes<W>(p.radius.data(), j);
+    mi = gather_lanes<W>(p.mass.data(), i);
+    mj = gather_lanes<W>(p.mass.data(), j);
   }
 };
 
@@ -164,53 +169,55 @@ class ContactLaw {
 //   static constexpr int history_size;
 //   bool rolling() const;   // false: angular velocity and rolling torque are skipped
 //   Index material_count() const;
-//   FIRN_KERNEL_INLINE void operator()(const ContactLanes&, double dt, ResultLanes&) const;
-// and is called for `lanes` contacts at a time.
+//   template <int W>
+//   FIRN_KERNEL_INLINE void operator()(const ContactLanes<W>&, double dt, ResultLanes<W>&) const;
+// and is called for W contacts at a time (W: what run_lanes hands the loop).
 
-template <class Kernel>
+template <int W, class Kernel>
 FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
+  using L = LaneOf<W>;
   const ParticleStore& p = *b.particles;
   const Vec3* x = p.position.data();
   const double* r = p.radius.data();
   const Index* mat = p.material.data();
   const Index nmat_stride = kernel.material_count();
   constexpr int hs = Kernel::history_size;
-  double scratch[lanes * (hs > 0 ? hs : 1)] = {};  // the history of lanes past the end
-  std::size_t batch[2 * lanes];  // the touching pairs not yet computed, room for one more test
+  double scratch[W * (hs > 0 ? hs : 1)] = {};  // the history of lanes past the end
+  std::size_t batch[2 * W];  // the touching pairs not yet computed, room for one more test
   int filled = 0;
   std::size_t touching = 0;
 
   const auto compute = [&](int n) FIRN_LAMBDA_INLINE {
-    ContactLanes c{};
-    Index ii[lanes], jj[lanes];
-    for (int l = 0; l < lanes; ++l) {
+    ContactLanes<W> c{};
+    Index ii[W], jj[W];
+    for (int l = 0; l < W; ++l) {
       const std::size_t k = batch[l < n ? l : 0];
       ii[l] = b.first[k];
       jj[l] = b.second[k];
       c.pair[l] = nmat_stride == 1 ? 0 : mat[ii[l]] * nmat_stride + mat[jj[l]];
       c.history[l] = l < n ? b.history + k * hs : scratch + l * hs;
     }
-    ParticlePairLanes q;
+    ParticlePairLanes<W> q;
     q.load(p, ii, jj);
     const auto& [d, vi, vj, wi, wj, ri, rj, mi, mj] = q;
-    const Lane rsum = ri + rj;
-    const Lane dist2 = d.squared_norm();
-    const Lane inv_dist = 1.0 / lane_sqrt(dist2);
+    const L rsum = ri + rj;
+    const L dist2 = d.squared_norm();
+    const L inv_dist = 1.0 / lane_sqrt(dist2);
     c.normal = inv_dist * d;
     c.overlap = rsum - dist2 * inv_dist;
-    const Lane ai = ri - 0.5 * c.overlap, aj = rj - 0.5 * c.overlap;
+    const L ai = ri - 0.5 * c.overlap, aj = rj - 0.5 * c.overlap;
     // R* = ri rj / (ri + rj) and m* = mi mj / (mi + mj) with one division.
-    const Lane msum = mi + mj;
-    const Lane inv = 1.0 / (rsum * msum);
+    const L msum = mi + mj;
+    const L inv = 1.0 / (rsum * msum);
     c.radius_eff = ri * rj * msum * inv;
     c.mass_eff = mi * mj * rsum * inv;
     c.velocity = vi - vj - (ai * wi + aj * wj).cross(c.normal);
     if (kernel.rolling()) c.angular_velocity = wi - wj;
-    ResultLanes res;
+    ResultLanes<W> res;
     kernel(c, b.dt, res);
-    const Vec3L nxf = c.normal.cross(res.force);
-    const Vec3L torque_i = -ai * nxf + res.rolling_torque;
-    const Vec3L torque_j = -aj * nxf - res.rolling_torque;
+    const Vec3Of<W> nxf = c.normal.cross(res.force);
+    const Vec3Of<W> torque_i = -ai * nxf + res.rolling_torque;
+    const Vec3Of<W> torque_j = -aj * nxf - res.rolling_torque;
     for (int l = 0; l < n; ++l) {
       const std::size_t k = batch[l];
       b.force_first[ii[l]] += res.force.at(l);
@@ -219,24 +226,24 @@ FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
     }
   };
 
-  // The listed pairs are tested `lanes` at a time (lanes past the end repeat the block's first
+  // The listed pairs are tested W at a time (lanes past the end repeat the block's first
   // pair), so a pair gets the same arithmetic wherever the threads' blocks start. Whether a pair
   // touches is a coin toss: the touching ones are appended to the batch without a branch (a
   // table gives the set lanes of each mask), and only a pair that just separated is handled alone.
-  for (std::size_t base = 0; base < b.count; base += lanes) {
-    const int listed = static_cast<int>(std::min<std::size_t>(lanes, b.count - base));
-    Index ii[lanes], jj[lanes];
-    for (int l = 0; l < lanes; ++l) {
+  for (std::size_t base = 0; base < b.count; base += W) {
+    const int listed = static_cast<int>(std::min<std::size_t>(W, b.count - base));
+    Index ii[W], jj[W];
+    for (int l = 0; l < W; ++l) {
       const std::size_t k = l < listed ? base + l : 0;
       ii[l] = b.first[k];
       jj[l] = b.second[k];
     }
-    const Vec3L d = gather_vec3s(x, ii) - gather_vec3s(x, jj);
-    const Lane rsum = gather_lanes(r, ii) + gather_lanes(r, jj);
+    const Vec3Of<W> d = gather_vec3s<W>(x, ii) - gather_vec3s<W>(x, jj);
+    const L rsum = gather_lanes<W>(r, ii) + gather_lanes<W>(r, jj);
     const unsigned listed_bits = (1u << listed) - 1;
     const unsigned touches = ~lane_bits(d.squared_norm() >= rsum * rsum) & listed_bits;  // NaN: touches
     std::uint8_t* in_contact = b.in_contact + base;
-    const unsigned touched = load_flag_bits(in_contact, listed);  // at the last step
+    const unsigned touched = load_flag_bits<W>(in_contact, listed);  // at the last step
     for (unsigned separated = touched & ~touches; separated != 0; separated &= separated - 1) {
       // Just separated: the pair forgets its history and its force on j.
       const std::size_t k = base + static_cast<std::size_t>(__builtin_ctz(separated));
@@ -244,32 +251,32 @@ FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
       for (int q = 0; q < hs; ++q) h[q] = 0.0;
       b.on_second[b.second_slot[k]] = ForceOnParticle{Vec3::Zero(), Vec3::Zero()};
     }
-    store_flag_bits(in_contact, listed, touches);
-    const LaneSet& set = lane_sets[touches];
-    for (int l = 0; l < lanes; ++l) batch[filled + l] = base + set.lane[l];
+    store_flag_bits<W>(in_contact, listed, touches);
+    const LaneSetOf<W>& set = lane_set_table<W>[touches];
+    for (int l = 0; l < W; ++l) batch[filled + l] = base + set.lane[l];
     filled += set.count;
     touching += static_cast<std::size_t>(set.count);
-    if (filled >= lanes) {
-      compute(lanes);
-      filled -= lanes;
-      for (int l = 0; l < lanes; ++l) batch[l] = batch[lanes + l];  // the first `filled` matter
+    if (filled >= W) {
+      compute(W);
+      filled -= W;
+      for (int l = 0; l < W; ++l) batch[l] = batch[W + l];  // the first `filled` matter
     }
   }
   if (filled > 0) compute(filled);
   b.touching = touching;
 }
 
-template <class Kernel>
+template <int W, class Kernel>
 FIRN_KERNEL_INLINE void wall_block_loop(const Kernel& kernel, WallBlock& b) {
   const ParticleStore& p = *b.particles;
   constexpr int hs = Kernel::history_size;
-  double scratch[lanes * (hs > 0 ? hs : 1)] = {};
-  for (std::size_t base = 0; base < b.count; base += lanes) {
-    const int n = static_cast<int>(std::min<std::size_t>(lanes, b.count - base));
-    ContactLanes c{};
-    Vec3L v{}, wall_velocity{};
-    Lane a{};
-    for (int l = 0; l < lanes; ++l) {
+  double scratch[W * (hs > 0 ? hs : 1)] = {};
+  for (std::size_t base = 0; base < b.count; base += W) {
+    const int n = static_cast<int>(std::min<std::size_t>(W, b.count - base));
+    ContactLanes<W> c{};
+    Vec3Of<W> v{}, wall_velocity{};
+    LaneOf<W> a{};
+    for (int l = 0; l < W; ++l) {
       const WallContact& wc = b.contacts[base + (l < n ? l : 0)];
       const Index i = wc.particle;
       c.normal.set(l, wc.normal);
@@ -284,10 +291,10 @@ FIRN_KERNEL_INLINE void wall_block_loop(const Kernel& kernel, WallBlock& b) {
       c.history[l] = l < n ? wc.history : scratch + l * hs;
     }
     c.velocity = v - (a * c.angular_velocity).cross(c.normal) - wall_velocity;
-    ResultLanes res;
+    ResultLanes<W> res;
     kernel(c, b.dt, res);
     // The lever-arm torque is folded in here so the solver only adds results.
-    const Vec3L torque = res.rolling_torque - a * c.normal.cross(res.force);
+    const Vec3Of<W> torque = res.rolling_torque - a * c.normal.cross(res.force);
     for (int l = 0; l < n; ++l) b.results[base + l] = ContactResult{res.force.at(l), torque.at(l)};
   }
 }
@@ -298,10 +305,10 @@ class KernelContactLaw : public ContactLaw {
  public:
   int history_size() const override { return Kernel::history_size; }
   void particle_pairs(PairBlock& block) const override {
-    run_lanes([&]() FIRN_LAMBDA_INLINE { pair_block_loop(kernel_, block); });
+    run_lanes([&](auto width) FIRN_LAMBDA_INLINE { pair_block_loop<decltype(width)::value>(kernel_, block); });
   }
   void wall_contacts(WallBlock& block) const override {
-    run_lanes([&]() FIRN_LAMBDA_INLINE { wall_block_loop(kernel_, block); });
+    run_lanes([&](auto width) FIRN_LAMBDA_INLINE { wall_block_loop<decltype(width)::value>(kernel_, block); });
   }
 
  protected:

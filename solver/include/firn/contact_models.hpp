@@ -23,33 +23,38 @@ inline double restitution_beta(double e) {
 /// Contacts turn little per step: when the normal part is below 1e-5 of the length the length
 /// change (< 5e-11 relative) is not worth a square root and a division. Turned by more than 84
 /// degrees in one step, nothing tangential is left.
-FIRN_KERNEL_INLINE void turn_into_plane(Vec3L& s, const Vec3L& n) {
-  const Lane len2 = s.squared_norm();
-  const Lane sn = s.dot(n);
+template <int W>
+FIRN_KERNEL_INLINE void turn_into_plane(Vec3Of<W>& s, const Vec3Of<W>& n) {
+  using L = LaneOf<W>;
+  const L len2 = s.squared_norm();
+  const L sn = s.dot(n);
   s -= sn * n;
-  const LaneMask turned = sn * sn > 1e-10 * len2;
+  const LaneMaskOf<W> turned = sn * sn > 1e-10 * len2;
   if (none_set(turned)) return;  // the usual case: no square root, no division
-  const Lane flat2 = s.squared_norm();
-  const Lane keep = flat2 <= 0.01 * len2 ? lane_splat(0.0) : lane_sqrt(len2 / flat2);
-  s *= turned ? keep : lane_splat(1.0);
+  const L flat2 = s.squared_norm();
+  const L keep = flat2 <= 0.01 * len2 ? lane_splat<W>(0.0) : lane_sqrt(len2 / flat2);
+  s *= turned ? keep : lane_splat<W>(1.0);
 }
 
 /// Tangential spring with history (LIGGGHTS "tangential history"): the spring (3 doubles
 /// of history at `offset`) is turned into the current tangent plane keeping its length,
 /// grows by vt dt, and is cut back to the Coulomb limit mu |Fn| when it slides.
 /// Returns the tangential force on i.
-FIRN_KERNEL_INLINE Vec3L tangential_spring(double* const* history, int offset, const Vec3L& n, const Vec3L& vt,
-                                           double dt, Lane kt, Lane gamma_t, Lane mu, Lane fn) {
-  Vec3L s = load_history(history, offset);
+template <int W>
+FIRN_KERNEL_INLINE Vec3Of<W> tangential_spring(double* const* history, int offset, const Vec3Of<W>& n,
+                                               const Vec3Of<W>& vt, double dt, LaneOf<W> kt, LaneOf<W> gamma_t,
+                                               LaneOf<W> mu, LaneOf<W> fn) {
+  using L = LaneOf<W>;
+  Vec3Of<W> s = load_history<W>(history, offset);
   turn_into_plane(s, n);
   s += dt * vt;
-  const Lane limit = mu * lane_abs(fn);
-  const Lane elastic2 = kt * kt * s.squared_norm();
+  const L limit = mu * lane_abs(fn);
+  const L elastic2 = kt * kt * s.squared_norm();
   // Sliding: the spring keeps just the Coulomb force; no damping while it slides.
-  const LaneMask sliding = elastic2 > limit * limit;
-  if (!none_set(sliding)) s *= sliding ? limit / lane_sqrt(elastic2) : lane_splat(1.0);  // most stick
+  const LaneMaskOf<W> sliding = elastic2 > limit * limit;
+  if (!none_set(sliding)) s *= sliding ? limit / lane_sqrt(elastic2) : lane_splat<W>(1.0);  // most stick
   store_history(history, offset, s);
-  const Vec3L elastic = -kt * s;
+  const Vec3Of<W> elastic = -kt * s;
   return select(sliding, elastic, elastic - gamma_t * vt);
 }
 
@@ -63,22 +68,24 @@ std::string rolling_model_names();
 /// epsd:  kr = kt R*^2 (Iwashita & Oda 1998; stiffness from the tangential stiffness)
 /// epsd2: kr = 2.25 kn mu_r^2 R*^2 (Wensrich & Katterfeld 2012, LIGGGHTS epsd2)
 /// Both limited to mu_r R* |Fn|. cdt: constant torque mu_r R* |Fn| against the rolling direction.
-FIRN_KERNEL_INLINE Vec3L rolling_torque(RollingModel model, double* const* history, int offset, const Vec3L& n,
-                                        const Vec3L& w, double dt, Lane kt, Lane kn, Lane mu_r, Lane reff,
-                                        Lane fn) {
-  const Vec3L wr = w - w.dot(n) * n;
-  const Lane limit = mu_r * reff * lane_abs(fn);
+template <int W>
+FIRN_KERNEL_INLINE Vec3Of<W> rolling_torque(RollingModel model, double* const* history, int offset,
+                                            const Vec3Of<W>& n, const Vec3Of<W>& w, double dt, LaneOf<W> kt,
+                                            LaneOf<W> kn, LaneOf<W> mu_r, LaneOf<W> reff, LaneOf<W> fn) {
+  using L = LaneOf<W>;
+  const Vec3Of<W> wr = w - w.dot(n) * n;
+  const L limit = mu_r * reff * lane_abs(fn);
   if (model == RollingModel::cdt) {
-    const Lane speed = lane_sqrt(wr.squared_norm());
-    return (speed > 0.0 ? -limit / speed : lane_splat(0.0)) * wr;
+    const L speed = lane_sqrt(wr.squared_norm());
+    return (speed > 0.0 ? -limit / speed : lane_splat<W>(0.0)) * wr;
   }
-  Vec3L m = load_history(history, offset);
+  Vec3Of<W> m = load_history<W>(history, offset);
   turn_into_plane(m, n);
-  const Lane kr = model == RollingModel::epsd ? kt * reff * reff : 2.25 * kn * mu_r * mu_r * reff * reff;
+  const L kr = model == RollingModel::epsd ? kt * reff * reff : 2.25 * kn * mu_r * mu_r * reff * reff;
   m -= (kr * dt) * wr;
-  const Lane mag2 = m.squared_norm();
-  const LaneMask rolls = mag2 > limit * limit;
-  if (!none_set(rolls)) m *= rolls ? limit / lane_sqrt(mag2) : lane_splat(1.0);
+  const L mag2 = m.squared_norm();
+  const LaneMaskOf<W> rolls = mag2 > limit * limit;
+  if (!none_set(rolls)) m *= rolls ? limit / lane_sqrt(mag2) : lane_splat<W>(1.0);
   store_history(history, offset, m);
   return m;
 }
@@ -86,20 +93,23 @@ FIRN_KERNEL_INLINE Vec3L rolling_torque(RollingModel model, double* const* histo
 /// What both laws do once the normal force fn is known: the tangential spring with its
 /// Coulomb limit, then rolling resistance where the model and the pair have it.
 /// The history holds 6 doubles: the tangential spring (3) and the rolling spring torque (3).
+template <int W>
 struct FrictionCoefficients {
-  Lane kt, gamma_t;  ///< tangential stiffness N/m and damping N s/m
-  Lane kn;           ///< normal spring stiffness, N/m (epsd2's rolling stiffness)
-  Lane mu, mu_r;     ///< Coulomb and rolling friction
+  LaneOf<W> kt, gamma_t;  ///< tangential stiffness N/m and damping N s/m
+  LaneOf<W> kn;           ///< normal spring stiffness, N/m (epsd2's rolling stiffness)
+  LaneOf<W> mu, mu_r;     ///< Coulomb and rolling friction
 };
 
-FIRN_KERNEL_INLINE void apply_friction(const ContactLanes& c, double dt, Lane fn, Lane vn, RollingModel model,
-                                       bool rolling, const FrictionCoefficients& k, ResultLanes& out) {
-  const Vec3L vt = c.velocity - vn * c.normal;
+template <int W>
+FIRN_KERNEL_INLINE void apply_friction(const ContactLanes<W>& c, double dt, LaneOf<W> fn, LaneOf<W> vn,
+                                       RollingModel model, bool rolling, const FrictionCoefficients<W>& k,
+                                       ResultLanes<W>& out) {
+  const Vec3Of<W> vt = c.velocity - vn * c.normal;
   out.force = fn * c.normal + tangential_spring(c.history, 0, c.normal, vt, dt, k.kt, k.gamma_t, k.mu, fn);
   if (model != RollingModel::none && rolling) {
-    const Vec3L torque =
+    const Vec3Of<W> torque =
         rolling_torque(model, c.history, 3, c.normal, c.angular_velocity, dt, k.kt, k.kn, k.mu_r, c.radius_eff, fn);
-    out.rolling_torque = select(k.mu_r > 0.0, torque, Vec3L{});
+    out.rolling_torque = select(k.mu_r > 0.0, torque, Vec3Of<W>{});
   }
 }
 

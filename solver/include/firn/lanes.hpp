@@ -5,17 +5,36 @@
 // contact's result does not depend on which lane or batch it was computed in.
 #include <firn/types.hpp>
 
+#include <array>
 #include <bit>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <type_traits>
 
 namespace firn {
 
+/// Lanes of the bond and per-particle loops, and of every loop but the AVX-512 version's
+/// contact loops, which take `wide_lanes` (8 doubles, one 512-bit register).
 inline constexpr int lanes = 4;
-using Lane = double __attribute__((vector_size(lanes * sizeof(double))));
-using LaneMask = std::int64_t __attribute__((vector_size(lanes * sizeof(std::int64_t))));
+inline constexpr int wide_lanes = 8;
+
+template <int W>
+struct LaneVector {
+  typedef double type __attribute__((vector_size(W * sizeof(double))));
+  typedef std::int64_t mask __attribute__((vector_size(W * sizeof(std::int64_t))));
+};
+/// W doubles, one per lane, and a comparison's result for them (-1 where true, else 0).
+template <int W>
+using LaneOf = typename LaneVector<W>::type;
+template <int W>
+using LaneMaskOf = typename LaneVector<W>::mask;
+using Lane = LaneOf<lanes>;
+using LaneMask = LaneMaskOf<lanes>;
+/// The lanes of a lane vector or mask type.
+template <class V>
+inline constexpr int width_of = static_cast<int>(sizeof(V) / sizeof(double));
 
 #define FIRN_LANE_INLINE __attribute__((always_inline)) inline
 #define FIRN_LAMBDA_INLINE __attribute__((always_inline))
@@ -60,24 +79,30 @@ inline LaneCode lane_code() {
 inline const char* lane_code_name(LaneCode code) {
   switch (code) {
     case LaneCode::avx2: return "avx2";
-    case LaneCode::avx512: return "avx2+avx512vl";
+    case LaneCode::avx512: return "avx512";
     default: return "portable";
   }
 }
 
+/// The lanes a loop may take, as an argument type: run_lanes hands one to its loop.
+template <int W>
+using LaneWidth = std::integral_constant<int, W>;
+
 #if FIRN_AVX2_DISPATCH
 template <class Loop>
 FIRN_TARGET_AVX2 void run_lanes_avx2(const Loop& loop) {
-  loop();
+  loop(LaneWidth<lanes>{});
 }
 template <class Loop>
 FIRN_TARGET_AVX512 void run_lanes_avx512(const Loop& loop) {
-  loop();
+  loop(LaneWidth<wide_lanes>{});
 }
 #endif
 
 /// Runs `loop`, an always-inline lambda around a loop over lanes, in the version lane_code()
-/// picks: the one place the contact, bond and particle loops are dispatched.
+/// picks: the one place the contact, bond and particle loops are dispatched. The loop gets the
+/// widest lanes the version has registers for (LaneWidth<wide_lanes> with AVX-512); a loop
+/// written for `lanes` alone ignores it.
 template <class Loop>
 void run_lanes(const Loop& loop) {
 #if FIRN_AVX2_DISPATCH
@@ -87,85 +112,117 @@ void run_lanes(const Loop& loop) {
     default: break;
   }
 #endif
-  loop();
+#if defined(__AVX512F__)
+  loop(LaneWidth<wide_lanes>{});
+#else
+  loop(LaneWidth<lanes>{});
+#endif
 }
 
-FIRN_LANE_INLINE Lane lane_splat(double x) { return Lane{} + x; }
+/// x in every lane.
+template <int W = lanes>
+FIRN_LANE_INLINE LaneOf<W> lane_splat(double x) {
+  return LaneOf<W>{} + x;
+}
 
-FIRN_LANE_INLINE Lane lane_sqrt(Lane a) {
-  Lane r;
-  for (int l = 0; l < lanes; ++l) r[l] = std::sqrt(a[l]);
+template <class V>
+FIRN_LANE_INLINE V lane_sqrt(V a) {
+  V r;
+  for (int l = 0; l < width_of<V>; ++l) r[l] = std::sqrt(a[l]);
   return r;
 }
 
-FIRN_LANE_INLINE Lane lane_abs(Lane a) { return a < 0.0 ? -a : a; }
+template <class V>
+FIRN_LANE_INLINE V lane_abs(V a) {
+  return a < 0.0 ? -a : a;
+}
 
 /// Whether no lane of the mask is set: lets a rare branch (a sliding contact, a turned spring)
 /// skip its square root and division for all lanes at once.
-FIRN_LANE_INLINE bool none_set(LaneMask m) {
+template <class M>
+FIRN_LANE_INLINE bool none_set(M m) {
   bool any = false;
-  for (int l = 0; l < lanes; ++l) any |= m[l] != 0;
+  for (int l = 0; l < width_of<M>; ++l) any |= m[l] != 0;
   return !any;
 }
 
 /// Bit l set where lane l of the mask is set.
-FIRN_LANE_INLINE unsigned lane_bits(LaneMask m) {
-  static_assert(lanes == 4, "lane_bits and the flag bits below are written for 4 lanes");
-  const LaneMask b = m & LaneMask{1, 2, 4, 8};
-  return static_cast<unsigned>(b[0] | b[1] | b[2] | b[3]);
+template <class M>
+FIRN_LANE_INLINE unsigned lane_bits(M m) {
+  M weight;
+  for (int l = 0; l < width_of<M>; ++l) weight[l] = std::int64_t{1} << l;
+  const M b = m & weight;
+  std::int64_t bits = 0;
+  for (int l = 0; l < width_of<M>; ++l) bits |= b[l];
+  return static_cast<unsigned>(bits);
 }
 
-/// Flags of 0 or 1, one byte each, as bits (bit l for flag[l]) and back, for `count` <= 4
-/// flags: one 4-byte load or store and a multiplication that moves every bit to its place.
+/// Flags of 0 or 1, one byte each, as bits (bit l for flag[l]) and back, for `count` <= W
+/// flags: a 4-byte load or store per 4 flags and a multiplication that moves every bit to its place.
+template <int W = lanes>
 FIRN_LANE_INLINE unsigned load_flag_bits(const std::uint8_t* flag, int count) {
-  static_assert(std::endian::native == std::endian::little);
-  if (count < lanes) {
+  static_assert(std::endian::native == std::endian::little && W % 4 == 0);
+  if (count < W) {
     unsigned bits = 0;
     for (int l = 0; l < count; ++l) bits |= unsigned{flag[l]} << l;
     return bits;
   }
-  std::uint32_t w;
-  std::memcpy(&w, flag, sizeof w);
-  return (w * 0x01020408u) >> 24;  // byte l's bit lands at 24 + l; every other product bit below 24 or past 31
+  unsigned bits = 0;
+  for (int q = 0; q < W; q += 4) {
+    std::uint32_t w;
+    std::memcpy(&w, flag + q, sizeof w);
+    bits |= ((w * 0x01020408u) >> 24) << q;  // byte l's bit lands at 24 + l; every other product bit below 24 or past 31
+  }
+  return bits;
 }
+template <int W = lanes>
 FIRN_LANE_INLINE void store_flag_bits(std::uint8_t* flag, int count, unsigned bits) {
-  if (count < lanes) {
+  if (count < W) {
     for (int l = 0; l < count; ++l) flag[l] = static_cast<std::uint8_t>(bits >> l & 1u);
     return;
   }
-  const std::uint32_t w = (bits * 0x00204081u) & 0x01010101u;  // bit l lands at 8 l, the copies elsewhere
-  std::memcpy(flag, &w, sizeof w);
+  for (int q = 0; q < W; q += 4) {
+    const std::uint32_t w = ((bits >> q & 15u) * 0x00204081u) & 0x01010101u;  // bit l lands at 8 l, the copies elsewhere
+    std::memcpy(flag + q, &w, sizeof w);
+  }
 }
 
 /// The set lanes of a `lane_bits` value, in order: lane[0 .. count). The rest repeat 0.
-struct LaneSet {
-  std::uint8_t lane[lanes];
+template <int W>
+struct LaneSetOf {
+  std::uint8_t lane[W];
   int count;
 };
-inline constexpr LaneSet lane_set_of(unsigned bits) {
-  LaneSet s{{0, 0, 0, 0}, 0};
-  for (int l = 0; l < lanes; ++l)
-    if (bits >> l & 1u) s.lane[s.count++] = static_cast<std::uint8_t>(l);
-  return s;
-}
-inline constexpr LaneSet lane_sets[1 << lanes] = {
-    lane_set_of(0),  lane_set_of(1),  lane_set_of(2),  lane_set_of(3),  lane_set_of(4),  lane_set_of(5),
-    lane_set_of(6),  lane_set_of(7),  lane_set_of(8),  lane_set_of(9),  lane_set_of(10), lane_set_of(11),
-    lane_set_of(12), lane_set_of(13), lane_set_of(14), lane_set_of(15)};
+template <int W>
+inline constexpr std::array<LaneSetOf<W>, (1u << W)> lane_set_table = [] {
+  std::array<LaneSetOf<W>, (1u << W)> table{};
+  for (unsigned bits = 0; bits < (1u << W); ++bits) {
+    LaneSetOf<W>& s = table[bits];
+    for (int l = 0; l < W; ++l) s.lane[l] = 0;
+    s.count = 0;
+    for (int l = 0; l < W; ++l)
+      if (bits >> l & 1u) s.lane[s.count++] = static_cast<std::uint8_t>(l);
+  }
+  return table;
+}();
+using LaneSet = LaneSetOf<lanes>;
+inline constexpr const auto& lane_sets = lane_set_table<lanes>;
 
 /// A 3-vector per lane (structure of arrays).
-struct Vec3L {
-  Lane x, y, z;
+template <int W>
+struct Vec3Of {
+  using L = LaneOf<W>;
+  L x, y, z;
 
-  FIRN_LANE_INLINE Vec3L operator+(const Vec3L& o) const { return {x + o.x, y + o.y, z + o.z}; }
-  FIRN_LANE_INLINE Vec3L operator-(const Vec3L& o) const { return {x - o.x, y - o.y, z - o.z}; }
-  FIRN_LANE_INLINE Vec3L operator-() const { return {-x, -y, -z}; }
-  FIRN_LANE_INLINE Vec3L& operator+=(const Vec3L& o) { return *this = *this + o; }
-  FIRN_LANE_INLINE Vec3L& operator-=(const Vec3L& o) { return *this = *this - o; }
-  FIRN_LANE_INLINE Vec3L& operator*=(Lane s) { return *this = {x * s, y * s, z * s}; }
-  FIRN_LANE_INLINE Lane dot(const Vec3L& o) const { return x * o.x + y * o.y + z * o.z; }
-  FIRN_LANE_INLINE Lane squared_norm() const { return dot(*this); }
-  FIRN_LANE_INLINE Vec3L cross(const Vec3L& o) const {
+  FIRN_LANE_INLINE Vec3Of operator+(const Vec3Of& o) const { return {x + o.x, y + o.y, z + o.z}; }
+  FIRN_LANE_INLINE Vec3Of operator-(const Vec3Of& o) const { return {x - o.x, y - o.y, z - o.z}; }
+  FIRN_LANE_INLINE Vec3Of operator-() const { return {-x, -y, -z}; }
+  FIRN_LANE_INLINE Vec3Of& operator+=(const Vec3Of& o) { return *this = *this + o; }
+  FIRN_LANE_INLINE Vec3Of& operator-=(const Vec3Of& o) { return *this = *this - o; }
+  FIRN_LANE_INLINE Vec3Of& operator*=(L s) { return *this = {x * s, y * s, z * s}; }
+  FIRN_LANE_INLINE L dot(const Vec3Of& o) const { return x * o.x + y * o.y + z * o.z; }
+  FIRN_LANE_INLINE L squared_norm() const { return dot(*this); }
+  FIRN_LANE_INLINE Vec3Of cross(const Vec3Of& o) const {
     return {y * o.z - z * o.y, z * o.x - x * o.z, x * o.y - y * o.x};
   }
   /// The vector of lane l.
@@ -175,30 +232,67 @@ struct Vec3L {
     y[l] = v.y();
     z[l] = v.z();
   }
+
+  FIRN_LANE_INLINE friend Vec3Of operator*(L s, const Vec3Of& v) { return {s * v.x, s * v.y, s * v.z}; }
+  FIRN_LANE_INLINE friend Vec3Of operator*(double s, const Vec3Of& v) { return {s * v.x, s * v.y, s * v.z}; }
+  /// Per lane: where the mask is set a, elsewhere b.
+  FIRN_LANE_INLINE friend Vec3Of select(LaneMaskOf<W> m, const Vec3Of& a, const Vec3Of& b) {
+    return {m ? a.x : b.x, m ? a.y : b.y, m ? a.z : b.z};
+  }
 };
+using Vec3L = Vec3Of<lanes>;
 
 /// base[index[l]] in each lane l.
-FIRN_LANE_INLINE Lane gather_lanes(const double* base, const Index* index) {
-  static_assert(lanes == 4, "the gathers below are written for 4 lanes");
-  return Lane{base[index[0]], base[index[1]], base[index[2]], base[index[3]]};
+template <int W = lanes>
+FIRN_LANE_INLINE LaneOf<W> gather_lanes(const double* base, const Index* index) {
+  if constexpr (W == 4) {
+    return LaneOf<W>{base[index[0]], base[index[1]], base[index[2]], base[index[3]]};
+  } else {
+    return __builtin_shufflevector(gather_lanes<W / 2>(base, index), gather_lanes<W / 2>(base, index + W / 2), 0,
+                                   1, 2, 3, 4, 5, 6, 7);
+  }
 }
 
 /// base[index[l]] in each lane l: one 4-double load per lane, then a 4 x 4 transpose (7
-/// shuffles) instead of 12 scalar loads and inserts. The array must come from a
-/// PaddedAllocator (firn/types.hpp): the load at the last element reads 8 bytes past it.
-FIRN_LANE_INLINE Vec3L gather_vec3s(const Vec3* base, const Index* index) {
-  Lane a, b, c, d;
-  std::memcpy(&a, base[index[0]].data(), sizeof(Lane));
-  std::memcpy(&b, base[index[1]].data(), sizeof(Lane));
-  std::memcpy(&c, base[index[2]].data(), sizeof(Lane));
-  std::memcpy(&d, base[index[3]].data(), sizeof(Lane));
-  const Lane ab_even = __builtin_shuffle(a, b, LaneMask{0, 4, 2, 6});  // a0 b0 a2 b2
-  const Lane ab_odd = __builtin_shuffle(a, b, LaneMask{1, 5, 3, 7});   // a1 b1 a3 b3
-  const Lane cd_even = __builtin_shuffle(c, d, LaneMask{0, 4, 2, 6});
-  const Lane cd_odd = __builtin_shuffle(c, d, LaneMask{1, 5, 3, 7});
-  return {__builtin_shuffle(ab_even, cd_even, LaneMask{0, 1, 4, 5}),  // a0 b0 c0 d0
-          __builtin_shuffle(ab_odd, cd_odd, LaneMask{0, 1, 4, 5}),
-          __builtin_shuffle(ab_even, cd_even, LaneMask{2, 3, 6, 7})};
+/// shuffles) instead of 12 scalar loads and inserts; 8 lanes likewise, in both halves at once. The array
+/// must come from a PaddedAllocator (firn/types.hpp): the load at the last element reads 8
+/// bytes past it.
+template <int W = lanes>
+FIRN_LANE_INLINE Vec3Of<W> gather_vec3s(const Vec3* base, const Index* index) {
+  static_assert(W == 4 || W == 8, "the gathers are written for 4 lanes and two halves of 4");
+  if constexpr (W == 4) {
+    Lane a, b, c, d;
+    std::memcpy(&a, base[index[0]].data(), sizeof(Lane));
+    std::memcpy(&b, base[index[1]].data(), sizeof(Lane));
+    std::memcpy(&c, base[index[2]].data(), sizeof(Lane));
+    std::memcpy(&d, base[index[3]].data(), sizeof(Lane));
+    const Lane ab_even = __builtin_shuffle(a, b, LaneMask{0, 4, 2, 6});  // a0 b0 a2 b2
+    const Lane ab_odd = __builtin_shuffle(a, b, LaneMask{1, 5, 3, 7});   // a1 b1 a3 b3
+    const Lane cd_even = __builtin_shuffle(c, d, LaneMask{0, 4, 2, 6});
+    const Lane cd_odd = __builtin_shuffle(c, d, LaneMask{1, 5, 3, 7});
+    return {__builtin_shuffle(ab_even, cd_even, LaneMask{0, 1, 4, 5}),  // a0 b0 c0 d0
+            __builtin_shuffle(ab_odd, cd_odd, LaneMask{0, 1, 4, 5}),
+            __builtin_shuffle(ab_even, cd_even, LaneMask{2, 3, 6, 7})};
+  } else {
+    // Rows l and l + 4 share a register, one in each half; the shuffles are the 4-lane ones
+    // done in both halves at once.
+    using L8 = LaneOf<8>;
+    using M8 = LaneMaskOf<8>;
+    const auto rows = [&](int l) FIRN_LAMBDA_INLINE {
+      Lane lo, hi;
+      std::memcpy(&lo, base[index[l]].data(), sizeof(Lane));
+      std::memcpy(&hi, base[index[l + 4]].data(), sizeof(Lane));
+      return L8(__builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7));
+    };
+    const L8 a = rows(0), b = rows(1), c = rows(2), d = rows(3);
+    const L8 ab_even = __builtin_shuffle(a, b, M8{0, 8, 2, 10, 4, 12, 6, 14});
+    const L8 ab_odd = __builtin_shuffle(a, b, M8{1, 9, 3, 11, 5, 13, 7, 15});
+    const L8 cd_even = __builtin_shuffle(c, d, M8{0, 8, 2, 10, 4, 12, 6, 14});
+    const L8 cd_odd = __builtin_shuffle(c, d, M8{1, 9, 3, 11, 5, 13, 7, 15});
+    return {__builtin_shuffle(ab_even, cd_even, M8{0, 1, 8, 9, 4, 5, 12, 13}),
+            __builtin_shuffle(ab_odd, cd_odd, M8{0, 1, 8, 9, 4, 5, 12, 13}),
+            __builtin_shuffle(ab_even, cd_even, M8{2, 3, 10, 11, 6, 7, 14, 15})};
+  }
 }
 
 /// p[0 .. lanes) in the lanes, and back: for state stored in the order it is computed (bonds).
@@ -226,13 +320,6 @@ FIRN_LANE_INLINE void store_vec3_run(Vec3* p, const Vec3L& v) {
   store_run(q, __builtin_shuffle(xy, v.z, LaneMask{0, 1, 4, 2}));      // x0 y0 z0 x1
   store_run(q + 4, __builtin_shuffle(yz, v.x, LaneMask{0, 1, 6, 2}));  // y1 z1 x2 y2
   store_run(q + 8, __builtin_shuffle(zx, v.y, LaneMask{0, 1, 7, 2}));  // z2 x3 y3 z3
-}
-
-FIRN_LANE_INLINE Vec3L operator*(Lane s, const Vec3L& v) { return {s * v.x, s * v.y, s * v.z}; }
-FIRN_LANE_INLINE Vec3L operator*(double s, const Vec3L& v) { return {s * v.x, s * v.y, s * v.z}; }
-/// Per lane: where the mask is set a, elsewhere b.
-FIRN_LANE_INLINE Vec3L select(LaneMask m, const Vec3L& a, const Vec3L& b) {
-  return {m ? a.x : b.x, m ? a.y : b.y, m ? a.z : b.z};
 }
 
 }  // namespace firn
