@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <memory>
 #include <string>
 #include <vector>
@@ -173,6 +174,44 @@ class ContactLaw {
 //   FIRN_KERNEL_INLINE void operator()(const ContactLanes<W>&, double dt, ResultLanes<W>&) const;
 // and is called for W contacts at a time (W: what run_lanes hands the loop).
 
+/// What pair_block_loop does with a full batch of 8 results, as its lane-by-lane loop does it:
+/// adds force and torque_i to particle i's, stores (-force, torque_j) as the entry on j. The
+/// results go through rows_of_8, so each lane's 3-vectors are halves of registers, not single
+/// doubles taken out of 8-lane vectors.
+FIRN_LANE_INLINE void scatter_rows_of_8(PairBlock& b, const std::size_t* batch, const Index* ii, const Vec3Of<8>& force,
+                                        const Vec3Of<8>& torque_i, const Vec3Of<8>& torque_j) {
+  static_assert(sizeof(ForceOnParticle) == 6 * sizeof(double), "an entry is 6 doubles: force, then torque");
+  using L8 = LaneOf<8>;
+  using Lane2 = double __attribute__((vector_size(2 * sizeof(double))));
+  L8 f[4], t[4], j[4];
+  rows_of_8(force.x, force.y, force.z, torque_j.y, f);  // (fx fy fz tjy)
+  rows_of_8(torque_i.x, torque_i.y, torque_i.z, torque_j.z, t);  // (tix tiy tiz tjz)
+  rows_of_8(-force.x, -force.y, -force.z, torque_j.x, j);  // (-fx -fy -fz tjx): the first 4 doubles of j's entry
+  const auto add_to = [](Vec3& v, Lane row) FIRN_LAMBDA_INLINE {  // v += (row[0], row[1], row[2])
+    Lane2 xy;
+    std::memcpy(&xy, v.data(), sizeof xy);
+    xy += __builtin_shufflevector(row, row, 0, 1);
+    std::memcpy(v.data(), &xy, sizeof xy);
+    v.z() += row[2];
+  };
+  // Locals, not b's members: the stores below could alias b, which would reload them each time.
+  Vec3* const force_first = b.force_first;
+  Vec3* const torque_first = b.torque_first;
+  ForceOnParticle* const on_second = b.on_second;
+  const std::size_t* const second_slot = b.second_slot;
+#pragma GCC unroll 8  // so that the rows stay in registers
+  for (int l = 0; l < 8; ++l) {
+    const Lane fl = row_of_8(f, l), tl = row_of_8(t, l);
+    add_to(force_first[ii[l]], fl);
+    add_to(torque_first[ii[l]], tl);
+    double* entry = on_second[second_slot[batch[l]]].force.data();
+    const Lane first4 = row_of_8(j, l);
+    const Lane2 last2{fl[3], tl[3]};
+    std::memcpy(entry, &first4, sizeof first4);
+    std::memcpy(entry + 4, &last2, sizeof last2);
+  }
+}
+
 template <int W, class Kernel>
 FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
   using L = LaneOf<W>;
@@ -218,6 +257,12 @@ FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
     const Vec3Of<W> nxf = c.normal.cross(res.force);
     const Vec3Of<W> torque_i = -ai * nxf + res.rolling_torque;
     const Vec3Of<W> torque_j = -aj * nxf - res.rolling_torque;
+    if constexpr (W == 8) {
+      if (n == W) {  // a full batch: the results transposed into rows, not taken lane by lane
+        scatter_rows_of_8(b, batch, ii, res.force, torque_i, torque_j);
+        return;
+      }
+    }
     for (int l = 0; l < n; ++l) {
       const std::size_t k = batch[l];
       b.force_first[ii[l]] += res.force.at(l);

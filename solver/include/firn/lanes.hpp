@@ -295,6 +295,26 @@ FIRN_LANE_INLINE Vec3Of<W> gather_vec3s(const Vec3* base, const Index* index) {
   }
 }
 
+/// Four 8-lane vectors (a, b, c, d) as rows, the inverse of gather_vec3s<8>'s transpose:
+/// rows[q] holds (a, b, c, d) of lane q in its low half and of lane q + 4 in its high half.
+FIRN_LANE_INLINE void rows_of_8(LaneOf<8> a, LaneOf<8> b, LaneOf<8> c, LaneOf<8> d, LaneOf<8> (&rows)[4]) {
+  using M8 = LaneMaskOf<8>;
+  const LaneOf<8> ab_even = __builtin_shuffle(a, b, M8{0, 8, 2, 10, 4, 12, 6, 14});  // a0 b0 a2 b2 | a4 b4 a6 b6
+  const LaneOf<8> ab_odd = __builtin_shuffle(a, b, M8{1, 9, 3, 11, 5, 13, 7, 15});
+  const LaneOf<8> cd_even = __builtin_shuffle(c, d, M8{0, 8, 2, 10, 4, 12, 6, 14});
+  const LaneOf<8> cd_odd = __builtin_shuffle(c, d, M8{1, 9, 3, 11, 5, 13, 7, 15});
+  rows[0] = __builtin_shuffle(ab_even, cd_even, M8{0, 1, 8, 9, 4, 5, 12, 13});  // a0 b0 c0 d0 | a4 b4 c4 d4
+  rows[1] = __builtin_shuffle(ab_odd, cd_odd, M8{0, 1, 8, 9, 4, 5, 12, 13});
+  rows[2] = __builtin_shuffle(ab_even, cd_even, M8{2, 3, 10, 11, 6, 7, 14, 15});
+  rows[3] = __builtin_shuffle(ab_odd, cd_odd, M8{2, 3, 10, 11, 6, 7, 14, 15});
+}
+
+/// Lane l's row of rows_of_8's result.
+FIRN_LANE_INLINE Lane row_of_8(const LaneOf<8> (&rows)[4], int l) {
+  return l < 4 ? __builtin_shufflevector(rows[l], rows[l], 0, 1, 2, 3)
+               : __builtin_shufflevector(rows[l - 4], rows[l - 4], 4, 5, 6, 7);
+}
+
 /// p[0 .. lanes) in the lanes, and back: for state stored in the order it is computed (bonds).
 FIRN_LANE_INLINE Lane load_run(const double* p) {
   Lane v;
