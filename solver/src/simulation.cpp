@@ -1,5 +1,6 @@
 #include <firn/simulation.hpp>
 
+#include "chunk_queue.hpp"
 #include "particle_passes.hpp"
 
 #include <algorithm>
@@ -59,12 +60,18 @@ std::size_t team_size() {
 #endif
 }
 
-/// The calling thread's share of n particles, in whole lanes but the last (a static schedule).
-std::pair<std::size_t, std::size_t> lane_share(std::size_t n) {
-  const std::size_t t = static_cast<std::size_t>(thread_id()), nt = team_size();
-  const std::size_t runs = (n + lanes - 1) / lanes;
-  return {std::min(n, runs * t / nt * lanes), std::min(n, runs * (t + 1) / nt * lanes)};
+// The passes of a step are cut into chunks of a fixed size, shared by the threads through a
+// ChunkQueue each (chunk_queue.hpp): since the chunks do not depend on the number of threads,
+// neither do the results.
+constexpr std::size_t pairs_per_chunk = 2048;       // listed pairs (with their particles and bonds)
+constexpr std::size_t candidates_per_chunk = 512;   // wall candidates
+constexpr std::size_t particles_per_chunk = 1024;   // per-particle passes: whole lanes
+static_assert(particles_per_chunk % lanes == 0);
+
+std::size_t work_chunks(std::size_t items, std::size_t per_chunk) {
+  return std::max<std::size_t>(1, (items + per_chunk - 1) / per_chunk);
 }
+
 
 std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
   if (a > b) std::swap(a, b);
@@ -87,9 +94,22 @@ Simulation::Simulation(SimulationConfig config) : config_(std::move(config)) {
   threads_ = config_.threads > 0 ? config_.threads : thread_count();
   neighbors_.threads = threads_;
   wall_scratch_.resize(static_cast<std::size_t>(std::max(threads_, 1)));
+  queues_ = std::make_unique<PassQueues>();
 }
 
 Simulation::~Simulation() = default;
+
+/// The chunk queues of a step's passes (drift, then the force pass's pairs, walls and sums).
+struct Simulation::PassQueues {
+  ChunkQueue drift, pairs, walls, sums;
+};
+
+void Simulation::share_force_pass() {
+  const std::size_t n = particles_.size();
+  queues_->pairs.reset(work_chunks(neighbors_.first.size(), pairs_per_chunk), threads_);
+  queues_->walls.reset(work_chunks(law_ ? candidate_particle_.size() : 0, candidates_per_chunk), threads_);
+  queues_->sums.reset(work_chunks(n, particles_per_chunk), threads_);
+}
 
 int Simulation::threads() const { return threads_; }
 
@@ -495,6 +515,7 @@ void Simulation::index_by_particle() {
 void Simulation::compute_forces(bool advance_bonds, double half_kick) {
   const auto t0 = Clock::now();
   ForcePassCounts counts;
+  share_force_pass();
 #pragma omp parallel num_threads(threads_)
   force_pass(advance_bonds, half_kick, counts);
   finish_force_pass(counts, seconds_since(t0));
@@ -513,60 +534,69 @@ void Simulation::force_pass(bool advance_bonds, double half_kick, ForcePassCount
   // depend on the number of threads. One parallel region: on a loaded machine each place
   // where the threads wait for each other costs more than the walls' work.
   {
-    const std::size_t t = static_cast<std::size_t>(thread_id()), nt = team_size();
-    // The thread's particles, and their pairs as first: a split at a particle boundary near
-    // npairs * t / nt, so the pair law can add to particle i's force while no other thread does.
+    const std::size_t t = static_cast<std::size_t>(thread_id());
+    // Chunks of particles, with their pairs and bonds as first: split at a particle boundary
+    // near npairs * c / chunks, so the pair law can add to particle i's force while no other
+    // thread does.
+    const std::size_t chunks = work_chunks(npairs, pairs_per_chunk);
     const auto split = [&](std::size_t part) {
       if (part == 0) return std::size_t{0};
-      if (part == nt) return n;
+      if (part == chunks) return n;
       const auto& start = pair_forces_.first_start;
-      return static_cast<std::size_t>(std::lower_bound(start.begin(), start.end(), npairs * part / nt) - start.begin());
+      return static_cast<std::size_t>(std::lower_bound(start.begin(), start.end(), npairs * part / chunks) -
+                                      start.begin());
     };
-    const std::size_t first_particle = split(t), end_particle = split(t + 1);
-    for (std::size_t i = first_particle; i < end_particle; ++i) {
-      p.force[i] = p.mass[i] * config_.gravity;
-      p.torque[i] = Vec3::Zero();
-    }
-    const std::size_t begin = n > 0 ? pair_forces_.first_start[first_particle] : 0;
-    const std::size_t end = n > 0 ? pair_forces_.first_start[end_particle] : 0;
-    if (law_ && end > begin) {
-      PairBlock block{&p,
-                      neighbors_.first.data() + begin,
-                      neighbors_.second.data() + begin,
-                      end - begin,
-                      pair_history_.data() + begin * hs,
-                      pair_in_contact_.data() + begin,
-                      p.force.data(),
-                      p.torque.data(),
-                      pair_forces_.on_second.data(),
-                      pair_forces_.second_slot.data() + begin,
-                      config_.timestep};
-      law_->particle_pairs(block);
-      touching += block.touching;
-    }
-    if (nbonds > 0) {
-      const auto tb = Clock::now();
-      // prepare()'s pass gives the forces of the bonds' present state: no increment.
-      const double bond_dt = advance_bonds ? config_.timestep : 0.0;
-      // The bonds of the same particles as first: bonds_ is sorted by first too.
-      BondBlock block{&p,
-                      &bonds_,
-                      bond_forces_.first_start[first_particle],
-                      bond_forces_.first_start[end_particle],
-                      p.force.data(),
-                      p.torque.data(),
-                      bond_forces_.on_second.data(),
-                      bond_forces_.second_slot.data(),
-                      bond_dt,
-                      time_ + bond_dt};
-      bond_law_->bonds(block);
-      broken += block.newly_broken;
-      if (t == 0) counts.bond_seconds = seconds_since(tb);
-    }
+    queues_->pairs.run(thread_id(), [&](std::size_t c) {
+      const std::size_t first_particle = split(c), end_particle = split(c + 1);
+      for (std::size_t i = first_particle; i < end_particle; ++i) {
+        p.force[i] = p.mass[i] * config_.gravity;
+        p.torque[i] = Vec3::Zero();
+      }
+      const std::size_t begin = n > 0 ? pair_forces_.first_start[first_particle] : 0;
+      const std::size_t end = n > 0 ? pair_forces_.first_start[end_particle] : 0;
+      if (law_ && end > begin) {
+        PairBlock block{&p,
+                        neighbors_.first.data() + begin,
+                        neighbors_.second.data() + begin,
+                        end - begin,
+                        pair_history_.data() + begin * hs,
+                        pair_in_contact_.data() + begin,
+                        p.force.data(),
+                        p.torque.data(),
+                        pair_forces_.on_second.data(),
+                        pair_forces_.second_slot.data() + begin,
+                        config_.timestep};
+        law_->particle_pairs(block);
+        touching += block.touching;
+      }
+      if (nbonds > 0) {
+        const auto tb = Clock::now();
+        // prepare()'s pass gives the forces of the bonds' present state: no increment.
+        const double bond_dt = advance_bonds ? config_.timestep : 0.0;
+        // The bonds of the same particles as first: bonds_ is sorted by first too.
+        BondBlock block{&p,
+                        &bonds_,
+                        bond_forces_.first_start[first_particle],
+                        bond_forces_.first_start[end_particle],
+                        p.force.data(),
+                        p.torque.data(),
+                        bond_forces_.on_second.data(),
+                        bond_forces_.second_slot.data(),
+                        bond_dt,
+                        time_ + bond_dt};
+        bond_law_->bonds(block);
+        broken += block.newly_broken;
+        if (t == 0) counts.bond_seconds += seconds_since(tb);
+      }
+    });
     if (ncand > 0) {
-      const auto tw = Clock::now();
-      wall_touching += wall_contacts_of(ncand * t / nt, ncand * (t + 1) / nt, wall_scratch_[t]);
-      if (t == 0) counts.wall_seconds = seconds_since(tw);
+      const std::size_t wall_chunks = work_chunks(ncand, candidates_per_chunk);
+      queues_->walls.run(thread_id(), [&](std::size_t c) {
+        const auto tw = Clock::now();
+        wall_touching +=
+            wall_contacts_of(ncand * c / wall_chunks, ncand * (c + 1) / wall_chunks, wall_scratch_[t]);
+        if (t == 0) counts.wall_seconds += seconds_since(tw);
+      });
     }
 #pragma omp barrier
     // Each particle adds its entries (as second particle, against walls) to what gravity, the
@@ -577,9 +607,11 @@ void Simulation::force_pass(bool advance_bonds, double half_kick, ForcePassCount
                                           bond_forces_.second_start.data(),
                                           ncand > 0 ? candidate_result_.data() : nullptr,
                                           candidate_start_.data()};
-    const auto [share_begin, share_end] = lane_share(n);
-    passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
-      passes::sum_and_kick<in_lanes>(p, share_begin, share_end, entries, half_kick);
+    queues_->sums.run(thread_id(), [&](std::size_t c) {
+      const std::size_t begin = c * particles_per_chunk, end = std::min(n, begin + particles_per_chunk);
+      passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
+        passes::sum_and_kick<in_lanes>(p, begin, end, entries, half_kick);
+      });
     });
   }
 #pragma omp atomic
@@ -830,14 +862,18 @@ void Simulation::step() {
   double drift_seconds = 0.0;
   ForcePassCounts counts;
   const auto t0 = Clock::now();
+  queues_->drift.reset(work_chunks(n, particles_per_chunk), threads_);
+  share_force_pass();
 #pragma omp parallel num_threads(threads_)
   {
     const auto td = Clock::now();
-    const auto [share_begin, share_end] = lane_share(n);
     const NeighborList* list = list_built ? &neighbors_ : nullptr;
     bool moved_mine = false;
-    passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
-      moved_mine = passes::kick_and_drift<in_lanes>(p, share_begin, share_end, half, dt, list);
+    queues_->drift.run(thread_id(), [&](std::size_t c) {
+      const std::size_t begin = c * particles_per_chunk, end = std::min(n, begin + particles_per_chunk);
+      passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
+        moved_mine |= passes::kick_and_drift<in_lanes>(p, begin, end, half, dt, list);
+      });
     });
     if (moved_mine) {
 #pragma omp atomic

@@ -129,6 +129,10 @@ class Simulation {
   /// One thread's share of compute_forces: called by every thread of a parallel region (it
   /// waits for the others once, and shares a loop over the particles with them).
   void force_pass(bool advance_bonds, double half_kick, ForcePassCounts& counts);
+  /// Sets up the chunks force_pass's threads share: before its parallel region.
+  void share_force_pass();
+  struct PassQueues;
+  std::unique_ptr<PassQueues> queues_;
   /// After the force pass: the walls' reaction forces, the statistics, the tools' contacts.
   void finish_force_pass(const ForcePassCounts& counts, double seconds);
   /// The watchdog: throws firn::Error naming the step, the particle and the likely
