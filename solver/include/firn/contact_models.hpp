@@ -36,16 +36,14 @@ FIRN_KERNEL_INLINE void turn_into_plane(Vec3Of<W>& s, const Vec3Of<W>& n) {
   s *= turned ? keep : lane_splat<W>(1.0);
 }
 
-/// Tangential spring with history (LIGGGHTS "tangential history"): the spring (3 doubles
-/// of history at `offset`) is turned into the current tangent plane keeping its length,
+/// Tangential spring with history (LIGGGHTS "tangential history"): the spring s (the last
+/// step's in, this step's out) is turned into the current tangent plane keeping its length,
 /// grows by vt dt, and is cut back to the Coulomb limit mu |Fn| when it slides.
 /// Returns the tangential force on i.
 template <int W>
-FIRN_KERNEL_INLINE Vec3Of<W> tangential_spring(double* const* history, int offset, const Vec3Of<W>& n,
-                                               const Vec3Of<W>& vt, double dt, LaneOf<W> kt, LaneOf<W> gamma_t,
-                                               LaneOf<W> mu, LaneOf<W> fn) {
+FIRN_KERNEL_INLINE Vec3Of<W> tangential_spring(Vec3Of<W>& s, const Vec3Of<W>& n, const Vec3Of<W>& vt, double dt,
+                                               LaneOf<W> kt, LaneOf<W> gamma_t, LaneOf<W> mu, LaneOf<W> fn) {
   using L = LaneOf<W>;
-  Vec3Of<W> s = load_history<W>(history, offset);
   turn_into_plane(s, n);
   s += dt * vt;
   const L limit = mu * lane_abs(fn);
@@ -53,7 +51,6 @@ FIRN_KERNEL_INLINE Vec3Of<W> tangential_spring(double* const* history, int offse
   // Sliding: the spring keeps just the Coulomb force; no damping while it slides.
   const LaneMaskOf<W> sliding = elastic2 > limit * limit;
   if (!none_set(sliding)) s *= sliding ? limit / lane_sqrt(elastic2) : lane_splat<W>(1.0);  // most stick
-  store_history(history, offset, s);
   const Vec3Of<W> elastic = -kt * s;
   return select(sliding, elastic, elastic - gamma_t * vt);
 }
@@ -63,14 +60,14 @@ enum class RollingModel { none, epsd, epsd2, cdt };
 RollingModel rolling_model_from(const std::string& name);  ///< throws firn::Error on an unknown name
 std::string rolling_model_names();
 
-/// Rolling resistance torque on i. The spring models keep the rolling spring torque in 3
-/// doubles of history at `offset`. w: relative angular velocity wi - wj.
+/// Rolling resistance torque on i. The spring models keep the rolling spring torque m (the
+/// last step's in, this step's out; cdt leaves it alone). w: relative angular velocity wi - wj.
 /// epsd:  kr = kt R*^2 (Iwashita & Oda 1998; stiffness from the tangential stiffness)
 /// epsd2: kr = 2.25 kn mu_r^2 R*^2 (Wensrich & Katterfeld 2012, LIGGGHTS epsd2)
 /// Both limited to mu_r R* |Fn|. cdt: constant torque mu_r R* |Fn| against the rolling direction.
 template <int W>
-FIRN_KERNEL_INLINE Vec3Of<W> rolling_torque(RollingModel model, double* const* history, int offset,
-                                            const Vec3Of<W>& n, const Vec3Of<W>& w, double dt, LaneOf<W> kt,
+FIRN_KERNEL_INLINE Vec3Of<W> rolling_torque(RollingModel model, Vec3Of<W>& m, const Vec3Of<W>& n,
+                                            const Vec3Of<W>& w, double dt, LaneOf<W> kt,
                                             LaneOf<W> kn, LaneOf<W> mu_r, LaneOf<W> reff, LaneOf<W> fn) {
   using L = LaneOf<W>;
   const Vec3Of<W> wr = w - w.dot(n) * n;
@@ -79,14 +76,12 @@ FIRN_KERNEL_INLINE Vec3Of<W> rolling_torque(RollingModel model, double* const* h
     const L speed = lane_sqrt(wr.squared_norm());
     return (speed > 0.0 ? -limit / speed : lane_splat<W>(0.0)) * wr;
   }
-  Vec3Of<W> m = load_history<W>(history, offset);
   turn_into_plane(m, n);
   const L kr = model == RollingModel::epsd ? kt * reff * reff : 2.25 * kn * mu_r * mu_r * reff * reff;
   m -= (kr * dt) * wr;
   const L mag2 = m.squared_norm();
   const LaneMaskOf<W> rolls = mag2 > limit * limit;
   if (!none_set(rolls)) m *= rolls ? limit / lane_sqrt(mag2) : lane_splat<W>(1.0);
-  store_history(history, offset, m);
   return m;
 }
 
@@ -105,12 +100,23 @@ FIRN_KERNEL_INLINE void apply_friction(const ContactLanes<W>& c, double dt, Lane
                                        RollingModel model, bool rolling, const FrictionCoefficients<W>& k,
                                        ResultLanes<W>& out) {
   const Vec3Of<W> vt = c.velocity - vn * c.normal;
-  out.force = fn * c.normal + tangential_spring(c.history, 0, c.normal, vt, dt, k.kt, k.gamma_t, k.mu, fn);
-  if (model != RollingModel::none && rolling) {
+  const bool rolls = model != RollingModel::none && rolling;
+  const bool rolling_spring = rolls && model != RollingModel::cdt;  // all 6 doubles of history in use
+  Vec3Of<W> spring, moment;
+  if (rolling_spring)
+    load_history_pair(c.history, spring, moment);
+  else
+    spring = load_history<W>(c.history, 0);
+  out.force = fn * c.normal + tangential_spring(spring, c.normal, vt, dt, k.kt, k.gamma_t, k.mu, fn);
+  if (rolls) {
     const Vec3Of<W> torque =
-        rolling_torque(model, c.history, 3, c.normal, c.angular_velocity, dt, k.kt, k.kn, k.mu_r, c.radius_eff, fn);
+        rolling_torque(model, moment, c.normal, c.angular_velocity, dt, k.kt, k.kn, k.mu_r, c.radius_eff, fn);
     out.rolling_torque = select(k.mu_r > 0.0, torque, Vec3Of<W>{});
   }
+  if (rolling_spring)
+    store_history_pair(c.history, spring, moment);
+  else
+    store_history(c.history, 0, spring);
 }
 
 /// The `rolling` option every law with rolling resistance takes.
