@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <memory>
 #include <string>
@@ -64,36 +65,10 @@ FIRN_LANE_INLINE void store_history(double* const* history, int offset, const Ve
 }
 
 /// The 6 doubles of every lane's history as two 3-vectors, a (doubles 0-2) and b (3-5), and back.
-/// 8 lanes go through rows: a 4-double and a 2-double load or store per lane and a transpose,
-/// instead of 6 single doubles moved in or out of the lanes.
 template <int W>
 FIRN_LANE_INLINE void load_history_pair(double* const* history, Vec3Of<W>& a, Vec3Of<W>& b) {
   if constexpr (W == 8) {
-    using L8 = LaneOf<8>;
-    using M8 = LaneMaskOf<8>;
-    using Lane2 = double __attribute__((vector_size(2 * sizeof(double))));
-    const auto rows = [&](int l) FIRN_LAMBDA_INLINE {  // doubles 0-3 of lanes l and l + 4
-      Lane lo, hi;
-      std::memcpy(&lo, history[l], sizeof lo);
-      std::memcpy(&hi, history[l + 4], sizeof hi);
-      return L8(__builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7));
-    };
-    const auto tails = [&](int l) FIRN_LAMBDA_INLINE {  // doubles 4-5 of lanes l, l + 2, l + 4, l + 6
-      Lane2 q[4];
-      for (int k = 0; k < 4; ++k) std::memcpy(&q[k], history[l + 2 * k] + 4, sizeof(Lane2));
-      const Lane lo = __builtin_shufflevector(q[0], q[1], 0, 1, 2, 3), hi = __builtin_shufflevector(q[2], q[3], 0, 1, 2, 3);
-      return L8(__builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7));
-    };
-    const L8 r0 = rows(0), r1 = rows(1), r2 = rows(2), r3 = rows(3);
-    const L8 even01 = __builtin_shuffle(r0, r1, M8{0, 8, 2, 10, 4, 12, 6, 14}), odd01 = __builtin_shuffle(r0, r1, M8{1, 9, 3, 11, 5, 13, 7, 15});
-    const L8 even23 = __builtin_shuffle(r2, r3, M8{0, 8, 2, 10, 4, 12, 6, 14}), odd23 = __builtin_shuffle(r2, r3, M8{1, 9, 3, 11, 5, 13, 7, 15});
-    a.x = __builtin_shuffle(even01, even23, M8{0, 1, 8, 9, 4, 5, 12, 13});
-    a.y = __builtin_shuffle(odd01, odd23, M8{0, 1, 8, 9, 4, 5, 12, 13});
-    a.z = __builtin_shuffle(even01, even23, M8{2, 3, 10, 11, 6, 7, 14, 15});
-    b.x = __builtin_shuffle(odd01, odd23, M8{2, 3, 10, 11, 6, 7, 14, 15});
-    const L8 t_even = tails(0), t_odd = tails(1);  // (y z) pairs of lanes 0 2 4 6 and 1 3 5 7
-    b.y = __builtin_shuffle(t_even, t_odd, M8{0, 8, 2, 10, 4, 12, 6, 14});
-    b.z = __builtin_shuffle(t_even, t_odd, M8{1, 9, 3, 11, 5, 13, 7, 15});
+    load_rows_of_6(history, a, b);
   } else {
     a = load_history<W>(history, 0);
     b = load_history<W>(history, 3);
@@ -103,28 +78,7 @@ FIRN_LANE_INLINE void load_history_pair(double* const* history, Vec3Of<W>& a, Ve
 template <int W>
 FIRN_LANE_INLINE void store_history_pair(double* const* history, const Vec3Of<W>& a, const Vec3Of<W>& b) {
   if constexpr (W == 8) {
-    using L8 = LaneOf<8>;
-    using M8 = LaneMaskOf<8>;
-    using Lane2 = double __attribute__((vector_size(2 * sizeof(double))));
-    L8 rows[4];
-    rows_of_8(a.x, a.y, a.z, b.x, rows);
-#pragma GCC unroll 8
-    for (int l = 0; l < 8; ++l) {
-      const Lane r = row_of_8(rows, l);
-      std::memcpy(history[l], &r, sizeof r);
-    }
-    const L8 t_even = __builtin_shuffle(b.y, b.z, M8{0, 8, 2, 10, 4, 12, 6, 14});  // (y z) of lanes 0 2 4 6
-    const L8 t_odd = __builtin_shuffle(b.y, b.z, M8{1, 9, 3, 11, 5, 13, 7, 15});   // and of 1 3 5 7
-    const auto store_tails = [&]<int k>() FIRN_LAMBDA_INLINE {  // lanes 2 k and 2 k + 1
-      const Lane2 e = __builtin_shufflevector(t_even, t_even, 2 * k, 2 * k + 1);
-      const Lane2 o = __builtin_shufflevector(t_odd, t_odd, 2 * k, 2 * k + 1);
-      std::memcpy(history[2 * k] + 4, &e, sizeof e);
-      std::memcpy(history[2 * k + 1] + 4, &o, sizeof o);
-    };
-    store_tails.template operator()<0>();
-    store_tails.template operator()<1>();
-    store_tails.template operator()<2>();
-    store_tails.template operator()<3>();
+    store_rows_of_6(history, a, b);
   } else {
     store_history(history, 0, a);
     store_history(history, 3, b);
@@ -379,6 +333,36 @@ FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
   b.touching = touching;
 }
 
+/// wall_block_loop's lanes for 8 wall contacts: all but the history pointers.
+FIRN_LANE_INLINE void wall_batch_of_8(const ParticleStore& p, const WallContact* wc, ContactLanes<8>& c,
+                                      Vec3Of<8>& v, Vec3Of<8>& wall_velocity, LaneOf<8>& a) {
+  static_assert(offsetof(WallContact, overlap) == offsetof(WallContact, normal) + 3 * sizeof(double),
+                "the normal and the overlap are loaded as one row of 4 doubles");
+  static_assert(offsetof(WallContact, pair) >= offsetof(WallContact, wall_velocity) + 3 * sizeof(double) &&
+                    sizeof(WallContact) >= offsetof(WallContact, wall_velocity) + 4 * sizeof(double),
+                "the wall velocity is loaded as a row of 4 doubles, the 4th not used");
+  Index ii[8];
+  const double* normal_rows[8];
+  const double* velocity_rows[8];
+  for (int l = 0; l < 8; ++l) {
+    ii[l] = wc[l].particle;
+    c.pair[l] = wc[l].pair;
+    normal_rows[l] = wc[l].normal.data();
+    velocity_rows[l] = wc[l].wall_velocity.data();
+  }
+  LaneOf<8> r[4];
+  load_rows_of_4(normal_rows, r);
+  c.normal = {r[0], r[1], r[2]};
+  c.overlap = r[3];
+  load_rows_of_4(velocity_rows, r);
+  wall_velocity = {r[0], r[1], r[2]};
+  c.radius_eff = gather_lanes<8>(p.radius.data(), ii);
+  c.mass_eff = gather_lanes<8>(p.mass.data(), ii);
+  a = c.radius_eff - c.overlap;
+  v = gather_vec3s<8>(p.velocity.data(), ii);
+  c.angular_velocity = gather_vec3s<8>(p.angular_velocity.data(), ii);
+}
+
 template <int W, class Kernel>
 FIRN_KERNEL_INLINE void wall_block_loop(const Kernel& kernel, WallBlock& b) {
   const ParticleStore& p = *b.particles;
@@ -389,6 +373,19 @@ FIRN_KERNEL_INLINE void wall_block_loop(const Kernel& kernel, WallBlock& b) {
     ContactLanes<W> c{};
     Vec3Of<W> v{}, wall_velocity{};
     LaneOf<W> a{};
+    if constexpr (W == 8) {
+      if (n == W) {  // a full batch: the contacts' and particles' vectors as rows
+        wall_batch_of_8(p, b.contacts + base, c, v, wall_velocity, a);
+        for (int l = 0; l < W; ++l) c.history[l] = b.contacts[base + l].history;
+        c.velocity = v - (a * c.angular_velocity).cross(c.normal) - wall_velocity;
+        ResultLanes<W> res;
+        kernel(c, b.dt, res);
+        double* rows[8];
+        for (int l = 0; l < W; ++l) rows[l] = b.results[base + l].force.data();
+        store_rows_of_6(rows, res.force, res.rolling_torque - a * c.normal.cross(res.force));
+        continue;
+      }
+    }
     for (int l = 0; l < W; ++l) {
       const WallContact& wc = b.contacts[base + (l < n ? l : 0)];
       const Index i = wc.particle;

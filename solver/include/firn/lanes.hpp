@@ -242,6 +242,98 @@ struct Vec3Of {
 };
 using Vec3L = Vec3Of<lanes>;
 
+// Rows: 4 or 6 consecutive doubles of each of 8 lanes (a particle's vector, a contact's
+// history or result), moved in or out of the lanes with one 4-double and one 2-double load or
+// store per lane and a transpose, instead of single doubles inserted into or taken out of 8-lane
+// vectors. Rows l and l + 4 share a register, one in each half, so the shuffles are the 4-lane
+// ones done in both halves at once.
+
+/// v[c] = the lanes of double c (0-3) of the 8 rows.
+FIRN_LANE_INLINE void load_rows_of_4(const double* const* rows, LaneOf<8> (&v)[4]) {
+  using L8 = LaneOf<8>;
+  using M8 = LaneMaskOf<8>;
+  const auto pair = [&](int l) FIRN_LAMBDA_INLINE {
+    LaneOf<4> lo, hi;
+    std::memcpy(&lo, rows[l], sizeof lo);
+    std::memcpy(&hi, rows[l + 4], sizeof hi);
+    return L8(__builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7));
+  };
+  const L8 a = pair(0), b = pair(1), c = pair(2), d = pair(3);
+  const L8 ab_even = __builtin_shuffle(a, b, M8{0, 8, 2, 10, 4, 12, 6, 14});  // a0 b0 a2 b2 | a4 b4 a6 b6
+  const L8 ab_odd = __builtin_shuffle(a, b, M8{1, 9, 3, 11, 5, 13, 7, 15});
+  const L8 cd_even = __builtin_shuffle(c, d, M8{0, 8, 2, 10, 4, 12, 6, 14});
+  const L8 cd_odd = __builtin_shuffle(c, d, M8{1, 9, 3, 11, 5, 13, 7, 15});
+  v[0] = __builtin_shuffle(ab_even, cd_even, M8{0, 1, 8, 9, 4, 5, 12, 13});
+  v[1] = __builtin_shuffle(ab_odd, cd_odd, M8{0, 1, 8, 9, 4, 5, 12, 13});
+  v[2] = __builtin_shuffle(ab_even, cd_even, M8{2, 3, 10, 11, 6, 7, 14, 15});
+  v[3] = __builtin_shuffle(ab_odd, cd_odd, M8{2, 3, 10, 11, 6, 7, 14, 15});
+}
+
+/// Four 8-lane vectors (a, b, c, d) as rows, load_rows_of_4's inverse: rows[q] holds (a, b, c,
+/// d) of lane q in its low half and of lane q + 4 in its high half.
+FIRN_LANE_INLINE void rows_of_8(LaneOf<8> a, LaneOf<8> b, LaneOf<8> c, LaneOf<8> d, LaneOf<8> (&rows)[4]) {
+  using M8 = LaneMaskOf<8>;
+  const LaneOf<8> ab_even = __builtin_shuffle(a, b, M8{0, 8, 2, 10, 4, 12, 6, 14});
+  const LaneOf<8> ab_odd = __builtin_shuffle(a, b, M8{1, 9, 3, 11, 5, 13, 7, 15});
+  const LaneOf<8> cd_even = __builtin_shuffle(c, d, M8{0, 8, 2, 10, 4, 12, 6, 14});
+  const LaneOf<8> cd_odd = __builtin_shuffle(c, d, M8{1, 9, 3, 11, 5, 13, 7, 15});
+  rows[0] = __builtin_shuffle(ab_even, cd_even, M8{0, 1, 8, 9, 4, 5, 12, 13});  // a0 b0 c0 d0 | a4 b4 c4 d4
+  rows[1] = __builtin_shuffle(ab_odd, cd_odd, M8{0, 1, 8, 9, 4, 5, 12, 13});
+  rows[2] = __builtin_shuffle(ab_even, cd_even, M8{2, 3, 10, 11, 6, 7, 14, 15});
+  rows[3] = __builtin_shuffle(ab_odd, cd_odd, M8{2, 3, 10, 11, 6, 7, 14, 15});
+}
+
+/// Lane l's row of rows_of_8's result.
+FIRN_LANE_INLINE LaneOf<4> row_of_8(const LaneOf<8> (&rows)[4], int l) {
+  return l < 4 ? __builtin_shufflevector(rows[l], rows[l], 0, 1, 2, 3)
+               : __builtin_shufflevector(rows[l - 4], rows[l - 4], 4, 5, 6, 7);
+}
+
+/// Rows of 6 doubles as two 3-vectors, a (doubles 0-2) and b (3-5), and back.
+FIRN_LANE_INLINE void load_rows_of_6(const double* const* rows, Vec3Of<8>& a, Vec3Of<8>& b) {
+  using L8 = LaneOf<8>;
+  using M8 = LaneMaskOf<8>;
+  using Lane2 = double __attribute__((vector_size(2 * sizeof(double))));
+  L8 v[4];
+  load_rows_of_4(rows, v);
+  const auto tails = [&](int l) FIRN_LAMBDA_INLINE {  // doubles 4-5 of rows l, l + 2, l + 4, l + 6
+    Lane2 q[4];
+    for (int k = 0; k < 4; ++k) std::memcpy(&q[k], rows[l + 2 * k] + 4, sizeof(Lane2));
+    const LaneOf<4> lo = __builtin_shufflevector(q[0], q[1], 0, 1, 2, 3);
+    const LaneOf<4> hi = __builtin_shufflevector(q[2], q[3], 0, 1, 2, 3);
+    return L8(__builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7));
+  };
+  const L8 t_even = tails(0), t_odd = tails(1);
+  a = {v[0], v[1], v[2]};
+  b = {v[3], __builtin_shuffle(t_even, t_odd, M8{0, 8, 2, 10, 4, 12, 6, 14}),
+       __builtin_shuffle(t_even, t_odd, M8{1, 9, 3, 11, 5, 13, 7, 15})};
+}
+
+FIRN_LANE_INLINE void store_rows_of_6(double* const* rows, const Vec3Of<8>& a, const Vec3Of<8>& b) {
+  using L8 = LaneOf<8>;
+  using M8 = LaneMaskOf<8>;
+  using Lane2 = double __attribute__((vector_size(2 * sizeof(double))));
+  L8 r[4];
+  rows_of_8(a.x, a.y, a.z, b.x, r);
+#pragma GCC unroll 8
+  for (int l = 0; l < 8; ++l) {
+    const LaneOf<4> row = row_of_8(r, l);
+    std::memcpy(rows[l], &row, sizeof row);
+  }
+  const L8 t_even = __builtin_shuffle(b.y, b.z, M8{0, 8, 2, 10, 4, 12, 6, 14});  // (y z) of lanes 0 2 4 6
+  const L8 t_odd = __builtin_shuffle(b.y, b.z, M8{1, 9, 3, 11, 5, 13, 7, 15});   // and of 1 3 5 7
+  const auto store_tails = [&]<int k>() FIRN_LAMBDA_INLINE {  // lanes 2 k and 2 k + 1
+    const Lane2 e = __builtin_shufflevector(t_even, t_even, 2 * k, 2 * k + 1);
+    const Lane2 o = __builtin_shufflevector(t_odd, t_odd, 2 * k, 2 * k + 1);
+    std::memcpy(rows[2 * k] + 4, &e, sizeof e);
+    std::memcpy(rows[2 * k + 1] + 4, &o, sizeof o);
+  };
+  store_tails.template operator()<0>();
+  store_tails.template operator()<1>();
+  store_tails.template operator()<2>();
+  store_tails.template operator()<3>();
+}
+
 /// base[index[l]] in each lane l.
 template <int W = lanes>
 FIRN_LANE_INLINE LaneOf<W> gather_lanes(const double* base, const Index* index) {
@@ -254,7 +346,7 @@ FIRN_LANE_INLINE LaneOf<W> gather_lanes(const double* base, const Index* index) 
 }
 
 /// base[index[l]] in each lane l: one 4-double load per lane, then a 4 x 4 transpose (7
-/// shuffles) instead of 12 scalar loads and inserts; 8 lanes likewise, in both halves at once. The array
+/// shuffles) instead of 12 scalar loads and inserts; 8 lanes as rows (load_rows_of_4). The array
 /// must come from a PaddedAllocator (firn/types.hpp): the load at the last element reads 8
 /// bytes past it.
 template <int W = lanes>
@@ -274,45 +366,12 @@ FIRN_LANE_INLINE Vec3Of<W> gather_vec3s(const Vec3* base, const Index* index) {
             __builtin_shuffle(ab_odd, cd_odd, LaneMask{0, 1, 4, 5}),
             __builtin_shuffle(ab_even, cd_even, LaneMask{2, 3, 6, 7})};
   } else {
-    // Rows l and l + 4 share a register, one in each half; the shuffles are the 4-lane ones
-    // done in both halves at once.
-    using L8 = LaneOf<8>;
-    using M8 = LaneMaskOf<8>;
-    const auto rows = [&](int l) FIRN_LAMBDA_INLINE {
-      Lane lo, hi;
-      std::memcpy(&lo, base[index[l]].data(), sizeof(Lane));
-      std::memcpy(&hi, base[index[l + 4]].data(), sizeof(Lane));
-      return L8(__builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7));
-    };
-    const L8 a = rows(0), b = rows(1), c = rows(2), d = rows(3);
-    const L8 ab_even = __builtin_shuffle(a, b, M8{0, 8, 2, 10, 4, 12, 6, 14});
-    const L8 ab_odd = __builtin_shuffle(a, b, M8{1, 9, 3, 11, 5, 13, 7, 15});
-    const L8 cd_even = __builtin_shuffle(c, d, M8{0, 8, 2, 10, 4, 12, 6, 14});
-    const L8 cd_odd = __builtin_shuffle(c, d, M8{1, 9, 3, 11, 5, 13, 7, 15});
-    return {__builtin_shuffle(ab_even, cd_even, M8{0, 1, 8, 9, 4, 5, 12, 13}),
-            __builtin_shuffle(ab_odd, cd_odd, M8{0, 1, 8, 9, 4, 5, 12, 13}),
-            __builtin_shuffle(ab_even, cd_even, M8{2, 3, 10, 11, 6, 7, 14, 15})};
+    const double* rows[8];
+    for (int l = 0; l < 8; ++l) rows[l] = base[index[l]].data();
+    LaneOf<8> v[4];
+    load_rows_of_4(rows, v);
+    return {v[0], v[1], v[2]};
   }
-}
-
-/// Four 8-lane vectors (a, b, c, d) as rows, the inverse of gather_vec3s<8>'s transpose:
-/// rows[q] holds (a, b, c, d) of lane q in its low half and of lane q + 4 in its high half.
-FIRN_LANE_INLINE void rows_of_8(LaneOf<8> a, LaneOf<8> b, LaneOf<8> c, LaneOf<8> d, LaneOf<8> (&rows)[4]) {
-  using M8 = LaneMaskOf<8>;
-  const LaneOf<8> ab_even = __builtin_shuffle(a, b, M8{0, 8, 2, 10, 4, 12, 6, 14});  // a0 b0 a2 b2 | a4 b4 a6 b6
-  const LaneOf<8> ab_odd = __builtin_shuffle(a, b, M8{1, 9, 3, 11, 5, 13, 7, 15});
-  const LaneOf<8> cd_even = __builtin_shuffle(c, d, M8{0, 8, 2, 10, 4, 12, 6, 14});
-  const LaneOf<8> cd_odd = __builtin_shuffle(c, d, M8{1, 9, 3, 11, 5, 13, 7, 15});
-  rows[0] = __builtin_shuffle(ab_even, cd_even, M8{0, 1, 8, 9, 4, 5, 12, 13});  // a0 b0 c0 d0 | a4 b4 c4 d4
-  rows[1] = __builtin_shuffle(ab_odd, cd_odd, M8{0, 1, 8, 9, 4, 5, 12, 13});
-  rows[2] = __builtin_shuffle(ab_even, cd_even, M8{2, 3, 10, 11, 6, 7, 14, 15});
-  rows[3] = __builtin_shuffle(ab_odd, cd_odd, M8{2, 3, 10, 11, 6, 7, 14, 15});
-}
-
-/// Lane l's row of rows_of_8's result.
-FIRN_LANE_INLINE Lane row_of_8(const LaneOf<8> (&rows)[4], int l) {
-  return l < 4 ? __builtin_shufflevector(rows[l], rows[l], 0, 1, 2, 3)
-               : __builtin_shufflevector(rows[l - 4], rows[l - 4], 4, 5, 6, 7);
 }
 
 /// p[0 .. lanes) in the lanes, and back: for state stored in the order it is computed (bonds).
