@@ -21,6 +21,12 @@ FIRN_LANE_INLINE void kick(ParticleStore& p, std::size_t i, double h) {
   p.angular_velocity[i] += h * p.inv_inertia[i] * p.torque[i];
 }
 
+/// Particle i's force and torque before the force pass adds its contacts: gravity alone.
+FIRN_LANE_INLINE void reset_force(ParticleStore& p, std::size_t i, const Vec3& gravity) {
+  p.force[i] = p.mass[i] * gravity;
+  p.torque[i] = Vec3::Zero();
+}
+
 /// Where the lanes' particles (4 from `first`) are fixed: not integrated.
 FIRN_LANE_INLINE LaneMask fixed_lanes(const ParticleStore& p, std::size_t first) {
   LaneMask m;
@@ -40,13 +46,15 @@ FIRN_LANE_INLINE Vec3L kick_lanes(ParticleStore& p, std::size_t i, double h, Lan
   return v;
 }
 
-/// The first half kick and the drift of particles [begin, end); returns whether one of them
-/// moved too far since `list` was built (NeighborList::moved_too_far; nullptr: not checked).
+/// The first half kick and the drift of particles [begin, end), whose force and torque are then
+/// reset for the next force pass: force m g, torque zero (done here, while their cache lines are
+/// at hand, instead of in a pass of their own). Returns whether one of them moved too far since
+/// `list` was built (NeighborList::moved_too_far; nullptr: not checked).
 /// in_lanes = false: one particle at a time, for the portable build (SSE2 has no shuffles of
 /// 4 doubles, so the transposes would cost more than they save).
 template <bool in_lanes>
 FIRN_LANE_INLINE bool kick_and_drift(ParticleStore& p, std::size_t begin, std::size_t end, double h, double dt,
-                                     const NeighborList* list) {
+                                     const Vec3& gravity, const NeighborList* list) {
   const Vec3* built_at = list ? list->built_at().data() : nullptr;
   const double reach2 = list ? list->rebuild_reach2() : 0.0;
   LaneMask moved{};
@@ -54,6 +62,9 @@ FIRN_LANE_INLINE bool kick_and_drift(ParticleStore& p, std::size_t begin, std::s
   for (; in_lanes && i + lanes <= end; i += lanes) {
     const LaneMask fixed = fixed_lanes(p, i);
     const Vec3L v = kick_lanes(p, i, h, fixed, load_vec3_run(&p.force[i]), load_vec3_run(&p.torque[i]));
+    const Lane m = load_run(&p.mass[i]);
+    store_vec3_run(&p.force[i], {m * gravity.x(), m * gravity.y(), m * gravity.z()});
+    store_vec3_run(&p.torque[i], Vec3L{});
     const Vec3L x = load_vec3_run(&p.position[i]);
     const Vec3L moved_to = select(fixed, x, x + dt * v);
     store_vec3_run(&p.position[i], moved_to);
@@ -66,6 +77,7 @@ FIRN_LANE_INLINE bool kick_and_drift(ParticleStore& p, std::size_t begin, std::s
       kick(p, i, h);
       p.position[i] += dt * p.velocity[i];
     }
+    reset_force(p, i, gravity);
     if (list) any |= list->moved_too_far(i, p.position[i]);
   }
   return any;

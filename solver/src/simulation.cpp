@@ -517,11 +517,11 @@ void Simulation::compute_forces(bool advance_bonds, double half_kick) {
   ForcePassCounts counts;
   share_force_pass();
 #pragma omp parallel num_threads(threads_)
-  force_pass(advance_bonds, half_kick, counts);
+  force_pass(advance_bonds, half_kick, /*reset_forces=*/true, counts);
   finish_force_pass(counts, seconds_since(t0));
 }
 
-void Simulation::force_pass(bool advance_bonds, double half_kick, ForcePassCounts& counts) {
+void Simulation::force_pass(bool advance_bonds, double half_kick, bool reset_forces, ForcePassCounts& counts) {
   ParticleStore& p = particles_;
   const std::size_t n = p.size();
   const std::size_t npairs = neighbors_.first.size();
@@ -548,10 +548,8 @@ void Simulation::force_pass(bool advance_bonds, double half_kick, ForcePassCount
     };
     queues_->pairs.run(thread_id(), [&](std::size_t c) {
       const std::size_t first_particle = split(c), end_particle = split(c + 1);
-      for (std::size_t i = first_particle; i < end_particle; ++i) {
-        p.force[i] = p.mass[i] * config_.gravity;
-        p.torque[i] = Vec3::Zero();
-      }
+      if (reset_forces)
+        for (std::size_t i = first_particle; i < end_particle; ++i) passes::reset_force(p, i, config_.gravity);
       const std::size_t begin = n > 0 ? pair_forces_.first_start[first_particle] : 0;
       const std::size_t end = n > 0 ? pair_forces_.first_start[end_particle] : 0;
       if (law_ && end > begin) {
@@ -872,7 +870,7 @@ void Simulation::step() {
     queues_->drift.run(thread_id(), [&](std::size_t c) {
       const std::size_t begin = c * particles_per_chunk, end = std::min(n, begin + particles_per_chunk);
       passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
-        moved_mine |= passes::kick_and_drift<in_lanes>(p, begin, end, half, dt, list);
+        moved_mine |= passes::kick_and_drift<in_lanes>(p, begin, end, half, dt, config_.gravity, list);
       });
     });
     if (moved_mine) {
@@ -882,7 +880,7 @@ void Simulation::step() {
 #pragma omp barrier
     // `moved` is the whole team's here, after the barrier.
     if (thread_id() == 0) drift_seconds = seconds_since(td);
-    if (!rebuild && !moved) force_pass(/*advance_bonds=*/true, second_kick, counts);
+    if (!rebuild && !moved) force_pass(/*advance_bonds=*/true, second_kick, /*reset_forces=*/false, counts);
   }
   stats_.integrate += drift_seconds;
   if (rebuild || moved) {

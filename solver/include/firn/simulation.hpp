@@ -128,7 +128,8 @@ class Simulation {
   };
   /// One thread's share of compute_forces: called by every thread of a parallel region (it
   /// waits for the others once, and shares a loop over the particles with them).
-  void force_pass(bool advance_bonds, double half_kick, ForcePassCounts& counts);
+  /// reset_forces = false: the drift pass has already set every force to m g and torque to zero.
+  void force_pass(bool advance_bonds, double half_kick, bool reset_forces, ForcePassCounts& counts);
   /// Sets up the chunks force_pass's threads share: before its parallel region.
   void share_force_pass();
   struct PassQueues;
