@@ -116,3 +116,43 @@ TEST_CASE("the 8-lane gathers, lane bits, lane sets and flag bits of the AVX-512
     }
   }
 }
+
+TEST_CASE("rows of 4 and 6 doubles go into 8 lanes and back, each lane its own row") {
+  double data[8][7];
+  for (int l = 0; l < 8; ++l)
+    for (int c = 0; c < 7; ++c) data[l][c] = 100.0 * l + c;  // c = 6: past the row, never written
+  const int order[8] = {5, 0, 7, 2, 2, 6, 1, 3};  // rows in any order, one twice (read only)
+  const double* rows[8];
+  for (int l = 0; l < 8; ++l) rows[l] = data[order[l]];
+
+  firn::LaneOf<8> v[4];
+  firn::load_rows_of_4(rows, v);
+  for (int l = 0; l < 8; ++l)
+    for (int c = 0; c < 4; ++c) CHECK(v[c][l] == data[order[l]][c]);
+
+  firn::Vec3Of<8> a, b;
+  firn::load_rows_of_6(rows, a, b);
+  for (int l = 0; l < 8; ++l) {
+    CHECK(a.at(l) == Vec3(data[order[l]][0], data[order[l]][1], data[order[l]][2]));
+    CHECK(b.at(l) == Vec3(data[order[l]][3], data[order[l]][4], data[order[l]][5]));
+  }
+
+  firn::LaneOf<8> r[4];
+  firn::rows_of_8(v[0], v[1], v[2], v[3], r);
+  for (int l = 0; l < 8; ++l) {
+    const firn::Lane row = firn::row_of_8(r, l);
+    for (int c = 0; c < 4; ++c) CHECK(row[c] == data[order[l]][c]);
+  }
+
+  double out[8][7];
+  for (auto& row : out)
+    for (double& x : row) x = -1.0;
+  double* out_rows[8];
+  const int distinct[8] = {3, 6, 0, 5, 1, 7, 2, 4};
+  for (int l = 0; l < 8; ++l) out_rows[l] = out[distinct[l]];
+  firn::store_rows_of_6(out_rows, a, b);
+  for (int l = 0; l < 8; ++l) {
+    for (int c = 0; c < 6; ++c) CHECK(out[distinct[l]][c] == data[order[l]][c]);
+    CHECK(out[distinct[l]][6] == -1.0);  // the double after each row is untouched
+  }
+}
