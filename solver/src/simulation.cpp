@@ -62,11 +62,12 @@ std::size_t team_size() {
 
 // The passes of a step are cut into chunks of a fixed size, shared by the threads through a
 // ChunkQueue each (chunk_queue.hpp): since the chunks do not depend on the number of threads,
-// neither do the results.
-constexpr std::size_t pairs_per_chunk = 2048;       // listed pairs (with their particles and bonds)
+// neither do the results. The particle passes (drift, pairs and bonds as first, sums) share one
+// set of chunks, so a thread that does a particle's pairs also drifts it and sums its forces:
+// its data stay in that thread's caches (with chunks of pairs cut apart from chunks of particles,
+// 4 % of the particles changed thread between passes, and 2 threads ran at 1.2 x instead of x).
+constexpr std::size_t work_per_chunk = 2048;        // listed pairs + bonds + particles
 constexpr std::size_t candidates_per_chunk = 512;   // wall candidates
-constexpr std::size_t particles_per_chunk = 1024;   // per-particle passes: whole lanes
-static_assert(particles_per_chunk % lanes == 0);
 
 std::size_t work_chunks(std::size_t items, std::size_t per_chunk) {
   return std::max<std::size_t>(1, (items + per_chunk - 1) / per_chunk);
@@ -104,11 +105,30 @@ struct Simulation::PassQueues {
   ChunkQueue drift, pairs, walls, sums;
 };
 
-void Simulation::share_force_pass() {
+void Simulation::split_into_chunks() {
   const std::size_t n = particles_.size();
-  queues_->pairs.reset(work_chunks(neighbors_.first.size(), pairs_per_chunk), threads_);
+  const auto& pairs = pair_forces_.first_start;
+  const auto& bonds = bond_forces_.first_start;
+  const bool indexed = pairs.size() == n + 1 && bonds.size() == n + 1;
+  // The work of particles [0, i): their pairs and bonds as first, and themselves.
+  const auto work_before = [&](std::size_t i) { return i + (indexed ? pairs[i] + bonds[i] : 0); };
+  const std::size_t total = work_before(n), chunks = work_chunks(total, work_per_chunk);
+  chunk_start_.assign(1, 0);
+  for (std::size_t c = 1; c < chunks; ++c) {
+    std::size_t lo = chunk_start_.back(), hi = n;  // the first particle with work_before >= total c / chunks
+    while (lo < hi) {
+      const std::size_t mid = lo + (hi - lo) / 2;
+      if (work_before(mid) < total * c / chunks) lo = mid + 1; else hi = mid;
+    }
+    chunk_start_.push_back(lo);
+  }
+  chunk_start_.push_back(n);
+}
+
+void Simulation::share_force_pass() {
+  queues_->pairs.reset(chunk_start_.size() - 1, threads_);
   queues_->walls.reset(work_chunks(law_ ? candidate_particle_.size() : 0, candidates_per_chunk), threads_);
-  queues_->sums.reset(work_chunks(n, particles_per_chunk), threads_);
+  queues_->sums.reset(chunk_start_.size() - 1, threads_);
 }
 
 int Simulation::threads() const { return threads_; }
@@ -510,6 +530,7 @@ void Simulation::index_by_particle() {
   bond_forces_.index(particles_.size(), bonds_.first, bonds_.second);
   group_by_particle(particles_.size(), candidate_particle_, candidate_start_, &candidate_slot_);
   candidate_result_.assign(candidate_particle_.size(), ContactResult{});
+  split_into_chunks();
 }
 
 void Simulation::compute_forces(bool advance_bonds, double half_kick) {
@@ -524,7 +545,6 @@ void Simulation::compute_forces(bool advance_bonds, double half_kick) {
 void Simulation::force_pass(bool advance_bonds, double half_kick, bool reset_forces, ForcePassCounts& counts) {
   ParticleStore& p = particles_;
   const std::size_t n = p.size();
-  const std::size_t npairs = neighbors_.first.size();
   const std::size_t nbonds = bond_law_ ? bonds_.size() : 0;
   const std::size_t hs = static_cast<std::size_t>(hist_);
   const std::size_t ncand = law_ ? candidate_particle_.size() : 0;
@@ -535,19 +555,10 @@ void Simulation::force_pass(bool advance_bonds, double half_kick, bool reset_for
   // where the threads wait for each other costs more than the walls' work.
   {
     const std::size_t t = static_cast<std::size_t>(thread_id());
-    // Chunks of particles, with their pairs and bonds as first: split at a particle boundary
-    // near npairs * c / chunks, so the pair law can add to particle i's force while no other
-    // thread does.
-    const std::size_t chunks = work_chunks(npairs, pairs_per_chunk);
-    const auto split = [&](std::size_t part) {
-      if (part == 0) return std::size_t{0};
-      if (part == chunks) return n;
-      const auto& start = pair_forces_.first_start;
-      return static_cast<std::size_t>(std::lower_bound(start.begin(), start.end(), npairs * part / chunks) -
-                                      start.begin());
-    };
+    // Chunks of particles with their pairs and bonds as first, so the pair law can add to
+    // particle i's force while no other thread does.
     queues_->pairs.run(thread_id(), [&](std::size_t c) {
-      const std::size_t first_particle = split(c), end_particle = split(c + 1);
+      const std::size_t first_particle = chunk_start_[c], end_particle = chunk_start_[c + 1];
       if (reset_forces)
         for (std::size_t i = first_particle; i < end_particle; ++i) passes::reset_force(p, i, config_.gravity);
       const std::size_t begin = n > 0 ? pair_forces_.first_start[first_particle] : 0;
@@ -606,7 +617,7 @@ void Simulation::force_pass(bool advance_bonds, double half_kick, bool reset_for
                                           ncand > 0 ? candidate_result_.data() : nullptr,
                                           candidate_start_.data()};
     queues_->sums.run(thread_id(), [&](std::size_t c) {
-      const std::size_t begin = c * particles_per_chunk, end = std::min(n, begin + particles_per_chunk);
+      const std::size_t begin = chunk_start_[c], end = chunk_start_[c + 1];
       passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
         passes::sum_and_kick<in_lanes>(p, begin, end, entries, half_kick);
       });
@@ -860,7 +871,8 @@ void Simulation::step() {
   double drift_seconds = 0.0;
   ForcePassCounts counts;
   const auto t0 = Clock::now();
-  queues_->drift.reset(work_chunks(n, particles_per_chunk), threads_);
+  if (chunk_start_.empty() || chunk_start_.back() != n) split_into_chunks();  // particles added since the last index
+  queues_->drift.reset(chunk_start_.size() - 1, threads_);
   share_force_pass();
 #pragma omp parallel num_threads(threads_)
   {
@@ -868,7 +880,7 @@ void Simulation::step() {
     const NeighborList* list = list_built ? &neighbors_ : nullptr;
     bool moved_mine = false;
     queues_->drift.run(thread_id(), [&](std::size_t c) {
-      const std::size_t begin = c * particles_per_chunk, end = std::min(n, begin + particles_per_chunk);
+      const std::size_t begin = chunk_start_[c], end = chunk_start_[c + 1];
       passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
         moved_mine |= passes::kick_and_drift<in_lanes>(p, begin, end, half, dt, config_.gravity, list);
       });

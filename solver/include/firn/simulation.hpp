@@ -132,6 +132,9 @@ class Simulation {
   void force_pass(bool advance_bonds, double half_kick, bool reset_forces, ForcePassCounts& counts);
   /// Sets up the chunks force_pass's threads share: before its parallel region.
   void share_force_pass();
+  /// Cuts the particles into chunk_start_'s chunks of about equal work (pairs, bonds, particles).
+  void split_into_chunks();
+  std::vector<std::size_t> chunk_start_;  ///< chunk c: particles [chunk_start_[c], chunk_start_[c + 1])
   struct PassQueues;
   std::unique_ptr<PassQueues> queues_;
   /// After the force pass: the walls' reaction forces, the statistics, the tools' contacts.
@@ -156,8 +159,9 @@ class Simulation {
   template <class Stream, class Sim>
   static void mirrored_fields(Stream& s, Sim& sim);
   void rebuild_neighbors();
-  /// Per thread: the touching candidates of its slice, as the law sees them.
-  struct WallScratch {
+  /// Per thread: the touching candidates of its slice, as the law sees them. Cache-line aligned:
+  /// the threads grow their vectors at the same time.
+  struct alignas(64) WallScratch {
     std::vector<WallContact> contacts;
     std::vector<ContactResult> results;
     std::vector<std::size_t> candidate;
