@@ -243,6 +243,7 @@ FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
   const Index* mat = p.material.data();
   const Index nmat_stride = kernel.material_count();
   constexpr int hs = Kernel::history_size;
+  constexpr std::size_t prefetch_ahead = 64;
   double scratch[W * (hs > 0 ? hs : 1)] = {};  // the history of lanes past the end
   std::size_t batch[2 * W];  // the touching pairs not yet computed, room for one more test
   int filled = 0;
@@ -299,6 +300,16 @@ FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
   // table gives the set lanes of each mask), and only a pair that just separated is handled alone.
   for (std::size_t base = 0; base < b.count; base += W) {
     const int listed = static_cast<int>(std::min<std::size_t>(W, b.count - base));
+    // The second particles' vectors, some way ahead: a particle j of another thread's chunks was
+    // moved there since this thread last read it, and costs a transfer between cores.
+    if (base + prefetch_ahead + W <= b.count) {
+      for (int l = 0; l < W; ++l) {
+        const Index j = b.second[base + prefetch_ahead + l];
+        __builtin_prefetch(&x[j]);
+        __builtin_prefetch(&p.velocity[j]);
+        __builtin_prefetch(&p.angular_velocity[j]);
+      }
+    }
     Index ii[W], jj[W];
     for (int l = 0; l < W; ++l) {
       const std::size_t k = l < listed ? base + l : 0;
