@@ -67,7 +67,6 @@ std::size_t team_size() {
 // its data stay in that thread's caches (with chunks of pairs cut apart from chunks of particles,
 // 4 % of the particles changed thread between passes, and 2 threads ran at 1.2 x instead of x).
 constexpr std::size_t work_per_chunk = 2048;        // listed pairs + bonds + particles
-constexpr std::size_t candidates_per_chunk = 512;   // wall candidates
 
 std::size_t work_chunks(std::size_t items, std::size_t per_chunk) {
   return std::max<std::size_t>(1, (items + per_chunk - 1) / per_chunk);
@@ -100,9 +99,9 @@ Simulation::Simulation(SimulationConfig config) : config_(std::move(config)) {
 
 Simulation::~Simulation() = default;
 
-/// The chunk queues of a step's passes (drift, then the force pass's pairs, walls and sums).
+/// The chunk queues of a step's passes (drift, then the force pass's pairs, bonds and walls, and its sums).
 struct Simulation::PassQueues {
-  ChunkQueue drift, pairs, walls, sums;
+  ChunkQueue drift, pairs, sums;
 };
 
 void Simulation::split_into_chunks() {
@@ -127,7 +126,6 @@ void Simulation::split_into_chunks() {
 
 void Simulation::share_force_pass() {
   queues_->pairs.reset(chunk_start_.size() - 1, threads_);
-  queues_->walls.reset(work_chunks(law_ ? candidate_particle_.size() : 0, candidates_per_chunk), threads_);
   queues_->sums.reset(chunk_start_.size() - 1, threads_);
 }
 
@@ -530,6 +528,8 @@ void Simulation::index_by_particle() {
   bond_forces_.index(particles_.size(), bonds_.first, bonds_.second);
   group_by_particle(particles_.size(), candidate_particle_, candidate_start_, &candidate_slot_);
   candidate_result_.assign(candidate_particle_.size(), ContactResult{});
+  candidate_of_slot_.resize(candidate_slot_.size());
+  for (std::size_t k = 0; k < candidate_slot_.size(); ++k) candidate_of_slot_[candidate_slot_[k]] = k;
   split_into_chunks();
 }
 
@@ -597,16 +597,13 @@ void Simulation::force_pass(bool advance_bonds, double half_kick, bool reset_for
         broken += block.newly_broken;
         if (t == 0) counts.bond_seconds += seconds_since(tb);
       }
-    });
-    if (ncand > 0) {
-      const std::size_t wall_chunks = work_chunks(ncand, candidates_per_chunk);
-      queues_->walls.run(thread_id(), [&](std::size_t c) {
+      if (ncand > 0) {  // the same particles' wall candidates
         const auto tw = Clock::now();
         wall_touching +=
-            wall_contacts_of(ncand * c / wall_chunks, ncand * (c + 1) / wall_chunks, wall_scratch_[t]);
+            wall_contacts_of(candidate_start_[first_particle], candidate_start_[end_particle], wall_scratch_[t]);
         if (t == 0) counts.wall_seconds += seconds_since(tw);
-      });
-    }
+      }
+    });
 #pragma omp barrier
     // Each particle adds its entries (as second particle, against walls) to what gravity, the
     // pairs and bonds as first gave it above.
@@ -816,19 +813,20 @@ std::size_t Simulation::wall_contacts_of(std::size_t begin, std::size_t end, Wal
   const std::size_t hs = static_cast<std::size_t>(hist_);
   scratch.contacts.clear();
   scratch.candidate.clear();
-  for (std::size_t k = begin; k < end; ++k) {
+  for (std::size_t s = begin; s < end; ++s) {
+    const std::size_t k = candidate_of_slot_[s];
     const std::size_t i = static_cast<std::size_t>(candidate_particle_[k]);
     const std::size_t w = static_cast<std::size_t>(candidate_wall_[k]);
     double* h = hs > 0 ? &wall_history_[w][i * hs] : nullptr;
     const auto hit = walls_[w].hit(p.position[i], p.radius[i]);
     if (!hit) {
-      candidate_result_[candidate_slot_[k]] = ContactResult{};
+      candidate_result_[s] = ContactResult{};
       if (h) std::fill(h, h + hs, 0.0);  // separated: forget the history
       continue;
     }
     scratch.contacts.push_back(WallContact{static_cast<Index>(i), hit->normal, hit->overlap, walls_[w].velocity,
                                            materials_.pair_index(p.material[i], walls_[w].material), h});
-    scratch.candidate.push_back(k);
+    scratch.candidate.push_back(s);
   }
   const std::size_t count = scratch.contacts.size();
   scratch.results.resize(count);
@@ -836,7 +834,7 @@ std::size_t Simulation::wall_contacts_of(std::size_t begin, std::size_t end, Wal
     WallBlock block{&p, scratch.contacts.data(), count, scratch.results.data(), config_.timestep};
     law_->wall_contacts(block);
   }
-  for (std::size_t c = 0; c < count; ++c) candidate_result_[candidate_slot_[scratch.candidate[c]]] = scratch.results[c];
+  for (std::size_t c = 0; c < count; ++c) candidate_result_[scratch.candidate[c]] = scratch.results[c];
   return count;
 }
 

@@ -164,9 +164,10 @@ class Simulation {
   struct alignas(64) WallScratch {
     std::vector<WallContact> contacts;
     std::vector<ContactResult> results;
-    std::vector<std::size_t> candidate;
+    std::vector<std::size_t> candidate;  ///< each touching contact's slot in candidate_result_
   };
-  /// The wall contacts of candidates [begin, end): their candidate_result_; returns how many touch.
+  /// The wall contacts of the candidates in slots [begin, end) (grouped by particle, as
+  /// candidate_result_): their candidate_result_; returns how many touch.
   std::size_t wall_contacts_of(std::size_t begin, std::size_t end, WallScratch& scratch);
   void compute_tool_contacts();
   /// The contact law on tool contacts, split across the threads.
@@ -206,6 +207,7 @@ class Simulation {
   /// candidate_slot_[k]; zero where it does not touch.
   std::vector<ContactResult> candidate_result_;
   std::vector<std::size_t> candidate_start_, candidate_slot_;
+  std::vector<std::size_t> candidate_of_slot_;  ///< the candidate whose result is in each slot
   std::vector<WallScratch> wall_scratch_;
   std::vector<double> wall_travel_;  ///< distance each wall moved since the last build
   // Tools: per tool, the particles near it at the last list build, their candidate
