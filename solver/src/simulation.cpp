@@ -66,7 +66,7 @@ std::size_t team_size() {
 // set of chunks, so a thread that does a particle's pairs also drifts it and sums its forces:
 // its data stay in that thread's caches (with chunks of pairs cut apart from chunks of particles,
 // 4 % of the particles changed thread between passes, and 2 threads ran at 1.2 x instead of x).
-constexpr std::size_t work_per_chunk = 2048;        // listed pairs + bonds + particles
+constexpr std::size_t work_per_chunk = 1024;        // listed pairs + bonds + particles
 
 std::size_t work_chunks(std::size_t items, std::size_t per_chunk) {
   return std::max<std::size_t>(1, (items + per_chunk - 1) / per_chunk);
