@@ -1,6 +1,6 @@
-// Thread-count independence: the same settling run with 1 and with 2 OpenMP threads
-// ends with the same positions (DESIGN.md: "results do not depend on the thread count
-// beyond rounding").
+// Thread-count independence: the same settling run with 1, 2 and 3 OpenMP threads ends
+// with the same positions (DESIGN.md: "results do not depend on the thread count beyond
+// rounding"; Firn's are the same bit for bit).
 #include "physics_helpers.hpp"
 
 #include <catch2/catch.hpp>
@@ -59,7 +59,7 @@ Run settle(int threads, std::int64_t steps) {
 
 }  // namespace
 
-TEST_CASE("a settling run gives the same positions with 1 and with 2 threads", "[parallel]") {
+TEST_CASE("a settling run gives the same positions bit for bit with 1, 2 and 3 threads", "[parallel]") {
 #ifndef _OPENMP
   SUCCEED("built without OpenMP: nothing to compare");
 #else
@@ -69,15 +69,19 @@ TEST_CASE("a settling run gives the same positions with 1 and with 2 threads", "
   // so the two runs go one after the other.
   const Run one = settle(1, steps);
   const Run two = settle(2, steps);
+  const Run three = settle(3, steps);  // more threads than this machine's cores: shares are stolen
   omp_set_num_threads(saved);
   REQUIRE(one.threads == 1);
   REQUIRE(two.threads == 2);
+  REQUIRE(three.threads == 3);
   REQUIRE(one.position.size() == 2000);
   REQUIRE(two.position.size() == one.position.size());
   const double box = 1.1e-3 * 22;  // the box's largest edge
   double worst = 0;
+  bool same = true;
   for (const auto& [id, x] : one.position) {
     worst = std::max(worst, (two.position.at(id) - x).norm() / box);
+    same = same && two.position.at(id) == x && three.position.at(id) == x;
   }
   if (std::getenv("FIRN_TEST_VERBOSE"))
     std::cerr << "parallel: " << steps << " steps of 2000 particles: 1 thread " << one.seconds << " s, 2 threads "
@@ -88,7 +92,10 @@ TEST_CASE("a settling run gives the same positions with 1 and with 2 threads", "
   CHECK(one.touching > 2000);
   CHECK(one.sorts >= 1);
   CHECK(one.rebuilds == two.rebuilds);
-  CHECK(worst < 1e-9);
+  CHECK(worst < 1e-9);  // what issue 3 asks for
+  // What the solver gives: its chunks of work do not depend on the number of threads, and each
+  // particle's sums keep their order (docs/model.md, Parallelism).
+  CHECK(same);
 #endif
 }
 
