@@ -64,14 +64,9 @@ std::size_t team_size() {
 // ChunkQueue each (chunk_queue.hpp): since the chunks do not depend on the number of threads,
 // neither do the results. The particle passes (drift, pairs and bonds as first, sums) share one
 // set of chunks, so a thread that does a particle's pairs also drifts it and sums its forces:
-// its data stay in that thread's caches (with chunks of pairs cut apart from chunks of particles,
-// 4 % of the particles changed thread between passes, and 2 threads ran at 1.2 x instead of x).
-constexpr std::size_t work_per_chunk = 1024;        // listed pairs + bonds + particles
-
-std::size_t work_chunks(std::size_t items, std::size_t per_chunk) {
-  return std::max<std::size_t>(1, (items + per_chunk - 1) / per_chunk);
-}
-
+// its data stay in that thread's caches (chunks of pairs cut apart from chunks of particles had 4 %
+// of the particles change thread between passes, each a transfer between cores: docs/benchmarks.md).
+constexpr std::size_t work_per_chunk = 1024;  // listed pairs + bonds + particles
 
 std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
   if (a > b) std::swap(a, b);
@@ -111,7 +106,8 @@ void Simulation::split_into_chunks() {
   const bool indexed = pairs.size() == n + 1 && bonds.size() == n + 1;
   // The work of particles [0, i): their pairs and bonds as first, and themselves.
   const auto work_before = [&](std::size_t i) { return i + (indexed ? pairs[i] + bonds[i] : 0); };
-  const std::size_t total = work_before(n), chunks = work_chunks(total, work_per_chunk);
+  const std::size_t total = work_before(n);
+  const std::size_t chunks = std::max<std::size_t>(1, (total + work_per_chunk - 1) / work_per_chunk);
   chunk_start_.assign(1, 0);
   for (std::size_t c = 1; c < chunks; ++c) {
     std::size_t lo = chunk_start_.back(), hi = n;  // the first particle with work_before >= total c / chunks
@@ -554,10 +550,10 @@ void Simulation::force_pass(bool advance_bonds, double half_kick, bool reset_for
   // depend on the number of threads. One parallel region: on a loaded machine each place
   // where the threads wait for each other costs more than the walls' work.
   {
-    const std::size_t t = static_cast<std::size_t>(thread_id());
+    const int t = thread_id();
     // Chunks of particles with their pairs and bonds as first, so the pair law can add to
     // particle i's force while no other thread does.
-    queues_->pairs.run(thread_id(), [&](std::size_t c) {
+    queues_->pairs.run(t, [&](std::size_t c) {
       const std::size_t first_particle = chunk_start_[c], end_particle = chunk_start_[c + 1];
       if (reset_forces)
         for (std::size_t i = first_particle; i < end_particle; ++i) passes::reset_force(p, i, config_.gravity);
@@ -600,7 +596,8 @@ void Simulation::force_pass(bool advance_bonds, double half_kick, bool reset_for
       if (ncand > 0) {  // the same particles' wall candidates
         const auto tw = Clock::now();
         wall_touching +=
-            wall_contacts_of(candidate_start_[first_particle], candidate_start_[end_particle], wall_scratch_[t]);
+            wall_contacts_of(candidate_start_[first_particle], candidate_start_[end_particle],
+                             wall_scratch_[static_cast<std::size_t>(t)]);
         if (t == 0) counts.wall_seconds += seconds_since(tw);
       }
     });
@@ -613,7 +610,7 @@ void Simulation::force_pass(bool advance_bonds, double half_kick, bool reset_for
                                           bond_forces_.second_start.data(),
                                           ncand > 0 ? candidate_result_.data() : nullptr,
                                           candidate_start_.data()};
-    queues_->sums.run(thread_id(), [&](std::size_t c) {
+    queues_->sums.run(t, [&](std::size_t c) {
       const std::size_t begin = chunk_start_[c], end = chunk_start_[c + 1];
       passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
         passes::sum_and_kick<in_lanes>(p, begin, end, entries, half_kick);
