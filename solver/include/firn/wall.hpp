@@ -3,6 +3,7 @@
 // particles through the same contact law as particle pairs.
 #include <firn/types.hpp>
 
+#include <cmath>
 #include <optional>
 #include <string>
 
@@ -39,9 +40,39 @@ struct Wall {
   Vec3 velocity = Vec3::Zero();  ///< translation, m/s
   Vec3 force = Vec3::Zero();     ///< force the particles exert on the wall at the last step
 
-  /// Contact of a sphere (centre x, radius r) with the wall, if it overlaps.
+  /// Contact of a sphere (centre x, radius r) with the wall, if it overlaps (inline: called for
+  /// every wall candidate every step).
   std::optional<WallGeometryHit> hit(const Vec3& x, double r) const;
   void translate(const Vec3& dx);
 };
+
+inline std::optional<WallGeometryHit> Wall::hit(const Vec3& x, double r) const {
+  if (kind == Kind::plane) {
+    const double h = (x - plane.point).dot(plane.normal);
+    if (h >= r || h <= -r) return std::nullopt;  // behind the plane counts as no contact
+    if (plane.half_u > 0.0) {
+      const Vec3 d = x - plane.point;
+      const Vec3 v_axis = plane.normal.cross(plane.axis_u);
+      if (std::abs(d.dot(plane.axis_u)) > plane.half_u || std::abs(d.dot(v_axis)) > plane.half_v) return std::nullopt;
+    }
+    return WallGeometryHit{plane.normal, r - h};
+  }
+  const CylinderWall& c = cylinder;
+  const Vec3 d = x - c.point;
+  const double along = d.dot(c.axis);
+  if (c.half_height > 0.0 && std::abs(along) > c.half_height) return std::nullopt;
+  const Vec3 radial = d - along * c.axis;
+  const double rho = radial.norm();
+  if (rho < 1e-300) return std::nullopt;  // on the axis: no defined normal
+  const Vec3 out = radial / rho;
+  if (c.inside) {
+    const double overlap = rho + r - c.radius;
+    if (overlap <= 0.0 || rho > c.radius + r) return std::nullopt;
+    return WallGeometryHit{-out, overlap};
+  }
+  const double overlap = c.radius + r - rho;
+  if (overlap <= 0.0 || rho < c.radius - r) return std::nullopt;
+  return WallGeometryHit{out, overlap};
+}
 
 }  // namespace firn
