@@ -344,9 +344,10 @@ FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
   b.touching = touching;
 }
 
-/// wall_block_loop's lanes for 8 wall contacts: all but the history pointers.
+/// wall_block_loop's lanes for 8 wall contacts (v: the particles' velocities): all but the
+/// history pointers.
 FIRN_LANE_INLINE void wall_batch_of_8(const ParticleStore& p, const WallContact* wc, ContactLanes<8>& c,
-                                      Vec3Of<8>& v, Vec3Of<8>& wall_velocity, LaneOf<8>& a) {
+                                      Vec3Of<8>& v, Vec3Of<8>& wall_velocity) {
   static_assert(offsetof(WallContact, overlap) == offsetof(WallContact, normal) + 3 * sizeof(double),
                 "the normal and the overlap are loaded as one row of 4 doubles");
   static_assert(offsetof(WallContact, pair) >= offsetof(WallContact, wall_velocity) + 3 * sizeof(double) &&
@@ -369,7 +370,6 @@ FIRN_LANE_INLINE void wall_batch_of_8(const ParticleStore& p, const WallContact*
   wall_velocity = {r[0], r[1], r[2]};
   c.radius_eff = gather_lanes<8>(p.radius.data(), ii);
   c.mass_eff = gather_lanes<8>(p.mass.data(), ii);
-  a = c.radius_eff - c.overlap;
   v = gather_vec3s<8>(p.velocity.data(), ii);
   c.angular_velocity = gather_vec3s<8>(p.angular_velocity.data(), ii);
 }
@@ -381,41 +381,46 @@ FIRN_KERNEL_INLINE void wall_block_loop(const Kernel& kernel, WallBlock& b) {
   double scratch[W * (hs > 0 ? hs : 1)] = {};
   for (std::size_t base = 0; base < b.count; base += W) {
     const int n = static_cast<int>(std::min<std::size_t>(W, b.count - base));
+    // A full batch of 8 moves its vectors as rows; otherwise lane by lane.
+    bool rows = false;
+    if constexpr (W == 8) rows = n == W;
     ContactLanes<W> c{};
     Vec3Of<W> v{}, wall_velocity{};
-    LaneOf<W> a{};
     if constexpr (W == 8) {
-      if (n == W) {  // a full batch: the contacts' and particles' vectors as rows
-        wall_batch_of_8(p, b.contacts + base, c, v, wall_velocity, a);
+      if (rows) {
+        wall_batch_of_8(p, b.contacts + base, c, v, wall_velocity);
         for (int l = 0; l < W; ++l) c.history[l] = b.contacts[base + l].history;
-        c.velocity = v - (a * c.angular_velocity).cross(c.normal) - wall_velocity;
-        ResultLanes<W> res;
-        kernel(c, b.dt, res);
-        double* rows[8];
-        for (int l = 0; l < W; ++l) rows[l] = b.results[base + l].force.data();
-        store_rows_of_6(rows, res.force, res.rolling_torque - a * c.normal.cross(res.force));
-        continue;
       }
     }
-    for (int l = 0; l < W; ++l) {
-      const WallContact& wc = b.contacts[base + (l < n ? l : 0)];
-      const Index i = wc.particle;
-      c.normal.set(l, wc.normal);
-      c.overlap[l] = wc.overlap;
-      c.radius_eff[l] = p.radius[i];
-      c.mass_eff[l] = p.mass[i];
-      a[l] = p.radius[i] - wc.overlap;
-      v.set(l, p.velocity[i]);
-      c.angular_velocity.set(l, p.angular_velocity[i]);
-      wall_velocity.set(l, wc.wall_velocity);
-      c.pair[l] = wc.pair;
-      c.history[l] = l < n ? wc.history : scratch + l * hs;
+    if (!rows) {
+      for (int l = 0; l < W; ++l) {
+        const WallContact& wc = b.contacts[base + (l < n ? l : 0)];
+        const Index i = wc.particle;
+        c.normal.set(l, wc.normal);
+        c.overlap[l] = wc.overlap;
+        c.radius_eff[l] = p.radius[i];
+        c.mass_eff[l] = p.mass[i];
+        v.set(l, p.velocity[i]);
+        c.angular_velocity.set(l, p.angular_velocity[i]);
+        wall_velocity.set(l, wc.wall_velocity);
+        c.pair[l] = wc.pair;
+        c.history[l] = l < n ? wc.history : scratch + l * hs;
+      }
     }
+    const LaneOf<W> a = c.radius_eff - c.overlap;  // lever arm: the contact point's distance from the centre
     c.velocity = v - (a * c.angular_velocity).cross(c.normal) - wall_velocity;
     ResultLanes<W> res;
     kernel(c, b.dt, res);
     // The lever-arm torque is folded in here so the solver only adds results.
     const Vec3Of<W> torque = res.rolling_torque - a * c.normal.cross(res.force);
+    if constexpr (W == 8) {
+      if (rows) {
+        double* out[8];
+        for (int l = 0; l < W; ++l) out[l] = b.results[base + l].force.data();
+        store_rows_of_6(out, res.force, torque);
+        continue;
+      }
+    }
     for (int l = 0; l < n; ++l) b.results[base + l] = ContactResult{res.force.at(l), torque.at(l)};
   }
 }

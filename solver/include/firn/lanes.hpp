@@ -248,32 +248,12 @@ using Vec3L = Vec3Of<lanes>;
 // vectors. Rows l and l + 4 share a register, one in each half, so the shuffles are the 4-lane
 // ones done in both halves at once.
 
-/// v[c] = the lanes of double c (0-3) of the 8 rows.
-FIRN_LANE_INLINE void load_rows_of_4(const double* const* rows, LaneOf<8> (&v)[4]) {
-  using L8 = LaneOf<8>;
-  using M8 = LaneMaskOf<8>;
-  const auto pair = [&](int l) FIRN_LAMBDA_INLINE {
-    LaneOf<4> lo, hi;
-    std::memcpy(&lo, rows[l], sizeof lo);
-    std::memcpy(&hi, rows[l + 4], sizeof hi);
-    return L8(__builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7));
-  };
-  const L8 a = pair(0), b = pair(1), c = pair(2), d = pair(3);
-  const L8 ab_even = __builtin_shuffle(a, b, M8{0, 8, 2, 10, 4, 12, 6, 14});  // a0 b0 a2 b2 | a4 b4 a6 b6
-  const L8 ab_odd = __builtin_shuffle(a, b, M8{1, 9, 3, 11, 5, 13, 7, 15});
-  const L8 cd_even = __builtin_shuffle(c, d, M8{0, 8, 2, 10, 4, 12, 6, 14});
-  const L8 cd_odd = __builtin_shuffle(c, d, M8{1, 9, 3, 11, 5, 13, 7, 15});
-  v[0] = __builtin_shuffle(ab_even, cd_even, M8{0, 1, 8, 9, 4, 5, 12, 13});
-  v[1] = __builtin_shuffle(ab_odd, cd_odd, M8{0, 1, 8, 9, 4, 5, 12, 13});
-  v[2] = __builtin_shuffle(ab_even, cd_even, M8{2, 3, 10, 11, 6, 7, 14, 15});
-  v[3] = __builtin_shuffle(ab_odd, cd_odd, M8{2, 3, 10, 11, 6, 7, 14, 15});
-}
-
-/// Four 8-lane vectors (a, b, c, d) as rows, load_rows_of_4's inverse: rows[q] holds (a, b, c,
-/// d) of lane q in its low half and of lane q + 4 in its high half.
+/// Four 8-lane vectors (a, b, c, d) as rows: rows[q] holds (a, b, c, d) of lane q in its low
+/// half and of lane q + 4 in its high half. A 4 x 4 transpose in each half, so it is its own
+/// inverse: load_rows_of_4 takes rows back into lanes with it.
 FIRN_LANE_INLINE void rows_of_8(LaneOf<8> a, LaneOf<8> b, LaneOf<8> c, LaneOf<8> d, LaneOf<8> (&rows)[4]) {
   using M8 = LaneMaskOf<8>;
-  const LaneOf<8> ab_even = __builtin_shuffle(a, b, M8{0, 8, 2, 10, 4, 12, 6, 14});
+  const LaneOf<8> ab_even = __builtin_shuffle(a, b, M8{0, 8, 2, 10, 4, 12, 6, 14});  // a0 b0 a2 b2 | a4 b4 a6 b6
   const LaneOf<8> ab_odd = __builtin_shuffle(a, b, M8{1, 9, 3, 11, 5, 13, 7, 15});
   const LaneOf<8> cd_even = __builtin_shuffle(c, d, M8{0, 8, 2, 10, 4, 12, 6, 14});
   const LaneOf<8> cd_odd = __builtin_shuffle(c, d, M8{1, 9, 3, 11, 5, 13, 7, 15});
@@ -281,6 +261,17 @@ FIRN_LANE_INLINE void rows_of_8(LaneOf<8> a, LaneOf<8> b, LaneOf<8> c, LaneOf<8>
   rows[1] = __builtin_shuffle(ab_odd, cd_odd, M8{0, 1, 8, 9, 4, 5, 12, 13});
   rows[2] = __builtin_shuffle(ab_even, cd_even, M8{2, 3, 10, 11, 6, 7, 14, 15});
   rows[3] = __builtin_shuffle(ab_odd, cd_odd, M8{2, 3, 10, 11, 6, 7, 14, 15});
+}
+
+/// v[c] = the lanes of double c (0-3) of the 8 rows.
+FIRN_LANE_INLINE void load_rows_of_4(const double* const* rows, LaneOf<8> (&v)[4]) {
+  const auto pair = [&](int l) FIRN_LAMBDA_INLINE {  // rows l and l + 4 in one register
+    LaneOf<4> lo, hi;
+    std::memcpy(&lo, rows[l], sizeof lo);
+    std::memcpy(&hi, rows[l + 4], sizeof hi);
+    return LaneOf<8>(__builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7));
+  };
+  rows_of_8(pair(0), pair(1), pair(2), pair(3), v);
 }
 
 /// Lane l's row of rows_of_8's result.
@@ -351,7 +342,7 @@ FIRN_LANE_INLINE LaneOf<W> gather_lanes(const double* base, const Index* index) 
 /// bytes past it.
 template <int W = lanes>
 FIRN_LANE_INLINE Vec3Of<W> gather_vec3s(const Vec3* base, const Index* index) {
-  static_assert(W == 4 || W == 8, "the gathers are written for 4 lanes and two halves of 4");
+  static_assert(W == 4 || W == 8, "the gathers are written for 4 and 8 lanes");
   if constexpr (W == 4) {
     Lane a, b, c, d;
     std::memcpy(&a, base[index[0]].data(), sizeof(Lane));
