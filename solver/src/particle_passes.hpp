@@ -84,7 +84,6 @@ FIRN_LANE_INLINE bool kick_and_drift(ParticleStore& p, std::size_t begin, std::s
 }
 
 /// A force and a torque, 6 doubles, as one 4-double and one 2-double vector: (fx fy fz tx) (ty tz).
-using Lane2 = double __attribute__((vector_size(2 * sizeof(double))));
 struct Wrench {
   Lane a;
   Lane2 b;

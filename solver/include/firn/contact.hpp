@@ -204,7 +204,6 @@ FIRN_LANE_INLINE void scatter_rows_of_8(PairBlock& b, const std::size_t* batch, 
                                         const Vec3Of<8>& torque_i, const Vec3Of<8>& torque_j) {
   static_assert(sizeof(ForceOnParticle) == 6 * sizeof(double), "an entry is 6 doubles: force, then torque");
   using L8 = LaneOf<8>;
-  using Lane2 = double __attribute__((vector_size(2 * sizeof(double))));
   L8 f[4], t[4], j[4];
   rows_of_8(force.x, force.y, force.z, torque_j.y, f);  // (fx fy fz tjy)
   rows_of_8(torque_i.x, torque_i.y, torque_i.z, torque_j.z, t);  // (tix tiy tiz tjz)

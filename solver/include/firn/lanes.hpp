@@ -32,6 +32,7 @@ template <int W>
 using LaneMaskOf = typename LaneVector<W>::mask;
 using Lane = LaneOf<lanes>;
 using LaneMask = LaneMaskOf<lanes>;
+using Lane2 = LaneOf<2>;  ///< two doubles: the last two of a row of 6 (a force and a torque, a history)
 /// The lanes of a lane vector or mask type.
 template <class V>
 inline constexpr int width_of = static_cast<int>(sizeof(V) / sizeof(double));
@@ -284,7 +285,6 @@ FIRN_LANE_INLINE LaneOf<4> row_of_8(const LaneOf<8> (&rows)[4], int l) {
 FIRN_LANE_INLINE void load_rows_of_6(const double* const* rows, Vec3Of<8>& a, Vec3Of<8>& b) {
   using L8 = LaneOf<8>;
   using M8 = LaneMaskOf<8>;
-  using Lane2 = double __attribute__((vector_size(2 * sizeof(double))));
   L8 v[4];
   load_rows_of_4(rows, v);
   const auto tails = [&](int l) FIRN_LAMBDA_INLINE {  // doubles 4-5 of rows l, l + 2, l + 4, l + 6
@@ -303,7 +303,6 @@ FIRN_LANE_INLINE void load_rows_of_6(const double* const* rows, Vec3Of<8>& a, Ve
 FIRN_LANE_INLINE void store_rows_of_6(double* const* rows, const Vec3Of<8>& a, const Vec3Of<8>& b) {
   using L8 = LaneOf<8>;
   using M8 = LaneMaskOf<8>;
-  using Lane2 = double __attribute__((vector_size(2 * sizeof(double))));
   L8 r[4];
   rows_of_8(a.x, a.y, a.z, b.x, r);
 #pragma GCC unroll 8
