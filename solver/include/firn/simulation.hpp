@@ -159,7 +159,7 @@ class Simulation {
   template <class Stream, class Sim>
   static void mirrored_fields(Stream& s, Sim& sim);
   void rebuild_neighbors();
-  /// Per thread: the touching candidates of its slice, as the law sees them. Cache-line aligned:
+  /// Per thread: the touching candidates of the chunk it works on, as the law sees them. Cache-line aligned:
   /// the threads grow their vectors at the same time.
   struct alignas(64) WallScratch {
     std::vector<WallContact> contacts;
