@@ -766,12 +766,12 @@ TEST_CASE("energy is conserved in an undamped, frictionless box of bouncing sphe
   }
 }
 
-TEST_CASE("contact history survives neighbour rebuilds and Morton re-sorts, and is dropped on separation",
+TEST_CASE("contact history survives neighbour rebuilds and re-sorts, and is dropped on separation",
           "[contact][hertz][history]") {
   // Kinematics are prescribed: fixed particles are not integrated, but their velocity
   // drives the contact law. Particle ids 0 and 1 form a pair loaded tangentially; id 2
   // sits on the floor with a loaded wall spring; ids 3.. are spectators that make the
-  // Morton order change when the loaded particles are moved.
+  // sorted order change when the loaded particles are moved.
   const firn::Material m = ice(1.0, 0.5);
   const double dt = 1e-8;
   auto cfg = config(dt);
@@ -790,7 +790,7 @@ TEST_CASE("contact history survives neighbour rebuilds and Morton re-sorts, and 
   for (int i = 0; i < 6; ++i)
     for (int j = 0; j < 6; ++j) p.add(Vec3(1.5e-3 * i, 1.5e-3 * j, 3e-3), R, m.density, mat);
   for (auto& f : p.flags) f |= firn::ParticleStore::fixed;
-  sim->prepare();  // first build: the first Morton sort happens here
+  sim->prepare();  // first build: the first sort happens here
   // Load the tangential springs: 200 steps at 1 mm/s in y, then hold.
   const double vt = 1e-3;
   const int load_steps = 200;
@@ -829,6 +829,10 @@ TEST_CASE("contact history survives neighbour rebuilds and Morton re-sorts, and 
   CHECK(sim->stats().sorts == sorts + 1);
   const bool reindexed = index_of(p, 0) != i0 || index_of(p, 1) != i1 || index_of(p, 2) != i2;
   CHECK(reindexed);
+  // The list pairs i < j, so the pair (0, 1) is now seen from its other particle: its springs
+  // must have changed sign with it (ContactLaw::reverse_history), or the force would flip.
+  const bool reversed = (i0 < i1) != (index_of(p, 0) < index_of(p, 1));
+  CHECK(reversed);
   const Vec3 g1 = p.force[index_of(p, 1)], g2 = p.force[index_of(p, 2)];
   FIRN_REPORT("history: pair tangential force " << f1.y() << " -> " << g1.y() << ", wall " << f2.y() << " -> "
                                                << g2.y() << ", indices " << i0 << "," << i1 << "," << i2 << " -> "
@@ -837,7 +841,9 @@ TEST_CASE("contact history survives neighbour rebuilds and Morton re-sorts, and 
   CHECK((g2 - f2).norm() < 1e-9 * f2.norm());
   const long slot2 = pair_slot(*sim, 0, 1);
   REQUIRE(slot2 >= 0);
-  for (int q = 0; q < 6; ++q) CHECK(sim->pair_history(static_cast<std::size_t>(slot2))[q] == Approx(h[q]).margin(1e-20));
+  const double sign = reversed ? -1.0 : 1.0;  // the springs, seen from the pair's new first particle
+  for (int q = 0; q < 6; ++q)
+    CHECK(sim->pair_history(static_cast<std::size_t>(slot2))[q] == Approx(sign * h[q]).margin(1e-20));
 
   // Separate both contacts by a hair (still in the list), step, and bring them back:
   // the history is gone and the tangential force restarts from zero.

@@ -1,6 +1,6 @@
 // Neighbour list: the cell-grid Verlet list against an independent brute-force
 // reference, on dense, sparse, flat and polydisperse clouds, after moves and after a
-// Morton re-sort; the rebuild criterion (half the skin).
+// re-sort for locality; the rebuild criterion (half the skin).
 #include "physics_helpers.hpp"
 
 #include <firn/neighbor.hpp>
@@ -181,16 +181,15 @@ TEST_CASE("neighbour list stays exact after particles move and the list is rebui
   CHECK(id_pairs(p, listed(nl)) != before);  // the moves really changed the neighbourhoods
 }
 
-TEST_CASE("neighbour list stays exact after a Morton re-sort", "[neighbor]") {
+TEST_CASE("neighbour list stays exact after a re-sort for locality", "[neighbor]") {
   ParticleStore p = uniform_cloud(2000, Vec3::Zero(), Vec3::Constant(11e-3), 0.3e-3, 1e-3, 33);
   for (std::size_t i = 0; i < p.size(); ++i) p.velocity[i] = Vec3(static_cast<double>(i), 0, 0);  // a tag to follow
   NeighborList nl;
   nl.skin = 0.2e-3;
   nl.build(p);
   const auto before = id_pairs(p, listed(nl));
-  const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
 
-  const std::vector<Index> order = NeighborList::morton_order(p, 2 * rmax + nl.skin);
+  const std::vector<Index> order = NeighborList::locality_order(p);
   REQUIRE(order.size() == p.size());
   std::vector<Index> sorted = order;
   std::sort(sorted.begin(), sorted.end());
@@ -215,14 +214,35 @@ TEST_CASE("neighbour list stays exact after a Morton re-sort", "[neighbor]") {
     REQUIRE(p.velocity[k].x() == static_cast<double>(old.id[o]));
     REQUIRE(p.mass[k] == old.mass[o]);
   }
-  // Locality: consecutive particles are much closer along the curve than in random order.
+  // Locality: consecutive particles are much closer in the new order than in random order.
   const double step_after = mean_step(p);
-  INFO("mean distance between consecutive particles: random " << step_before << " m, Morton " << step_after << " m");
+  INFO("mean distance between consecutive particles: random " << step_before << " m, sorted " << step_after << " m");
   CHECK(step_after < 0.3 * step_before);
 
   nl.build(p);
   check_list(nl, p, 1000);
   CHECK(id_pairs(p, listed(nl)) == before);  // same physical pairs, new indices
+}
+
+TEST_CASE("the locality order's halves meet at a plane across the longest side", "[neighbor]") {
+  // A flat packing, 20 x 12 x 5 mm: two threads' halves should touch over the 12 x 5 face.
+  ParticleStore p = uniform_cloud(3000, Vec3::Zero(), Vec3(20e-3, 12e-3, 5e-3), 0.2e-3, 0.3e-3, 55);
+  const std::vector<Index> order = NeighborList::locality_order(p);
+  const std::size_t half = order.size() / 2;
+  double first_max = -1.0, second_min = 1.0;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const double x = p.position[static_cast<std::size_t>(order[k])].x();
+    if (k < half) first_max = std::max(first_max, x); else second_min = std::min(second_min, x);
+  }
+  CHECK(first_max <= second_min);
+  CHECK(std::abs(first_max - 10e-3) < 1e-3);
+  // And the same again in each half (along y, now the longest side of a 10 x 12 mm half).
+  std::vector<double> y(order.size());
+  for (std::size_t k = 0; k < order.size(); ++k) y[k] = p.position[static_cast<std::size_t>(order[k])].y();
+  const std::size_t quarter = half / 2;
+  CHECK(*std::max_element(y.begin(), y.begin() + quarter) <= *std::min_element(y.begin() + quarter, y.begin() + half));
+  // Positions alone decide: a second call gives the same order.
+  CHECK(NeighborList::locality_order(p) == order);
 }
 
 TEST_CASE("neighbour list does not depend on the thread count", "[neighbor]") {

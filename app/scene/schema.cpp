@@ -154,7 +154,7 @@ std::vector<FunctionSchema> build_schema() {
                     "highest impact speed the time step must resolve; 0 derives it"),
                 key("unsafe_timestep", boolean, "", "false", {}, "allow a time step above the critical one"),
                 key("sort_every", integer, "-", "20", at_least(0),
-                    "re-sort particles along a Morton curve every N neighbour-list builds (0: never)")},
+                    "re-sort particles for memory locality (recursive bisection) every N neighbour-list builds (0: never)")},
                "a simulation object (sim) with the methods below"});
 
   s.push_back({"firn.result",

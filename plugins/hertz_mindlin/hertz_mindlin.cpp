@@ -12,7 +12,9 @@ namespace {
 using namespace firn;
 
 struct HertzMindlinKernel {
-  static constexpr int history_size = 6;  // tangential spring (3), rolling spring torque (3)
+  // Tangential spring (3), rolling spring torque (3): both change sign when a re-sort makes the
+  // pair's second particle its first (KernelContactLaw's default reverse_history).
+  static constexpr int history_size = 6;
 
   struct Coefficients {
     double four_thirds_young, eight_shear;  // 4/3 E*, 8 G*

@@ -11,7 +11,7 @@ namespace {
 using namespace firn;
 
 struct LinearKernel {
-  static constexpr int history_size = 6;
+  static constexpr int history_size = 6;  // as hertz_mindlin's: springs that change sign with the pair
 
   struct Coefficients {
     double stiffness_per_radius;  // kn = this * R*

@@ -157,28 +157,36 @@ std::vector<std::pair<Index, Index>> NeighborList::brute_force(const ParticleSto
   return pairs;
 }
 
-std::vector<Index> NeighborList::morton_order(const ParticleStore& p, double cell) {
-  const std::size_t n = p.size();
-  std::vector<Index> order(n);
-  std::iota(order.begin(), order.end(), 0);
-  if (n == 0) return order;
-  const Grid g = make_grid(p, cell);
-  auto spread = [](std::uint64_t v) {  // 21 bits -> every third bit
-    v &= 0x1fffff;
-    v = (v | v << 32) & 0x1f00000000ffffULL;
-    v = (v | v << 16) & 0x1f0000ff0000ffULL;
-    v = (v | v << 8) & 0x100f00f00f00f00fULL;
-    v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
-    v = (v | v << 2) & 0x1249249249249249ULL;
-    return v;
-  };
-  std::vector<std::uint64_t> code(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto c = g.coord(p.position[i]);
-    code[i] = spread(static_cast<std::uint64_t>(c[0])) | spread(static_cast<std::uint64_t>(c[1])) << 1 |
-              spread(static_cast<std::uint64_t>(c[2])) << 2;
+namespace {
+
+// Orders [begin, end) by recursive bisection: halves at the median along the longest side of
+// their bounding box, down to a few particles. Ties go by index, so the order is a function of
+// the positions alone.
+void bisect(Index* begin, Index* end, const ParticleStore& p) {
+  constexpr std::ptrdiff_t leaf = 16;  // a few cache lines of each particle array: order within does not matter
+  if (end - begin <= leaf) return;
+  Vec3 lo = p.position[static_cast<std::size_t>(*begin)], hi = lo;
+  for (const Index* k = begin; k != end; ++k) {
+    lo = lo.cwiseMin(p.position[static_cast<std::size_t>(*k)]);
+    hi = hi.cwiseMax(p.position[static_cast<std::size_t>(*k)]);
   }
-  std::stable_sort(order.begin(), order.end(), [&](Index a, Index b) { return code[a] < code[b]; });
+  int axis = 0;
+  (hi - lo).maxCoeff(&axis);
+  Index* mid = begin + (end - begin) / 2;
+  std::nth_element(begin, mid, end, [&](Index a, Index b) {
+    const double xa = p.position[static_cast<std::size_t>(a)][axis], xb = p.position[static_cast<std::size_t>(b)][axis];
+    return xa < xb || (xa == xb && a < b);
+  });
+  bisect(begin, mid, p);
+  bisect(mid, end, p);
+}
+
+}  // namespace
+
+std::vector<Index> NeighborList::locality_order(const ParticleStore& p) {
+  std::vector<Index> order(p.size());
+  std::iota(order.begin(), order.end(), 0);
+  bisect(order.data(), order.data() + order.size(), p);
   return order;
 }
 

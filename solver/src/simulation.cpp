@@ -449,13 +449,19 @@ void Simulation::rebuild_neighbors() {
   remember_good_state();
   const std::size_t hs = static_cast<std::size_t>(hist_);
   // Remember the history of live contacts by particle identity: it must survive
-  // the re-sort and the new list's different pair order.
-  std::unordered_map<std::uint64_t, std::size_t> live;
+  // the re-sort and the new list's different pair order. A re-sort can also reverse a pair
+  // (its second particle now comes first), which the law's history must be told of.
+  struct LiveContact {
+    std::size_t slot;
+    std::int64_t first_id;
+  };
+  std::unordered_map<std::uint64_t, LiveContact> live;
   if (hs > 0) {
     for (std::size_t k = 0; k < neighbors_.first.size(); ++k) {
       const double* h = &pair_history_[k * hs];
       if (std::any_of(h, h + hs, [](double v) { return v != 0.0; }))
-        live.emplace(pair_key(p.id[neighbors_.first[k]], p.id[neighbors_.second[k]]), k);
+        live.emplace(pair_key(p.id[neighbors_.first[k]], p.id[neighbors_.second[k]]),
+                     LiveContact{k, p.id[neighbors_.first[k]]});
     }
   }
   std::vector<double> old_history;
@@ -464,8 +470,7 @@ void Simulation::rebuild_neighbors() {
   std::vector<Index> new_index;  // new position of each particle when re-sorted; empty: unchanged
   if (config_.sort_every > 0 && neighbors_.builds() % static_cast<std::size_t>(config_.sort_every) == 0 &&
       p.size() > 1) {
-    const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
-    const std::vector<Index> order = NeighborList::morton_order(p, 2.0 * rmax + config_.skin);
+    const std::vector<Index> order = NeighborList::locality_order(p);
     p.permute(order);
     new_index.resize(order.size());
     for (std::size_t k = 0; k < order.size(); ++k) new_index[static_cast<std::size_t>(order[k])] = static_cast<Index>(k);
@@ -487,7 +492,9 @@ void Simulation::rebuild_neighbors() {
     for (std::size_t k = 0; k < neighbors_.first.size(); ++k) {
       auto it = live.find(pair_key(p.id[neighbors_.first[k]], p.id[neighbors_.second[k]]));
       if (it != live.end()) {
-        std::copy_n(&old_history[it->second * hs], hs, &pair_history_[k * hs]);
+        double* h = &pair_history_[k * hs];
+        std::copy_n(&old_history[it->second.slot * hs], hs, h);
+        if (p.id[neighbors_.first[k]] != it->second.first_id) law_->reverse_history(h);
         pair_in_contact_[k] = 1;
       }
     }

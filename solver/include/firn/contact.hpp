@@ -175,6 +175,9 @@ class ContactLaw {
   virtual std::string name() const = 0;
   /// Doubles of per-contact history (tangential spring, rolling spring, ...).
   virtual int history_size() const = 0;
+  /// Rewrites one pair's history for the same contact seen from its other particle: a re-sort
+  /// can make a pair's second particle its first (LAMMPS GRANULAR's history transfer factors).
+  virtual void reverse_history(double* history) const = 0;
   /// The options this law accepts; used by configure() and the documentation.
   virtual std::vector<OptionSpec> option_specs() const = 0;
   /// Reads scene options; throws firn::Error on an unknown key or bad value.
@@ -190,6 +193,8 @@ class ContactLaw {
 // ---------------------------------------------------------------------------
 // Block loops shared by every law. `Kernel` provides
 //   static constexpr int history_size;
+//   static void reverse_history(double* history);  // optional: by default each double changes
+//                                                  // sign, as springs between the particles do
 //   bool rolling() const;   // false: angular velocity and rolling torque are skipped
 //   Index material_count() const;
 //   template <int W>
@@ -429,6 +434,12 @@ template <class Kernel>
 class KernelContactLaw : public ContactLaw {
  public:
   int history_size() const override { return Kernel::history_size; }
+  void reverse_history(double* history) const override {
+    if constexpr (requires { Kernel::reverse_history(history); })
+      Kernel::reverse_history(history);
+    else
+      for (int k = 0; k < Kernel::history_size; ++k) history[k] = -history[k];
+  }
   void particle_pairs(PairBlock& block) const override {
     run_lanes([&](auto width) FIRN_LAMBDA_INLINE { pair_block_loop<decltype(width)::value>(kernel_, block); });
   }
