@@ -21,7 +21,8 @@ namespace firn {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double seconds_between(Clock::time_point t0, Clock::time_point t1) { return std::chrono::duration<double>(t1 - t0).count(); }
+double seconds_since(Clock::time_point t0) { return seconds_between(t0, Clock::now()); }
 
 /// Groups items by the particle each belongs to: particle i's slots are start[i] .. start[i + 1],
 /// and (when asked) item k's slot is slot[k], each particle's items kept in item order.
@@ -96,7 +97,8 @@ Simulation::~Simulation() = default;
 
 /// The chunk queues of a step's passes (drift, then the force pass's pairs, bonds and walls, and its sums).
 struct Simulation::PassQueues {
-  ChunkQueue drift, pairs, sums;
+  ChunkQueue drift, pairs;
+  ChunkQueue sums[2];  ///< alternate steps' (Simulation::advance sets one up while the threads may still use the other)
 };
 
 void Simulation::split_into_chunks() {
@@ -122,7 +124,7 @@ void Simulation::split_into_chunks() {
 
 void Simulation::share_force_pass() {
   queues_->pairs.reset(chunk_start_.size() - 1, threads_);
-  queues_->sums.reset(chunk_start_.size() - 1, threads_);
+  queues_->sums[0].reset(chunk_start_.size() - 1, threads_);
 }
 
 int Simulation::threads() const { return threads_; }
@@ -541,11 +543,15 @@ void Simulation::compute_forces(bool advance_bonds, double half_kick) {
   ForcePassCounts counts;
   share_force_pass();
 #pragma omp parallel num_threads(threads_)
-  force_pass(advance_bonds, half_kick, /*reset_forces=*/true, counts);
+  {
+    pairs_pass(advance_bonds, /*reset_forces=*/true, counts);
+#pragma omp barrier
+    sums_pass(queues_->sums[0], half_kick, /*drift_list=*/nullptr, /*drift=*/false);
+  }
   finish_force_pass(counts, seconds_since(t0));
 }
 
-void Simulation::force_pass(bool advance_bonds, double half_kick, bool reset_forces, ForcePassCounts& counts) {
+void Simulation::pairs_pass(bool advance_bonds, bool reset_forces, ForcePassCounts& counts) {
   ParticleStore& p = particles_;
   const std::size_t n = p.size();
   const std::size_t nbonds = bond_law_ ? bonds_.size() : 0;
@@ -553,83 +559,89 @@ void Simulation::force_pass(bool advance_bonds, double half_kick, bool reset_for
   const std::size_t ncand = law_ ? candidate_particle_.size() : 0;
   std::size_t touching = 0, broken = 0, wall_touching = 0;
   // Each pair, bond and wall contact writes its own result; every particle then sums its
-  // results in a fixed order. No thread writes where another does, and the sums do not
-  // depend on the number of threads. One parallel region: on a loaded machine each place
-  // where the threads wait for each other costs more than the walls' work.
-  {
-    const int t = thread_id();
-    // Chunks of particles with their pairs and bonds as first, so the pair law can add to
-    // particle i's force while no other thread does.
-    queues_->pairs.run(t, [&](std::size_t c) {
-      const std::size_t first_particle = chunk_start_[c], end_particle = chunk_start_[c + 1];
-      if (reset_forces)
-        for (std::size_t i = first_particle; i < end_particle; ++i) passes::reset_force(p, i, config_.gravity);
-      const std::size_t begin = n > 0 ? pair_forces_.first_start[first_particle] : 0;
-      const std::size_t end = n > 0 ? pair_forces_.first_start[end_particle] : 0;
-      if (law_ && end > begin) {
-        PairBlock block{&p,
-                        neighbors_.first.data() + begin,
-                        neighbors_.second.data() + begin,
-                        end - begin,
-                        pair_history_.data() + begin * hs,
-                        pair_in_contact_.data() + begin,
-                        p.force.data(),
-                        p.torque.data(),
-                        pair_forces_.on_second.data(),
-                        pair_forces_.second_slot.data() + begin,
-                        config_.timestep};
-        law_->particle_pairs(block);
-        touching += block.touching;
-      }
-      if (nbonds > 0) {
-        const auto tb = Clock::now();
-        // prepare()'s pass gives the forces of the bonds' present state: no increment.
-        const double bond_dt = advance_bonds ? config_.timestep : 0.0;
-        // The bonds of the same particles as first: bonds_ is sorted by first too.
-        BondBlock block{&p,
-                        &bonds_,
-                        bond_forces_.first_start[first_particle],
-                        bond_forces_.first_start[end_particle],
-                        p.force.data(),
-                        p.torque.data(),
-                        bond_forces_.on_second.data(),
-                        bond_forces_.second_slot.data(),
-                        bond_dt,
-                        time_ + bond_dt};
-        bond_law_->bonds(block);
-        broken += block.newly_broken;
-        if (t == 0) counts.bond_seconds += seconds_since(tb);
-      }
-      if (ncand > 0) {  // the same particles' wall candidates
-        const auto tw = Clock::now();
-        wall_touching +=
-            wall_contacts_of(candidate_start_[first_particle], candidate_start_[end_particle],
-                             wall_scratch_[static_cast<std::size_t>(t)]);
-        if (t == 0) counts.wall_seconds += seconds_since(tw);
-      }
-    });
-#pragma omp barrier
-    // Each particle adds its entries (as second particle, against walls) to what gravity, the
-    // pairs and bonds as first gave it above.
-    const passes::ParticleEntries entries{pair_forces_.on_second.data(),
-                                          pair_forces_.second_start.data(),
-                                          nbonds > 0 ? bond_forces_.on_second.data() : nullptr,
-                                          bond_forces_.second_start.data(),
-                                          ncand > 0 ? candidate_result_.data() : nullptr,
-                                          candidate_start_.data()};
-    queues_->sums.run(t, [&](std::size_t c) {
-      const std::size_t begin = chunk_start_[c], end = chunk_start_[c + 1];
-      passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
-        passes::sum_and_kick<in_lanes>(p, begin, end, entries, half_kick);
-      });
-    });
-  }
+  // results in a fixed order (sums_pass). No thread writes where another does, and the sums do
+  // not depend on the number of threads.
+  const int t = thread_id();
+  // Chunks of particles with their pairs and bonds as first, so the pair law can add to
+  // particle i's force while no other thread does.
+  queues_->pairs.run(t, [&](std::size_t c) {
+    const std::size_t first_particle = chunk_start_[c], end_particle = chunk_start_[c + 1];
+    if (reset_forces)
+      for (std::size_t i = first_particle; i < end_particle; ++i) passes::reset_force(p, i, config_.gravity);
+    const std::size_t begin = n > 0 ? pair_forces_.first_start[first_particle] : 0;
+    const std::size_t end = n > 0 ? pair_forces_.first_start[end_particle] : 0;
+    if (law_ && end > begin) {
+      PairBlock block{&p,
+                      neighbors_.first.data() + begin,
+                      neighbors_.second.data() + begin,
+                      end - begin,
+                      pair_history_.data() + begin * hs,
+                      pair_in_contact_.data() + begin,
+                      p.force.data(),
+                      p.torque.data(),
+                      pair_forces_.on_second.data(),
+                      pair_forces_.second_slot.data() + begin,
+                      config_.timestep};
+      law_->particle_pairs(block);
+      touching += block.touching;
+    }
+    if (nbonds > 0) {
+      const auto tb = Clock::now();
+      // prepare()'s pass gives the forces of the bonds' present state: no increment.
+      const double bond_dt = advance_bonds ? config_.timestep : 0.0;
+      // The bonds of the same particles as first: bonds_ is sorted by first too.
+      BondBlock block{&p,
+                      &bonds_,
+                      bond_forces_.first_start[first_particle],
+                      bond_forces_.first_start[end_particle],
+                      p.force.data(),
+                      p.torque.data(),
+                      bond_forces_.on_second.data(),
+                      bond_forces_.second_slot.data(),
+                      bond_dt,
+                      time_ + bond_dt};
+      bond_law_->bonds(block);
+      broken += block.newly_broken;
+      if (t == 0) counts.bond_seconds += seconds_since(tb);
+    }
+    if (ncand > 0) {  // the same particles' wall candidates
+      const auto tw = Clock::now();
+      wall_touching += wall_contacts_of(candidate_start_[first_particle], candidate_start_[end_particle],
+                                        wall_scratch_[static_cast<std::size_t>(t)]);
+      if (t == 0) counts.wall_seconds += seconds_since(tw);
+    }
+  });
 #pragma omp atomic
   counts.touching += touching;
 #pragma omp atomic
   counts.broken += broken;
 #pragma omp atomic
   counts.wall_touching += wall_touching;
+}
+
+bool Simulation::sums_pass(ChunkQueue& queue, double half_kick, const NeighborList* drift_list, bool drift) {
+  ParticleStore& p = particles_;
+  const std::size_t nbonds = bond_law_ ? bonds_.size() : 0;
+  const std::size_t ncand = law_ ? candidate_particle_.size() : 0;
+  const double dt = config_.timestep;
+  // Each particle adds its entries (as second particle, against walls) to what gravity, the
+  // pairs and bonds as first gave it.
+  const passes::ParticleEntries entries{pair_forces_.on_second.data(),
+                                        pair_forces_.second_start.data(),
+                                        nbonds > 0 ? bond_forces_.on_second.data() : nullptr,
+                                        bond_forces_.second_start.data(),
+                                        ncand > 0 ? candidate_result_.data() : nullptr,
+                                        candidate_start_.data()};
+  bool moved = false;
+  queue.run(thread_id(), [&](std::size_t c) {
+    const std::size_t begin = chunk_start_[c], end = chunk_start_[c + 1];
+    passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
+      passes::sum_and_kick<in_lanes>(p, begin, end, entries, half_kick);
+      // The next step's first half kick and drift while the chunk's particles are in the cache.
+      if (drift) moved |= passes::kick_and_drift<in_lanes>(p, begin, end, 0.5 * dt, dt, config_.gravity, drift_list);
+    });
+  });
+  return moved;
 }
 
 void Simulation::finish_force_pass(const ForcePassCounts& counts, double seconds) {
@@ -842,66 +854,128 @@ std::size_t Simulation::wall_contacts_of(std::size_t begin, std::size_t end, Wal
   return count;
 }
 
-void Simulation::step() {
+bool Simulation::move_walls_and_tools() {
+  const double dt = config_.timestep;
+  bool moved_far = false;
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    walls_[w].translate(dt * walls_[w].velocity);
+    wall_travel_[w] += dt * walls_[w].velocity.norm();
+    moved_far |= wall_travel_[w] > 0.5 * config_.skin;
+  }
+  for (std::size_t t = 0; t < tools_.size(); ++t) {
+    tools_[t].update_velocity(time_);
+    tool_candidates_[t].travel += tools_[t].advance(dt);
+    moved_far |= tool_candidates_[t].travel > 0.5 * config_.skin;
+  }
+  return moved_far;
+}
+
+void Simulation::end_step() {
+  const double dt = config_.timestep;
+  // Work the walls and tools did on the particles this step (for the energy watchdog).
+  for (const Wall& w : walls_) work_in_ -= dt * w.force.dot(w.velocity);
+  for (const Tool& t : tools_) work_in_ -= dt * (t.force.dot(t.velocity()) + t.torque.dot(t.angular_velocity()));
+  time_ += dt;
+  ++step_;
+  ++stats_.steps;
+}
+
+void Simulation::step() { advance(1); }
+
+void Simulation::run_steps(std::int64_t count) {
+  while (count > 0) count -= advance(count);
+}
+
+std::int64_t Simulation::advance(std::int64_t most) {
   // Particles added since (a callback feeding a heap) are checked like the first ones:
   // the time step, the skin, their contacts.
   if (!prepared_ || particles_.size() != prepared_particles_) prepare();
   ParticleStore& p = particles_;
   const std::size_t n = p.size();
   const double dt = config_.timestep, half = 0.5 * dt;
-  // Walls and tools move first: they do not depend on the particles, and whether one moved
-  // far enough to need a new list is then known before the particles move.
-  bool wall_moved_far = false;
-  for (std::size_t w = 0; w < walls_.size(); ++w) {
-    walls_[w].translate(dt * walls_[w].velocity);
-    wall_travel_[w] += dt * walls_[w].velocity.norm();
-    wall_moved_far |= wall_travel_[w] > 0.5 * config_.skin;
-  }
-  for (std::size_t t = 0; t < tools_.size(); ++t) {
-    tools_[t].update_velocity(time_);
-    tool_candidates_[t].travel += tools_[t].advance(dt);
-    wall_moved_far |= tool_candidates_[t].travel > 0.5 * config_.skin;
-  }
-  // Velocity Verlet: kick with the forces of the last step and drift, in a pass that also checks
-  // the neighbour list's rebuild trigger; then the new forces and the second half kick (in the
-  // force pass itself unless tools add their forces after it). Without a rebuild both passes
-  // run in one parallel region: its threads are woken 4 times (start, 2 barriers, end).
-  const bool list_built = neighbors_.built_for(p);
-  const bool rebuild = wall_moved_far || !list_built;
+  // Velocity Verlet: kick with the forces of the last step and drift, checking the neighbour
+  // list's rebuild trigger; then the new forces, and the second half kick as each particle sums
+  // its forces. One parallel region runs several steps: a step's sums, second half kick, and the
+  // next step's first half kick and drift are one pass over each chunk, and the threads meet
+  // twice a step (before and after the pairs) instead of four times. The region ends at a
+  // rebuild, at a watchdog step, and after each step when tools add their forces after the pass.
+  const std::int64_t to_watchdog = energy_sample_every - step_ % energy_sample_every;
+  const std::int64_t steps = tools_.empty() ? std::min(most, to_watchdog) : 1;
   const double second_kick = tools_.empty() ? half : 0.0;
-  int moved = 0;
-  double drift_seconds = 0.0;
-  ForcePassCounts counts;
-  const auto t0 = Clock::now();
+  const NeighborList* list = neighbors_.built_for(p) ? &neighbors_ : nullptr;
+  // Walls and tools move first: they do not depend on the particles, and whether one moved
+  // far enough to need a new list is then known before the forces.
+  bool wall_moved_far = move_walls_and_tools();
   if (chunk_start_.empty() || chunk_start_.back() != n) split_into_chunks();  // particles added since the last index
-  queues_->drift.reset(chunk_start_.size() - 1, threads_);
-  share_force_pass();
+  const std::size_t chunks = chunk_start_.size() - 1;
+  queues_->drift.reset(chunks, threads_);
+  queues_->pairs.reset(chunks, threads_);
+  // Written during one step and read after the next barrier, so every thread takes the same
+  // decision: `moved` alternates between two flags, as the sums' queues do (see below).
+  int moved[2] = {0, 0};
+  std::int64_t rebuild_at = -1;  // the step (of this call) that left the region for a rebuild
+  ForcePassCounts counts;
+  // Thread 0's clock: the particle passes (kicks, drift, sums) count as integrate, the pairs,
+  // bonds and walls as finish_force_pass says.
+  auto particles_since = Clock::now(), forces_since = particles_since;
+  double force_seconds = 0.0;
 #pragma omp parallel num_threads(threads_)
   {
-    const auto td = Clock::now();
-    const NeighborList* list = list_built ? &neighbors_ : nullptr;
+    const int t = thread_id();
     bool moved_mine = false;
-    queues_->drift.run(thread_id(), [&](std::size_t c) {
+    queues_->drift.run(t, [&](std::size_t c) {
       const std::size_t begin = chunk_start_[c], end = chunk_start_[c + 1];
       passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
         moved_mine |= passes::kick_and_drift<in_lanes>(p, begin, end, half, dt, config_.gravity, list);
       });
     });
-    if (moved_mine) {
+    for (std::int64_t s = 0;; ++s) {
+      if (moved_mine) {
 #pragma omp atomic
-      moved |= 1;
-    }
+        moved[s % 2] |= 1;
+      }
 #pragma omp barrier
-    // `moved` is the whole team's here, after the barrier.
-    if (thread_id() == 0) drift_seconds = seconds_since(td);
-    if (!rebuild && !moved) force_pass(/*advance_bonds=*/true, second_kick, /*reset_forces=*/false, counts);
+      // Every thread sees the same flags here. Between this barrier and the next the master sets
+      // up what the threads use after that one: the other `moved` flag (last read after the
+      // previous barrier of this kind) and this step's sums queue (last used two steps ago).
+      if (t == 0) {
+        forces_since = Clock::now();
+        stats_.integrate += seconds_between(particles_since, forces_since);
+      }
+      if (wall_moved_far || moved[s % 2] || !list) {
+        if (t == 0) rebuild_at = s;
+        break;
+      }
+      if (t == 0) {
+        moved[(s + 1) % 2] = 0;
+        queues_->sums[s % 2].reset(chunks, threads_);
+      }
+      pairs_pass(/*advance_bonds=*/true, /*reset_forces=*/false, counts);
+#pragma omp barrier
+      const bool last = s + 1 == steps;
+      if (t == 0) {
+        particles_since = Clock::now();
+        force_seconds = seconds_between(forces_since, particles_since);
+      }
+      moved_mine = sums_pass(queues_->sums[s % 2], second_kick, list, /*drift=*/!last);
+      if (last) break;
+      if (t == 0) {  // while the others finish the sums: step s ends, step s + 1 begins
+        finish_force_pass(counts, force_seconds);
+        end_step();
+        counts = ForcePassCounts{};
+        wall_moved_far = move_walls_and_tools();
+        queues_->pairs.reset(chunks, threads_);
+      }
+    }
   }
-  stats_.integrate += drift_seconds;
-  if (rebuild || moved) {
+  std::int64_t done = steps;
+  if (rebuild_at >= 0) {
     rebuild_neighbors();
     compute_forces(/*advance_bonds=*/true, second_kick);
+    done = rebuild_at + 1;
   } else {
-    finish_force_pass(counts, seconds_since(t0) - drift_seconds);
+    stats_.integrate += seconds_since(particles_since);
+    finish_force_pass(counts, force_seconds);
   }
   if (second_kick == 0.0) {
     const auto tk = Clock::now();
@@ -910,17 +984,13 @@ void Simulation::step() {
       if (!(p.flags[i] & ParticleStore::fixed)) passes::kick(p, i, half);
     stats_.integrate += seconds_since(tk);
   }
-  // Work the walls and tools did on the particles this step (for the energy watchdog).
-  for (const Wall& w : walls_) work_in_ -= dt * w.force.dot(w.velocity);
-  for (const Tool& t : tools_) work_in_ -= dt * (t.force.dot(t.velocity()) + t.torque.dot(t.angular_velocity()));
-  time_ += dt;
-  ++step_;
-  ++stats_.steps;
+  end_step();
   if (step_ % 1000 == 0) {  // a pass over the particles: cheap every 1000 steps
     check_state();
     remember_good_state();
   }
   if (step_ % energy_sample_every == 0) check_energy();
+  return done;
 }
 
 void Simulation::check_energy() {
@@ -955,10 +1025,6 @@ void Simulation::check_energy() {
     << " steps, tenfold and tenfold again, with " << work << " J of work put in by walls and tools and "
     << a.gravity - c.gravity << " J released by gravity: energy created by the integration";
   blow_up(fastest, o.str());
-}
-
-void Simulation::run_steps(std::int64_t count) {
-  for (std::int64_t k = 0; k < count; ++k) step();
 }
 
 double Simulation::kinetic_energy() const {

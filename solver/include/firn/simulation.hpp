@@ -16,6 +16,8 @@
 
 namespace firn {
 
+class ChunkQueue;  // solver/src/chunk_queue.hpp
+
 struct SimulationConfig {
   double timestep = 1e-7;             ///< s; ignored when timestep_fraction > 0
   /// > 0: the step is this fraction of the critical step (time_step_report().critical),
@@ -126,10 +128,22 @@ class Simulation {
     std::size_t touching = 0, broken = 0, wall_touching = 0;
     double bond_seconds = 0.0, wall_seconds = 0.0;  ///< thread 0's
   };
-  /// One thread's share of compute_forces: called by every thread of a parallel region (it
-  /// waits for the others once, and shares a loop over the particles with them).
-  /// reset_forces = false: the drift pass has already set every force to m g and torque to zero.
-  void force_pass(bool advance_bonds, double half_kick, bool reset_forces, ForcePassCounts& counts);
+  /// One thread's share of a force pass's pairs, bonds and walls (every thread of a parallel
+  /// region calls it; it adds what it counted to `counts`). reset_forces = false: the drift has
+  /// already set every force to m g and torque to zero.
+  void pairs_pass(bool advance_bonds, bool reset_forces, ForcePassCounts& counts);
+  /// One thread's share of the sums after pairs_pass (after a barrier): each particle adds its
+  /// entries as second particle and against walls, then (half_kick > 0) gets the second half
+  /// kick, then (drift) the next step's first half kick and drift, checked against drift_list
+  /// (nullptr: not checked). Returns whether one of its particles moved too far.
+  bool sums_pass(ChunkQueue& queue, double half_kick, const NeighborList* drift_list, bool drift);
+  /// Runs between 1 and `most` steps in one parallel region (see the .cpp); returns how many.
+  std::int64_t advance(std::int64_t most);
+  /// Moves the walls and tools by one step; returns whether one has now travelled far enough
+  /// (half the skin since the last list) to need a new list.
+  bool move_walls_and_tools();
+  /// The step's bookkeeping after its forces: the walls' and tools' work, time and step counters.
+  void end_step();
   /// Sets up the chunks force_pass's threads share: before its parallel region.
   void share_force_pass();
   /// Cuts the particles into chunk_start_'s chunks of about equal work (pairs, bonds, particles).
