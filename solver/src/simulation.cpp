@@ -1,6 +1,7 @@
 #include <firn/simulation.hpp>
 
 #include "chunk_queue.hpp"
+#include "team_barrier.hpp"
 #include "particle_passes.hpp"
 
 #include <algorithm>
@@ -99,6 +100,7 @@ Simulation::~Simulation() = default;
 struct Simulation::PassQueues {
   ChunkQueue drift, pairs;
   ChunkQueue sums[2];  ///< alternate steps' (Simulation::advance sets one up while the threads may still use the other)
+  TeamBarrier barrier;  ///< between the passes of advance()'s steps (it remembers when the cores were wanted)
 };
 
 void Simulation::split_into_chunks() {
@@ -918,10 +920,12 @@ std::int64_t Simulation::advance(std::int64_t most) {
   // Thread 0's clock: the particle passes (kicks, drift, sums) count as integrate, the pairs,
   // bonds and walls as finish_force_pass says.
   auto particles_since = Clock::now(), forces_since = particles_since;
+  TeamBarrier& barrier = queues_->barrier;
   double force_seconds = 0.0;
 #pragma omp parallel num_threads(threads_)
   {
     const int t = thread_id();
+    const int team = static_cast<int>(team_size());
     bool moved_mine = false;
     queues_->drift.run(t, [&](std::size_t c) {
       const std::size_t begin = chunk_start_[c], end = chunk_start_[c + 1];
@@ -934,7 +938,7 @@ std::int64_t Simulation::advance(std::int64_t most) {
 #pragma omp atomic
         moved[s % 2] |= 1;
       }
-#pragma omp barrier
+      barrier.wait(team);
       // Every thread sees the same flags here. Between this barrier and the next the master sets
       // up what the threads use after that one: the other `moved` flag (last read after the
       // previous barrier of this kind) and this step's sums queue (last used two steps ago).
@@ -951,7 +955,7 @@ std::int64_t Simulation::advance(std::int64_t most) {
         queues_->sums[s % 2].reset(chunks, threads_);
       }
       pairs_pass(/*advance_bonds=*/true, /*reset_forces=*/false, counts);
-#pragma omp barrier
+      barrier.wait(team);
       const bool last = s + 1 == steps;
       if (t == 0) {
         particles_since = Clock::now();
