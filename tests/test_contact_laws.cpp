@@ -771,7 +771,9 @@ TEST_CASE("contact history survives neighbour rebuilds and re-sorts, and is drop
   // Kinematics are prescribed: fixed particles are not integrated, but their velocity
   // drives the contact law. Particle ids 0 and 1 form a pair loaded tangentially; id 2
   // sits on the floor with a loaded wall spring; ids 3.. are spectators that make the
-  // sorted order change when the loaded particles are moved.
+  // sorted order change when the loaded particles are moved. The locality order goes in slabs
+  // along x, 1.1 mm thick here: 0 and 1 start in one slab (so 0, added first, comes first) and
+  // are moved to two (so 1, at the lower x, comes first: the pair is reversed).
   const firn::Material m = ice(1.0, 0.5);
   const double dt = 1e-8;
   auto cfg = config(dt);
@@ -783,9 +785,9 @@ TEST_CASE("contact history survives neighbour rebuilds and re-sorts, and is drop
   sim->add_wall(plane_wall("floor", Vec3::Zero(), Vec3::UnitZ(), mat));
   auto& p = sim->particles();
   const double d = 1e-6;  // overlap
-  const Vec3 far(8e-3, 8e-3, 8e-3);
+  const Vec3 far(9.85e-3, 8e-3, 8e-3);
   p.add(far, R, m.density, mat);
-  p.add(far + Vec3(2 * R - d, 0, 0), R, m.density, mat);
+  p.add(far - Vec3(2 * R - d, 0, 0), R, m.density, mat);
   p.add(Vec3(4e-3, 4e-3, R - d), R, m.density, mat);
   for (int i = 0; i < 6; ++i)
     for (int j = 0; j < 6; ++j) p.add(Vec3(1.5e-3 * i, 1.5e-3 * j, 3e-3), R, m.density, mat);
@@ -820,10 +822,10 @@ TEST_CASE("contact history survives neighbour rebuilds and re-sorts, and is drop
   // the other corner: the list must be rebuilt and re-sorted, and their indices change.
   const std::size_t i0 = index_of(p, 0), i1 = index_of(p, 1), i2 = index_of(p, 2);
   const std::size_t rebuilds = sim->stats().rebuilds, sorts = sim->stats().sorts;
-  const Vec3 shift(-9e-3, -9e-3, -7e-3);
+  const Vec3 shift(-7e-3, -4e-3, -7e-3);
   p.position[i0] += shift;
   p.position[i1] += shift;
-  p.position[i2] += Vec3(-4e-3, 4e-3, 0);
+  p.position[i2] += Vec3(4.5e-3, 0, 0);
   sim->step();
   CHECK(sim->stats().rebuilds == rebuilds + 1);
   CHECK(sim->stats().sorts == sorts + 1);
@@ -848,14 +850,14 @@ TEST_CASE("contact history survives neighbour rebuilds and re-sorts, and is drop
   // Separate both contacts by a hair (still in the list), step, and bring them back:
   // the history is gone and the tangential force restarts from zero.
   const std::size_t j1 = index_of(p, 1), j2 = index_of(p, 2);
-  p.position[j1].x() += 2 * d;
+  p.position[j1].x() -= 2 * d;
   p.position[j2].z() += 2 * d;
   sim->step();
   REQUIRE(pair_slot(*sim, 0, 1) >= 0);
   for (int q = 0; q < 6; ++q) CHECK(sim->pair_history(static_cast<std::size_t>(pair_slot(*sim, 0, 1)))[q] == 0.0);
   CHECK(p.force[index_of(p, 1)].norm() == 0.0);
   CHECK(p.force[index_of(p, 2)].norm() == 0.0);
-  p.position[index_of(p, 1)].x() -= 2 * d;
+  p.position[index_of(p, 1)].x() += 2 * d;
   p.position[index_of(p, 2)].z() -= 2 * d;
   sim->step();
   const Vec3 h1 = p.force[index_of(p, 1)], h2 = p.force[index_of(p, 2)];

@@ -188,8 +188,9 @@ TEST_CASE("neighbour list stays exact after a re-sort for locality", "[neighbor]
   nl.skin = 0.2e-3;
   nl.build(p);
   const auto before = id_pairs(p, listed(nl));
+  const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
 
-  const std::vector<Index> order = NeighborList::locality_order(p);
+  const std::vector<Index> order = NeighborList::locality_order(p, 2 * rmax + nl.skin);
   REQUIRE(order.size() == p.size());
   std::vector<Index> sorted = order;
   std::sort(sorted.begin(), sorted.end());
@@ -224,25 +225,44 @@ TEST_CASE("neighbour list stays exact after a re-sort for locality", "[neighbor]
   CHECK(id_pairs(p, listed(nl)) == before);  // same physical pairs, new indices
 }
 
-TEST_CASE("the locality order's halves meet at a plane across the longest side", "[neighbor]") {
-  // A flat packing, 20 x 12 x 5 mm: two threads' halves should touch over the 12 x 5 face.
+TEST_CASE("the locality order runs in slabs across the longest side", "[neighbor]") {
+  // A flat packing, 20 x 12 x 5 mm: threads' shares should meet at planes across x, the longest side.
   ParticleStore p = uniform_cloud(3000, Vec3::Zero(), Vec3(20e-3, 12e-3, 5e-3), 0.2e-3, 0.3e-3, 55);
-  const std::vector<Index> order = NeighborList::locality_order(p);
-  const std::size_t half = order.size() / 2;
+  const double slab = 1e-3;
+  const std::vector<Index> order = NeighborList::locality_order(p, slab);
+  double lowest = 1.0;
+  for (const Vec3& x : p.position) lowest = std::min(lowest, x.x());
+  const auto slab_of = [&](std::size_t k) {
+    return static_cast<long>((p.position[static_cast<std::size_t>(order[k])].x() - lowest) / slab);
+  };
+  long slabs = 1;
+  for (std::size_t k = 1; k < order.size(); ++k) {
+    REQUIRE(slab_of(k) >= slab_of(k - 1));  // slab after slab along x
+    slabs += slab_of(k) != slab_of(k - 1);
+  }
+  CHECK(slabs == 20);
+  // So any split of the order, a thread's share, is a plane across x give or take one slab.
+  for (const std::size_t split : {order.size() / 3, order.size() / 2}) {
+    double before = -1.0, after = 1.0;
+    for (std::size_t k = 0; k < order.size(); ++k) {
+      const double x = p.position[static_cast<std::size_t>(order[k])].x();
+      if (k < split) before = std::max(before, x); else after = std::min(after, x);
+    }
+    CHECK(before - after < slab);
+  }
+  // Within a slab, recursive bisection: its first half lies on one side of its median in y.
+  std::vector<Index> first_slab;
+  for (std::size_t k = 0; k < order.size() && slab_of(k) == 0; ++k) first_slab.push_back(order[k]);
+  REQUIRE(first_slab.size() > 64);
+  const std::size_t half = first_slab.size() / 2;
   double first_max = -1.0, second_min = 1.0;
-  for (std::size_t k = 0; k < order.size(); ++k) {
-    const double x = p.position[static_cast<std::size_t>(order[k])].x();
-    if (k < half) first_max = std::max(first_max, x); else second_min = std::min(second_min, x);
+  for (std::size_t k = 0; k < first_slab.size(); ++k) {
+    const double y = p.position[static_cast<std::size_t>(first_slab[k])].y();  // 12 mm: the slab's longest side
+    if (k < half) first_max = std::max(first_max, y); else second_min = std::min(second_min, y);
   }
   CHECK(first_max <= second_min);
-  CHECK(std::abs(first_max - 10e-3) < 1e-3);
-  // And the same again in each half (along y, now the longest side of a 10 x 12 mm half).
-  std::vector<double> y(order.size());
-  for (std::size_t k = 0; k < order.size(); ++k) y[k] = p.position[static_cast<std::size_t>(order[k])].y();
-  const std::size_t quarter = half / 2;
-  CHECK(*std::max_element(y.begin(), y.begin() + quarter) <= *std::min_element(y.begin() + quarter, y.begin() + half));
   // Positions alone decide: a second call gives the same order.
-  CHECK(NeighborList::locality_order(p) == order);
+  CHECK(NeighborList::locality_order(p, slab) == order);
 }
 
 TEST_CASE("neighbour list does not depend on the thread count", "[neighbor]") {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <numeric>
 
 #ifdef FIRN_WITH_OPENMP
@@ -183,10 +184,33 @@ void bisect(Index* begin, Index* end, const ParticleStore& p) {
 
 }  // namespace
 
-std::vector<Index> NeighborList::locality_order(const ParticleStore& p) {
+std::vector<Index> NeighborList::locality_order(const ParticleStore& p, double slab) {
   std::vector<Index> order(p.size());
   std::iota(order.begin(), order.end(), 0);
-  bisect(order.data(), order.data() + order.size(), p);
+  if (order.empty()) return order;
+  Vec3 lo = p.position[0], hi = lo;
+  for (const Vec3& x : p.position) {
+    lo = lo.cwiseMin(x);
+    hi = hi.cwiseMax(x);
+  }
+  int axis = 0;
+  (hi - lo).maxCoeff(&axis);
+  const double extent = hi[axis] - lo[axis];
+  // Slab numbers (at most 1e7 slabs: a sparse cloud gets thicker ones; a NaN position goes in the first).
+  const double thickness = slab > 0.0 && extent / slab < 1e7 ? slab : extent / 1e7 + 1e-300;
+  std::vector<std::uint32_t> in_slab(p.size(), 0);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double k = (p.position[i][axis] - lo[axis]) / thickness;
+    in_slab[i] = k >= 0.0 && k < 1e7 ? static_cast<std::uint32_t>(k) : 0;
+  }
+  std::stable_sort(order.begin(), order.end(),
+                   [&](Index a, Index b) { return in_slab[static_cast<std::size_t>(a)] < in_slab[static_cast<std::size_t>(b)]; });
+  for (std::size_t k = 0; k < order.size();) {
+    std::size_t end = k + 1;
+    while (end < order.size() && in_slab[static_cast<std::size_t>(order[end])] == in_slab[static_cast<std::size_t>(order[k])]) ++end;
+    bisect(order.data() + k, order.data() + end, p);
+    k = end;
+  }
   return order;
 }
 

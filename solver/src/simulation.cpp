@@ -474,7 +474,8 @@ void Simulation::rebuild_neighbors() {
   std::vector<Index> new_index;  // new position of each particle when re-sorted; empty: unchanged
   if (config_.sort_every > 0 && neighbors_.builds() % static_cast<std::size_t>(config_.sort_every) == 0 &&
       p.size() > 1) {
-    const std::vector<Index> order = NeighborList::locality_order(p);
+    const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
+    const std::vector<Index> order = NeighborList::locality_order(p, 2.0 * rmax + config_.skin);
     p.permute(order);
     new_index.resize(order.size());
     for (std::size_t k = 0; k < order.size(); ++k) new_index[static_cast<std::size_t>(order[k])] = static_cast<Index>(k);

@@ -38,12 +38,14 @@ class NeighborList {
   /// Brute-force reference used by the tests.
   static std::vector<std::pair<Index, Index>> brute_force(const ParticleStore& p, double skin);
 
-  /// An order of the particles that keeps neighbours close in memory: recursive bisection at the
-  /// median of the longest side (a k-d tree's leaves in turn). Unlike a Morton curve's cuts at
-  /// powers of two of the grid, the first cut halves the particles with a plane across the
-  /// longest side, so two threads' halves touch over the smallest face (a 25 mm x 14 mm settled
-  /// packing: 2.4 % of the pairs cross it against 4.5 % along a Morton curve).
-  static std::vector<Index> locality_order(const ParticleStore& p);
+  /// An order of the particles that keeps neighbours close in memory and cuts well between
+  /// threads: slabs `slab` thick (the list's cell) across the longest side of the particles'
+  /// bounding box, in turn along it, each slab's particles in recursive-bisection order (halved at
+  /// the median of the longest side down to 16, a k-d tree's leaves in turn). Threads own
+  /// contiguous ranges of particles, so each meets the next at a plane across the longest side
+  /// (its smallest face), and the particles on both sides of it, whose data cross between the
+  /// cores every step, are a few contiguous slabs instead of scattered cache lines.
+  static std::vector<Index> locality_order(const ParticleStore& p, double slab);
   /// Positions at the last build (the rebuild trigger's reference), for checkpoints.
   const std::vector<Vec3>& built_at() const { return built_at_; }
   /// Puts back a list saved by a checkpoint (pairs, reference positions, build count).
