@@ -125,6 +125,7 @@ void Simulation::split_into_chunks() {
 }
 
 void Simulation::share_force_pass() {
+  chunk_wall_force_.resize((chunk_start_.size() - 1) * walls_.size());
   queues_->pairs.reset(chunk_start_.size() - 1, threads_);
   queues_->sums[0].reset(chunk_start_.size() - 1, threads_);
 }
@@ -610,7 +611,8 @@ void Simulation::pairs_pass(bool advance_bonds, bool reset_forces, ForcePassCoun
     if (ncand > 0) {  // the same particles' wall candidates
       const auto tw = Clock::now();
       wall_touching += wall_contacts_of(candidate_start_[first_particle], candidate_start_[end_particle],
-                                        wall_scratch_[static_cast<std::size_t>(t)]);
+                                        wall_scratch_[static_cast<std::size_t>(t)],
+                                        chunk_wall_force_.data() + c * walls_.size());
       if (t == 0) counts.wall_seconds += seconds_since(tw);
     }
   });
@@ -648,10 +650,11 @@ bool Simulation::sums_pass(ChunkQueue& queue, double half_kick, const NeighborLi
 }
 
 void Simulation::finish_force_pass(const ForcePassCounts& counts, double seconds) {
-  const std::size_t ncand = law_ ? candidate_particle_.size() : 0;
+  const std::size_t nwalls = walls_.size();
   for (auto& wall : walls_) wall.force.setZero();
-  for (std::size_t k = 0; k < ncand; ++k)
-    walls_[static_cast<std::size_t>(candidate_wall_[k])].force -= candidate_result_[candidate_slot_[k]].force;
+  if (law_ && !candidate_particle_.empty())
+    for (std::size_t c = 0; c + 1 < chunk_start_.size(); ++c)  // chunks in turn: sums that do not depend on the threads
+      for (std::size_t w = 0; w < nwalls; ++w) walls_[w].force -= chunk_wall_force_[c * nwalls + w];
   stats_.wall_touching = counts.wall_touching;
   stats_.pairs_touching = counts.touching;
   stats_.bonds_broken += counts.broken;
@@ -827,7 +830,8 @@ void Simulation::run_wall_law(const std::vector<WallContact>& contacts, std::vec
   }
 }
 
-std::size_t Simulation::wall_contacts_of(std::size_t begin, std::size_t end, WallScratch& scratch) {
+std::size_t Simulation::wall_contacts_of(std::size_t begin, std::size_t end, WallScratch& scratch,
+                                         Vec3* wall_force) {
   const ParticleStore& p = particles_;
   const std::size_t hs = static_cast<std::size_t>(hist_);
   scratch.contacts.clear();
@@ -853,7 +857,12 @@ std::size_t Simulation::wall_contacts_of(std::size_t begin, std::size_t end, Wal
     WallBlock block{&p, scratch.contacts.data(), count, scratch.results.data(), config_.timestep};
     law_->wall_contacts(block);
   }
-  for (std::size_t c = 0; c < count; ++c) candidate_result_[scratch.candidate[c]] = scratch.results[c];
+  std::fill(wall_force, wall_force + walls_.size(), Vec3::Zero());
+  for (std::size_t c = 0; c < count; ++c) {
+    candidate_result_[scratch.candidate[c]] = scratch.results[c];
+    const std::size_t w = static_cast<std::size_t>(candidate_wall_[candidate_of_slot_[scratch.candidate[c]]]);
+    wall_force[w] += scratch.results[c].force;
+  }
   return count;
 }
 
@@ -911,6 +920,7 @@ std::int64_t Simulation::advance(std::int64_t most) {
   bool wall_moved_far = move_walls_and_tools();
   if (chunk_start_.empty() || chunk_start_.back() != n) split_into_chunks();  // particles added since the last index
   const std::size_t chunks = chunk_start_.size() - 1;
+  chunk_wall_force_.resize(chunks * walls_.size());
   queues_->drift.reset(chunks, threads_);
   queues_->pairs.reset(chunks, threads_);
   // Written during one step and read after the next barrier, so every thread takes the same

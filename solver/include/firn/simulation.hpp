@@ -181,8 +181,12 @@ class Simulation {
     std::vector<std::size_t> candidate;  ///< each touching contact's slot in candidate_result_
   };
   /// The wall contacts of the candidates in slots [begin, end) (grouped by particle, as
-  /// candidate_result_): their candidate_result_; returns how many touch.
-  std::size_t wall_contacts_of(std::size_t begin, std::size_t end, WallScratch& scratch);
+  /// candidate_result_): their candidate_result_, and the sum of their forces on each wall into
+  /// wall_force (one Vec3 per wall, set here); returns how many touch.
+  std::size_t wall_contacts_of(std::size_t begin, std::size_t end, WallScratch& scratch, Vec3* wall_force);
+  /// Per chunk and wall, the chunk's particles' forces on the wall (chunk c's at c * walls + w):
+  /// each chunk's thread adds its own, and finish_force_pass adds the chunks' in turn.
+  std::vector<Vec3> chunk_wall_force_;
   void compute_tool_contacts();
   /// The contact law on tool contacts, split across the threads.
   void run_wall_law(const std::vector<WallContact>& contacts, std::vector<ContactResult>& results) const;
