@@ -920,9 +920,8 @@ std::int64_t Simulation::advance(std::int64_t most) {
   bool wall_moved_far = move_walls_and_tools();
   if (chunk_start_.empty() || chunk_start_.back() != n) split_into_chunks();  // particles added since the last index
   const std::size_t chunks = chunk_start_.size() - 1;
-  chunk_wall_force_.resize(chunks * walls_.size());
+  share_force_pass();
   queues_->drift.reset(chunks, threads_);
-  queues_->pairs.reset(chunks, threads_);
   // Written during one step and read after the next barrier, so every thread takes the same
   // decision: `moved` alternates between two flags, as the sums' queues do (see below).
   int moved[2] = {0, 0};

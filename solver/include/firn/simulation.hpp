@@ -144,7 +144,7 @@ class Simulation {
   bool move_walls_and_tools();
   /// The step's bookkeeping after its forces: the walls' and tools' work, time and step counters.
   void end_step();
-  /// Sets up the chunks force_pass's threads share: before its parallel region.
+  /// Sets up the chunks a force pass's threads share, and its walls' sums: before its parallel region.
   void share_force_pass();
   /// Cuts the particles into chunk_start_'s chunks of about equal work (pairs, bonds, particles).
   void split_into_chunks();
