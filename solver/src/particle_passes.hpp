@@ -132,6 +132,41 @@ FIRN_LANE_INLINE Wrench summed(const ParticleStore& p, std::size_t i, const Part
   return {a, b};
 }
 
+/// Forces and torques of the lanes' particles.
+struct WrenchLanes {
+  Vec3L force, torque;
+};
+
+/// Particles i .. i + 3's force and torque plus their entries (summed()), in lanes.
+FIRN_LANE_INLINE WrenchLanes summed_lanes(const ParticleStore& p, std::size_t i, const ParticleEntries& e) {
+  const Wrench w[lanes] = {summed(p, i, e), summed(p, i + 1, e), summed(p, i + 2, e), summed(p, i + 3, e)};
+  // Transposed into the lanes: w[l].a = (fx fy fz tx) of lane l, w[l].b = (ty tz).
+  const Lane ab_even = __builtin_shuffle(w[0].a, w[1].a, LaneMask{0, 4, 2, 6});
+  const Lane ab_odd = __builtin_shuffle(w[0].a, w[1].a, LaneMask{1, 5, 3, 7});
+  const Lane cd_even = __builtin_shuffle(w[2].a, w[3].a, LaneMask{0, 4, 2, 6});
+  const Lane cd_odd = __builtin_shuffle(w[2].a, w[3].a, LaneMask{1, 5, 3, 7});
+  const Lane tx = __builtin_shuffle(ab_odd, cd_odd, LaneMask{2, 3, 6, 7});
+  return {{__builtin_shuffle(ab_even, cd_even, LaneMask{0, 1, 4, 5}), __builtin_shuffle(ab_odd, cd_odd, LaneMask{0, 1, 4, 5}),
+           __builtin_shuffle(ab_even, cd_even, LaneMask{2, 3, 6, 7})},
+          {tx, Lane{w[0].b[0], w[1].b[0], w[2].b[0], w[3].b[0]}, Lane{w[0].b[1], w[1].b[1], w[2].b[1], w[3].b[1]}}};
+}
+
+/// Particle i's force and torque plus its entries, with Eigen's 3-vectors (in SSE2, summed()
+/// costs 21 % more); the same sums as summed().
+FIRN_LANE_INLINE void summed_one(const ParticleStore& p, std::size_t i, const ParticleEntries& e, Vec3& f, Vec3& t) {
+  f = p.force[i];
+  t = p.torque[i];
+  const auto add = [&](const auto* entry, const std::size_t* start) FIRN_LAMBDA_INLINE {
+    for (std::size_t k = start[i]; k < start[i + 1]; ++k) {
+      f += entry[k].force;
+      t += entry[k].*torque_of(entry);
+    }
+  };
+  add(e.pair, e.pair_start);
+  if (e.bond) add(e.bond, e.bond_start);
+  if (e.wall) add(e.wall, e.wall_start);
+}
+
 /// Sums every entry into the force and torque of particles [begin, end), then (half_kick > 0)
 /// gives them the second half kick (in_lanes: as for kick_and_drift).
 template <bool in_lanes>
@@ -139,37 +174,62 @@ FIRN_LANE_INLINE void sum_and_kick(ParticleStore& p, std::size_t begin, std::siz
                                    double half_kick) {
   std::size_t i = begin;
   for (; in_lanes && i + lanes <= end; i += lanes) {
-    const Wrench w[lanes] = {summed(p, i, e), summed(p, i + 1, e), summed(p, i + 2, e), summed(p, i + 3, e)};
-    // Transposed into the lanes: w[l].a = (fx fy fz tx) of lane l, w[l].b = (ty tz).
-    const Lane ab_even = __builtin_shuffle(w[0].a, w[1].a, LaneMask{0, 4, 2, 6});
-    const Lane ab_odd = __builtin_shuffle(w[0].a, w[1].a, LaneMask{1, 5, 3, 7});
-    const Lane cd_even = __builtin_shuffle(w[2].a, w[3].a, LaneMask{0, 4, 2, 6});
-    const Lane cd_odd = __builtin_shuffle(w[2].a, w[3].a, LaneMask{1, 5, 3, 7});
-    const Vec3L f{__builtin_shuffle(ab_even, cd_even, LaneMask{0, 1, 4, 5}),
-                  __builtin_shuffle(ab_odd, cd_odd, LaneMask{0, 1, 4, 5}),
-                  __builtin_shuffle(ab_even, cd_even, LaneMask{2, 3, 6, 7})};
-    const Lane tx = __builtin_shuffle(ab_odd, cd_odd, LaneMask{2, 3, 6, 7});
-    const Vec3L t{tx, Lane{w[0].b[0], w[1].b[0], w[2].b[0], w[3].b[0]},
-                  Lane{w[0].b[1], w[1].b[1], w[2].b[1], w[3].b[1]}};
+    const auto [f, t] = summed_lanes(p, i, e);
     store_vec3_run(&p.force[i], f);
     store_vec3_run(&p.torque[i], t);
     if (half_kick > 0.0) kick_lanes(p, i, half_kick, fixed_lanes(p, i), f, t);
   }
-  for (; i < end; ++i) {  // the same sums with Eigen's 3-vectors: in SSE2, summed() costs 21 % more
-    Vec3 f = p.force[i], t = p.torque[i];
-    const auto add = [&](const auto* entry, const std::size_t* start) FIRN_LAMBDA_INLINE {
-      for (std::size_t k = start[i]; k < start[i + 1]; ++k) {
-        f += entry[k].force;
-        t += entry[k].*torque_of(entry);
-      }
-    };
-    add(e.pair, e.pair_start);
-    if (e.bond) add(e.bond, e.bond_start);
-    if (e.wall) add(e.wall, e.wall_start);
+  for (; i < end; ++i) {
+    Vec3 f, t;
+    summed_one(p, i, e, f, t);
     p.force[i] = f;
     p.torque[i] = t;
     if (half_kick > 0.0 && !(p.flags[i] & ParticleStore::fixed)) kick(p, i, half_kick);
   }
+}
+
+/// sum_and_kick with half_kick = h, then kick_and_drift, in one loop: the step's sums and second
+/// half kick and the next step's first half kick and drift, with the same IEEE operations, the
+/// sums and the velocity in between kept in registers (their stores would be overwritten at once).
+template <bool in_lanes>
+FIRN_LANE_INLINE bool sum_kick_and_drift(ParticleStore& p, std::size_t begin, std::size_t end, const ParticleEntries& e,
+                                         double h, double dt, const Vec3& gravity, const NeighborList* list) {
+  const Vec3* built_at = list ? list->built_at().data() : nullptr;
+  const double reach2 = list ? list->rebuild_reach2() : 0.0;
+  LaneMask moved{};
+  std::size_t i = begin;
+  for (; in_lanes && i + lanes <= end; i += lanes) {
+    const auto [f, t] = summed_lanes(p, i, e);
+    const LaneMask fixed = fixed_lanes(p, i);
+    const Lane hm = h * load_run(&p.inv_mass[i]), hi = h * load_run(&p.inv_inertia[i]);
+    const Vec3L v0 = load_vec3_run(&p.velocity[i]), w0 = load_vec3_run(&p.angular_velocity[i]);
+    const Vec3L v1 = select(fixed, v0, v0 + hm * f), w1 = select(fixed, w0, w0 + hi * t);  // this step's
+    const Vec3L v = select(fixed, v1, v1 + hm * f);                                          // the next's
+    store_vec3_run(&p.velocity[i], v);
+    store_vec3_run(&p.angular_velocity[i], select(fixed, w1, w1 + hi * t));
+    const Lane m = load_run(&p.mass[i]);
+    store_vec3_run(&p.force[i], {m * gravity.x(), m * gravity.y(), m * gravity.z()});
+    store_vec3_run(&p.torque[i], Vec3L{});
+    const Vec3L x = load_vec3_run(&p.position[i]);
+    const Vec3L moved_to = select(fixed, x, x + dt * v);
+    store_vec3_run(&p.position[i], moved_to);
+    if (built_at) moved |= ~((moved_to - load_vec3_run(built_at + i)).squared_norm() <= reach2);
+  }
+  bool any = !none_set(moved);
+  for (; i < end; ++i) {
+    Vec3 f, t;
+    summed_one(p, i, e, f, t);
+    if (!(p.flags[i] & ParticleStore::fixed)) {
+      for (int kick_of = 0; kick_of < 2; ++kick_of) {  // this step's second half kick, the next's first
+        p.velocity[i] += h * p.inv_mass[i] * f;
+        p.angular_velocity[i] += h * p.inv_inertia[i] * t;
+      }
+      p.position[i] += dt * p.velocity[i];
+    }
+    reset_force(p, i, gravity);
+    if (list) any |= list->moved_too_far(i, p.position[i]);
+  }
+  return any;
 }
 
 /// Runs pass(std::true_type) in lanes where the lane loops are compiled for AVX2 or better, else

@@ -641,9 +641,10 @@ bool Simulation::sums_pass(ChunkQueue& queue, double half_kick, const NeighborLi
   queue.run(thread_id(), [&](std::size_t c) {
     const std::size_t begin = chunk_start_[c], end = chunk_start_[c + 1];
     passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
-      passes::sum_and_kick<in_lanes>(p, begin, end, entries, half_kick);
-      // The next step's first half kick and drift while the chunk's particles are in the cache.
-      if (drift) moved |= passes::kick_and_drift<in_lanes>(p, begin, end, 0.5 * dt, dt, config_.gravity, drift_list);
+      if (drift)  // and the next step's first half kick and drift, while the particles are at hand
+        moved |= passes::sum_kick_and_drift<in_lanes>(p, begin, end, entries, 0.5 * dt, dt, config_.gravity, drift_list);
+      else
+        passes::sum_and_kick<in_lanes>(p, begin, end, entries, half_kick);
     });
   });
   return moved;
