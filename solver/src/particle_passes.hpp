@@ -46,6 +46,21 @@ FIRN_LANE_INLINE Vec3L kick_lanes(ParticleStore& p, std::size_t i, double h, Lan
   return v;
 }
 
+/// After the lanes' first half kick (velocities v): their force m g and torque zero for the next
+/// force pass, the drift, and where they moved too far since built_at (NeighborList::moved_too_far
+/// in lanes, NaN: moved; built_at nullptr: not checked).
+FIRN_LANE_INLINE LaneMask reset_and_drift_lanes(ParticleStore& p, std::size_t i, LaneMask fixed, const Vec3L& v,
+                                                double dt, const Vec3& gravity, const Vec3* built_at, double reach2) {
+  const Lane m = load_run(&p.mass[i]);
+  store_vec3_run(&p.force[i], {m * gravity.x(), m * gravity.y(), m * gravity.z()});
+  store_vec3_run(&p.torque[i], Vec3L{});
+  const Vec3L x = load_vec3_run(&p.position[i]);
+  const Vec3L moved_to = select(fixed, x, x + dt * v);
+  store_vec3_run(&p.position[i], moved_to);
+  if (!built_at) return LaneMask{};
+  return ~((moved_to - load_vec3_run(built_at + i)).squared_norm() <= reach2);
+}
+
 /// The first half kick and the drift of particles [begin, end), whose force and torque are then
 /// reset for the next force pass: force m g, torque zero (done here, while their cache lines are
 /// at hand, instead of in a pass of their own). Returns whether one of them moved too far since
@@ -62,14 +77,7 @@ FIRN_LANE_INLINE bool kick_and_drift(ParticleStore& p, std::size_t begin, std::s
   for (; in_lanes && i + lanes <= end; i += lanes) {
     const LaneMask fixed = fixed_lanes(p, i);
     const Vec3L v = kick_lanes(p, i, h, fixed, load_vec3_run(&p.force[i]), load_vec3_run(&p.torque[i]));
-    const Lane m = load_run(&p.mass[i]);
-    store_vec3_run(&p.force[i], {m * gravity.x(), m * gravity.y(), m * gravity.z()});
-    store_vec3_run(&p.torque[i], Vec3L{});
-    const Vec3L x = load_vec3_run(&p.position[i]);
-    const Vec3L moved_to = select(fixed, x, x + dt * v);
-    store_vec3_run(&p.position[i], moved_to);
-    // moved_too_far in lanes (NaN: moved).
-    if (built_at) moved |= ~((moved_to - load_vec3_run(built_at + i)).squared_norm() <= reach2);
+    moved |= reset_and_drift_lanes(p, i, fixed, v, dt, gravity, built_at, reach2);
   }
   bool any = !none_set(moved);
   for (; i < end; ++i) {
@@ -207,13 +215,7 @@ FIRN_LANE_INLINE bool sum_kick_and_drift(ParticleStore& p, std::size_t begin, st
     const Vec3L v = select(fixed, v1, v1 + hm * f);                                          // the next's
     store_vec3_run(&p.velocity[i], v);
     store_vec3_run(&p.angular_velocity[i], select(fixed, w1, w1 + hi * t));
-    const Lane m = load_run(&p.mass[i]);
-    store_vec3_run(&p.force[i], {m * gravity.x(), m * gravity.y(), m * gravity.z()});
-    store_vec3_run(&p.torque[i], Vec3L{});
-    const Vec3L x = load_vec3_run(&p.position[i]);
-    const Vec3L moved_to = select(fixed, x, x + dt * v);
-    store_vec3_run(&p.position[i], moved_to);
-    if (built_at) moved |= ~((moved_to - load_vec3_run(built_at + i)).squared_norm() <= reach2);
+    moved |= reset_and_drift_lanes(p, i, fixed, v, dt, gravity, built_at, reach2);
   }
   bool any = !none_set(moved);
   for (; i < end; ++i) {
