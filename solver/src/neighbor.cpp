@@ -28,14 +28,31 @@ struct Grid {
   long linear(const std::array<long, 3>& c) const { return (c[2] * dims[1] + c[1]) * dims[0] + c[0]; }
 };
 
+/// A bounding box, and its longest side (0, 1, 2: x, y, z).
+struct Box {
+  Vec3 lo, hi;
+  int longest_side() const {
+    int axis = 0;
+    (hi - lo).maxCoeff(&axis);
+    return axis;
+  }
+};
+
+/// The bounding box of position(0) .. position(count - 1) (count > 0).
+template <class Position>
+Box box_of(std::size_t count, const Position& position) {
+  Box b{position(0), position(0)};
+  for (std::size_t k = 1; k < count; ++k) {
+    b.lo = b.lo.cwiseMin(position(k));
+    b.hi = b.hi.cwiseMax(position(k));
+  }
+  return b;
+}
+
 /// A grid over the bounding box of the particles, with cells at least `min_cell` wide
 /// and no more cells than a few per particle (a sparse cloud gets larger cells).
 Grid make_grid(const ParticleStore& p, double min_cell) {
-  Vec3 lo = p.position[0], hi = p.position[0];
-  for (const auto& x : p.position) {
-    lo = lo.cwiseMin(x);
-    hi = hi.cwiseMax(x);
-  }
+  const auto [lo, hi] = box_of(p.size(), [&](std::size_t k) { return p.position[k]; });
   Grid g;
   g.origin = lo;
   g.cell = min_cell;
@@ -166,13 +183,9 @@ namespace {
 void bisect(Index* begin, Index* end, const ParticleStore& p) {
   constexpr std::ptrdiff_t leaf = 16;  // a few cache lines of each particle array: order within does not matter
   if (end - begin <= leaf) return;
-  Vec3 lo = p.position[static_cast<std::size_t>(*begin)], hi = lo;
-  for (const Index* k = begin; k != end; ++k) {
-    lo = lo.cwiseMin(p.position[static_cast<std::size_t>(*k)]);
-    hi = hi.cwiseMax(p.position[static_cast<std::size_t>(*k)]);
-  }
-  int axis = 0;
-  (hi - lo).maxCoeff(&axis);
+  const int axis =
+      box_of(static_cast<std::size_t>(end - begin), [&](std::size_t k) { return p.position[static_cast<std::size_t>(begin[k])]; })
+          .longest_side();
   Index* mid = begin + (end - begin) / 2;
   std::nth_element(begin, mid, end, [&](Index a, Index b) {
     const double xa = p.position[static_cast<std::size_t>(a)][axis], xb = p.position[static_cast<std::size_t>(b)][axis];
@@ -188,19 +201,14 @@ std::vector<Index> NeighborList::locality_order(const ParticleStore& p, double s
   std::vector<Index> order(p.size());
   std::iota(order.begin(), order.end(), 0);
   if (order.empty()) return order;
-  Vec3 lo = p.position[0], hi = lo;
-  for (const Vec3& x : p.position) {
-    lo = lo.cwiseMin(x);
-    hi = hi.cwiseMax(x);
-  }
-  int axis = 0;
-  (hi - lo).maxCoeff(&axis);
-  const double extent = hi[axis] - lo[axis];
+  const Box box = box_of(p.size(), [&](std::size_t k) { return p.position[k]; });
+  const int axis = box.longest_side();
+  const double lo = box.lo[axis], extent = box.hi[axis] - lo;
   // Slab numbers (at most 1e7 slabs: a sparse cloud gets thicker ones; a NaN position goes in the first).
   const double thickness = slab > 0.0 && extent / slab < 1e7 ? slab : extent / 1e7 + 1e-300;
   std::vector<std::uint32_t> in_slab(p.size(), 0);
   for (std::size_t i = 0; i < p.size(); ++i) {
-    const double k = (p.position[i][axis] - lo[axis]) / thickness;
+    const double k = (p.position[i][axis] - lo) / thickness;
     in_slab[i] = k >= 0.0 && k < 1e7 ? static_cast<std::uint32_t>(k) : 0;
   }
   std::stable_sort(order.begin(), order.end(),
