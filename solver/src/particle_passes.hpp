@@ -149,14 +149,10 @@ struct WrenchLanes {
 FIRN_LANE_INLINE WrenchLanes summed_lanes(const ParticleStore& p, std::size_t i, const ParticleEntries& e) {
   const Wrench w[lanes] = {summed(p, i, e), summed(p, i + 1, e), summed(p, i + 2, e), summed(p, i + 3, e)};
   // Transposed into the lanes: w[l].a = (fx fy fz tx) of lane l, w[l].b = (ty tz).
-  const Lane ab_even = __builtin_shuffle(w[0].a, w[1].a, LaneMask{0, 4, 2, 6});
-  const Lane ab_odd = __builtin_shuffle(w[0].a, w[1].a, LaneMask{1, 5, 3, 7});
-  const Lane cd_even = __builtin_shuffle(w[2].a, w[3].a, LaneMask{0, 4, 2, 6});
-  const Lane cd_odd = __builtin_shuffle(w[2].a, w[3].a, LaneMask{1, 5, 3, 7});
-  const Lane tx = __builtin_shuffle(ab_odd, cd_odd, LaneMask{2, 3, 6, 7});
-  return {{__builtin_shuffle(ab_even, cd_even, LaneMask{0, 1, 4, 5}), __builtin_shuffle(ab_odd, cd_odd, LaneMask{0, 1, 4, 5}),
-           __builtin_shuffle(ab_even, cd_even, LaneMask{2, 3, 6, 7})},
-          {tx, Lane{w[0].b[0], w[1].b[0], w[2].b[0], w[3].b[0]}, Lane{w[0].b[1], w[1].b[1], w[2].b[1], w[3].b[1]}}};
+  Lane r[4];
+  rows_of_4(w[0].a, w[1].a, w[2].a, w[3].a, r);
+  return {{r[0], r[1], r[2]},
+          {r[3], Lane{w[0].b[0], w[1].b[0], w[2].b[0], w[3].b[0]}, Lane{w[0].b[1], w[1].b[1], w[2].b[1], w[3].b[1]}}};
 }
 
 /// Particle i's force and torque plus its entries, with Eigen's 3-vectors (in SSE2, summed()

@@ -264,6 +264,19 @@ FIRN_LANE_INLINE void rows_of_8(LaneOf<8> a, LaneOf<8> b, LaneOf<8> c, LaneOf<8>
   rows[3] = __builtin_shuffle(ab_odd, cd_odd, M8{2, 3, 10, 11, 6, 7, 14, 15});
 }
 
+/// The 4 x 4 transpose of 4-lane vectors (a, b, c, d): rows[q] = (a, b, c, d) of lane q, or the
+/// other way round, lane q of each of 4 rows (it is its own inverse). 8 shuffles.
+FIRN_LANE_INLINE void rows_of_4(Lane a, Lane b, Lane c, Lane d, Lane (&rows)[4]) {
+  const Lane ab_even = __builtin_shuffle(a, b, LaneMask{0, 4, 2, 6});  // a0 b0 a2 b2
+  const Lane ab_odd = __builtin_shuffle(a, b, LaneMask{1, 5, 3, 7});   // a1 b1 a3 b3
+  const Lane cd_even = __builtin_shuffle(c, d, LaneMask{0, 4, 2, 6});
+  const Lane cd_odd = __builtin_shuffle(c, d, LaneMask{1, 5, 3, 7});
+  rows[0] = __builtin_shuffle(ab_even, cd_even, LaneMask{0, 1, 4, 5});  // a0 b0 c0 d0
+  rows[1] = __builtin_shuffle(ab_odd, cd_odd, LaneMask{0, 1, 4, 5});
+  rows[2] = __builtin_shuffle(ab_even, cd_even, LaneMask{2, 3, 6, 7});
+  rows[3] = __builtin_shuffle(ab_odd, cd_odd, LaneMask{2, 3, 6, 7});
+}
+
 /// v[c] = the lanes of double c (0-3) of the 8 rows.
 FIRN_LANE_INLINE void load_rows_of_4(const double* const* rows, LaneOf<8> (&v)[4]) {
   const auto pair = [&](int l) FIRN_LAMBDA_INLINE {  // rows l and l + 4 in one register
@@ -335,8 +348,8 @@ FIRN_LANE_INLINE LaneOf<W> gather_lanes(const double* base, const Index* index) 
   }
 }
 
-/// base[index[l]] in each lane l: one 4-double load per lane, then a 4 x 4 transpose (7
-/// shuffles) instead of 12 scalar loads and inserts; 8 lanes as rows (load_rows_of_4). The array
+/// base[index[l]] in each lane l: one 4-double load per lane, then a 4 x 4 transpose (rows_of_4,
+/// whose fourth row the compiler drops) instead of 12 scalar loads and inserts; 8 lanes as rows (load_rows_of_4). The array
 /// must come from a PaddedAllocator (firn/types.hpp): the load at the last element reads 8
 /// bytes past it.
 template <int W = lanes>
@@ -348,13 +361,9 @@ FIRN_LANE_INLINE Vec3Of<W> gather_vec3s(const Vec3* base, const Index* index) {
     std::memcpy(&b, base[index[1]].data(), sizeof(Lane));
     std::memcpy(&c, base[index[2]].data(), sizeof(Lane));
     std::memcpy(&d, base[index[3]].data(), sizeof(Lane));
-    const Lane ab_even = __builtin_shuffle(a, b, LaneMask{0, 4, 2, 6});  // a0 b0 a2 b2
-    const Lane ab_odd = __builtin_shuffle(a, b, LaneMask{1, 5, 3, 7});   // a1 b1 a3 b3
-    const Lane cd_even = __builtin_shuffle(c, d, LaneMask{0, 4, 2, 6});
-    const Lane cd_odd = __builtin_shuffle(c, d, LaneMask{1, 5, 3, 7});
-    return {__builtin_shuffle(ab_even, cd_even, LaneMask{0, 1, 4, 5}),  // a0 b0 c0 d0
-            __builtin_shuffle(ab_odd, cd_odd, LaneMask{0, 1, 4, 5}),
-            __builtin_shuffle(ab_even, cd_even, LaneMask{2, 3, 6, 7})};
+    Lane v[4];
+    rows_of_4(a, b, c, d, v);
+    return {v[0], v[1], v[2]};
   } else {
     const double* rows[8];
     for (int l = 0; l < 8; ++l) rows[l] = base[index[l]].data();
