@@ -535,10 +535,11 @@ void Simulation::index_by_particle() {
   // Both lists are sorted by first, so a particle's entries as first are a contiguous range.
   pair_forces_.index(particles_.size(), neighbors_.first, neighbors_.second);
   bond_forces_.index(particles_.size(), bonds_.first, bonds_.second);
-  group_by_particle(particles_.size(), candidate_particle_, candidate_start_, &candidate_slot_);
+  std::vector<std::size_t> slot_of_candidate;
+  group_by_particle(particles_.size(), candidate_particle_, candidate_start_, &slot_of_candidate);
   candidate_result_.assign(candidate_particle_.size(), ContactResult{});
-  candidate_of_slot_.resize(candidate_slot_.size());
-  for (std::size_t k = 0; k < candidate_slot_.size(); ++k) candidate_of_slot_[candidate_slot_[k]] = k;
+  candidate_of_slot_.resize(slot_of_candidate.size());
+  for (std::size_t k = 0; k < slot_of_candidate.size(); ++k) candidate_of_slot_[slot_of_candidate[k]] = k;
   split_into_chunks();
 }
 

@@ -221,10 +221,9 @@ class Simulation {
   // so a step tests only those. Walls that move count toward the rebuild trigger.
   std::vector<Index> candidate_wall_, candidate_particle_;
   /// The candidates' results grouped by particle (as ForcesByParticle's entries): particle i's are
-  /// candidate_result_[candidate_start_[i] .. candidate_start_[i + 1]), candidate k's at
-  /// candidate_slot_[k]; zero where it does not touch.
+  /// candidate_result_[candidate_start_[i] .. candidate_start_[i + 1]); zero where it does not touch.
   std::vector<ContactResult> candidate_result_;
-  std::vector<std::size_t> candidate_start_, candidate_slot_;
+  std::vector<std::size_t> candidate_start_;
   std::vector<std::size_t> candidate_of_slot_;  ///< the candidate whose result is in each slot
   std::vector<WallScratch> wall_scratch_;
   std::vector<double> wall_travel_;  ///< distance each wall moved since the last build
