@@ -2,6 +2,8 @@
 // it measures, it does not assert. Each benchmark ends with one machine-readable
 // line per thread count (`tools`, `features`: per variant), e.g.
 //   bench granular threads=1 particles=10000 steps=20000 particle_steps_per_s=2.1e+07
+// and, for granular with more than one thread, what as many one-thread runs side by side reach:
+//   bench granular side_by_side=2 particles=10000 steps=20000 particle_steps_per_s=4.0e+07 each=2.0e+07,2.0e+07
 // Usage: firn-bench [granular|bonded|tools|all|features] [--steps N] [--particles N] [--threads 1,2] [--relax N] [--plugins DIR] [--cache DIR]
 #include <firn/build_info.hpp>
 #include <firn/io.hpp>
@@ -26,6 +28,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace {
@@ -502,22 +505,57 @@ ParticleStore settled_granular(const Args& args, PluginRegistry& registry, std::
   return state;
 }
 
+std::unique_ptr<Simulation> granular_simulation(int threads, const ParticleStore& settled, const std::vector<Wall>& walls,
+                                                PluginRegistry& registry) {
+  auto sim = std::make_unique<Simulation>(bench_config(threads));
+  sim->materials().add(ice());
+  sim->particles() = settled;
+  for (const auto& w : walls) sim->add_wall(w);
+  sim->set_contact_law(hertz(registry));
+  return sim;
+}
+
+/// Relaxes to the paper's step (untimed, it also warms the caches), then times `steps` steps;
+/// returns the seconds. `before`: the statistics when the timing starts.
+double timed_steps(Simulation& sim, const Args& args, StepStats* before = nullptr) {
+  sim.run_steps(args.relax);
+  if (before) *before = sim.stats();
+  const auto t0 = std::chrono::steady_clock::now();
+  sim.run_steps(args.steps);
+  return seconds(t0);
+}
+
+// What the machine gives `count` independent one-thread runs at once: the ceiling for one run on
+// `count` threads. On a virtual machine the cores can differ in speed and be shared with other
+// guests, so the threads' speed-up over one thread is read against this rather than against count.
+std::vector<double> side_by_side_rates(int count, const Args& args, const ParticleStore& settled,
+                                       const std::vector<Wall>& walls, PluginRegistry& registry) {
+  std::vector<std::unique_ptr<Simulation>> sims;
+  for (int k = 0; k < count; ++k) sims.push_back(granular_simulation(1, settled, walls, registry));
+  std::vector<double> rates(static_cast<std::size_t>(count), 0.0);
+  std::vector<std::thread> runs;
+  for (int k = 0; k < count; ++k)
+    runs.emplace_back([&, k] {
+      Simulation& sim = *sims[static_cast<std::size_t>(k)];
+      const double wall = timed_steps(sim, args);
+      rates[static_cast<std::size_t>(k)] =
+          static_cast<double>(sim.particles().size()) * static_cast<double>(args.steps) / wall;
+    });
+  for (auto& run : runs) run.join();
+  return rates;
+}
+
 int run_granular(const Args& args, PluginRegistry& registry) {
   std::vector<Wall> walls;
   const ParticleStore settled = settled_granular(args, registry, walls);
 
   std::ostringstream summary;
+  double most_threads_rate = 0.0;
   for (int threads : args.threads) {
-    Simulation sim(bench_config(threads));
-    sim.materials().add(ice());
-    sim.particles() = settled;
-    for (const auto& w : walls) sim.add_wall(w);
-    sim.set_contact_law(hertz(registry));
-    sim.run_steps(args.relax);  // relax to the paper's step and warm the caches
-    const StepStats before = sim.stats();
-    const auto t0 = std::chrono::steady_clock::now();
-    sim.run_steps(args.steps);
-    const double wall = seconds(t0);
+    const auto sim_owner = granular_simulation(threads, settled, walls, registry);
+    Simulation& sim = *sim_owner;
+    StepStats before;
+    const double wall = timed_steps(sim, args, &before);
     const StepStats& s = sim.stats();
     const double n = static_cast<double>(sim.particles().size());
     const double rate = n * static_cast<double>(args.steps) / wall;
@@ -534,6 +572,24 @@ int run_granular(const Args& args, PluginRegistry& registry) {
         share(s.integrate, before.integrate), 100.0 * (wall - phases) / wall);
     summary << "bench granular threads=" << threads << " particles=" << sim.particles().size()
             << " steps=" << args.steps << " particle_steps_per_s=" << rate << "\n";
+    if (threads == *std::max_element(args.threads.begin(), args.threads.end())) most_threads_rate = rate;
+  }
+  const int most_threads = *std::max_element(args.threads.begin(), args.threads.end());
+  if (most_threads > 1) {
+    const std::vector<double> rates = side_by_side_rates(most_threads, args, settled, walls, registry);
+    double total = 0.0;
+    std::string each;
+    for (double r : rates) {
+      total += r;
+      char item[32];
+      std::snprintf(item, sizeof item, "%s%.4g", each.empty() ? "" : ",", r);
+      each += item;
+    }
+    std::printf("side by side: %d one-thread runs at once, %s particle-steps/s, %.3g in all; %d threads in one run "
+                "reached %.0f%% of that\n",
+                most_threads, each.c_str(), total, most_threads, 100.0 * most_threads_rate / total);
+    summary << "bench granular side_by_side=" << most_threads << " particles=" << settled.size()
+            << " steps=" << args.steps << " particle_steps_per_s=" << total << " each=" << each << "\n";
   }
   std::fputs(summary.str().c_str(), stdout);
   if (args.which == "features") run_features(args, registry, settled, walls);
