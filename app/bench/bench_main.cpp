@@ -4,7 +4,7 @@
 //   bench granular threads=1 particles=10000 steps=20000 particle_steps_per_s=2.1e+07
 // and, for granular with more than one thread, what as many one-thread runs side by side reach:
 //   bench granular side_by_side=2 particles=10000 steps=20000 particle_steps_per_s=4.0e+07 each=2.0e+07,2.0e+07
-// Usage: firn-bench [granular|bonded|tools|all|features] [--steps N] [--particles N] [--threads 1,2] [--relax N] [--plugins DIR] [--cache DIR]
+// Usage: firn-bench [granular|bonded|tools|all|features] [--steps N] [--particles N] [--threads 1,2] [--no-side-by-side] [--relax N] [--plugins DIR] [--cache DIR]
 #include <firn/build_info.hpp>
 #include <firn/io.hpp>
 #include <firn/packing.hpp>
@@ -41,6 +41,7 @@ struct Args {
   std::int64_t relax = 2000;  ///< untimed steps at the paper's step before timing
   int particles = 10000;
   std::vector<int> threads{1, 2};
+  bool side_by_side = true;  ///< granular: time one-thread runs side by side too (when threads go above 1)
   std::filesystem::path plugins;
   std::filesystem::path cache;  ///< settled packings are kept here between runs
 };
@@ -575,7 +576,7 @@ int run_granular(const Args& args, PluginRegistry& registry) {
     if (threads == *std::max_element(args.threads.begin(), args.threads.end())) most_threads_rate = rate;
   }
   const int most_threads = *std::max_element(args.threads.begin(), args.threads.end());
-  if (most_threads > 1) {
+  if (most_threads > 1 && args.side_by_side) {
     const std::vector<double> rates = side_by_side_rates(most_threads, args, settled, walls, registry);
     double total = 0.0;
     std::string each;
@@ -776,11 +777,12 @@ int main(int argc, char** argv) {
     else if (a == "--particles") args.particles = std::stoi(value());
     else if (a == "--relax") args.relax = std::stoll(value());
     else if (a == "--threads") args.threads = parse_list(value());
+    else if (a == "--no-side-by-side") args.side_by_side = false;
     else if (a == "--plugins") args.plugins = value();
     else if (a == "--cache") args.cache = value();
     else if (a == "granular" || a == "bonded" || a == "tools" || a == "all" || a == "features") args.which = a;
     else {
-      std::fprintf(stderr, "usage: firn-bench [granular|bonded|tools|all|features] [--steps N] [--particles N] [--threads 1,2] [--relax N] [--plugins DIR] [--cache DIR]\n");
+      std::fprintf(stderr, "usage: firn-bench [granular|bonded|tools|all|features] [--steps N] [--particles N] [--threads 1,2] [--no-side-by-side] [--relax N] [--plugins DIR] [--cache DIR]\n");
       return 2;
     }
   }
