@@ -25,7 +25,7 @@ struct SimulationConfig {
   /// simulation holds then: add particles, bonds and materials before.
   double timestep_fraction = 0.0;
   Vec3 gravity = Vec3::Zero();        ///< m/s^2
-  double skin = 0.0;                  ///< m; 0 chooses 0.2 x the largest radius
+  double skin = 0.0;                  ///< m; 0 chooses 0.3 x the largest radius
   int sort_every = 20;                ///< re-sort for locality (NeighborList::locality_order) every N list builds (0: never)
   double expected_speed = 0.0;        ///< m/s for the contact time-step limit; 0 derives it
   bool unsafe_timestep = false;       ///< allow a step above the critical one
