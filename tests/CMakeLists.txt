@@ -9,6 +9,8 @@ if(FIRN_OPENMP)
   # test_parallel.cpp compares 1 and 2 threads: without OpenMP there it compares nothing.
   target_link_libraries(firn_tests PRIVATE OpenMP::OpenMP_CXX)
 endif()
+# test_chunk_queue.cpp tests a piece of the solver's own (not public) code.
+target_include_directories(firn_tests PRIVATE ${PROJECT_SOURCE_DIR}/solver/src)
 vtk_module_autoinit(TARGETS firn_tests MODULES VTK::CommonCore VTK::CommonDataModel VTK::IOXML)
 target_compile_definitions(firn_tests PRIVATE
   FIRN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -8,11 +8,17 @@
 namespace firn {
 
 /// Chunks [0, count) of a pass, shared by a team of threads: thread t first takes its own share
-/// [count t / nt, count (t + 1) / nt) from the front, in order, then what is left of the others'
-/// shares from their backs. A thread keeps its own particles step after step, so their data stay
-/// in its caches (a plain dynamic schedule, chunks in turn to whichever thread is free, measured
-/// 30-40 % slower on 2 threads), while a thread slowed by another tenant of its core does less
-/// of the work instead of holding up the others at the next barrier.
+/// [count t / nt, count (t + 1) / nt) in order, then what is left of the others' shares from the
+/// ends their owners come to last. A thread keeps its own particles step after step, so their
+/// data stay in its caches (a plain dynamic schedule, chunks in turn to whichever thread is free,
+/// measured 30-40 % slower on 2 threads), while a thread slowed by another tenant of its core does
+/// less of the work instead of holding up the others at the next barrier.
+///
+/// Even threads go through their shares from the front, odd ones from the back, so two
+/// neighbouring threads end (or start) a pass at the chunks where their particles meet, and a
+/// chunk one takes from the other lies beside its own range, not at the far end of the other's,
+/// whose data would then cross between the cores and back (2 threads: +3-4 %, docs/benchmarks.md).
+/// Which thread computes a chunk does not change its results: each chunk writes its own.
 class ChunkQueue {
  public:
   /// Sets up `count` chunks for a team of `threads`: before the team starts (not thread-safe).
@@ -31,11 +37,12 @@ class ChunkQueue {
   template <class Body>
   void run(int thread, const Body& body) {
     if (thread < threads_) {
-      for (std::size_t c; take(shares_[static_cast<std::size_t>(thread)], /*from_front=*/true, c);) body(c);
+      for (std::size_t c; take(shares_[static_cast<std::size_t>(thread)], forward(thread), c);) body(c);
     }
     for (int k = 1; k <= threads_; ++k) {
-      Share& other = shares_[static_cast<std::size_t>((thread + k) % threads_)];
-      for (std::size_t c; take(other, /*from_front=*/false, c);) body(c);
+      const int owner = (thread + k) % threads_;
+      Share& other = shares_[static_cast<std::size_t>(owner)];
+      for (std::size_t c; take(other, !forward(owner), c);) body(c);
     }
   }
 
@@ -44,6 +51,7 @@ class ChunkQueue {
   struct alignas(64) Share {
     std::atomic<std::uint64_t> front_back{0};
   };
+  static bool forward(int thread) { return thread % 2 == 0; }
   static std::uint64_t pack(std::uint64_t front, std::uint64_t back) { return front << 32 | back; }
 
   static bool take(Share& s, bool from_front, std::size_t& chunk) {
