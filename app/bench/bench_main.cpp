@@ -526,8 +526,9 @@ double timed_steps(Simulation& sim, const Args& args, StepStats* before = nullpt
   return seconds(t0);
 }
 
-// What the machine gives `count` independent one-thread runs at once: the ceiling for one run on
-// `count` threads. On a virtual machine the cores can differ in speed and be shared with other
+// What the machine gives `count` independent one-thread runs at once: the reference for one run on
+// `count` threads (which can pass it a little: each thread then holds a share of the particles in
+// its core's caches). On a virtual machine the cores can differ in speed and be shared with other
 // guests, so the threads' speed-up over one thread is read against this rather than against count.
 std::vector<double> side_by_side_rates(int count, const Args& args, const ParticleStore& settled,
                                        const std::vector<Wall>& walls, PluginRegistry& registry) {
