@@ -3,8 +3,9 @@
 // line per thread count (`tools`, `features`: per variant), e.g.
 //   bench granular threads=1 particles=10000 steps=20000 particle_steps_per_s=2.1e+07
 // and, for granular with more than one thread, what as many one-thread runs side by side reach:
-//   bench granular side_by_side=2 particles=10000 steps=20000 particle_steps_per_s=4.0e+07 each=2.0e+07,2.0e+07
-// Usage: firn-bench [granular|bonded|tools|all|features] [--steps N] [--particles N] [--threads 1,2] [--no-side-by-side] [--relax N] [--plugins DIR] [--cache DIR]
+//   bench granular side_by_side=2 particles=10000 steps=20000 particle_steps_per_s=4.0e+07
+// With --repeat N (granular) the thread counts run in N rounds and these lines give medians (runs=N).
+// Usage: firn-bench [granular|bonded|tools|all|features] [--steps N] [--particles N] [--threads 1,2] [--no-side-by-side] [--repeat N] [--relax N] [--plugins DIR] [--cache DIR]
 #include <firn/build_info.hpp>
 #include <firn/io.hpp>
 #include <firn/packing.hpp>
@@ -42,6 +43,7 @@ struct Args {
   int particles = 10000;
   std::vector<int> threads{1, 2};
   bool side_by_side = true;  ///< granular: time one-thread runs side by side too (when threads go above 1)
+  int repeat = 1;            ///< granular: rounds of every thread count in turn; the summary gives medians
   std::filesystem::path plugins;
   std::filesystem::path cache;  ///< settled packings are kept here between runs
 };
@@ -547,51 +549,91 @@ std::vector<double> side_by_side_rates(int count, const Args& args, const Partic
   return rates;
 }
 
+/// One timed run of the settled packing on `threads` threads: prints what it measured, returns
+/// particle-steps per second.
+double granular_rate(int threads, const Args& args, const ParticleStore& settled, const std::vector<Wall>& walls,
+                     PluginRegistry& registry) {
+  const auto sim_owner = granular_simulation(threads, settled, walls, registry);
+  Simulation& sim = *sim_owner;
+  StepStats before;
+  const double wall = timed_steps(sim, args, &before);
+  const StepStats& s = sim.stats();
+  const double n = static_cast<double>(sim.particles().size());
+  const double rate = n * static_cast<double>(args.steps) / wall;
+  const double phases = (s.neighbor - before.neighbor) + (s.pairs - before.pairs) + (s.walls - before.walls) +
+                        (s.integrate - before.integrate);
+  auto share = [&](double now, double then) { return 100.0 * (now - then) / phases; };
+  std::printf(
+      "threads=%d: %.3f s for %lld steps, %.3g particle-steps/s; rebuilds %zu; pairs listed %.2f/particle, "
+      "touching %.2f/particle, wall contacts %zu\n  time share: neighbour %.1f%%, pairs %.1f%%, walls %.1f%%, "
+      "integrate %.1f%% (untimed rest %.1f%%)\n",
+      threads, wall, static_cast<long long>(args.steps), rate, s.rebuilds - before.rebuilds,
+      static_cast<double>(s.pairs_listed) / n, static_cast<double>(s.pairs_touching) / n, s.wall_touching,
+      share(s.neighbor, before.neighbor), share(s.pairs, before.pairs), share(s.walls, before.walls),
+      share(s.integrate, before.integrate), 100.0 * (wall - phases) / wall);
+  return rate;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+std::string joined_figures(const std::vector<double>& v, const char* format) {
+  std::string out;
+  for (double x : v) {
+    char item[32];
+    std::snprintf(item, sizeof item, format, x);
+    if (!out.empty()) out += ',';
+    out += item;
+  }
+  return out;
+}
+
 int run_granular(const Args& args, PluginRegistry& registry) {
   std::vector<Wall> walls;
   const ParticleStore settled = settled_granular(args, registry, walls);
-
-  std::ostringstream summary;
-  double most_threads_rate = 0.0;
-  for (int threads : args.threads) {
-    const auto sim_owner = granular_simulation(threads, settled, walls, registry);
-    Simulation& sim = *sim_owner;
-    StepStats before;
-    const double wall = timed_steps(sim, args, &before);
-    const StepStats& s = sim.stats();
-    const double n = static_cast<double>(sim.particles().size());
-    const double rate = n * static_cast<double>(args.steps) / wall;
-    const double phases = (s.neighbor - before.neighbor) + (s.pairs - before.pairs) + (s.walls - before.walls) +
-                          (s.integrate - before.integrate);
-    auto share = [&](double now, double then) { return 100.0 * (now - then) / phases; };
-    std::printf(
-        "threads=%d: %.3f s for %lld steps, %.3g particle-steps/s; rebuilds %zu; pairs listed %.2f/particle, "
-        "touching %.2f/particle, wall contacts %zu\n  time share: neighbour %.1f%%, pairs %.1f%%, walls %.1f%%, "
-        "integrate %.1f%% (untimed rest %.1f%%)\n",
-        threads, wall, static_cast<long long>(args.steps), rate, s.rebuilds - before.rebuilds,
-        static_cast<double>(s.pairs_listed) / n, static_cast<double>(s.pairs_touching) / n, s.wall_touching,
-        share(s.neighbor, before.neighbor), share(s.pairs, before.pairs), share(s.walls, before.walls),
-        share(s.integrate, before.integrate), 100.0 * (wall - phases) / wall);
-    summary << "bench granular threads=" << threads << " particles=" << sim.particles().size()
-            << " steps=" << args.steps << " particle_steps_per_s=" << rate << "\n";
-    if (threads == *std::max_element(args.threads.begin(), args.threads.end())) most_threads_rate = rate;
-  }
   const int most_threads = *std::max_element(args.threads.begin(), args.threads.end());
-  if (most_threads > 1 && args.side_by_side) {
-    const std::vector<double> rates = side_by_side_rates(most_threads, args, settled, walls, registry);
-    double total = 0.0;
-    std::string each;
-    for (double r : rates) {
-      total += r;
-      char item[32];
-      std::snprintf(item, sizeof item, "%s%.4g", each.empty() ? "" : ",", r);
-      each += item;
+  const bool side_by_side = most_threads > 1 && args.side_by_side;
+
+  // Rounds of every thread count in turn (then the side-by-side runs), so that a slow spell of a
+  // shared machine falls on all of them alike; the summary gives each one's median.
+  std::vector<std::vector<double>> rates(args.threads.size());
+  std::vector<double> side_totals, side_shares;
+  for (int round = 1; round <= args.repeat; ++round) {
+    if (args.repeat > 1) std::printf("round %d of %d\n", round, args.repeat);
+    double most_threads_rate = 0.0;
+    for (std::size_t k = 0; k < args.threads.size(); ++k) {
+      rates[k].push_back(granular_rate(args.threads[k], args, settled, walls, registry));
+      if (args.threads[k] == most_threads) most_threads_rate = rates[k].back();
     }
-    std::printf("side by side: %d one-thread runs at once, %s particle-steps/s, %.3g in all; %d threads in one run "
-                "reached %.0f%% of that\n",
-                most_threads, each.c_str(), total, most_threads, 100.0 * most_threads_rate / total);
+    if (side_by_side) {
+      const std::vector<double> each = side_by_side_rates(most_threads, args, settled, walls, registry);
+      double total = 0.0;
+      for (double r : each) total += r;
+      side_totals.push_back(total);
+      side_shares.push_back(most_threads_rate / total);
+      std::printf("side by side: %d one-thread runs at once, %s particle-steps/s, %.3g in all; %d threads in one "
+                  "run reached %.0f%% of that\n",
+                  most_threads, joined_figures(each, "%.4g").c_str(), total, most_threads, 100.0 * side_shares.back());
+    }
+  }
+  std::ostringstream summary;
+  const std::string runs = args.repeat > 1 ? " runs=" + std::to_string(args.repeat) : "";
+  for (std::size_t k = 0; k < args.threads.size(); ++k) {
+    if (args.repeat > 1)
+      std::printf("threads=%d over %d rounds: median %.4g particle-steps/s (each: %s)\n", args.threads[k], args.repeat,
+                  median(rates[k]), joined_figures(rates[k], "%.4g").c_str());
+    summary << "bench granular threads=" << args.threads[k] << " particles=" << settled.size() << " steps=" << args.steps
+            << runs << " particle_steps_per_s=" << median(rates[k]) << "\n";
+  }
+  if (side_by_side) {
+    if (args.repeat > 1)
+      std::printf("side by side over %d rounds: median %.4g particle-steps/s in all; %d threads reached %s of it\n",
+                  args.repeat, median(side_totals), most_threads, joined_figures(side_shares, "%.2f").c_str());
     summary << "bench granular side_by_side=" << most_threads << " particles=" << settled.size()
-            << " steps=" << args.steps << " particle_steps_per_s=" << total << " each=" << each << "\n";
+            << " steps=" << args.steps << runs << " particle_steps_per_s=" << median(side_totals) << "\n";
   }
   std::fputs(summary.str().c_str(), stdout);
   if (args.which == "features") run_features(args, registry, settled, walls);
@@ -779,11 +821,12 @@ int main(int argc, char** argv) {
     else if (a == "--relax") args.relax = std::stoll(value());
     else if (a == "--threads") args.threads = parse_list(value());
     else if (a == "--no-side-by-side") args.side_by_side = false;
+    else if (a == "--repeat") args.repeat = std::max(1, std::stoi(value()));
     else if (a == "--plugins") args.plugins = value();
     else if (a == "--cache") args.cache = value();
     else if (a == "granular" || a == "bonded" || a == "tools" || a == "all" || a == "features") args.which = a;
     else {
-      std::fprintf(stderr, "usage: firn-bench [granular|bonded|tools|all|features] [--steps N] [--particles N] [--threads 1,2] [--no-side-by-side] [--relax N] [--plugins DIR] [--cache DIR]\n");
+      std::fprintf(stderr, "usage: firn-bench [granular|bonded|tools|all|features] [--steps N] [--particles N] [--threads 1,2] [--no-side-by-side] [--repeat N] [--relax N] [--plugins DIR] [--cache DIR]\n");
       return 2;
     }
   }
