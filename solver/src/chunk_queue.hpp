@@ -17,7 +17,8 @@ namespace firn {
 /// Even threads go through their shares from the front, odd ones from the back, so two
 /// neighbouring threads end (or start) a pass at the chunks where their particles meet, and a
 /// chunk one takes from the other lies beside its own range, not at the far end of the other's,
-/// whose data would then cross between the cores and back (2 threads: +3-4 %, docs/benchmarks.md).
+/// whose data would then cross between the cores and back (2 threads: +3-4 % in one spell of the
+/// 2-vCPU machine, the same in another; docs/benchmarks.md).
 /// Which thread computes a chunk does not change its results: each chunk writes its own.
 class ChunkQueue {
  public:
