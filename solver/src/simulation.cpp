@@ -69,6 +69,12 @@ std::size_t team_size() {
 // its data stay in that thread's caches (chunks of pairs cut apart from chunks of particles had 4 %
 // of the particles change thread between passes, each a transfer between cores: docs/benchmarks.md).
 constexpr std::size_t work_per_chunk = 1024;  // listed pairs + bonds + particles
+// A step with tools leaves the threads' region for the tool pass and the second half kick. Each
+// parallel loop there wakes the other threads, which costs tens of microseconds on a virtual
+// machine (more than the loop itself below these sizes), so smaller loops run on one thread.
+constexpr std::size_t parallel_tool_candidates = 256;  // spheres near a tool: the mesh searches
+constexpr std::size_t parallel_tool_contacts = 4096;   // the contact law on them
+constexpr std::size_t parallel_kick_particles = 32768; // the second half kick
 
 std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
   if (a > b) std::swap(a, b);
@@ -720,7 +726,7 @@ void Simulation::compute_tool_contacts() {
     const Tool& tool = tools_[t];
     ToolCandidates& tc = tool_candidates_[t];
     const std::size_t ncand = tc.particle.size();
-#pragma omp parallel for schedule(dynamic, 64) num_threads(threads_)
+#pragma omp parallel for schedule(dynamic, 64) num_threads(threads_) if (ncand >= parallel_tool_candidates)
     for (std::size_t c = 0; c < ncand; ++c) {
       const auto i = static_cast<std::size_t>(tc.particle[c]);
       ToolContactState& st = tc.state[c];
@@ -823,7 +829,7 @@ void Simulation::run_wall_law(const std::vector<WallContact>& contacts, std::vec
   results.resize(count);
   if (count == 0) return;
   // One block per thread: the law's virtual call once per block.
-#pragma omp parallel num_threads(threads_)
+#pragma omp parallel num_threads(threads_) if (count >= parallel_tool_contacts)
   {
     const std::size_t t = static_cast<std::size_t>(thread_id()), nt = team_size();
     const std::size_t begin = count * t / nt, end = count * (t + 1) / nt;
@@ -995,7 +1001,7 @@ std::int64_t Simulation::advance(std::int64_t most) {
   }
   if (second_kick == 0.0) {
     const auto tk = Clock::now();
-#pragma omp parallel for schedule(static) num_threads(threads_)
+#pragma omp parallel for schedule(static) num_threads(threads_) if (n >= parallel_kick_particles)
     for (std::size_t i = 0; i < n; ++i)
       if (!(p.flags[i] & ParticleStore::fixed)) passes::kick(p, i, half);
     stats_.integrate += seconds_since(tk);
