@@ -270,6 +270,7 @@ TEST_CASE("the impulse on a tool pushing a free bed equals the particles' moment
 
 TEST_CASE("tool contacts give the same results with 1 and 2 threads", "[tools][parallel]") {
   std::vector<Vec3> positions[2];
+  Vec3 blade_force_sum[2], blade_torque_sum[2];
   for (int threads : {1, 2}) {
     const firn::Material m = ice(0.3, 0.5, 0.1, 1e8);
     auto sim = make_simulation("hertz_mindlin", config(1e-6, Vec3(0, 0, -g), threads));
@@ -283,9 +284,14 @@ TEST_CASE("tool contacts give the same results with 1 and 2 threads", "[tools][p
     sim->add_tool(std::move(blade));
     sim->run_steps(3000);
     for (std::size_t i = 0; i < sim->particles().size(); ++i) positions[threads - 1].push_back(sim->particles().position[i]);
+    blade_force_sum[threads - 1] = sim->tools()[1].force_sum;
+    blade_torque_sum[threads - 1] = sim->tools()[1].torque_sum;
   }
   REQUIRE(positions[0].size() == positions[1].size());
   for (std::size_t i = 0; i < positions[0].size(); ++i) REQUIRE(positions[0][i] == positions[1][i]);
+  CHECK(blade_force_sum[0].norm() > 0.0);  // the blade did push
+  CHECK(blade_force_sum[0] == blade_force_sum[1]);
+  CHECK(blade_torque_sum[0] == blade_torque_sum[1]);
 }
 
 TEST_CASE("adding particles or tools between stages keeps the contacts' history", "[tools][history]") {

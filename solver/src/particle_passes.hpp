@@ -91,6 +91,20 @@ FIRN_LANE_INLINE bool kick_and_drift(ParticleStore& p, std::size_t begin, std::s
   return any;
 }
 
+/// The second half kick of particles [begin, end) with their summed forces, for a step whose
+/// tools added their forces after the sums; with `drift`, then the next step's first half kick
+/// and drift (kick_and_drift, whose result it returns; false without drift).
+template <bool in_lanes>
+FIRN_LANE_INLINE bool kick_then_drift(ParticleStore& p, std::size_t begin, std::size_t end, double h, double dt,
+                                      const Vec3& gravity, const NeighborList* list, bool drift) {
+  std::size_t i = begin;
+  for (; in_lanes && i + lanes <= end; i += lanes)
+    kick_lanes(p, i, h, fixed_lanes(p, i), load_vec3_run(&p.force[i]), load_vec3_run(&p.torque[i]));
+  for (; i < end; ++i)
+    if (!(p.flags[i] & ParticleStore::fixed)) kick(p, i, h);
+  return drift && kick_and_drift<in_lanes>(p, begin, end, h, dt, gravity, list);
+}
+
 /// A force and a torque, 6 doubles, as one 4-double and one 2-double vector: (fx fy fz tx) (ty tz).
 struct Wrench {
   Lane a;

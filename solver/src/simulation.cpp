@@ -106,6 +106,7 @@ Simulation::~Simulation() = default;
 struct Simulation::PassQueues {
   ChunkQueue drift, pairs;
   ChunkQueue sums[2];  ///< alternate steps' (Simulation::advance sets one up while the threads may still use the other)
+  ChunkQueue kick;     ///< a step with tools: the second half kick after the tool pass, and the next drift
   TeamBarrier barrier;  ///< between the passes of advance()'s steps (it remembers when the cores were wanted)
 };
 
@@ -560,6 +561,7 @@ void Simulation::compute_forces(bool advance_bonds, double half_kick) {
     sums_pass(queues_->sums[0], half_kick, /*drift_list=*/nullptr, /*drift=*/false);
   }
   finish_force_pass(counts, seconds_since(t0));
+  if (!tools_.empty()) compute_tool_contacts();
 }
 
 void Simulation::pairs_pass(bool advance_bonds, bool reset_forces, ForcePassCounts& counts) {
@@ -669,11 +671,6 @@ void Simulation::finish_force_pass(const ForcePassCounts& counts, double seconds
   stats_.bonds += counts.bond_seconds;
   stats_.walls += counts.wall_seconds;
   stats_.pairs += seconds - counts.wall_seconds;
-  if (!tools_.empty()) {
-    const auto t0 = Clock::now();
-    compute_tool_contacts();
-    stats_.tools += seconds_since(t0);
-  }
 }
 
 void Simulation::find_tool_candidates(const std::vector<Index>& new_index) {
@@ -719,14 +716,26 @@ void Simulation::find_tool_candidates(const std::vector<Index>& new_index) {
 }
 
 void Simulation::compute_tool_contacts() {
+  const auto t0 = Clock::now();
+  std::size_t candidates = 0;
+  for (const ToolCandidates& tc : tool_candidates_) candidates += tc.particle.size();
+#pragma omp parallel num_threads(threads_) if (candidates >= parallel_tool_candidates)
+  tool_pass_in_team();
+  stats_.tools += seconds_since(t0);
+}
+
+void Simulation::tool_pass_in_team() {
   ParticleStore& p = particles_;
   const std::size_t hs = static_cast<std::size_t>(hist_);
+  const int t = thread_id();
+  const int team = static_cast<int>(team_size());
+  TeamBarrier& barrier = queues_->barrier;
   // Geometry and history matching, per candidate particle: each writes only its own state.
-  for (std::size_t t = 0; t < tools_.size(); ++t) {
-    const Tool& tool = tools_[t];
-    ToolCandidates& tc = tool_candidates_[t];
+  for (std::size_t k = 0; k < tools_.size(); ++k) {
+    const Tool& tool = tools_[k];
+    ToolCandidates& tc = tool_candidates_[k];
     const std::size_t ncand = tc.particle.size();
-#pragma omp parallel for schedule(dynamic, 64) num_threads(threads_) if (ncand >= parallel_tool_candidates)
+#pragma omp for schedule(dynamic, 64) nowait
     for (std::size_t c = 0; c < ncand; ++c) {
       const auto i = static_cast<std::size_t>(tc.particle[c]);
       ToolContactState& st = tc.state[c];
@@ -742,14 +751,14 @@ void Simulation::compute_tool_contacts() {
       // nearest normal (the contact slid onto a neighbouring triangle).
       history.assign(found.size() * hs, 0.0);
       taken.assign(st.contacts.size(), 0);
-      for (std::size_t k = 0; k < found.size() && hs > 0; ++k) {
+      for (std::size_t q = 0; q < found.size() && hs > 0; ++q) {
         std::int64_t match = -1;
         for (std::size_t o = 0; o < st.contacts.size(); ++o)
-          if (!taken[o] && st.contacts[o].feature == found[k].feature) match = static_cast<std::int64_t>(o);
+          if (!taken[o] && st.contacts[o].feature == found[q].feature) match = static_cast<std::int64_t>(o);
         if (match < 0) {
           double best = 0.8;  // within about 37 degrees
           for (std::size_t o = 0; o < st.contacts.size(); ++o) {
-            const double cosine = st.contacts[o].normal.dot(found[k].normal);
+            const double cosine = st.contacts[o].normal.dot(found[q].normal);
             if (!taken[o] && cosine > best) {
               best = cosine;
               match = static_cast<std::int64_t>(o);
@@ -758,84 +767,88 @@ void Simulation::compute_tool_contacts() {
         }
         if (match >= 0) {
           taken[static_cast<std::size_t>(match)] = 1;
-          std::copy_n(&st.history[static_cast<std::size_t>(match) * hs], hs, &history[k * hs]);
+          std::copy_n(&st.history[static_cast<std::size_t>(match) * hs], hs, &history[q * hs]);
         }
       }
       st.contacts.assign(found.begin(), found.end());
       st.history.assign(history.begin(), history.end());
     }
   }
+  barrier.wait(team);
   // Gather in a fixed order (tool, particle, contact): the sums do not depend on threads.
-  tool_contacts_.clear();
-  for (std::size_t t = 0; t < tools_.size(); ++t) {
-    const Tool& tool = tools_[t];
-    ToolCandidates& tc = tool_candidates_[t];
-    const Eigen::Matrix3d rotation = tool.orientation.toRotationMatrix();
-    for (std::size_t c = 0; c < tc.particle.size(); ++c) {
-      ToolContactState& st = tc.state[c];
-      const Index i = tc.particle[c];
-      for (std::size_t k = 0; k < st.contacts.size(); ++k) {
-        const MeshContact& mc = st.contacts[k];
-        tool_contacts_.push_back(WallContact{i, rotation * mc.normal, mc.overlap,
-                                             tool.surface_velocity(tool.to_world(mc.point)),
-                                             materials_.pair_index(p.material[i], tool.material),
-                                             hs > 0 ? &st.history[k * hs] : nullptr});
+  if (t == 0) {
+    tool_contacts_.clear();
+    for (std::size_t k = 0; k < tools_.size(); ++k) {
+      const Tool& tool = tools_[k];
+      ToolCandidates& tc = tool_candidates_[k];
+      const Eigen::Matrix3d rotation = tool.orientation.toRotationMatrix();
+      for (std::size_t c = 0; c < tc.particle.size(); ++c) {
+        ToolContactState& st = tc.state[c];
+        const Index i = tc.particle[c];
+        for (std::size_t q = 0; q < st.contacts.size(); ++q) {
+          const MeshContact& mc = st.contacts[q];
+          tool_contacts_.push_back(WallContact{i, rotation * mc.normal, mc.overlap,
+                                               tool.surface_velocity(tool.to_world(mc.point)),
+                                               materials_.pair_index(p.material[i], tool.material),
+                                               hs > 0 ? &st.history[q * hs] : nullptr});
+        }
       }
     }
+    tool_results_.resize(tool_contacts_.size());
   }
+  barrier.wait(team);
+  // The contact law, one block per thread (its virtual call once per block) where there are
+  // enough contacts to be worth sharing.
   const std::size_t count = tool_contacts_.size();
-  run_wall_law(tool_contacts_, tool_results_);
-  for (auto& tool : tools_) {
-    tool.force.setZero();
-    tool.torque.setZero();
-    if (tool.track_triangle_forces && tool.triangle_force_sum.size() != tool.mesh.triangle_count())
-      tool.reset_triangle_forces();
-  }
-  // Walk the contacts again in gather order to find each one's triangle.
-  std::size_t q = 0;
-  for (std::size_t t = 0; t < tools_.size(); ++t) {
-    Tool& tool = tools_[t];
-    const ToolCandidates& tc = tool_candidates_[t];
-    const Vec3 pivot = tool.pivot();
-    for (std::size_t c = 0; c < tc.particle.size(); ++c) {
-      for (const MeshContact& mc : tc.state[c].contacts) {
-        const WallContact& wc = tool_contacts_[q];
-        const ContactResult& res = tool_results_[q];
-        ++q;
-        const auto i = static_cast<std::size_t>(wc.particle);
-        p.force[i] += res.force;
-        p.torque[i] += res.rolling_torque;
-        // On the tool: -force at the contact point, and minus the rolling part of i's torque.
-        const double lever = p.radius[i] - wc.overlap;
-        const Vec3 rolling = res.rolling_torque + lever * wc.normal.cross(res.force);
-        const Vec3 point = p.position[i] - lever * wc.normal;
-        tool.force -= res.force;
-        tool.torque -= (point - pivot).cross(res.force) + rolling;
-        if (tool.track_triangle_forces) tool.triangle_force_sum[static_cast<std::size_t>(mc.triangle)] -= res.force;
-      }
-    }
-  }
-  for (auto& tool : tools_) {
-    tool.force_sum += tool.force;
-    tool.torque_sum += tool.torque;
-    ++tool.summed_steps;
-    if (tool.track_triangle_forces) ++tool.triangle_steps;
-  }
-  stats_.tool_touching = count;
-}
-
-void Simulation::run_wall_law(const std::vector<WallContact>& contacts, std::vector<ContactResult>& results) const {
-  const std::size_t count = contacts.size();
-  results.resize(count);
-  if (count == 0) return;
-  // One block per thread: the law's virtual call once per block.
-#pragma omp parallel num_threads(threads_) if (count >= parallel_tool_contacts)
-  {
-    const std::size_t t = static_cast<std::size_t>(thread_id()), nt = team_size();
-    const std::size_t begin = count * t / nt, end = count * (t + 1) / nt;
-    WallBlock block{&particles_, contacts.data() + begin, end - begin, results.data() + begin, config_.timestep};
+  const std::size_t sharers = count >= parallel_tool_contacts ? static_cast<std::size_t>(team) : 1;
+  if (static_cast<std::size_t>(t) < sharers) {
+    const std::size_t begin = count * static_cast<std::size_t>(t) / sharers;
+    const std::size_t end = count * (static_cast<std::size_t>(t) + 1) / sharers;
+    WallBlock block{&particles_, tool_contacts_.data() + begin, end - begin, tool_results_.data() + begin,
+                    config_.timestep};
     if (block.count > 0) law_->wall_contacts(block);
   }
+  barrier.wait(team);
+  if (t == 0) {
+    for (auto& tool : tools_) {
+      tool.force.setZero();
+      tool.torque.setZero();
+      if (tool.track_triangle_forces && tool.triangle_force_sum.size() != tool.mesh.triangle_count())
+        tool.reset_triangle_forces();
+    }
+    // Walk the contacts again in gather order to find each one's triangle.
+    std::size_t q = 0;
+    for (std::size_t k = 0; k < tools_.size(); ++k) {
+      Tool& tool = tools_[k];
+      const ToolCandidates& tc = tool_candidates_[k];
+      const Vec3 pivot = tool.pivot();
+      for (std::size_t c = 0; c < tc.particle.size(); ++c) {
+        for (const MeshContact& mc : tc.state[c].contacts) {
+          const WallContact& wc = tool_contacts_[q];
+          const ContactResult& res = tool_results_[q];
+          ++q;
+          const auto i = static_cast<std::size_t>(wc.particle);
+          p.force[i] += res.force;
+          p.torque[i] += res.rolling_torque;
+          // On the tool: -force at the contact point, and minus the rolling part of i's torque.
+          const double lever = p.radius[i] - wc.overlap;
+          const Vec3 rolling = res.rolling_torque + lever * wc.normal.cross(res.force);
+          const Vec3 point = p.position[i] - lever * wc.normal;
+          tool.force -= res.force;
+          tool.torque -= (point - pivot).cross(res.force) + rolling;
+          if (tool.track_triangle_forces) tool.triangle_force_sum[static_cast<std::size_t>(mc.triangle)] -= res.force;
+        }
+      }
+    }
+    for (auto& tool : tools_) {
+      tool.force_sum += tool.force;
+      tool.torque_sum += tool.torque;
+      ++tool.summed_steps;
+      if (tool.track_triangle_forces) ++tool.triangle_steps;
+    }
+    stats_.tool_touching = count;
+  }
+  barrier.wait(team);
 }
 
 std::size_t Simulation::wall_contacts_of(std::size_t begin, std::size_t end, WallScratch& scratch,
@@ -917,11 +930,14 @@ std::int64_t Simulation::advance(std::int64_t most) {
   // list's rebuild trigger; then the new forces, and the second half kick as each particle sums
   // its forces. One parallel region runs several steps: a step's sums, second half kick, and the
   // next step's first half kick and drift are one pass over each chunk, and the threads meet
-  // twice a step (before and after the pairs) instead of four times. The region ends at a
-  // rebuild, at a watchdog step, and after each step when tools add their forces after the pass.
+  // twice a step (before and after the pairs) instead of four times. With tools, whose forces
+  // come after the sums, the second half kick and the next drift are a pass of their own after
+  // the tool pass, and the threads meet twice more. The region ends at a rebuild and at a
+  // watchdog step.
   const std::int64_t to_watchdog = energy_sample_every - step_ % energy_sample_every;
-  const std::int64_t steps = tools_.empty() ? std::min(most, to_watchdog) : 1;
-  const double second_kick = tools_.empty() ? half : 0.0;
+  const std::int64_t steps = std::min(most, to_watchdog);
+  const bool tool_step = !tools_.empty();
+  const double second_kick = tool_step ? 0.0 : half;
   const NeighborList* list = neighbors_.built_for(p) ? &neighbors_ : nullptr;
   // Walls and tools move first: they do not depend on the particles, and whether one moved
   // far enough to need a new list is then known before the forces.
@@ -971,6 +987,7 @@ std::int64_t Simulation::advance(std::int64_t most) {
       if (t == 0) {
         moved[(s + 1) % 2] = 0;
         queues_->sums[s % 2].reset(chunks, threads_);
+        if (tool_step) queues_->kick.reset(chunks, threads_);
       }
       pairs_pass(/*advance_bonds=*/true, /*reset_forces=*/false, counts);
       barrier.wait(team);
@@ -979,12 +996,41 @@ std::int64_t Simulation::advance(std::int64_t most) {
         particles_since = Clock::now();
         force_seconds = seconds_between(forces_since, particles_since);
       }
-      moved_mine = sums_pass(queues_->sums[s % 2], second_kick, list, /*drift=*/!last);
-      if (last) break;
-      if (t == 0) {  // while the others finish the sums: step s ends, step s + 1 begins
+      if (!tool_step) {
+        moved_mine = sums_pass(queues_->sums[s % 2], second_kick, list, /*drift=*/!last);
+        if (last) break;
+        if (t == 0) {  // while the others finish the sums: step s ends, step s + 1 begins
+          finish_force_pass(counts, force_seconds);
+          end_step();
+          counts = ForcePassCounts{};
+          wall_moved_far = move_walls_and_tools();
+          queues_->pairs.reset(chunks, threads_);
+        }
+        continue;
+      }
+      sums_pass(queues_->sums[s % 2], /*half_kick=*/0.0, /*drift_list=*/nullptr, /*drift=*/false);
+      if (t == 0) {
         finish_force_pass(counts, force_seconds);
-        end_step();
         counts = ForcePassCounts{};
+      }
+      barrier.wait(team);  // every particle's forces summed before the tools add theirs
+      const auto tools_since = Clock::now();
+      if (t == 0) stats_.integrate += seconds_between(particles_since, tools_since);
+      tool_pass_in_team();
+      if (t == 0) {
+        particles_since = Clock::now();
+        stats_.tools += seconds_between(tools_since, particles_since);
+      }
+      moved_mine = false;
+      queues_->kick.run(t, [&](std::size_t c) {
+        const std::size_t begin = chunk_start_[c], end = chunk_start_[c + 1];
+        passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
+          moved_mine |= passes::kick_then_drift<in_lanes>(p, begin, end, half, dt, config_.gravity, list, !last);
+        });
+      });
+      if (last) break;
+      if (t == 0) {  // while the others finish the kicks: step s ends, step s + 1 begins
+        end_step();
         wall_moved_far = move_walls_and_tools();
         queues_->pairs.reset(chunks, threads_);
       }
@@ -997,9 +1043,9 @@ std::int64_t Simulation::advance(std::int64_t most) {
     done = rebuild_at + 1;
   } else {
     stats_.integrate += seconds_since(particles_since);
-    finish_force_pass(counts, force_seconds);
+    if (!tool_step) finish_force_pass(counts, force_seconds);  // a step with tools did it in the region
   }
-  if (second_kick == 0.0) {
+  if (tool_step && rebuild_at >= 0) {  // the forces of compute_forces, with the tools': no kick yet
     const auto tk = Clock::now();
 #pragma omp parallel for schedule(static) num_threads(threads_) if (n >= parallel_kick_particles)
     for (std::size_t i = 0; i < n; ++i)

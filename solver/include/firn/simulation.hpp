@@ -151,7 +151,8 @@ class Simulation {
   std::vector<std::size_t> chunk_start_;  ///< chunk c: particles [chunk_start_[c], chunk_start_[c + 1])
   struct PassQueues;
   std::unique_ptr<PassQueues> queues_;
-  /// After the force pass: the walls' reaction forces, the statistics, the tools' contacts.
+  /// After the force pass: the walls' reaction forces and the statistics (the tools' contacts are
+  /// compute_tool_contacts').
   void finish_force_pass(const ForcePassCounts& counts, double seconds);
   /// The watchdog: throws firn::Error naming the step, the particle and the likely
   /// cause when a position or velocity is not finite, or a particle runs away at
@@ -187,9 +188,12 @@ class Simulation {
   /// Per chunk and wall, the chunk's particles' forces on the wall (chunk c's at c * walls + w):
   /// each chunk's thread adds its own, and finish_force_pass adds the chunks' in turn.
   std::vector<Vec3> chunk_wall_force_;
+  /// The tools' contacts: their geometry and history, the law, their forces on the particles
+  /// (added to the summed forces) and the tools' reactions. compute_tool_contacts opens a parallel
+  /// region for it; tool_pass_in_team is that pass for every thread of the region it is called in
+  /// (Simulation::advance calls it inside its own), and ends with the threads met.
   void compute_tool_contacts();
-  /// The contact law on tool contacts, split across the threads.
-  void run_wall_law(const std::vector<WallContact>& contacts, std::vector<ContactResult>& results) const;
+  void tool_pass_in_team();
   void find_tool_candidates(const std::vector<Index>& new_index);
 
   SimulationConfig config_;
