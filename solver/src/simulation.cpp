@@ -69,9 +69,10 @@ std::size_t team_size() {
 // its data stay in that thread's caches (chunks of pairs cut apart from chunks of particles had 4 %
 // of the particles change thread between passes, each a transfer between cores: docs/benchmarks.md).
 constexpr std::size_t work_per_chunk = 1024;  // listed pairs + bonds + particles
-// A step with tools leaves the threads' region for the tool pass and the second half kick. Each
-// parallel loop there wakes the other threads, which costs tens of microseconds on a virtual
-// machine (more than the loop itself below these sizes), so smaller loops run on one thread.
+// Below these sizes a loop runs on one thread: waking the others for a parallel region costs tens
+// of microseconds on a virtual machine, more than the loop (the tool pass and the kick after a
+// rebuild, outside Simulation::advance's region), and sharing the law's tool contacts costs a
+// block's setup per thread.
 constexpr std::size_t parallel_tool_candidates = 256;  // spheres near a tool: the mesh searches
 constexpr std::size_t parallel_tool_contacts = 4096;   // the contact law on them
 constexpr std::size_t parallel_kick_particles = 32768; // the second half kick
