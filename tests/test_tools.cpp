@@ -294,6 +294,39 @@ TEST_CASE("tool contacts give the same results with 1 and 2 threads", "[tools][p
   CHECK(blade_torque_sum[0] == blade_torque_sum[1]);
 }
 
+TEST_CASE("a tool with thousands of contacts, its law shared among the threads, gives the same results with 1 and 2 threads",
+          "[tools][parallel]") {
+  // A layer of 66 x 66 spheres resting on a meshed plate, each sliding its own way: 4,356 tool
+  // contacts, more than the 4096 from which the threads share the law's contacts.
+  constexpr int side = 66;
+  std::vector<Vec3> positions[2];
+  Vec3 force_sum[2];
+  std::size_t touching[2] = {0, 0};
+  for (int threads : {1, 2}) {
+    const firn::Material m = ice(0.3, 0.5, 0.1, 1e8);
+    auto sim = make_simulation("hertz_mindlin", config(1e-6, Vec3(0, 0, -g), threads));
+    const Index mat = sim->materials().add(m);
+    const double spacing = 2.05 * R, lo = -0.5 * side * spacing;
+    // At the resting overlap, so that the layer stays on the plate.
+    const double d0 = std::pow(sphere_mass(R, m.density) * g / (4.0 / 3.0 * young_eff(m, m) * std::sqrt(R)), 2.0 / 3.0);
+    for (int j = 0; j < side; ++j)
+      for (int i = 0; i < side; ++i)
+        sim->particles().add(Vec3(lo + (i + 0.5) * spacing, lo + (j + 0.5) * spacing, R - d0), R, m.density, mat,
+                             Vec3(0.01 * std::sin(i + 3.0 * j), 0.01 * std::cos(2.0 * i - j), 0.0));
+    sim->add_tool(make_tool("plate", plate_mesh(0.5 * side * spacing + 2 * R, 16), mat));
+    sim->run_steps(200);
+    for (std::size_t i = 0; i < sim->particles().size(); ++i) positions[threads - 1].push_back(sim->particles().position[i]);
+    force_sum[threads - 1] = sim->tools()[0].force_sum;
+    touching[threads - 1] = sim->stats().tool_touching;
+  }
+  CHECK(touching[0] >= 4096);
+  CHECK(touching[0] == touching[1]);
+  CHECK(force_sum[0].z() < 0.0);  // the layer's weight on the plate
+  CHECK(force_sum[0] == force_sum[1]);
+  REQUIRE(positions[0].size() == positions[1].size());
+  for (std::size_t i = 0; i < positions[0].size(); ++i) REQUIRE(positions[0][i] == positions[1][i]);
+}
+
 TEST_CASE("adding particles or tools between stages keeps the contacts' history", "[tools][history]") {
   // A sphere on a plane, pulled sideways by a slope of gravity below the friction
   // limit: its tangential spring carries the pull. A re-preparation that forgot the
