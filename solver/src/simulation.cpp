@@ -731,7 +731,11 @@ void Simulation::tool_pass_in_team() {
   const int t = thread_id();
   const int team = static_cast<int>(team_size());
   TeamBarrier& barrier = queues_->barrier;
-  // Geometry and history matching, per candidate particle: each writes only its own state.
+  // Whether the threads share the law's contacts, from the last pass's count: every thread reads it
+  // before thread 0 gathers this pass's (and the split does not change the results).
+  const bool share_law = tool_contacts_.size() >= parallel_tool_contacts;
+  // Geometry and history matching, per candidate particle: each writes only its own state (and
+  // reads the positions alone, so in Simulation::advance this overlaps the sums).
   for (std::size_t k = 0; k < tools_.size(); ++k) {
     const Tool& tool = tools_[k];
     ToolCandidates& tc = tool_candidates_[k];
@@ -775,7 +779,7 @@ void Simulation::tool_pass_in_team() {
       st.history.assign(history.begin(), history.end());
     }
   }
-  barrier.wait(team);
+  barrier.wait(team);  // the searches done (and in Simulation::advance every particle's forces summed)
   // Gather in a fixed order (tool, particle, contact): the sums do not depend on threads.
   if (t == 0) {
     tool_contacts_.clear();
@@ -797,19 +801,19 @@ void Simulation::tool_pass_in_team() {
     }
     tool_results_.resize(tool_contacts_.size());
   }
-  barrier.wait(team);
   // The contact law, one block per thread (its virtual call once per block) where there are
-  // enough contacts to be worth sharing.
-  const std::size_t count = tool_contacts_.size();
-  const std::size_t sharers = count >= parallel_tool_contacts ? static_cast<std::size_t>(team) : 1;
+  // enough contacts to be worth sharing, else thread 0's at once.
+  if (share_law) barrier.wait(team);
+  const std::size_t sharers = share_law ? static_cast<std::size_t>(team) : 1;
   if (static_cast<std::size_t>(t) < sharers) {
+    const std::size_t count = tool_contacts_.size();
     const std::size_t begin = count * static_cast<std::size_t>(t) / sharers;
     const std::size_t end = count * (static_cast<std::size_t>(t) + 1) / sharers;
     WallBlock block{&particles_, tool_contacts_.data() + begin, end - begin, tool_results_.data() + begin,
                     config_.timestep};
     if (block.count > 0) law_->wall_contacts(block);
   }
-  barrier.wait(team);
+  if (share_law) barrier.wait(team);
   if (t == 0) {
     for (auto& tool : tools_) {
       tool.force.setZero();
@@ -847,7 +851,7 @@ void Simulation::tool_pass_in_team() {
       ++tool.summed_steps;
       if (tool.track_triangle_forces) ++tool.triangle_steps;
     }
-    stats_.tool_touching = count;
+    stats_.tool_touching = tool_contacts_.size();
   }
   barrier.wait(team);
 }
@@ -1014,8 +1018,7 @@ std::int64_t Simulation::advance(std::int64_t most) {
         finish_force_pass(counts, force_seconds);
         counts = ForcePassCounts{};
       }
-      barrier.wait(team);  // every particle's forces summed before the tools add theirs
-      const auto tools_since = Clock::now();
+      const auto tools_since = Clock::now();  // (the tool pass waits for every thread's sums)
       if (t == 0) stats_.integrate += seconds_between(particles_since, tools_since);
       tool_pass_in_team();
       if (t == 0) {
