@@ -961,6 +961,12 @@ std::int64_t Simulation::advance(std::int64_t most) {
   auto particles_since = Clock::now(), forces_since = particles_since;
   TeamBarrier& barrier = queues_->barrier;
   double force_seconds = 0.0;
+  // Thread 0, while the others finish the step's last pass: step s ends, step s + 1 begins.
+  const auto next_step = [&] {
+    end_step();
+    wall_moved_far = move_walls_and_tools();
+    queues_->pairs.reset(chunks, threads_);
+  };
 #pragma omp parallel num_threads(threads_)
   {
     const int t = thread_id();
@@ -1004,12 +1010,10 @@ std::int64_t Simulation::advance(std::int64_t most) {
       if (!tool_step) {
         moved_mine = sums_pass(queues_->sums[s % 2], second_kick, list, /*drift=*/!last);
         if (last) break;
-        if (t == 0) {  // while the others finish the sums: step s ends, step s + 1 begins
+        if (t == 0) {
           finish_force_pass(counts, force_seconds);
-          end_step();
           counts = ForcePassCounts{};
-          wall_moved_far = move_walls_and_tools();
-          queues_->pairs.reset(chunks, threads_);
+          next_step();
         }
         continue;
       }
@@ -1033,11 +1037,7 @@ std::int64_t Simulation::advance(std::int64_t most) {
         });
       });
       if (last) break;
-      if (t == 0) {  // while the others finish the kicks: step s ends, step s + 1 begins
-        end_step();
-        wall_moved_far = move_walls_and_tools();
-        queues_->pairs.reset(chunks, threads_);
-      }
+      if (t == 0) next_step();
     }
   }
   std::int64_t done = steps;
