@@ -580,15 +580,15 @@ double median(std::vector<double> v) {
   return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
 }
 
+/// The figures printed with `format`, joined as join() does.
 std::string joined_figures(const std::vector<double>& v, const char* format) {
-  std::string out;
+  std::vector<std::string> items;
   for (double x : v) {
     char item[32];
     std::snprintf(item, sizeof item, format, x);
-    if (!out.empty()) out += ',';
-    out += item;
+    items.emplace_back(item);
   }
-  return out;
+  return join(items);
 }
 
 int run_granular(const Args& args, PluginRegistry& registry) {
