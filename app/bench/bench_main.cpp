@@ -508,9 +508,10 @@ ParticleStore settled_granular(const Args& args, PluginRegistry& registry, std::
   return state;
 }
 
+/// The settled packing in its box, hertz_mindlin + epsd2, at step dt (1e-12 s freezes it).
 std::unique_ptr<Simulation> granular_simulation(int threads, const ParticleStore& settled, const std::vector<Wall>& walls,
-                                                PluginRegistry& registry) {
-  auto sim = std::make_unique<Simulation>(bench_config(threads));
+                                                PluginRegistry& registry, double dt = 1e-7) {
+  auto sim = std::make_unique<Simulation>(bench_config(threads, dt));
   sim->materials().add(ice());
   sim->particles() = settled;
   for (const auto& w : walls) sim->add_wall(w);
@@ -670,11 +671,7 @@ int run_tools(const Args& args, PluginRegistry& registry) {
   std::vector<StepStats> before(variants.size());
   for (std::size_t k = 0; k < variants.size(); ++k) {
     const Variant& v = variants[k];
-    auto& sim = *sims.emplace_back(std::make_unique<Simulation>(bench_config(1, 1e-12)));
-    sim.materials().add(ice());
-    sim.particles() = settled;
-    for (const auto& w : walls) sim.add_wall(w);
-    sim.set_contact_law(hertz(registry));
+    auto& sim = *sims.emplace_back(granular_simulation(1, settled, walls, registry, 1e-12));
     if (v.n > 0) {
       const auto t_mesh = std::chrono::steady_clock::now();
       Tool tool = plate_tool(v.name, v.n, Vec3(0, 0, lower_face));
