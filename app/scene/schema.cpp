@@ -149,7 +149,7 @@ std::vector<FunctionSchema> build_schema() {
                 key("gravity", vec3, "m/s^2", "{0, 0, 0}", {}, "gravitational acceleration"),
                 key("contact", string, "", required, {}, "contact law plugin, e.g. \"hertz_mindlin\" (firn info lists them)"),
                 key("contact_options", table, "", "{}", {}, "options of the contact law, e.g. { rolling = \"epsd2\" }"),
-                key("skin", number, "m", "0", at_least(0), "Verlet list skin; 0 chooses 0.3 x the largest radius"),
+                key("skin", number, "m", "0", at_least(0), "Verlet list skin; 0: the solver chooses it as the run goes, 0.02-0.3 x the largest radius (docs/model.md)"),
                 key("expected_speed", number, "m/s", "0", at_least(0),
                     "highest impact speed the time step must resolve; 0 derives it"),
                 key("unsafe_timestep", boolean, "", "false", {}, "allow a time step above the critical one"),

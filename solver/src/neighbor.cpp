@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numeric>
 
 #ifdef FIRN_WITH_OPENMP
@@ -232,6 +233,12 @@ void NeighborList::restore(std::vector<Index> first_of_pairs, std::vector<Index>
   second = std::move(second_of_pairs);
   built_at_ = std::move(built_at);
   builds_ = builds;
+}
+
+double balanced_skin(double skin, std::size_t particles, std::size_t idle_pairs, double travel_per_step) {
+  if (idle_pairs == 0) return std::numeric_limits<double>::infinity();
+  return std::sqrt(2.0 * rebuild_cost_in_pair_tests * static_cast<double>(particles) * travel_per_step * skin /
+                   static_cast<double>(idle_pairs));
 }
 
 }  // namespace firn

@@ -76,6 +76,14 @@ constexpr std::size_t work_per_chunk = 1024;  // listed pairs + bonds + particle
 constexpr std::size_t parallel_tool_candidates = 256;  // spheres near a tool: the mesh searches
 constexpr std::size_t parallel_tool_contacts = 4096;   // the contact law on them
 constexpr std::size_t parallel_kick_particles = 32768; // the second half kick
+// The automatic skin (config skin 0), in units of the largest radius: where it starts (no motion
+// seen yet), and its bounds. Below the least, rebuilds would come too often for a model of their
+// cost to hold. The most is the start, the skin every scene had before it was automatic: a larger
+// one would also let a sphere jump farther in one step before check_state stops the run.
+constexpr double auto_skin_start = 0.3, auto_skin_least = 0.02, auto_skin_most = auto_skin_start;
+// How often (in steps, a multiple of energy_sample_every) a list that has lasted is reviewed for a
+// smaller skin: a packing at rest lists pairs it will not touch for thousands of steps.
+constexpr std::int64_t skin_review_every = 1000;
 
 std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
   if (a > b) std::swap(a, b);
@@ -356,8 +364,10 @@ void Simulation::prepare() {
       << "Reduce the time step, or set unsafe_timestep = true to force it";
     throw Error(o.str());
   }
-  if (config_.skin == 0.0 && p.size() > 0)
-    config_.skin = 0.3 * *std::max_element(p.radius.begin(), p.radius.end());
+  if (config_.skin == 0.0 && p.size() > 0) {
+    auto_skin_ = true;
+    config_.skin = auto_skin_start * *std::max_element(p.radius.begin(), p.radius.end());
+  }
   neighbors_.skin = config_.skin;
 
   const std::size_t hs = static_cast<std::size_t>(hist_);
@@ -454,12 +464,41 @@ void Simulation::remember_good_state() {
   last_good_time_ = time_;
 }
 
-void Simulation::rebuild_neighbors() {
+double Simulation::largest_travel() const {
+  const ParticleStore& p = particles_;
+  const std::vector<Vec3>& built_at = neighbors_.built_at();
+  double far2 = 0.0;
+  for (std::size_t i = 0; i < std::min(p.size(), built_at.size()); ++i)
+    far2 = std::max(far2, (p.position[i] - built_at[i]).squaredNorm());
+  double far = std::sqrt(far2);
+  for (double travel : wall_travel_) far = std::max(far, travel);
+  for (const ToolCandidates& tc : tool_candidates_) far = std::max(far, tc.travel);
+  return far;
+}
+
+double Simulation::choose_skin(bool rebuilding) const {
+  const ParticleStore& p = particles_;
+  const std::int64_t age = step_ - list_step_;
+  if (!auto_skin_ || age <= 0 || p.size() == 0) return 0.0;
+  const std::size_t listed = neighbors_.first.size();
+  const std::size_t idle = listed - std::min(stats_.pairs_touching, listed);
+  const double balanced =
+      balanced_skin(config_.skin, p.size(), idle, largest_travel() / static_cast<double>(age));
+  const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
+  const auto bounded = [&](double s) { return std::clamp(s, auto_skin_least * rmax, auto_skin_most * rmax); };
+  if (rebuilding) return bounded(std::clamp(balanced, 0.25 * config_.skin, 2.0 * config_.skin));
+  return balanced < 0.5 * config_.skin ? bounded(balanced) : 0.0;
+}
+
+void Simulation::rebuild_neighbors(double new_skin) {
   const auto t0 = Clock::now();
   ParticleStore& p = particles_;
   // NaN positions always trigger a rebuild (NeighborList::moved_too_far), so this is where they show first.
+  // (Checked against the skin of the list that is ending.)
   check_state();
   remember_good_state();
+  if (new_skin > 0.0) config_.skin = neighbors_.skin = new_skin;
+  list_step_ = step_;
   const std::size_t hs = static_cast<std::size_t>(hist_);
   // Remember the history of live contacts by particle identity: it must survive
   // the re-sort and the new list's different pair order. A re-sort can also reverse a pair
@@ -1042,7 +1081,7 @@ std::int64_t Simulation::advance(std::int64_t most) {
   }
   std::int64_t done = steps;
   if (rebuild_at >= 0) {
-    rebuild_neighbors();
+    rebuild_neighbors(choose_skin(/*rebuilding=*/true));
     compute_forces(/*advance_bonds=*/true, second_kick);
     done = rebuild_at + 1;
   } else {
@@ -1062,6 +1101,10 @@ std::int64_t Simulation::advance(std::int64_t most) {
     remember_good_state();
   }
   if (step_ % energy_sample_every == 0) check_energy();
+  if (rebuild_at < 0 && step_ % skin_review_every == 0) {
+    const double smaller = choose_skin(/*rebuilding=*/false);
+    if (smaller > 0.0) rebuild_neighbors(smaller);  // between steps: the forces of this one stand
+  }
   return done;
 }
 
@@ -1226,6 +1269,9 @@ void Simulation::write_state(StateWriter& out) const {
   out.value(hist_);
   out.value(config_.timestep);
   out.value(config_.skin);
+  out.tag("automatic skin");
+  out.value<std::uint8_t>(auto_skin_ ? 1 : 0);
+  out.value(list_step_);
   out.value(time_);
   out.value(step_);
   out.value(checked_speed_);
@@ -1273,6 +1319,9 @@ void Simulation::read_state(StateReader& in) {
   }
   if (saved_timestep != config_.timestep) in.fail("another time step");
   in.value(config_.skin);
+  in.tag("automatic skin");
+  auto_skin_ = in.value<std::uint8_t>() != 0;
+  in.value(list_step_);
   in.value(time_);
   in.value(step_);
   in.value(checked_speed_);

@@ -58,4 +58,18 @@ class NeighborList {
   std::vector<Index> cell_start_, cell_particles_;
 };
 
+/// What one list build costs, in tests of listed pairs per particle (the pair loop's test of a
+/// pair that does not touch). Measured on the granular benchmark (10,000 spheres, 2026-12-18):
+/// a build with its history carry-over took 6.5 ms, a listed pair's test 3.7 ns, so about 180.
+inline constexpr double rebuild_cost_in_pair_tests = 200.0;
+
+/// The skin that makes a step cheapest for particles whose fastest moves `travel_per_step` (m)
+/// relative to the list, given that a list of skin `skin` holds `idle_pairs` pairs that do not
+/// touch. Each step tests every listed pair, and the list lasts (skin / 2) / travel_per_step steps,
+/// after which a build costs rebuild_cost_in_pair_tests tests per particle. With the idle pairs
+/// in proportion to the skin, the sum of the two per step is least where they are equal:
+/// s* = sqrt(2 K N u s / idle). A model of counts, not of timings, so that every machine and
+/// thread count chooses the same skins and gets the same results. Infinite without idle pairs.
+double balanced_skin(double skin, std::size_t particles, std::size_t idle_pairs, double travel_per_step);
+
 }  // namespace firn

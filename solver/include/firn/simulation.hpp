@@ -25,7 +25,7 @@ struct SimulationConfig {
   /// simulation holds then: add particles, bonds and materials before.
   double timestep_fraction = 0.0;
   Vec3 gravity = Vec3::Zero();        ///< m/s^2
-  double skin = 0.0;                  ///< m; 0 chooses 0.3 x the largest radius
+  double skin = 0.0;                  ///< m; 0 chooses it as the run goes (Simulation::choose_skin)
   int sort_every = 20;                ///< re-sort for locality (NeighborList::locality_order) every N list builds (0: never)
   double expected_speed = 0.0;        ///< m/s for the contact time-step limit; 0 derives it
   bool unsafe_timestep = false;       ///< allow a step above the critical one
@@ -173,7 +173,16 @@ class Simulation {
   /// Checkpoint fields that write_state and read_state share (simulation.cpp).
   template <class Stream, class Sim>
   static void mirrored_fields(Stream& s, Sim& sim);
-  void rebuild_neighbors();
+  /// A new neighbour list (and the wall and tool candidates) with skin new_skin (m; 0 keeps it).
+  void rebuild_neighbors(double new_skin = 0.0);
+  /// The automatic skin (config skin 0), from how far the particles, walls and tools have moved
+  /// since the last build (balanced_skin). rebuilding: the skin of the list about to be built,
+  /// between a quarter and twice the present one. Otherwise (a list that has lasted a while is
+  /// reviewed) a smaller skin where the balance is below half the present one, else 0: keep it.
+  /// Always between auto_skin_least and auto_skin_most x the largest radius.
+  double choose_skin(bool rebuilding) const;
+  /// The farthest a particle, wall or tool has moved since the last build, m.
+  double largest_travel() const;
   /// Per thread: the touching candidates of the chunk it works on, as the law sees them. Cache-line aligned:
   /// the threads grow their vectors at the same time.
   struct alignas(64) WallScratch {
@@ -204,6 +213,8 @@ class Simulation {
   BondStore bonds_;
   std::vector<Wall> walls_;
   NeighborList neighbors_;
+  bool auto_skin_ = false;      ///< the scene left the skin to the solver (config skin 0)
+  std::int64_t list_step_ = 0;  ///< step_ at the last list build
   std::vector<double> pair_history_;          ///< aligned with neighbors_
   std::vector<std::uint8_t> pair_in_contact_;  ///< aligned with neighbors_
   std::vector<std::vector<double>> wall_history_;  ///< per wall, per particle
