@@ -4,9 +4,12 @@
 # ice parameters, contact model hertz + tangential history + rolling epsd2, dt 1e-7 s)
 # and prints both speeds and their ratio, one thread each.
 #   scripts/liggghts_compare.sh [STEPS]     (run firn-bench granular once first to make the cache)
+# LIGGGHTS_SKIN=m sets LIGGGHTS's neighbour skin (default 0.00015 m, 0.3 x the radius; firn chooses
+# its own, 0.00001 m on this packing: docs/model.md, "The skin").
 set -euo pipefail
 cd "$(dirname "$0")/.."
 steps="${1:-3000}"
+liggghts_skin="${LIGGGHTS_SKIN:-0.00015}"
 build="${FIRN_BUILD_DIR:-build}"
 cache="$build/bench_cache/granular_10000.txt"
 command -v liggghts > /dev/null || { echo "liggghts not found: apt-get install -y liggghts"; exit 2; }
@@ -37,7 +40,7 @@ communicate single vel yes
 units si
 hard_particles yes
 read_data packing.data
-neighbor 0.00015 bin
+neighbor $liggghts_skin bin
 neigh_modify delay 0
 fix m1 all property/global youngsModulus peratomtype 9e9
 fix m2 all property/global poissonsRatio peratomtype 0.3
@@ -63,7 +66,7 @@ EOF2
 loop=$(grep "Loop time" "$work/log.txt" | tail -1 | awk '{print $4}')
 pairs=$(grep -m1 "Neighbor list builds\|Total # of neighbors" "$work/log.txt" | tail -1 | awk '{print $NF}')
 lig=$(python3 -c "print(10000 * $steps / $loop)")
-echo "liggghts: $steps steps in $loop s: $lig particle-steps/s (neighbours listed: $pairs)"
+echo "liggghts: $steps steps in $loop s: $lig particle-steps/s (skin $liggghts_skin m, neighbours listed: $pairs)"
 firn=$("$build/bin/firn-bench" granular --threads 1 --steps "$steps" --relax 500 | awk -F= '/^bench granular/ {print $NF}')
 echo "firn:     $firn particle-steps/s"
 python3 -c "print('ratio firn / liggghts: %.2f' % ($firn / $lig))"
