@@ -500,28 +500,34 @@ void Simulation::rebuild_neighbors(double new_skin) {
   if (new_skin > 0.0) config_.skin = neighbors_.skin = new_skin;
   list_step_ = step_;
   const std::size_t hs = static_cast<std::size_t>(hist_);
-  // Remember the history of live contacts by particle identity: it must survive
-  // the re-sort and the new list's different pair order. A re-sort can also reverse a pair
-  // (its second particle now comes first), which the law's history must be told of.
+  const bool resort = config_.sort_every > 0 &&
+                      neighbors_.builds() % static_cast<std::size_t>(config_.sort_every) == 0 && p.size() > 1;
+  const auto live_history = [hs](const std::vector<double>& history, std::size_t k) {
+    const double* h = &history[k * hs];
+    return std::any_of(h, h + hs, [](double v) { return v != 0.0; });
+  };
+  // A re-sort renumbers the particles and the new list orders its pairs differently, so the history
+  // of live contacts is remembered by particle identity. It can also reverse a pair (its second
+  // particle now comes first), which the law's history must be told of.
   struct LiveContact {
     std::size_t slot;
     std::int64_t first_id;
   };
   std::unordered_map<std::uint64_t, LiveContact> live;
-  if (hs > 0) {
-    for (std::size_t k = 0; k < neighbors_.first.size(); ++k) {
-      const double* h = &pair_history_[k * hs];
-      if (std::any_of(h, h + hs, [](double v) { return v != 0.0; }))
+  if (hs > 0 && resort) {
+    for (std::size_t k = 0; k < neighbors_.first.size(); ++k)
+      if (live_history(pair_history_, k))
         live.emplace(pair_key(p.id[neighbors_.first[k]], p.id[neighbors_.second[k]]),
                      LiveContact{k, p.id[neighbors_.first[k]]});
-    }
   }
   std::vector<double> old_history;
   old_history.swap(pair_history_);
+  std::vector<Index> old_first, old_second;  // the list that ends (without a re-sort: merged below)
+  old_first.swap(neighbors_.first);
+  old_second.swap(neighbors_.second);
 
   std::vector<Index> new_index;  // new position of each particle when re-sorted; empty: unchanged
-  if (config_.sort_every > 0 && neighbors_.builds() % static_cast<std::size_t>(config_.sort_every) == 0 &&
-      p.size() > 1) {
+  if (resort) {
     const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
     const std::vector<Index> order = NeighborList::locality_order(p, 2.0 * rmax + config_.skin);
     p.permute(order);
@@ -541,15 +547,28 @@ void Simulation::rebuild_neighbors(double new_skin) {
   pair_history_.assign(neighbors_.first.size() * hs, 0.0);
   // A pair is flagged in contact when it carries history over, so the flag says when to clear it.
   pair_in_contact_.assign(neighbors_.first.size(), 0);
+  const auto carry = [&](std::size_t k, std::size_t old_k, bool reversed) {
+    double* h = &pair_history_[k * hs];
+    std::copy_n(&old_history[old_k * hs], hs, h);
+    if (reversed) law_->reverse_history(h);
+    pair_in_contact_[k] = 1;
+  };
   if (!live.empty()) {
     for (std::size_t k = 0; k < neighbors_.first.size(); ++k) {
       auto it = live.find(pair_key(p.id[neighbors_.first[k]], p.id[neighbors_.second[k]]));
-      if (it != live.end()) {
-        double* h = &pair_history_[k * hs];
-        std::copy_n(&old_history[it->second.slot * hs], hs, h);
-        if (p.id[neighbors_.first[k]] != it->second.first_id) law_->reverse_history(h);
-        pair_in_contact_[k] = 1;
-      }
+      if (it != live.end()) carry(k, it->second.slot, p.id[neighbors_.first[k]] != it->second.first_id);
+    }
+  } else if (hs > 0 && !resort) {
+    // The same particle numbers, both lists sorted by (first, second): one pass over the two finds
+    // every pair the old list also held (particles added since are numbered after all the others).
+    std::size_t old_k = 0;
+    const auto before = [](Index a1, Index a2, Index b1, Index b2) { return a1 < b1 || (a1 == b1 && a2 < b2); };
+    for (std::size_t k = 0; k < neighbors_.first.size() && old_k < old_first.size(); ++k) {
+      const Index i = neighbors_.first[k], j = neighbors_.second[k];
+      while (old_k < old_first.size() && before(old_first[old_k], old_second[old_k], i, j)) ++old_k;
+      if (old_k < old_first.size() && old_first[old_k] == i && old_second[old_k] == j &&
+          live_history(old_history, old_k))
+        carry(k, old_k, false);
     }
   }
   for (auto& wh : wall_history_) wh.resize(p.size() * hs, 0.0);  // particles may have been added
