@@ -126,8 +126,9 @@ void NeighborList::build(const ParticleStore& p) {
     for (std::size_t ii = 0; ii < n; ++ii) {
       const Index i = static_cast<Index>(ii);
       const Vec3& xi = p.position[ii];
+      const double ri = p.radius[ii];
       const auto c = g.coord(xi);
-      mine.clear();
+      std::size_t found = 0;  // candidates kept in mine[0, found)
       for (long dz = -1; dz <= 1; ++dz) {
         const long z = c[2] + dz;
         if (z < 0 || z >= g.dims[2]) continue;
@@ -138,17 +139,24 @@ void NeighborList::build(const ParticleStore& p) {
             const long x = c[0] + dx;
             if (x < 0 || x >= g.dims[0]) continue;
             const long cell = (z * g.dims[1] + y) * g.dims[0] + x;
-            for (Index k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
+            const Index begin = cell_start_[cell], end = cell_start_[cell + 1];
+            if (mine.size() < found + static_cast<std::size_t>(end - begin))
+              mine.resize(2 * (found + static_cast<std::size_t>(end - begin)));
+            // Every candidate is written and kept or not without a branch: whether j > i, and
+            // whether it is within reach, are coin tosses that would be mispredicted.
+            for (Index k = begin; k < end; ++k) {
               const Index j = cell_particles_[static_cast<std::size_t>(k)];
-              if (j <= i) continue;
-              const double reach = p.radius[ii] + p.radius[static_cast<std::size_t>(j)] + skin;
-              if ((p.position[static_cast<std::size_t>(j)] - xi).squaredNorm() < reach * reach) mine.push_back(j);
+              const double reach = ri + p.radius[static_cast<std::size_t>(j)] + skin;
+              const bool near = (p.position[static_cast<std::size_t>(j)] - xi).squaredNorm() < reach * reach;
+              mine[found] = j;
+              found += static_cast<std::size_t>(near & (j > i));
             }
           }
         }
       }
-      std::sort(mine.begin(), mine.end());
-      for (Index j : mine) {
+      std::sort(mine.begin(), mine.begin() + static_cast<std::ptrdiff_t>(found));
+      for (std::size_t q = 0; q < found; ++q) {
+        const Index j = mine[q];
         lf.push_back(i);
         ls.push_back(j);
       }
