@@ -39,9 +39,11 @@ TEST_CASE("a scene's plate tool approaches, holds a servo force, lifts, and writ
   INFO(scene.printed.str() << scene.progress.str());
   CHECK_THAT(scene.printed.str(), Contains("tool 'plate': "));
   CHECK_THAT(scene.printed.str(), Contains("2 triangles"));
-  // The bed creeps under the servo, so the hold falls a little short, by a chaotic amount: two
-  // kernels equal to rounding gave 0.049 and 0.0465 N.
-  CHECK(result(outcome, "hold_force") == Approx(0.05).epsilon(0.1));
+  // The bed (83 spheres) creeps under the servo, so the hold falls short, by a chaotic amount: runs
+  // that differ only in rounding gave 0.049 and 0.0465 N (two kernels), 0.0497 N (a fixed skin) and
+  // 0.0389 N (the automatic skin: other list builds, so other re-sorts); without re-sorts the
+  // automatic and the fixed skin both give 0.0476 N, bit for bit.
+  CHECK(result(outcome, "hold_force") == Approx(0.05).epsilon(0.25));
   CHECK(result(outcome, "plate_z") > 0.0);
 
   const auto csv = read_csv(out.path / "press.csv");
