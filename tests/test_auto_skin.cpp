@@ -3,6 +3,7 @@
 // whose skin changes must give the same particles, bit for bit, as one with a fixed skin
 // (without re-sorts, which renumber the particles at list builds).
 #include "physics_helpers.hpp"
+#include "tool_helpers.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -43,8 +44,9 @@ namespace {
 
 /// 512 ice spheres (8 x 8 x 8, 0.45-0.5 mm) with random velocities up to 0.1 m/s, 0.02-0.12 mm apart
 /// at most, over a floor under gravity, in a box: they collide with each other and the walls
-/// while most listed pairs stay apart. No re-sorts, so list builds do not renumber them.
-std::unique_ptr<firn::Simulation> scattering_spheres(double skin, int threads) {
+/// while most listed pairs stay apart. No re-sorts, so list builds do not renumber them. With
+/// `plate`, a meshed plate comes down on them at 0.3 m/s, turning slowly.
+std::unique_ptr<firn::Simulation> scattering_spheres(double skin, int threads, bool plate = false) {
   auto cfg = config(1e-6, Vec3(0, 0, -9.81), threads);
   cfg.skin = skin;
   cfg.sort_every = 0;
@@ -56,6 +58,11 @@ std::unique_ptr<firn::Simulation> scattering_spheres(double skin, int threads) {
   std::uniform_real_distribution<double> u(-0.1, 0.1);
   for (const auto& [x, r] : jittered_lattice(8, 8, 8, Vec3::Zero(), spacing, 0.45e-3, 0.5e-3, 3))
     sim->particles().add(x, r, 917.0, mat, Vec3(u(rng), u(rng), u(rng)));
+  if (plate) {
+    firn::Tool tool = make_tool("plate", plate_mesh(3.5e-3, 4), mat, Vec3(4e-3, 4e-3, 8.3e-3));
+    tool.set_motion(constant_motion(Vec3(0, 0, -0.3), Vec3(0, 0, 20.0)), 0.0);
+    sim->add_tool(std::move(tool));
+  }
   return sim;
 }
 
@@ -102,4 +109,22 @@ TEST_CASE("an automatic skin shrinks for slow spheres, and the run equals one wi
   // Every particle the same, bit for bit.
   CHECK(differing_particles(*fixed, *automatic) == 0);
   CHECK(differing_particles(*automatic, *automatic_two) == 0);
+}
+
+TEST_CASE("with a meshed tool too, an automatic skin gives the same run as a fixed one bit for bit", "[neighbor][tools]") {
+  auto fixed = scattering_spheres(0.3 * 0.5e-3, 1, /*plate=*/true);
+  auto automatic = scattering_spheres(0.0, 2, /*plate=*/true);
+  std::size_t most_tool_touching = 0;
+  for (int block = 0; block < 50; ++block) {
+    fixed->run_steps(100);
+    automatic->run_steps(100);
+    most_tool_touching = std::max(most_tool_touching, fixed->stats().tool_touching);
+  }
+  INFO("fixed: " << fixed->stats().rebuilds << " builds; automatic (skin " << automatic->config().skin
+                 << " m): " << automatic->stats().rebuilds << " builds; at most " << most_tool_touching
+                 << " tool contacts");
+  REQUIRE(most_tool_touching > 10);
+  CHECK(automatic->stats().rebuilds > fixed->stats().rebuilds + 2);
+  CHECK(differing_particles(*fixed, *automatic) == 0);
+  CHECK(fixed->tools()[0].force == automatic->tools()[0].force);
 }
