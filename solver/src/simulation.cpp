@@ -117,6 +117,16 @@ struct Simulation::PassQueues {
   ChunkQueue sums[2];  ///< alternate steps' (Simulation::advance sets one up while the threads may still use the other)
   ChunkQueue kick;     ///< a step with tools: the second half kick after the tool pass, and the next drift
   TeamBarrier barrier;  ///< between the passes of advance()'s steps (it remembers when the cores were wanted)
+  /// A step without tools has no barrier between its pairs and its sums: a chunk's sums wait
+  /// only for the pairs of the chunks that write its entries or read its particles (its
+  /// `writers`), each marked done with the step's stamp.
+  struct alignas(64) Stamp {
+    std::atomic<std::uint64_t> value{0};
+  };
+  std::unique_ptr<Stamp[]> pairs_done;
+  std::size_t stamps = 0;
+  std::uint64_t next_stamp = 1;  ///< the stamp of advance()'s next step (thread 0 counts)
+  alignas(64) std::atomic<int> threads_past_pairs{0};  ///< threads whose pairs (and counts) are done
 };
 
 void Simulation::split_into_chunks() {
@@ -138,6 +148,33 @@ void Simulation::split_into_chunks() {
     chunk_start_.push_back(lo);
   }
   chunk_start_.push_back(n);
+  // Chunk c's writers: the chunks whose pairs or bonds have a second particle in c (they write its
+  // entries and read its positions and velocities) are among chunk_writers_from_[c] .. c, since a
+  // pair's first particle comes before its second.
+  const std::size_t count = chunk_start_.size() - 1;
+  chunk_writers_from_.resize(count);
+  std::vector<std::size_t> chunk_of(n);
+  for (std::size_t c = 0; c < count; ++c) {
+    chunk_writers_from_[c] = c;
+    std::fill(chunk_of.begin() + static_cast<std::ptrdiff_t>(chunk_start_[c]),
+              chunk_of.begin() + static_cast<std::ptrdiff_t>(chunk_start_[c + 1]), c);
+  }
+  const auto note_writers = [&](const std::vector<Index>& first, const std::vector<Index>& second) {
+    for (std::size_t k = 0; k < first.size(); ++k) {
+      std::size_t& from = chunk_writers_from_[chunk_of[static_cast<std::size_t>(second[k])]];
+      from = std::min(from, chunk_of[static_cast<std::size_t>(first[k])]);
+    }
+  };
+  if (indexed) {
+    note_writers(neighbors_.first, neighbors_.second);
+    note_writers(bonds_.first, bonds_.second);
+  } else {
+    chunk_writers_from_.assign(count, 0);  // not indexed yet: every chunk before
+  }
+  if (queues_->stamps != count) {
+    queues_->pairs_done = std::make_unique<PassQueues::Stamp[]>(count);
+    queues_->stamps = count;
+  }
 }
 
 void Simulation::share_force_pass() {
@@ -623,7 +660,7 @@ void Simulation::compute_forces(bool advance_bonds, double half_kick) {
   if (!tools_.empty()) compute_tool_contacts();
 }
 
-void Simulation::pairs_pass(bool advance_bonds, bool reset_forces, ForcePassCounts& counts) {
+void Simulation::pairs_pass(bool advance_bonds, bool reset_forces, ForcePassCounts& counts, std::uint64_t stamp) {
   ParticleStore& p = particles_;
   const std::size_t n = p.size();
   const std::size_t nbonds = bond_law_ ? bonds_.size() : 0;
@@ -683,6 +720,7 @@ void Simulation::pairs_pass(bool advance_bonds, bool reset_forces, ForcePassCoun
                                         chunk_wall_force_.data() + c * walls_.size());
       if (t == 0) counts.wall_seconds += seconds_since(tw);
     }
+    if (stamp > 0) queues_->pairs_done[c].value.store(stamp, std::memory_order_release);
   });
 #pragma omp atomic
   counts.touching += touching;
@@ -690,9 +728,11 @@ void Simulation::pairs_pass(bool advance_bonds, bool reset_forces, ForcePassCoun
   counts.broken += broken;
 #pragma omp atomic
   counts.wall_touching += wall_touching;
+  if (stamp > 0) queues_->threads_past_pairs.fetch_add(1, std::memory_order_release);
 }
 
-bool Simulation::sums_pass(ChunkQueue& queue, double half_kick, const NeighborList* drift_list, bool drift) {
+bool Simulation::sums_pass(ChunkQueue& queue, double half_kick, const NeighborList* drift_list, bool drift,
+                           std::uint64_t writers_stamp) {
   ParticleStore& p = particles_;
   const std::size_t nbonds = bond_law_ ? bonds_.size() : 0;
   const std::size_t ncand = law_ ? candidate_particle_.size() : 0;
@@ -708,6 +748,9 @@ bool Simulation::sums_pass(ChunkQueue& queue, double half_kick, const NeighborLi
   bool moved = false;
   queue.run(thread_id(), [&](std::size_t c) {
     const std::size_t begin = chunk_start_[c], end = chunk_start_[c + 1];
+    if (writers_stamp > 0)
+      for (std::size_t w = chunk_writers_from_[c]; w <= c; ++w)
+        wait_until([&] { return queues_->pairs_done[w].value.load(std::memory_order_acquire) == writers_stamp; });
     passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
       if (drift)  // and the next step's first half kick and drift, while the particles are at hand
         moved |= passes::sum_kick_and_drift<in_lanes>(p, begin, end, entries, 0.5 * dt, dt, config_.gravity, drift_list);
@@ -1009,9 +1052,14 @@ std::int64_t Simulation::advance(std::int64_t most) {
   const std::size_t chunks = chunk_start_.size() - 1;
   share_force_pass();
   queues_->drift.reset(chunks, threads_);
+  queues_->threads_past_pairs.store(0, std::memory_order_relaxed);
+  const std::uint64_t stamp_base = queues_->next_stamp;  // the stamps of this call's steps: stamp_base + s
+  queues_->next_stamp += static_cast<std::uint64_t>(steps);
   // Written during one step and read after the next barrier, so every thread takes the same
-  // decision: `moved` alternates between two flags, as the sums' queues do (see below).
-  int moved[2] = {0, 0};
+  // decision: `moved` rotates through three flags. The master clears the one two steps ahead: with
+  // no barrier between a step's pairs and sums, a thread may set the next step's flag before the
+  // master is past this step's barrier.
+  int moved[3] = {0, 0, 0};
   std::int64_t rebuild_at = -1;  // the step (of this call) that left the region for a rebuild
   ForcePassCounts counts;
   // Thread 0's clock: the particle passes (kicks, drift, sums) count as integrate, the pairs,
@@ -1039,36 +1087,43 @@ std::int64_t Simulation::advance(std::int64_t most) {
     for (std::int64_t s = 0;; ++s) {
       if (moved_mine) {
 #pragma omp atomic
-        moved[s % 2] |= 1;
+        moved[s % 3] |= 1;
       }
       barrier.wait(team);
-      // Every thread sees the same flags here. Between this barrier and the next the master sets
-      // up what the threads use after that one: the other `moved` flag (last read after the
-      // previous barrier of this kind) and this step's sums queue (last used two steps ago).
+      // Every thread sees the same flags here. After it the master sets up what the threads use
+      // only after the next one (which waits for the master): the `moved` flag two steps ahead
+      // (last read after the previous barrier) and the next step's sums queue (last used in the
+      // step before this one).
       if (t == 0) {
         forces_since = Clock::now();
         stats_.integrate += seconds_between(particles_since, forces_since);
       }
-      if (wall_moved_far || moved[s % 2] || !list) {
+      if (wall_moved_far || moved[s % 3] || !list) {
         if (t == 0) rebuild_at = s;
         break;
       }
       if (t == 0) {
-        moved[(s + 1) % 2] = 0;
-        queues_->sums[s % 2].reset(chunks, threads_);
+        moved[(s + 2) % 3] = 0;
+        queues_->sums[(s + 1) % 2].reset(chunks, threads_);  // the next step's (last used in the one before)
         if (tool_step) queues_->kick.reset(chunks, threads_);
       }
-      pairs_pass(/*advance_bonds=*/true, /*reset_forces=*/false, counts);
-      barrier.wait(team);
+      const std::uint64_t stamp = stamp_base + static_cast<std::uint64_t>(s);
+      // Without tools the sums follow the pairs chunk by chunk (sums_pass); with tools, whose pass
+      // needs every sum, after a barrier.
+      pairs_pass(/*advance_bonds=*/true, /*reset_forces=*/false, counts, tool_step ? 0 : stamp);
+      if (tool_step) barrier.wait(team);
       const bool last = s + 1 == steps;
       if (t == 0) {
         particles_since = Clock::now();
         force_seconds = seconds_between(forces_since, particles_since);
       }
       if (!tool_step) {
-        moved_mine = sums_pass(queues_->sums[s % 2], second_kick, list, /*drift=*/!last);
+        moved_mine = sums_pass(queues_->sums[s % 2], second_kick, list, /*drift=*/!last, stamp);
         if (last) break;
         if (t == 0) {
+          // The step's counts, wall sums and pairs queue are complete once every thread is past its pairs.
+          wait_until([&] { return queues_->threads_past_pairs.load(std::memory_order_acquire) == team; });
+          queues_->threads_past_pairs.store(0, std::memory_order_relaxed);
           finish_force_pass(counts, force_seconds);
           counts = ForcePassCounts{};
           next_step();

@@ -15,6 +15,19 @@ namespace firn {
 /// sleeping vCPU takes tens to hundreds of microseconds to wake, often longer than the pass
 /// that follows: the awake thread did the whole pass alone in about half the steps measured.
 /// Yielding keeps the vCPU awake while no other task wants it and gives it away when one does.
+/// Spins until ready() (about as long as TeamBarrier does), then gives the core away between tries:
+/// the thread waited for may be off its core when a machine runs more threads than it has cores.
+template <class Ready>
+void wait_until(const Ready& ready) {
+  for (int k = 0; k < 200; ++k) {
+    if (ready()) return;
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+  }
+  while (!ready()) sched_yield();
+}
+
 class TeamBarrier {
  public:
   /// Waits until all `team` threads of the region have called it (each with the same team).

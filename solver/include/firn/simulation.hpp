@@ -131,12 +131,17 @@ class Simulation {
   /// One thread's share of a force pass's pairs, bonds and walls (every thread of a parallel
   /// region calls it; it adds what it counted to `counts`). reset_forces = false: the drift has
   /// already set every force to m g and torque to zero.
-  void pairs_pass(bool advance_bonds, bool reset_forces, ForcePassCounts& counts);
+  /// stamp > 0: each chunk is marked done with it as it ends (see sums_pass), and the thread counts
+  /// itself past the pass at its end.
+  void pairs_pass(bool advance_bonds, bool reset_forces, ForcePassCounts& counts, std::uint64_t stamp = 0);
   /// One thread's share of the sums after pairs_pass (after a barrier): each particle adds its
   /// entries as second particle and against walls, then (half_kick > 0) gets the second half
   /// kick, then (drift) the next step's first half kick and drift, checked against drift_list
   /// (nullptr: not checked). Returns whether one of its particles moved too far.
-  bool sums_pass(ChunkQueue& queue, double half_kick, const NeighborList* drift_list, bool drift);
+  /// writers_stamp > 0: instead of a barrier after pairs_pass, each chunk first waits for its
+  /// writers' pairs to be marked done with that stamp.
+  bool sums_pass(ChunkQueue& queue, double half_kick, const NeighborList* drift_list, bool drift,
+                 std::uint64_t writers_stamp = 0);
   /// Runs between 1 and `most` steps in one parallel region (see the .cpp); returns how many.
   std::int64_t advance(std::int64_t most);
   /// Moves the walls and tools by one step; returns whether one has now travelled far enough
@@ -149,6 +154,8 @@ class Simulation {
   /// Cuts the particles into chunk_start_'s chunks of about equal work (pairs, bonds, particles).
   void split_into_chunks();
   std::vector<std::size_t> chunk_start_;  ///< chunk c: particles [chunk_start_[c], chunk_start_[c + 1])
+  /// The first chunk whose pairs or bonds reach a particle of chunk c (<= c): see sums_pass.
+  std::vector<std::size_t> chunk_writers_from_;
   struct PassQueues;
   std::unique_ptr<PassQueues> queues_;
   /// After the force pass: the walls' reaction forces and the statistics (the tools' contacts are
