@@ -1036,10 +1036,10 @@ std::int64_t Simulation::advance(std::int64_t most) {
   // list's rebuild trigger; then the new forces, and the second half kick as each particle sums
   // its forces. One parallel region runs several steps: a step's sums, second half kick, and the
   // next step's first half kick and drift are one pass over each chunk, and the threads meet
-  // twice a step (before and after the pairs) instead of four times. With tools, whose forces
-  // come after the sums, the second half kick and the next drift are a pass of their own after
-  // the tool pass, and the threads meet twice more. The region ends at a rebuild and at a
-  // watchdog step.
+  // once a step, before the pairs (the rebuild trigger); each chunk's sums then wait only for the
+  // pairs of its writers (sums_pass). With tools, whose forces come after the sums, the threads
+  // also meet after the pairs, and the second half kick and the next drift are a pass of their
+  // own after the tool pass: four barriers. The region ends at a rebuild and at a watchdog step.
   const std::int64_t to_watchdog = energy_sample_every - step_ % energy_sample_every;
   const std::int64_t steps = std::min(most, to_watchdog);
   const bool tool_step = !tools_.empty();
