@@ -69,17 +69,31 @@ fi
 # move the kill past the run's end.
 total_steps=$(sed -n 's/^firn: ran \([0-9]*\) steps.*/\1/p' "$work/whole.log" | awk '{ s += $1 } END { print s + 0 }')
 [ "$total_steps" -gt 0 ] || fail "the uninterrupted run printed no 'firn: ran N steps'"
-start_checkpointed_run "$work/cut" "$work/cut.log"
 last_checkpoint_step() {
   local step
   step=$(sed -n 's/^firn: checkpoint at step \([0-9]*\):.*/\1/p' "$work/cut.log" | tail -n 1)
   echo "${step:-0}"
 }
 at=${RESUME_AT:-60}
-while kill -0 "$pid" 2>/dev/null && [ "$(last_checkpoint_step)" -lt $((at * total_steps / 100)) ]; do
-  sleep 0.02
+# A SIGKILL is sent to a stopped run. One that ended in the moment between the last poll and the
+# signal (a finished run removes its checkpoint) is tried again, cut earlier.
+for attempt in 1 2 3; do
+  rm -rf "$work/cut"
+  start_checkpointed_run "$work/cut" "$work/cut.log"
+  while kill -0 "$pid" 2>/dev/null && [ "$(last_checkpoint_step)" -lt $((at * total_steps / 100)) ]; do
+    sleep 0.02
+  done
+  if [ "$signal" = KILL ]; then
+    kill -STOP "$pid" 2>/dev/null && [ -s "$work/cut/checkpoint.firn" ] && kill -KILL "$pid" 2>/dev/null && break
+  else
+    kill -"$signal" "$pid" 2>/dev/null && break
+  fi
+  kill -KILL "$pid" 2>/dev/null
+  wait "$pid" 2>/dev/null
+  [ $attempt -lt 3 ] || fail "the run ended before it was killed, three times (last checkpoint at step $(last_checkpoint_step) of $total_steps)"
+  echo "attempt $attempt: the run ended before it was killed; again, cut at $((at / 2)) %"
+  at=$((at / 2))
 done
-kill -"$signal" "$pid" 2>/dev/null || fail "the run had ended before it was killed (last checkpoint at step $(last_checkpoint_step) of $total_steps)"
 wait "$pid"
 status=$?
 if [ "$signal" = INT ]; then
