@@ -8,6 +8,30 @@
 
 namespace firn {
 
+/// How long a waiting thread spins before it yields: about 5 us, most arrivals at a barrier come
+/// within a chunk's time of each other.
+inline constexpr int spin_tries = 200;
+
+/// Spins (with the CPU's pause hint) until ready() or `spins` tries are spent; returns ready().
+template <class Ready>
+bool spin_until(const Ready& ready, int spins) {
+  for (int k = 0; k < spins; ++k) {
+    if (ready()) return true;
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+  }
+  return ready();
+}
+
+/// Spins until ready() (as long as TeamBarrier does), then gives the core away between tries:
+/// the thread waited for may be off its core when a machine runs more threads than it has cores.
+template <class Ready>
+void wait_until(const Ready& ready) {
+  if (spin_until(ready, spin_tries)) return;
+  while (!ready()) sched_yield();
+}
+
 /// Where the threads of a team wait for each other between two passes of a step. A thread that
 /// arrives early spins for a moment, then yields its core in a loop, and only then sleeps.
 /// Why not OpenMP's barrier: with passive waiting (firn's default, so that threads do not starve
@@ -15,19 +39,6 @@ namespace firn {
 /// sleeping vCPU takes tens to hundreds of microseconds to wake, often longer than the pass
 /// that follows: the awake thread did the whole pass alone in about half the steps measured.
 /// Yielding keeps the vCPU awake while no other task wants it and gives it away when one does.
-/// Spins until ready() (about as long as TeamBarrier does), then gives the core away between tries:
-/// the thread waited for may be off its core when a machine runs more threads than it has cores.
-template <class Ready>
-void wait_until(const Ready& ready) {
-  for (int k = 0; k < 200; ++k) {
-    if (ready()) return;
-#if defined(__x86_64__) || defined(__i386__)
-    __builtin_ia32_pause();
-#endif
-  }
-  while (!ready()) sched_yield();
-}
-
 class TeamBarrier {
  public:
   /// Waits until all `team` threads of the region have called it (each with the same team).
@@ -40,12 +51,7 @@ class TeamBarrier {
       return;
     }
     const auto passed = [&] { return generation_.load(std::memory_order_acquire) != generation; };
-    for (int k = 0; k < spins; ++k) {
-      if (passed()) return;
-#if defined(__x86_64__) || defined(__i386__)
-      __builtin_ia32_pause();
-#endif
-    }
+    if (spin_until(passed, spin_tries)) return;
     using Clock = std::chrono::steady_clock;
     auto now = Clock::now();
     if (now >= yield_again_.load(std::memory_order_relaxed)) {
@@ -67,7 +73,6 @@ class TeamBarrier {
   }
 
  private:
-  static constexpr int spins = 200;  // about 5 us: most arrivals within a chunk's time of each other
   static constexpr std::chrono::microseconds yield_for{2000};
   static constexpr std::chrono::microseconds busy_yield{50};
   static constexpr std::chrono::milliseconds without_yielding{100};
