@@ -46,3 +46,18 @@ add_test(NAME cli_info_plugin_path
          COMMAND ${CMAKE_COMMAND} -E env FIRN_PLUGIN_PATH=/firn/first:/firn/second $<TARGET_FILE:firn> info)
 set_tests_properties(cli_info_plugin_path PROPERTIES
                      PASS_REGULAR_EXPRESSION "  /firn/first[^\n]*\n  /firn/second[^\n]*\n  [^\n]*/plugins.*plugins found: [1-9].*hertz_mindlin")
+
+# A tool velocity function that fails mid-run (a Lua error, or a value that is not finite), on 1
+# and 2 threads: exit status 1 (not an abort from an exception leaving the threads' region), a
+# message naming the function's file and line and the simulated time, and the frames written
+# before it still there.
+foreach(fail error nan)
+  foreach(threads 1 2)
+    set(out ${FIRN_CLI_OUT}_tool_velocity_${fail}_${threads})
+    add_test(NAME cli_tool_velocity_fails_${fail}_${threads}_threads
+             COMMAND sh -c "rm -rf '${out}'; \"$<TARGET_FILE:firn>\" run \"${FIRN_CLI_SCENES}/bad_tool_velocity.lua\" --set fail=${fail} --threads ${threads} --out '${out}' 2>&1; status=$?; echo \"status $status\"; grep -c 'DataSet ' '${out}/particles.pvd'"
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/scenes)
+    set_tests_properties(cli_tool_velocity_fails_${fail}_${threads}_threads PROPERTIES TIMEOUT 120
+      PASS_REGULAR_EXPRESSION "bad_tool_velocity.lua:12\\)[^\n]*at t = 0.000(19|20)[0-9]* s[^\n]*\nstatus 1\n[2-9]\n")
+  endforeach()
+endforeach()

@@ -54,12 +54,20 @@ void read_velocity(lua_State* L, const Args& args, const char* key, Vec3& consta
   if (!args.has(key)) return;
   args.push(key);
   if (lua_type(L, -1) == LUA_TFUNCTION) {
+    lua_Debug where;  // the function's file and line, for its errors during the run
+    lua_pushvalue(L, -1);
+    lua_getinfo(L, ">S", &where);
     const int ref = luaL_ref(L, LUA_REGISTRYINDEX);  // kept for the scene's lifetime
-    const std::string what = std::string("the function of key '") + key + "'";
+    const std::string what = std::string("the function of key '") + key + "' (" + where.short_src + ":" +
+                             std::to_string(where.linedefined) + ")";
     of_time = [L, ref, what](double t) {
       lua_rawgeti(L, LUA_REGISTRYINDEX, ref);
       lua_pushnumber(L, t);
-      protected_call(L, 1, 1);
+      try {
+        protected_call(L, 1, 1);
+      } catch (const LuaError& e) {  // the solver calls it mid-run: say which function, and when
+        throw LuaError(std::string(e.what()) + " (in " + what + ", at t = " + format_number(t) + " s)");
+      }
       const Vec3 v = read_vec3(L, -1, what + " (at t = " + format_number(t) + " s)");
       lua_pop(L, 1);
       return v;

@@ -72,10 +72,10 @@ void Tool::update_velocity(double time) {
     const Vec3 across = m.velocity_of_time ? m.velocity_of_time(time) : m.velocity;
     velocity_ = speed * m.axis + (across - across.dot(m.axis) * m.axis);
     angular_velocity_ = m.angular_velocity_of_time ? m.angular_velocity_of_time(time) : m.angular_velocity;
-    return;
+  } else {
+    velocity_ = m.velocity_of_time ? m.velocity_of_time(time) : m.velocity;
+    angular_velocity_ = m.angular_velocity_of_time ? m.angular_velocity_of_time(time) : m.angular_velocity;
   }
-  velocity_ = m.velocity_of_time ? m.velocity_of_time(time) : m.velocity;
-  angular_velocity_ = m.angular_velocity_of_time ? m.angular_velocity_of_time(time) : m.angular_velocity;
   if (!velocity_.allFinite() || !angular_velocity_.allFinite())
     throw Error("tool '" + name + "': its velocity at t = " + std::to_string(time) + " s is not finite");
 }

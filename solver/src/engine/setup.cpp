@@ -1,0 +1,305 @@
+// Setting a simulation up: its laws, bonds, walls and tools, prepare()'s checks, and the time step.
+#include "internal.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+namespace firn::detail {
+
+Engine::Engine(SimulationConfig config) : config_(std::move(config)) {
+  if (config_.timestep_fraction < 0.0 || !std::isfinite(config_.timestep_fraction))
+    throw Error("timestep_fraction must be >= 0, got " + std::to_string(config_.timestep_fraction));
+  if (config_.timestep_fraction > 1.0 && !config_.unsafe_timestep)
+    throw Error("timestep_fraction " + std::to_string(config_.timestep_fraction) +
+                " is above the critical step (1): the run would be unstable; set unsafe_timestep = true to force it");
+  timestep_fixed_ = config_.timestep_fraction == 0.0;
+  if (timestep_fixed_ && (!(config_.timestep > 0.0) || !std::isfinite(config_.timestep)))
+    throw Error("timestep must be > 0 s, got " + std::to_string(config_.timestep));
+  if (!config_.gravity.allFinite()) throw Error("gravity is not finite");
+  if (config_.skin < 0.0) throw Error("skin must be >= 0 m");
+  threads_ = config_.threads > 0 ? config_.threads : thread_count();
+  neighbors_.threads = threads_;
+  wall_scratch_.resize(static_cast<std::size_t>(std::max(threads_, 1)));
+  queues_ = std::make_unique<PassQueues>();
+}
+
+Engine::~Engine() = default;
+
+void Engine::set_contact_law(std::unique_ptr<ContactLaw> law) {
+  law_ = std::move(law);
+  prepared_ = false;
+  law_ready_ = false;
+}
+
+std::size_t Engine::add_bonds(const std::vector<Index>& group, double distance, const BondParameters& parameters) {
+  parameters.validate();
+  const ParticleStore& p = particles_;
+  if (group.empty() || !(distance > 0)) return 0;
+  std::vector<char> member(p.size(), 0);
+  for (Index i : group) member.at(static_cast<std::size_t>(i)) = 1;
+  double rmin = std::numeric_limits<double>::infinity();
+  for (Index i : group) rmin = std::min(rmin, p.radius[static_cast<std::size_t>(i)]);
+  // A list with skin = distance - 2 rmin holds every pair closer than `distance`.
+  NeighborList candidates;
+  candidates.skin = std::max(0.0, distance - 2.0 * rmin);
+  candidates.build(p);
+  std::size_t made = 0;
+  for (std::size_t k = 0; k < candidates.first.size(); ++k) {
+    const Index i = candidates.first[k], j = candidates.second[k];
+    if (!member[static_cast<std::size_t>(i)] || !member[static_cast<std::size_t>(j)]) continue;
+    const double length = (p.position[i] - p.position[j]).norm();
+    if (length >= distance) continue;
+    bonds_.add(i, j, length, std::min(p.radius[i], p.radius[j]), parameters);
+    ++made;
+  }
+  // Keep the store ordered by first particle (threads take slices of it).
+  std::vector<Index> identity(p.size());
+  std::iota(identity.begin(), identity.end(), 0);
+  bonds_.renumber(identity);
+  prepared_ = false;
+  return made;
+}
+
+std::vector<int> Engine::intact_bond_count() const {
+  std::vector<int> count(particles_.size(), 0);
+  for (std::size_t b = 0; b < bonds_.size(); ++b)
+    if (!bonds_.broken[b]) {
+      ++count[static_cast<std::size_t>(bonds_.first[b])];
+      ++count[static_cast<std::size_t>(bonds_.second[b])];
+    }
+  return count;
+}
+
+Index Engine::add_wall(Wall wall) {
+  if (wall.kind == Wall::Kind::plane) {
+    if (!(wall.plane.normal.norm() > 0)) throw Error("wall '" + wall.name + "': normal must not be zero");
+    wall.plane.normal.normalize();
+    wall.plane.axis_u -= wall.plane.axis_u.dot(wall.plane.normal) * wall.plane.normal;
+    if (wall.plane.half_u > 0 && !(wall.plane.axis_u.norm() > 0))
+      throw Error("wall '" + wall.name + "': axis_u must not be parallel to the normal");
+    if (wall.plane.axis_u.norm() > 0) wall.plane.axis_u.normalize();
+  } else {
+    if (!(wall.cylinder.axis.norm() > 0)) throw Error("wall '" + wall.name + "': axis must not be zero");
+    if (!(wall.cylinder.radius > 0)) throw Error("wall '" + wall.name + "': radius must be > 0");
+    wall.cylinder.axis.normalize();
+  }
+  walls_.push_back(std::move(wall));
+  prepared_ = false;
+  return static_cast<Index>(walls_.size() - 1);
+}
+
+Index Engine::add_tool(Tool tool) {
+  if (tool.name.empty()) tool.name = "tool " + std::to_string(tools_.size() + 1);
+  if (tool.mesh.triangle_count() == 0) throw Error("tool '" + tool.name + "' has no triangles");
+  if (!tool.position.allFinite() || !tool.orientation.coeffs().allFinite())
+    throw Error("tool '" + tool.name + "': its placement is not finite");
+  tool.orientation.normalize();
+  tools_.push_back(std::move(tool));
+  prepared_ = false;
+  return static_cast<Index>(tools_.size() - 1);
+}
+
+double Engine::timestep() {
+  if (timestep_fixed_) return config_.timestep;
+  if (law_ && !law_ready_) {  // the contact limit needs the law's material tables
+    law_->prepare(materials_);
+    law_ready_ = true;
+  }
+  const TimeStepReport r = time_step_report();
+  if (!std::isfinite(r.critical))
+    throw Error("timestep_fraction: the critical step is not known yet (" + r.limited_by +
+                "): add the particles and bonds before the first call that needs the time step");
+  config_.timestep = config_.timestep_fraction * r.critical;
+  timestep_fixed_ = true;
+  return config_.timestep;
+}
+
+TimeStepReport Engine::time_step_report() const {
+  TimeStepReport r;
+  r.chosen = timestep_fixed_ ? config_.timestep : 0.0;
+  const double inf = std::numeric_limits<double>::infinity();
+  r.rayleigh = inf;
+  r.contact = inf;
+  const ParticleStore& p = particles_;
+  if (p.size() == 0) {
+    r.critical = inf;
+    r.limited_by = "nothing (no particles)";
+    return r;
+  }
+  // Smallest particle of each material in use: it has the shortest Rayleigh step and contact.
+  const std::size_t nmat = materials_.size();
+  std::vector<double> rmin(nmat, inf);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    auto& m = rmin[static_cast<std::size_t>(p.material[i])];
+    m = std::min(m, p.radius[i]);
+  }
+  double speed = config_.expected_speed;
+  if (speed <= 0.0) {
+    // Derived: the fastest particle or wall now, or a free fall over the packing's height.
+    double lo = inf, hi = -inf;
+    const double g = config_.gravity.norm();
+    const Vec3 down = g > 0 ? Vec3(config_.gravity / g) : Vec3::UnitZ();
+    for (const auto& x : p.position) {
+      lo = std::min(lo, x.dot(down));
+      hi = std::max(hi, x.dot(down));
+    }
+    speed = std::max(max_speed(), std::sqrt(2.0 * g * (hi - lo)));
+    for (const auto& w : walls_) speed = std::max(speed, w.velocity.norm());
+    for (const auto& t : tools_) speed = std::max(speed, t.top_speed(time_));
+    speed = std::max(speed, 0.01);
+  }
+  r.speed = speed;
+  for (std::size_t a = 0; a < nmat; ++a) {
+    if (rmin[a] == inf) continue;
+    const Material& ma = materials_[static_cast<Index>(a)];
+    r.rayleigh = std::min(r.rayleigh, rayleigh_time_step(ma, rmin[a]));
+    if (!law_ready_) continue;
+    const double mass = ma.density * 4.0 / 3.0 * pi * std::pow(rmin[a], 3);
+    for (std::size_t b = 0; b < nmat; ++b) {
+      if (rmin[b] == inf) continue;
+      const double mb = materials_[static_cast<Index>(b)].density * 4.0 / 3.0 * pi * std::pow(rmin[b], 3);
+      const double reff = rmin[a] * rmin[b] / (rmin[a] + rmin[b]);
+      const double meff = mass * mb / (mass + mb);
+      r.contact = std::min(r.contact, contact_stability_limit(law_->contact_duration(
+                                          materials_.pair_index(static_cast<Index>(a), static_cast<Index>(b)), reff,
+                                          meff, speed)));
+    }
+    auto against_body = [&](Index material) {
+      r.contact = std::min(r.contact, contact_stability_limit(law_->contact_duration(
+                                          materials_.pair_index(static_cast<Index>(a), material), rmin[a], mass, speed)));
+    };
+    for (const auto& w : walls_) against_body(w.material);
+    for (const auto& t : tools_) against_body(t.material);
+  }
+  // Bonds: the largest w^2 of M^-1/2 K M^-1/2 (K the linearised bond springs) is at
+  // most the largest row sum of the norms of its 3x3 blocks (block Gershgorin). Per
+  // particle, a translation row and a rotation row; a, the lever of the contact point.
+  r.bond = inf;
+  if (bonds_.size() > 0) {
+    std::vector<double> row_t(p.size(), 0.0), row_r(p.size(), 0.0);
+    for (std::size_t b = 0; b < bonds_.size(); ++b) {
+      if (bonds_.broken[b]) continue;
+      const std::size_t i = static_cast<std::size_t>(bonds_.first[b]), j = static_cast<std::size_t>(bonds_.second[b]);
+      const double rb = bonds_.radius[b], area = pi * rb * rb, inertia = 0.25 * pi * rb * rb * rb * rb;
+      const double polar = 2.0 * inertia, kn = bonds_.kn[b], ks = bonds_.ks[b], len = bonds_.rest_length[b];
+      const double kt = std::max(kn, ks) * area, ksa = ks * area;
+      const double a[2] = {0.5 * (len + p.radius[i] - p.radius[j]), 0.5 * (len + p.radius[j] - p.radius[i])};
+      const std::size_t ix[2] = {i, j};
+      const double sm[2] = {std::sqrt(p.inv_mass[i]), std::sqrt(p.inv_mass[j])};
+      const double si[2] = {std::sqrt(p.inv_inertia[i]), std::sqrt(p.inv_inertia[j])};
+      const double cross = std::max(ks * polar, std::abs(ksa * a[0] * a[1] - kn * inertia));
+      for (int s = 0; s < 2; ++s) {
+        const int o = 1 - s;
+        row_t[ix[s]] += kt * sm[s] * (sm[s] + sm[o]) + ksa * sm[s] * (a[s] * si[s] + a[o] * si[o]);
+        row_r[ix[s]] += std::max(ks * polar, ksa * a[s] * a[s] + kn * inertia) * si[s] * si[s] +
+                        cross * si[s] * si[o] + ksa * a[s] * si[s] * (sm[s] + sm[o]);
+      }
+    }
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const double omega2 = std::max(row_t[i], row_r[i]);
+      if (omega2 > 0) r.bond = std::min(r.bond, 2.0 / std::sqrt(omega2));
+    }
+  }
+  r.critical = std::min({r.rayleigh, r.contact, r.bond});
+  r.limited_by = r.critical == r.rayleigh ? "rayleigh" : r.critical == r.contact ? "contact" : "bond";
+  return r;
+}
+
+void Engine::prepare() {
+  const ParticleStore& p = particles_;
+  const auto nmat = static_cast<Index>(materials_.size());
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.material[i] < 0 || p.material[i] >= nmat)
+      throw Error("particle " + std::to_string(i) + " has material id " + std::to_string(p.material[i]) +
+                  " but only " + std::to_string(nmat) + " materials are defined");
+  for (const auto& w : walls_)
+    if (w.material < 0 || w.material >= nmat) throw Error("wall '" + w.name + "' has an undefined material");
+  for (const auto& t : tools_)
+    if (t.material < 0 || t.material >= nmat) throw Error("tool '" + t.name + "' has an undefined material");
+  if (p.size() > 0 && !law_) throw Error("no contact law set: the scene must name one (e.g. contact = \"hertz_mindlin\")");
+  if (bonds_.size() > 0 && !bond_law_)
+    throw Error("the scene has bonds but no bond law (e.g. \"parallel_bond\")");
+  if (law_) law_->prepare(materials_);
+  law_ready_ = law_ != nullptr;
+  timestep();
+  const int history_size = law_ ? law_->history_size() : 0;
+  // Prepared before with the same law: particles, walls or tools were added between
+  // stages. The contacts keep their history (a heap being filled must not lose its
+  // friction springs at every insertion), and the forces of the last step stand.
+  const bool again = prepared_once_ && law_.get() == prepared_law_ && history_size == hist_;
+  hist_ = history_size;
+
+  const TimeStepReport r = time_step_report();
+  checked_speed_ = r.speed;
+  if (r.fraction() > 1.0 && !config_.unsafe_timestep) {
+    std::ostringstream o;
+    o << "time step " << r.chosen << " s is " << r.fraction() << " x the critical step " << r.critical
+      << " s (limited by the " << r.limited_by << " limit; Rayleigh " << r.rayleigh << " s, contact "
+      << r.contact << " s at " << r.speed << " m/s, bonds " << r.bond << " s): the run would be unstable. "
+      << "Reduce the time step, or set unsafe_timestep = true to force it";
+    throw Error(o.str());
+  }
+  if (config_.skin == 0.0 && p.size() > 0) {
+    auto_skin_ = true;
+    config_.skin = auto_skin_start * *std::max_element(p.radius.begin(), p.radius.end());
+  }
+  neighbors_.skin = config_.skin;
+
+  const std::size_t hs = static_cast<std::size_t>(hist_);
+  if (again) {
+    wall_history_.resize(walls_.size());
+    for (auto& wh : wall_history_) wh.resize(p.size() * hs, 0.0);
+    tool_candidates_.resize(tools_.size());
+  } else {
+    wall_history_.assign(walls_.size(), std::vector<double>(p.size() * hs, 0.0));
+    tool_candidates_.assign(tools_.size(), ToolCandidates{});
+    pair_history_.clear();
+    neighbors_.first.clear();
+    neighbors_.second.clear();
+  }
+  build_tool_indexes();
+  prepared_ = true;
+  prepared_once_ = true;
+  prepared_particles_ = p.size();
+  prepared_law_ = law_.get();
+  rebuild_neighbors();
+  if (again) return;  // new particles start their first half kick with zero force: a dt/2 lag
+  compute_forces(/*advance_bonds=*/false);
+  // That pass only gives the forces for the first half kick: its spring
+  // increments would count the first step twice.
+  std::fill(pair_history_.begin(), pair_history_.end(), 0.0);
+  for (auto& wh : wall_history_) std::fill(wh.begin(), wh.end(), 0.0);
+  for (auto& tc : tool_candidates_)
+    for (auto& st : tc.state) std::fill(st.history.begin(), st.history.end(), 0.0);
+  for (auto& t : tools_) {
+    t.reset_means();
+    t.reset_triangle_forces();
+  }
+}
+
+void Engine::build_tool_indexes() {
+  const ParticleStore& p = particles_;
+  if (tools_.empty() || p.size() == 0) return;
+  // Cells about a particle's reach: a query then visits a few cells.
+  const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
+  for (auto& t : tools_) t.mesh.build_index(2.0 * (rmax + config_.skin));
+}
+
+double Engine::kinetic_energy() const {
+  const ParticleStore& p = particles_;
+  double e = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    e += 0.5 * p.mass[i] * p.velocity[i].squaredNorm() +
+         0.5 * p.angular_velocity[i].squaredNorm() / p.inv_inertia[i];
+  return e;
+}
+
+double Engine::max_speed() const {
+  double v2 = 0.0;
+  for (const auto& v : particles_.velocity) v2 = std::max(v2, v.squaredNorm());
+  return std::sqrt(v2);
+}
+
+}  // namespace firn::detail
