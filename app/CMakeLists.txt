@@ -6,9 +6,13 @@ target_include_directories(firn_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${LUA_I
 target_link_libraries(firn_scene PUBLIC firn::solver ${LUA_LIBRARIES})
 # Where the scene layer finds resources/snow.lua (firn.snow): FIRN_RESOURCE_DIR, then the
 # source tree, then the installed copy.
+# Where `require "lib.NAME"` looks after the scene's own folder: the source tree's scenes/,
+# then the installed copy.
 target_compile_definitions(firn_scene PRIVATE
-  FIRN_RESOURCE_DIRS="${PROJECT_SOURCE_DIR}/resources:${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/firn/resources")
+  FIRN_RESOURCE_DIRS="${PROJECT_SOURCE_DIR}/resources:${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/firn/resources"
+  FIRN_SCENE_DIRS="${PROJECT_SOURCE_DIR}/scenes:${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/firn/scenes")
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/resources/ DESTINATION ${CMAKE_INSTALL_DATADIR}/firn/resources)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/firn/scenes)
 
 add_executable(firn main.cpp sweep.cpp)
 target_link_libraries(firn PRIVATE firn_scene CLI11::CLI11)

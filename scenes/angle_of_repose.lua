@@ -96,13 +96,9 @@ local levels = {
   fast = { scale = 0.5, count = 2000, young = 9e6, timestep = 5e-6, settle = 0.3 },
   paper = { scale = 1.0, count = 10000, young = 9e9, timestep = 1e-7, settle = 0.4 },
 }
-local level = levels[p.fidelity]
-if not level then error("fidelity must be smoke, fast or paper, got '" .. tostring(p.fidelity) .. "'") end
-for _, key in ipairs { "scale", "young", "timestep" } do  -- overrides
-  if p[key] < 0 then error(key .. " must be >= 0 (0: the fidelity's), got " .. p[key]) end
-  if p[key] > 0 then level[key] = p[key] end
-end
-if not (p.diameter > 0) then error("diameter must be > 0 (m), got " .. p.diameter) end
+local fidelity = require "lib.fidelity"
+local level = fidelity.choose(p, levels, { "scale", "young", "timestep" })
+fidelity.positive(p, { "diameter" }, { diameter = "m" })
 -- The same volume of snow as 1 mm spheres of the fidelity's count.
 level.count = math.max(1, math.floor(level.count * (1e-3 / p.diameter) ^ 3 + 0.5))
 if p.count ~= 0 then level.count = p.count end
@@ -154,8 +150,8 @@ local ice = firn.material { name = "ice", density = 917, young = level.young, po
 -- Skin given: the simulation starts with one batch, and the skin is not re-derived as spheres are
 -- added.
 -- The fidelity's step (or --set timestep), or --set fraction of the critical one (lib/timestep.lua).
-local step = dofile((debug.getinfo(1, "S").source:match("^@(.*[/\\])") or "") .. "lib/timestep.lua")(
-  { dt = 0, fraction = p.fraction }, { dt = level.timestep })
+local timestep = require "lib.timestep"
+local step = timestep({ dt = 0, fraction = p.fraction }, { dt = level.timestep })
 local sim = firn.simulation { timestep = step.timestep, timestep_fraction = step.timestep_fraction,
                               gravity = {0, 0, -g}, contact = p.law,
                               contact_options = { rolling = p.rolling_model }, expected_speed = 1.2 * impact_speed,

@@ -36,5 +36,4 @@
 --   counts toward its failure (the paper's code counted |Fn|); relaxation = 0: the bonds' relaxation
 --   time (s; sim:bond's relaxation_time; the paper's code relaxed them with 2e-5 s, docs/model.md)
 -- Prints: results stress_at_10_percent, stress_at_20_percent, compressive_strength (kPa).
-local here = debug.getinfo(1, "S").source:match("^@(.*[/\\])") or ""
-dofile(here .. "lib/compression.lua") { confined = true }
+require "lib.compression" { confined = true }

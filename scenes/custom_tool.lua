@@ -51,13 +51,12 @@ local levels = {
   fast = { side = 0.024, height = 0.012 },
   paper = { side = 0.100, height = 0.050 },
 }
-local level = levels[p.fidelity]
-if not level then error("fidelity must be smoke, fast or paper, got '" .. tostring(p.fidelity) .. "'") end
+local fidelity = require "lib.fidelity"
+local level = fidelity.choose(p, levels)
 if p.density < 250 or p.density > 570 then
   error("density must be within 250 - 570 kg/m3 (sintered snow), got " .. p.density)
 end
-if not (p.velocity > 0) then error("velocity must be > 0 m/s (the speed along direction), got " .. p.velocity) end
-if not (p.scale > 0) then error("scale must be > 0, got " .. p.scale) end
+fidelity.positive(p, { "velocity", "scale" }, { velocity = "m/s, the speed along direction" })
 if p.travel < 0 or not (p.push > 0) then error("travel must be >= 0 and push > 0") end
 
 -- "a,b,c" or "a b c" -> {a, b, c}

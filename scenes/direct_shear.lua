@@ -48,8 +48,8 @@ local p = firn.params { fidelity = "smoke", snow = "low", stress = 170e3, rollin
                         dt = 0.0, fraction = 0.0, soften = 1.0, law = "hertz_mindlin", unsafe = false,
                         packing = "auto", stiffness = 0.0, speed = 0.0, hold = 0.0, relaxation = 0.0,
                         compression_breaks = false }
-local here = debug.getinfo(1, "S").source:match("^@(.*[/\\])") or ""
-local timestep = dofile(here .. "lib/timestep.lua")
+local timestep = require "lib.timestep"
+local fidelity = require "lib.fidelity"
 
 local samples = {
   low = { x = 0.030, y = 0.030, z = 0.027, density = 300, hours = 25, packing = "deposition" },
@@ -66,11 +66,7 @@ local levels = {
   fast = { scale = 0.5, speed = 0.25, hold = 5e-3, fraction = 0.5 },
   paper = { scale = 1.0, speed = 0.05, hold = 0.5, dt = 1e-7 },
 }
-local level = levels[p.fidelity]
-if not level then error("fidelity must be smoke, fast or paper, got '" .. p.fidelity .. "'") end
-if p.speed < 0 or p.hold < 0 then error("speed and hold must be >= 0 (0: the fidelity's)") end
-if p.speed > 0 then level.speed = p.speed end
-if p.hold > 0 then level.hold = p.hold end
+local level = fidelity.choose(p, levels, { "speed", "hold" })
 
 local snow = firn.snow.crushed_ice { sintering_hours = sample.hours, density = sample.density,
                                      rolling_friction = p.rolling }

@@ -57,16 +57,15 @@ local levels = {
   fast = { scale = 0.05, depth = 0.006, travel = 0.025, margin = 0.003 },
   paper = { scale = 1.0, depth = 0.10, travel = 0.5, margin = 0.05 },
 }
-local level = levels[p.fidelity]
-if not level then error("fidelity must be smoke, fast or paper, got '" .. tostring(p.fidelity) .. "'") end
+local fidelity = require "lib.fidelity"
+local level = fidelity.choose(p, levels, { "depth", "travel" })
 if p.density < 250 or p.density > 570 then
   error("density must be within 250 - 570 kg/m3 (sintered snow), got " .. p.density)
 end
-if not (p.speed > 0) then error("speed must be > 0 m/s, got " .. p.speed) end
+fidelity.positive(p, { "speed" }, { speed = "m/s" })
 if not (math.abs(p.angle) < 60) then error("angle must be within (-60, 60) degrees, got " .. p.angle) end
-if p.depth < 0 or p.travel < 0 or p.clearance < 0 then error("depth, travel and clearance must be >= 0") end
-local depth = p.depth > 0 and p.depth or level.depth
-local travel = p.travel > 0 and p.travel or level.travel
+if p.clearance < 0 then error("clearance must be >= 0, got " .. p.clearance) end
+local depth, travel = level.depth, level.travel
 local s = level.scale
 local width = 0.6 * s                     -- blade width, m
 local height = 0.29777 * s                -- blade height (top of the working face), m

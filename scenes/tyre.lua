@@ -70,19 +70,18 @@ local levels = {
   fast = { scale = 0.1, depth = 0.006, travel = 0.020, sink = 0.003 },
   paper = { scale = 1.0, depth = 0.15, travel = 1.0, sink = 0.05 },
 }
-local level = levels[p.fidelity]
-if not level then error("fidelity must be smoke, fast or paper, got '" .. tostring(p.fidelity) .. "'") end
+local fidelity = require "lib.fidelity"
+local level = fidelity.choose(p, levels, { "depth", "travel" })
 if p.density < 250 or p.density > 570 then
   error("density must be within 250 - 570 kg/m3 (sintered snow), got " .. p.density)
 end
 if not (p.slip < 1) then error("slip must be below 1 (1: the tyre spins without moving), got " .. p.slip) end
-if not (p.speed > 0) then error("speed must be > 0 m/s, got " .. p.speed) end
-if p.load < 0 or p.depth < 0 or p.travel < 0 then error("load, depth and travel must be >= 0") end
+fidelity.positive(p, { "speed" }, { speed = "m/s" })
+if p.load < 0 then error("load must be >= 0 (0: the fidelity's), got " .. p.load) end
 local s = level.scale
 local R = 0.3 * s                          -- rolling radius: over the lugs, m
 local half_width = 0.1 * s                 -- m
-local depth = p.depth > 0 and p.depth or level.depth
-local travel = p.travel > 0 and p.travel or level.travel
+local depth, travel = level.depth, level.travel
 local load = p.load > 0 and p.load or 2000 * s ^ 2
 local v = p.speed
 local omega = v / (R * (1 - p.slip))

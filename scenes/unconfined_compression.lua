@@ -34,5 +34,4 @@
 --   counts toward its failure (the paper's code counted |Fn|); relaxation = 0: the bonds' relaxation
 --   time (s; sim:bond's relaxation_time; the paper's code relaxed them with 2e-5 s, docs/model.md)
 -- Prints: result compressive_strength (kPa), next to the paper's measured range.
-local here = debug.getinfo(1, "S").source:match("^@(.*[/\\])") or ""
-dofile(here .. "lib/compression.lua") { confined = false }
+require "lib.compression" { confined = false }

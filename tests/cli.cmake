@@ -61,3 +61,17 @@ foreach(fail error nan)
       PASS_REGULAR_EXPRESSION "bad_tool_velocity.lua:12\\)[^\n]*at t = 0.000(19|20)[0-9]* s[^\n]*\nstatus 1\n[2-9]\n")
   endforeach()
 endforeach()
+
+# `require "lib.NAME"` finds Firn's scenes/lib from a scene in another folder; lib.fidelity's
+# choice, override and errors (naming the scene's line).
+add_test(NAME cli_require_scene_lib
+         COMMAND $<TARGET_FILE:firn> run ${FIRN_CLI_SCENES}/require_lib.lua --set speed=3 --out ${FIRN_CLI_OUT}_require)
+set_tests_properties(cli_require_scene_lib PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "result speed = 3 m/s")
+add_test(NAME cli_require_scene_lib_unknown_fidelity
+         COMMAND sh -c "\"$<TARGET_FILE:firn>\" check \"${FIRN_CLI_SCENES}/require_lib.lua\" --set fidelity=paper 2>&1; echo status $?")
+set_tests_properties(cli_require_scene_lib_unknown_fidelity PROPERTIES TIMEOUT 60
+                     PASS_REGULAR_EXPRESSION "require_lib.lua:5: fidelity must be smoke or fast, got 'paper'\nstatus 1")
+add_test(NAME cli_fidelity_override_negative
+         COMMAND sh -c "\"$<TARGET_FILE:firn>\" check \"${PROJECT_SOURCE_DIR}/scenes/plow.lua\" --set depth=-1 2>&1; echo status $?")
+set_tests_properties(cli_fidelity_override_negative PROPERTIES TIMEOUT 60
+                     PASS_REGULAR_EXPRESSION "plow.lua:[0-9]+: depth must be >= 0 \\(0: the fidelity's\\), got -1[^\n]*\nstatus 1")

@@ -145,6 +145,12 @@ std::string scene_reference_markdown() {
       "In the default column, *required* means the key must be given, a text in parentheses is a default "
       "the program computes, and anything else is the Lua value used when the key is left out; "
       "`integer` means a whole number, `vec3` a table `{x, y, z}` of finite numbers.\n"
+      "\n"
+      "Scenes share code as Lua modules: `require \"lib.NAME\"` loads `lib/NAME.lua` from the scene's own "
+      "folder, else from Firn's `scenes/` (the source tree's, then the installed copy), else from Lua's "
+      "usual places. Firn's scenes use `lib.fidelity` (`fidelity.choose(p, levels, overrides)`: the level "
+      "`--set fidelity=...` names, with each override parameter's value where it is above 0), "
+      "`lib.timestep` and `lib.compression`.\n"
       "\n";
   for (const auto& f : scene_schema()) append_function(out, f);
   // One final newline, no blank line at the end of the file.

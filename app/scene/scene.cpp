@@ -111,6 +111,30 @@ void install_snow_presets(lua_State* L) {
   lua_pop(L, 1);
 }
 
+/// `require "lib.NAME"` finds the scene's own folder's lib/NAME.lua first, then Firn's scenes
+/// (FIRN_SCENE_DIRS: the source tree's, then the installed copy), then Lua's default places.
+void set_module_path(lua_State* L, const std::filesystem::path& scene) {
+  std::string path;
+  const auto add = [&](const std::filesystem::path& dir) {
+    const std::string d = dir.empty() ? "." : dir.string();
+    path += d + "/?.lua;" + d + "/?/init.lua;";
+  };
+  add(scene.parent_path());
+  std::string_view list = FIRN_SCENE_DIRS;
+  while (!list.empty()) {
+    const auto colon = list.find(':');
+    add(std::filesystem::path(std::string(list.substr(0, colon))));
+    list = colon == std::string_view::npos ? std::string_view() : list.substr(colon + 1);
+  }
+  lua_getglobal(L, "package");
+  lua_getfield(L, -1, "path");
+  path += lua_tostring(L, -1);
+  lua_pop(L, 1);
+  lua_pushstring(L, path.c_str());
+  lua_setfield(L, -2, "path");
+  lua_pop(L, 1);
+}
+
 }  // namespace
 
 SceneContext::SceneContext(const SceneOptions& options, PluginRegistry& plugins)
@@ -123,6 +147,7 @@ SceneContext::SceneContext(const SceneOptions& options, PluginRegistry& plugins)
   if (!L) throw SceneError("cannot create a Lua state (out of memory)");
   *static_cast<SceneContext**>(lua_getextraspace(L)) = this;
   luaL_openlibs(L);
+  set_module_path(L, options.path);
   install_bindings(L);
   install_snow_presets(L);
   checkpoints = std::make_unique<Checkpoints>(*this);

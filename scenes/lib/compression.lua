@@ -1,7 +1,8 @@
 -- The compression tests of the paper, shared by unconfined_compression.lua and
 -- confined_compression.lua: `setup.confined` keeps the rigid side wall in place.
 -- The scenes' headers list the parameters (--set key=value) and what they print.
-local timestep = dofile((debug.getinfo(1, "S").source:match("^@(.*[/\\])") or "") .. "timestep.lua")
+local timestep = require "lib.timestep"
+local fidelity = require "lib.fidelity"
 return function(setup)
   local p = firn.params { fidelity = "smoke", snow = "rounded", ratio = 0.2, rolling = 0.3, seed = 1,
                           dt = 0.0, fraction = 0.0, soften = 1.0, diameter = 1e-3, law = "hertz_mindlin",
@@ -13,10 +14,7 @@ return function(setup)
     fast = { radius = 0.010, height = 0.005, speed = 0.1, strain = 0.15, fraction = 0.5 },
     paper = { radius = 0.020, height = 0.010, speed = 0.01, strain = 0.30, dt = 1e-7 },
   }
-  local level = levels[p.fidelity]
-  if not level then error("fidelity must be smoke, fast or paper, got '" .. p.fidelity .. "'") end
-  if p.speed > 0 then level.speed = p.speed end
-  if p.strain > 0 then level.strain = p.strain end
+  local level = fidelity.choose(p, levels, { "speed", "strain" })
   if setup.confined then level.strain = math.max(level.strain, 0.22) end  -- past 20 %: its second result
   local densities = { rounded = 350, faceted = 400 }
   local density = densities[p.snow]
