@@ -385,12 +385,12 @@ TEST_CASE("read_state() refuses a checkpoint of another set-up, or a cut one, an
   SmallScene walls;
   walls.extra_walls = 1;
   REQUIRE_THROWS_AS(into(walls, bytes)(), firn::Error);
-  REQUIRE_THROWS_WITH(into(walls, bytes)(), Catch::Contains("the checkpoint has 1 walls, the scene 2"));
+  REQUIRE_THROWS_WITH(into(walls, bytes)(), Catch::Contains("the checkpoint has 1 walls, the simulation 2"));
 
   SmallScene tools;
   tools.extra_tools = 2;
   REQUIRE_THROWS_AS(into(tools, bytes)(), firn::Error);
-  REQUIRE_THROWS_WITH(into(tools, bytes)(), Catch::Contains("the checkpoint has 1 tools, the scene 3"));
+  REQUIRE_THROWS_WITH(into(tools, bytes)(), Catch::Contains("the checkpoint has 1 tools, the simulation 3"));
 
   SmallScene dt;
   dt.dt = 2e-5;
@@ -399,11 +399,11 @@ TEST_CASE("read_state() refuses a checkpoint of another set-up, or a cut one, an
 
   SmallScene materials;
   materials.extra_material = true;
-  REQUIRE_THROWS_WITH(into(materials, bytes)(), Catch::Contains("the checkpoint has 1 materials, the scene 2"));
+  REQUIRE_THROWS_WITH(into(materials, bytes)(), Catch::Contains("the checkpoint has 1 materials, the simulation 2"));
 
   SmallScene renamed;
   renamed.tool_name = "blade";
-  REQUIRE_THROWS_WITH(into(renamed, bytes)(), Catch::Contains("tool 'plate' where the scene has 'blade'"));
+  REQUIRE_THROWS_WITH(into(renamed, bytes)(), Catch::Contains("tool 'plate' where the simulation has 'blade'"));
 
   // Every message names the stream and calls it unreadable.
   REQUIRE_THROWS_WITH(into(walls, bytes)(), Catch::StartsWith("cp.firn: unreadable checkpoint"));

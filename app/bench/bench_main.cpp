@@ -354,7 +354,7 @@ void run_features(const Args& args, PluginRegistry& main_registry, const Particl
   for (std::int64_t round = 0; round < rounds; ++round)
     for (std::size_t turn = 0; turn < variants.size(); ++turn) {
       // Every other round in reverse: no variant always follows the same one (that alone
-      // moved a variant by 4 % on the `cpp` machine).
+      // moves a variant measurably: docs/benchmarks-history.md).
       const std::size_t k = round % 2 == 0 ? turn : variants.size() - 1 - turn;
       const std::int64_t chunk = args.steps * (round + 1) / rounds - args.steps * round / rounds;
       Simulation& sim = *sims[k];

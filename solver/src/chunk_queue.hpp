@@ -11,14 +11,13 @@ namespace firn {
 /// [count t / nt, count (t + 1) / nt) in order, then what is left of the others' shares from the
 /// ends their owners come to last. A thread keeps its own particles step after step, so their
 /// data stay in its caches (a plain dynamic schedule, chunks in turn to whichever thread is free,
-/// measured 30-40 % slower on 2 threads), while a thread slowed by another tenant of its core does
+/// was measured slower: docs/benchmarks-history.md), while a thread slowed by another tenant of its core does
 /// less of the work instead of holding up the others at the next barrier.
 ///
 /// Even threads go through their shares from the front, odd ones from the back, so two
 /// neighbouring threads end (or start) a pass at the chunks where their particles meet, and a
 /// chunk one takes from the other lies beside its own range, not at the far end of the other's,
-/// whose data would then cross between the cores and back (2 threads: +3-4 % in one spell of the
-/// 2-vCPU machine, the same in another; docs/benchmarks.md).
+/// whose data would then cross between the cores and back (measured: docs/benchmarks-history.md).
 /// Which thread computes a chunk does not change its results: each chunk writes its own.
 class ChunkQueue {
  public:

@@ -170,7 +170,7 @@ FIRN_LANE_INLINE WrenchLanes summed_lanes(const ParticleStore& p, std::size_t i,
 }
 
 /// Particle i's force and torque plus its entries, with Eigen's 3-vectors (in SSE2, summed()
-/// costs 21 % more); the same sums as summed().
+/// costs more); the same sums as summed().
 FIRN_LANE_INLINE void summed_one(const ParticleStore& p, std::size_t i, const ParticleEntries& e, Vec3& f, Vec3& t) {
   f = p.force[i];
   t = p.torque[i];

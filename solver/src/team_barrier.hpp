@@ -8,8 +8,8 @@
 
 namespace firn {
 
-/// How long a waiting thread spins before it yields: about 5 us, most arrivals at a barrier come
-/// within a chunk's time of each other.
+/// How long a waiting thread spins before it yields (a few microseconds): most arrivals at a
+/// barrier come within a chunk's time of each other.
 inline constexpr int spin_tries = 200;
 
 /// Spins (with the CPU's pause hint) until ready() or `spins` tries are spent; returns ready().

@@ -159,7 +159,7 @@ void Tool::write_state(StateWriter& out) const {
 void Tool::read_state(StateReader& in) {
   in.tag("tool");
   const std::string saved_name = in.text();
-  if (saved_name != name) in.fail("tool '" + saved_name + "' where the scene has '" + name + "'");
+  if (saved_name != name) in.fail("tool '" + saved_name + "' where the simulation has '" + name + "'");
   in.value(position);
   orientation.coeffs() = in.value<Eigen::Vector4d>();
   const auto count = in.value<std::uint64_t>();
@@ -182,7 +182,7 @@ void Tool::read_state(StateReader& in) {
                         static_cast<bool>(stages_[k].angular_velocity_of_time) == angular_function;
       if (!same)
         throw Error("tool '" + name + "': its stage " + std::to_string(k + 1) +
-                    " moves by a function of time that the scene did not set up again before this run (a motion "
+                    " moves by a function of time that was not set up again before this run (a motion "
                     "set by a function inside a callback cannot be resumed)");
       m.velocity_of_time = stages_[k].velocity_of_time;
       m.angular_velocity_of_time = stages_[k].angular_velocity_of_time;

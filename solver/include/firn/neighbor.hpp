@@ -59,8 +59,8 @@ class NeighborList {
 };
 
 /// What one list build costs, in tests of listed pairs per particle (the pair loop's test of a
-/// pair that does not touch). Measured on the granular benchmark (10,000 spheres, 2026-12-18):
-/// a build with its history carry-over took 4.0 ms (ca3cc19), a listed pair's test 4.7 ns, so about 85.
+/// pair that does not touch): a build with its history carry-over against a listed pair's test,
+/// both measured on the granular benchmark (docs/benchmarks.md, "The skin's cost model").
 inline constexpr double rebuild_cost_in_pair_tests = 100.0;
 
 /// The skin that makes a step cheapest for particles whose fastest moves `travel_per_step` (m)

@@ -62,11 +62,11 @@ inline std::size_t team_size() {
 // ChunkQueue each (chunk_queue.hpp): since the chunks do not depend on the number of threads,
 // neither do the results. The particle passes (drift, pairs and bonds as first, sums) share one
 // set of chunks, so a thread that does a particle's pairs also drifts it and sums its forces:
-// its data stay in that thread's caches (chunks of pairs cut apart from chunks of particles had 4 %
-// of the particles change thread between passes, each a transfer between cores: docs/benchmarks.md).
+// its data stay in that thread's caches (chunks of pairs cut apart from chunks of particles moved
+// particles between threads from pass to pass, each a transfer between cores: docs/benchmarks-history.md).
 constexpr std::size_t work_per_chunk = 1024;  // listed pairs + bonds + particles
-// Below these sizes a loop runs on one thread: waking the others for a parallel region costs tens
-// of microseconds on a virtual machine, more than the loop (the tool pass and the kick after a
+// Below these sizes a loop runs on one thread: waking the others for a parallel region costs
+// more than the loop (the tool pass and the kick after a
 // rebuild, outside Engine::advance's region), and sharing the law's tool contacts costs a
 // block's setup per thread.
 constexpr std::size_t parallel_tool_candidates = 256;  // spheres near a tool: the mesh searches

@@ -218,9 +218,9 @@ void Engine::prepare() {
     if (w.material < 0 || w.material >= nmat) throw Error("wall '" + w.name + "' has an undefined material");
   for (const auto& t : tools_)
     if (t.material < 0 || t.material >= nmat) throw Error("tool '" + t.name + "' has an undefined material");
-  if (p.size() > 0 && !law_) throw Error("no contact law set: the scene must name one (e.g. contact = \"hertz_mindlin\")");
+  if (p.size() > 0 && !law_) throw Error("the simulation has particles but no contact law (e.g. \"hertz_mindlin\")");
   if (bonds_.size() > 0 && !bond_law_)
-    throw Error("the scene has bonds but no bond law (e.g. \"parallel_bond\")");
+    throw Error("the simulation has bonds but no bond law (e.g. \"parallel_bond\")");
   if (law_) law_->prepare(materials_);
   law_ready_ = law_ != nullptr;
   timestep();

@@ -147,7 +147,7 @@ void Engine::read_state(StateReader& in) {
   in.tag("simulation");
   auto expect = [&](std::uint64_t saved, std::size_t here, const char* what) {
     if (saved != here)
-      in.fail(std::string("the checkpoint has ") + std::to_string(saved) + " " + what + ", the scene " +
+      in.fail(std::string("the checkpoint has ") + std::to_string(saved) + " " + what + ", the simulation " +
               std::to_string(here));
   };
   expect(in.value<std::uint64_t>(), materials_.size(), "materials");

@@ -164,7 +164,7 @@ void write_polydata(vtkPolyData* pd, const fs::path& path, const std::string& wh
   writer->SetFileName(tmp.c_str());
   writer->SetInputData(pd);
   writer->SetDataModeToBinary();  // never appended mode: ParaView 5.11 + new expat reads 0 points
-  writer->SetCompressorTypeToLZ4();  // 2.6x faster than the default zlib for 13 % more bytes (docs/benchmarks.md)
+  writer->SetCompressorTypeToLZ4();  // faster than the default zlib for a few more bytes (docs/benchmarks.md)
   // Write() alone is not enough: VTK 9.2's vtkXMLWriter::Write() returns 1 even when
   // writing failed (e.g. ENOSPC); the failure only shows in the error code.
   const int ok = writer->Write();

@@ -1,0 +1,369 @@
+// From a deposited packing to the target density: the contact graph, random removal that
+// keeps it connected (never an articulation point), the largest component, and pairs_within.
+#include <firn/packing.hpp>
+
+#include "internal.hpp"
+
+#include "../seeded_random.hpp"
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+namespace firn {
+
+using detail::density_text;
+using detail::number_text;
+using detail::vec_text;
+using detail::check_deposition;
+
+namespace {
+
+using detail::Random;
+
+/// Compressed adjacency of the pairs graph.
+struct Graph {
+  std::vector<std::size_t> start;  ///< neighbours of i: adjacent[start[i] .. start[i + 1])
+  std::vector<Index> adjacent;
+  std::size_t size() const { return start.size() - 1; }
+};
+
+Graph build_graph(std::size_t n, const std::vector<std::pair<Index, Index>>& pairs) {
+  Graph g;
+  g.start.assign(n + 1, 0);
+  for (const auto& [i, j] : pairs) ++g.start[static_cast<std::size_t>(i) + 1], ++g.start[static_cast<std::size_t>(j) + 1];
+  for (std::size_t i = 0; i < n; ++i) g.start[i + 1] += g.start[i];
+  g.adjacent.resize(g.start[n]);
+  std::vector<std::size_t> fill(g.start.begin(), g.start.end() - 1);
+  for (const auto& [i, j] : pairs) {
+    g.adjacent[fill[static_cast<std::size_t>(i)]++] = j;
+    g.adjacent[fill[static_cast<std::size_t>(j)]++] = i;
+  }
+  return g;
+}
+
+/// Articulation points of the graph of the alive vertices (Tarjan, with an explicit stack).
+std::vector<char> articulation_points(const Graph& g, const std::vector<char>& alive) {
+  const std::size_t n = g.size();
+  std::vector<char> cut(n, 0);
+  std::vector<std::int64_t> discovered(n, -1), low(n, 0);
+  std::vector<Index> parent(n, -1);
+  struct Frame {
+    Index vertex;
+    std::size_t edge;
+  };
+  std::vector<Frame> stack;
+  std::int64_t time = 0;
+  for (std::size_t root = 0; root < n; ++root) {
+    if (!alive[root] || discovered[root] >= 0) continue;
+    discovered[root] = low[root] = time++;
+    stack.push_back({static_cast<Index>(root), g.start[root]});
+    int root_children = 0;
+    while (!stack.empty()) {
+      const auto v = static_cast<std::size_t>(stack.back().vertex);
+      if (stack.back().edge < g.start[v + 1]) {
+        const auto w = static_cast<std::size_t>(g.adjacent[stack.back().edge++]);
+        if (!alive[w]) continue;
+        if (discovered[w] < 0) {
+          parent[w] = static_cast<Index>(v);
+          discovered[w] = low[w] = time++;
+          stack.push_back({static_cast<Index>(w), g.start[w]});
+        } else if (static_cast<Index>(w) != parent[v]) {
+          low[v] = std::min(low[v], discovered[w]);
+        }
+        continue;
+      }
+      stack.pop_back();
+      if (parent[v] < 0) continue;
+      const auto u = static_cast<std::size_t>(parent[v]);
+      low[u] = std::min(low[u], low[v]);
+      if (u == root) ++root_children;
+      else if (low[v] >= discovered[u]) cut[u] = 1;
+    }
+    if (root_children > 1) cut[root] = 1;
+  }
+  return cut;
+}
+
+/// Breadth-first labels of the connected components of the alive vertices (-1: dead).
+std::vector<Index> components(const Graph& g, const std::vector<char>& alive, Index& count) {
+  std::vector<Index> label(g.size(), -1);
+  std::vector<Index> queue;
+  count = 0;
+  for (std::size_t s = 0; s < g.size(); ++s) {
+    if (!alive[s] || label[s] >= 0) continue;
+    label[s] = count;
+    queue.assign(1, static_cast<Index>(s));
+    for (std::size_t head = 0; head < queue.size(); ++head) {
+      const auto v = static_cast<std::size_t>(queue[head]);
+      for (std::size_t e = g.start[v]; e < g.start[v + 1]; ++e) {
+        const auto w = static_cast<std::size_t>(g.adjacent[e]);
+        if (alive[w] && label[w] < 0) label[w] = count, queue.push_back(static_cast<Index>(w));
+      }
+    }
+    ++count;
+  }
+  return label;
+}
+
+/// Random removal of vertices that keeps the alive graph connected, down to `keep`.
+/// Each batch starts from exact articulation points (Tarjan); its first removal is
+/// safe by them, every further one is checked locally: the removed vertex's
+/// neighbours must still reach each other (a bounded search), which is exactly the
+/// condition for the graph to stay connected. A vertex the search cannot decide
+/// waits for the next batch.
+class Removal {
+ public:
+  Removal(const Graph& g, std::vector<char>& alive, Random& random) : g_(g), alive_(alive), random_(random) {
+    mark_.assign(g.size(), 0);
+  }
+
+  void down_to(std::size_t keep) {
+    std::size_t alive_count = static_cast<std::size_t>(std::count(alive_.begin(), alive_.end(), 1));
+    std::vector<Index> candidates;
+    while (alive_count > keep) {
+      const std::vector<char> cut = articulation_points(g_, alive_);
+      candidates.clear();
+      for (std::size_t i = 0; i < g_.size(); ++i)
+        if (alive_[i] && !cut[i]) candidates.push_back(static_cast<Index>(i));
+      for (std::size_t i = candidates.size(); i > 1; --i) std::swap(candidates[i - 1], candidates[random_.below(i)]);
+      const std::size_t quota = std::min(alive_count - keep, std::max<std::size_t>(16, alive_count / 32));
+      std::size_t removed = 0;
+      for (const Index b : candidates) {
+        if (removed == quota) break;
+        if (removed == 0 || neighbours_stay_connected(b)) {
+          alive_[static_cast<std::size_t>(b)] = 0;
+          ++removed;
+        }
+      }
+      if (removed == 0) throw std::logic_error("packing removal: no removable particle in a connected graph");
+      alive_count -= removed;
+    }
+  }
+
+ private:
+  bool neighbours_stay_connected(Index b) {
+    const auto v = static_cast<std::size_t>(b);
+    std::size_t open = 0;  // alive neighbours not reached yet
+    Index first = -1;
+    for (std::size_t e = g_.start[v]; e < g_.start[v + 1]; ++e)
+      if (alive_[static_cast<std::size_t>(g_.adjacent[e])]) {
+        ++open;
+        if (first < 0) first = g_.adjacent[e];
+      }
+    if (open <= 1) return true;  // a leaf
+    constexpr std::size_t budget = 512;
+    ++stamp_;
+    const std::uint32_t reached = stamp_;
+    // Mark the neighbours as targets with a second stamp.
+    const std::uint32_t target = ++stamp_;
+    for (std::size_t e = g_.start[v]; e < g_.start[v + 1]; ++e)
+      if (alive_[static_cast<std::size_t>(g_.adjacent[e])]) mark_[static_cast<std::size_t>(g_.adjacent[e])] = target;
+    queue_.assign(1, first);
+    mark_[static_cast<std::size_t>(first)] = reached;
+    --open;
+    for (std::size_t head = 0; head < queue_.size() && queue_.size() <= budget; ++head) {
+      const auto x = static_cast<std::size_t>(queue_[head]);
+      for (std::size_t e = g_.start[x]; e < g_.start[x + 1]; ++e) {
+        const auto y = static_cast<std::size_t>(g_.adjacent[e]);
+        if (y == v || !alive_[y] || mark_[y] == reached) continue;
+        if (mark_[y] == target && --open == 0) return true;
+        mark_[y] = reached;
+        queue_.push_back(static_cast<Index>(y));
+      }
+    }
+    return false;
+  }
+
+  const Graph& g_;
+  std::vector<char>& alive_;
+  Random& random_;
+  std::vector<std::uint32_t> mark_;
+  std::uint32_t stamp_ = 0;
+  std::vector<Index> queue_;
+};
+
+}  // namespace
+
+PackingResult generate_packing(const PackingRequest& request) {
+  const auto positive = [](double x, const char* what, const char* unit) {
+    if (!(x > 0) || !std::isfinite(x))
+      throw Error(std::string(what) + " must be > 0, got " + number_text(x) + " " + unit);
+  };
+  positive(request.target_density, "target density", "kg/m3");
+  positive(request.particle_density, "particle density", "kg/m3");
+  if (!(request.bond_distance >= 1.0) || !std::isfinite(request.bond_distance))
+    throw Error("bond distance must be >= 1 diameter (touching spheres are neighbours), got " +
+                number_text(request.bond_distance));
+
+  check_deposition(request.region, request.diameter);
+  const double volume = request.region.volume();
+  const double mass = request.particle_density * pi * std::pow(request.diameter, 3) / 6.0;
+  const double density_of = mass / volume;  // of one particle
+  const double target = request.target_density;
+  // Removal keeps the packing connected down to a single particle (every connected
+  // graph of two or more vertices has two that are no articulation point), so the
+  // lower limits are one particle and the 1% resolution of the particle count.
+  const double wanted = target / density_of;
+  if (target < density_of / 1.01)
+    throw Error("target " + density_text(target) + " kg/m3 is below the lowest density reachable in this region, " +
+                density_text(density_of) + " kg/m3 (a single particle of diameter " + number_text(request.diameter) +
+                " m in " + request.region.describe() + ")");
+  if (std::abs(std::round(wanted) - wanted) > 0.01 * wanted) {
+    const double below = std::floor(wanted), above = below + 1;
+    throw Error("target " + density_text(target) + " kg/m3 cannot be met within 1% in " + request.region.describe() +
+                ": " + number_text(below) + " particles give " + density_text(below * density_of) + " kg/m3, " +
+                number_text(above) + " give " + density_text(above * density_of) +
+                " kg/m3; use a larger region or smaller particles");
+  }
+
+  PackingResult result;
+  result.radius = request.diameter / 2;
+  const bool settled = request.method == PackingMethod::settling;
+  std::vector<Vec3> centres = settled ? settle_spheres(request.region, request.diameter, request.seed)
+                                      : deposit_spheres(request.region, request.diameter, request.seed);
+  result.deposited = centres.size();
+  result.deposited_density = static_cast<double>(centres.size()) * density_of;
+  result.deposited_solid_fraction = result.deposited_density / request.particle_density;
+  if (result.deposited_density < 0.99 * target)
+    throw Error("target " + density_text(target) + " kg/m3 is above the " + density_text(result.deposited_density) +
+                " kg/m3 the " + (settled ? "settling" : "deposition") + " reached in this region (" +
+                request.region.describe() + ", solid fraction " +
+                number_text(std::round(result.deposited_solid_fraction * 1000) / 1000) +
+                "; walls lower the density near them): lower the target, " +
+                (settled ? "" : "settle the packing (method = \"settling\", denser), ") +
+                "or use a larger region or smaller particles");
+
+  const Graph graph = build_graph(centres.size(), pairs_within(centres, request.bond_distance * request.diameter));
+  std::vector<char> alive(centres.size(), 1);
+  // The deposited graph is connected but for rare loners (a sphere on the floor that
+  // nothing touched): keep the largest component, the one first deposited on a tie.
+  Index count = 0;
+  std::vector<Index> label = components(graph, alive, count);
+  if (count > 1) {
+    std::vector<std::size_t> size(static_cast<std::size_t>(count), 0);
+    for (const Index l : label)
+      if (l >= 0) ++size[static_cast<std::size_t>(l)];
+    const auto largest = static_cast<Index>(std::max_element(size.begin(), size.end()) - size.begin());
+    for (std::size_t i = 0; i < centres.size(); ++i) alive[i] = label[i] == largest;
+  }
+  const auto connected = static_cast<std::size_t>(std::count(alive.begin(), alive.end(), 1));
+  auto keep = static_cast<std::size_t>(std::llround(wanted));
+  if (keep > connected) {
+    if (static_cast<double>(connected) * density_of < 0.99 * target)
+      throw Error("target " + density_text(target) + " kg/m3 is above the " +
+                  density_text(static_cast<double>(connected) * density_of) +
+                  " kg/m3 the connected part of the " + (settled ? "settling" : "deposition") +
+                  " reached in this region (" + request.region.describe() +
+                  ")");
+    keep = connected;
+  }
+  // Removal draws from its own stream, so that the deposition does not shift it.
+  Random random(request.seed ^ 0x9e3779b97f4a7c15ull);
+  Removal(graph, alive, random).down_to(keep);
+
+  label = components(graph, alive, count);
+  if (count != 1) throw std::logic_error("packing removal left " + std::to_string(count) + " components");
+  std::size_t neighbours = 0;
+  for (std::size_t i = 0; i < centres.size(); ++i) {
+    if (!alive[i]) continue;
+    result.centres.push_back(centres[i]);
+    for (std::size_t e = graph.start[i]; e < graph.start[i + 1]; ++e)
+      neighbours += alive[static_cast<std::size_t>(graph.adjacent[e])] ? 1 : 0;
+  }
+  result.removed = centres.size() - result.centres.size();
+  result.achieved_density = static_cast<double>(result.centres.size()) * density_of;
+  result.solid_fraction = result.achieved_density / request.particle_density;
+  result.coordination_number = static_cast<double>(neighbours) / static_cast<double>(result.centres.size());
+  return result;
+}
+
+std::vector<std::pair<Index, Index>> pairs_within(const std::vector<Vec3>& centres, double distance) {
+  std::vector<std::pair<Index, Index>> pairs;
+  if (centres.empty() || !(distance > 0)) return pairs;
+  if (centres.size() > static_cast<std::size_t>(std::numeric_limits<Index>::max()))
+    throw Error("pairs_within: too many points");
+  const double limit2 = distance * distance * (1.0 + 2e-9);
+  // A dense grid of cells of edge `distance` over the points' bounds, filled by a counting
+  // sort, when it has not many more cells than points (a packing); each point looks in the
+  // 27 cells around its own.
+  Vec3 lo = centres.front(), hi = centres.front();
+  for (const Vec3& x : centres) lo = lo.cwiseMin(x), hi = hi.cwiseMax(x);
+  const Vec3 span = (hi - lo) / distance;
+  if ((span.array() < 1e6).all()) {
+    const std::int64_t nx = static_cast<std::int64_t>(span.x()) + 1, ny = static_cast<std::int64_t>(span.y()) + 1,
+                       nz = static_cast<std::int64_t>(span.z()) + 1;
+    if (static_cast<double>(nx) * static_cast<double>(ny) * static_cast<double>(nz) <=
+        4.0 * static_cast<double>(centres.size()) + 64.0) {
+      const auto axis = [&](double x, double origin, std::int64_t n) {
+        return std::clamp<std::int64_t>(static_cast<std::int64_t>((x - origin) / distance), 0, n - 1);
+      };
+      const std::size_t count = centres.size();
+      std::vector<std::int64_t> cx(count), cy(count), cz(count);
+      std::vector<std::size_t> start(static_cast<std::size_t>(nx * ny * nz) + 1, 0), order(count);
+      for (std::size_t i = 0; i < count; ++i) {
+        cx[i] = axis(centres[i].x(), lo.x(), nx);
+        cy[i] = axis(centres[i].y(), lo.y(), ny);
+        cz[i] = axis(centres[i].z(), lo.z(), nz);
+        ++start[static_cast<std::size_t>((cz[i] * ny + cy[i]) * nx + cx[i]) + 1];
+      }
+      std::partial_sum(start.begin(), start.end(), start.begin());
+      {
+        std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+        for (std::size_t i = 0; i < count; ++i)
+          order[fill[static_cast<std::size_t>((cz[i] * ny + cy[i]) * nx + cx[i])]++] = i;
+      }
+      for (std::size_t i = 0; i < count; ++i) {
+        const std::size_t first = pairs.size();
+        for (std::int64_t z = std::max<std::int64_t>(cz[i] - 1, 0); z <= std::min(cz[i] + 1, nz - 1); ++z)
+          for (std::int64_t y = std::max<std::int64_t>(cy[i] - 1, 0); y <= std::min(cy[i] + 1, ny - 1); ++y)
+            for (std::int64_t x = std::max<std::int64_t>(cx[i] - 1, 0); x <= std::min(cx[i] + 1, nx - 1); ++x) {
+              const auto c = static_cast<std::size_t>((z * ny + y) * nx + x);
+              for (std::size_t q = start[c]; q < start[c + 1]; ++q) {
+                const std::size_t j = order[q];
+                if (j > i && (centres[i] - centres[j]).squaredNorm() < limit2)
+                  pairs.emplace_back(static_cast<Index>(i), static_cast<Index>(j));
+              }
+            }
+        std::sort(pairs.begin() + static_cast<std::ptrdiff_t>(first), pairs.end());
+      }
+      return pairs;
+    }
+  }
+  // Scattered points: sort by cell key, then look up the 27 cells around each point.
+  using Key = std::array<std::int64_t, 3>;
+  const auto key_of = [&](const Vec3& x) {
+    return Key{static_cast<std::int64_t>(std::floor(x.x() / distance)), static_cast<std::int64_t>(std::floor(x.y() / distance)),
+               static_cast<std::int64_t>(std::floor(x.z() / distance))};
+  };
+  std::vector<std::pair<Key, Index>> cells(centres.size());
+  for (std::size_t i = 0; i < centres.size(); ++i) cells[i] = {key_of(centres[i]), static_cast<Index>(i)};
+  std::sort(cells.begin(), cells.end());
+  for (std::size_t i = 0; i < centres.size(); ++i) {
+    const Key k = key_of(centres[i]);
+    for (std::int64_t dz = -1; dz <= 1; ++dz)
+      for (std::int64_t dy = -1; dy <= 1; ++dy)
+        for (std::int64_t dx = -1; dx <= 1; ++dx) {
+          const Key n{k[0] + dx, k[1] + dy, k[2] + dz};
+          auto it = std::lower_bound(cells.begin(), cells.end(), std::pair<Key, Index>{n, -1});
+          for (; it != cells.end() && it->first == n; ++it) {
+            const auto j = static_cast<std::size_t>(it->second);
+            if (j > i && (centres[i] - centres[j]).squaredNorm() < limit2)
+              pairs.emplace_back(static_cast<Index>(i), static_cast<Index>(j));
+          }
+        }
+  }
+  std::sort(pairs.begin(), pairs.end());
+  return pairs;
+}
+
+}  // namespace firn
