@@ -14,8 +14,10 @@ target_compile_definitions(firn_scene PRIVATE
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/resources/ DESTINATION ${CMAKE_INSTALL_DATADIR}/firn/resources)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/firn/scenes)
 
-add_executable(firn main.cpp sweep.cpp)
+add_executable(firn main.cpp sweep.cpp child_runs.cpp calibrate.cpp)
 target_link_libraries(firn PRIVATE firn_scene CLI11::CLI11)
+# Where `firn calibrate` finds scripts/plot_calibrate.py (FIRN_SCRIPT_DIR overrides it).
+target_compile_definitions(firn PRIVATE FIRN_SCRIPT_DIR="${PROJECT_SOURCE_DIR}/scripts")
 set_target_properties(firn PROPERTIES BUILD_RPATH "${CMAKE_BINARY_DIR}/lib")
 install(TARGETS firn RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 

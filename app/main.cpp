@@ -1,8 +1,9 @@
-// The `firn` command line program: run, check, sweep, info and doc.
+// The `firn` command line program: run, check, sweep, calibrate, info and doc.
 // Exit codes: 0 ok, 1 the scene failed (doc: the output could not be written; sweep:
-// a run failed), 2 bad usage.
+// a run failed; calibrate: a run failed or no root), 2 bad usage.
 #include "scene/doc.hpp"
 #include "scene/scene.hpp"
+#include "calibrate.hpp"
 #include "sweep.hpp"
 
 #include <firn/build_info.hpp>
@@ -21,6 +22,7 @@
 #include <iostream>
 #include <map>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace fs = std::filesystem;
@@ -163,6 +165,99 @@ CLI::App* add_sweep_command(CLI::App& app, SweepCommand& command) {
   return sub;
 }
 
+struct CalibrateCommand {
+  std::string scene, param, target, range, seed_param = "seed", out;
+  std::vector<std::string> sets;
+  int seeds = 0, jobs = 1, threads = 0, max_points = 30;
+  double tolerance = -1;
+  bool no_plot = false;
+};
+
+constexpr const char* calibrate_footer = R"(Finds the value of --param in --range at which the result --target names reaches its
+value, by Brent's method: each point is a child run (with --seeds K: K runs, seed = 1..K,
+and their mean), DIR/run_NNN/ as in `firn sweep`. Stops when the result is within
+--tolerance of the target or within the seed scatter (the standard error of the mean),
+or when the bracket is inside that scatter. Prints the value +- its uncertainty (the
+standard error carried through the local slope, and what is left of the search), and
+writes DIR/calibrate.csv and calibrate.md (every run), calibrate_points.csv,
+calibrate_result.csv and calibrate.png (scripts/plot_calibrate.py). A rerun into the same
+folder reuses the runs that passed. See docs/calibrate.md.
+
+Exit status: 0 found, 1 a run failed, the target is out of reach of the range, the result
+is not monotone there or no convergence in --max-points, 2 bad usage.
+Example: firn calibrate scenes/unconfined_compression.lua --param ratio --range 0.1,0.3
+           --target compressive_strength=60kPa --seeds 2 --jobs 2 --set fidelity=smoke)";
+
+CLI::App* add_calibrate_command(CLI::App& app, CalibrateCommand& command) {
+  CLI::App* sub = app.add_subcommand(
+      "calibrate", "Find the value of a scene parameter at which a result reaches a target (Brent's method over runs).");
+  sub->add_option("scene", command.scene, "the scene script (.lua)")->required()->check(CLI::ExistingFile);
+  sub->add_option("--param", command.param, "the firn.params parameter to calibrate")->required()->type_name("NAME");
+  sub->add_option("--target", command.target,
+                  "the result and its target value, in the unit the scene prints it or without a unit")
+      ->required()
+      ->type_name("RESULT=VALUE[UNIT]");
+  sub->add_option("--range", command.range, "where to search: the parameter's values at the bracket's ends")
+      ->required()
+      ->type_name("LO,HI");
+  sub->add_option("--seeds", command.seeds, "runs a point, with the seed parameter = 1..K (default: one run, the scene's seed)")
+      ->type_name("K")
+      ->check(CLI::Range(1, 1000));
+  sub->add_option("--seed-param", command.seed_param, "the scene's seed parameter (default seed)")->type_name("NAME");
+  sub->add_option("--tolerance", command.tolerance,
+                  "stop when the result is this close to the target, in its unit (default 0.1 % of the target)")
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--max-points", command.max_points, "the most points to evaluate, the ends included (default 30)")
+      ->check(CLI::Range(2, 10000));
+  sub->add_option("--set", command.sets, "a fixed firn.params override for every run, KEY=VALUE (repeatable)")
+      ->type_name("KEY=VALUE")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  sub->add_option("--jobs,-j", command.jobs, "runs at once (default 1)")->check(CLI::Range(1, 1024));
+  sub->add_option("--out", command.out,
+                  "calibration folder: DIR/calibrate.csv, DIR/run_NNN/ ... (default out/calibrate_<scene stem>)")
+      ->type_name("DIR");
+  sub->add_option("--threads", command.threads,
+                  "OpenMP threads of each run (default: the cores available / --jobs, at least 1)")
+      ->check(CLI::Range(1, 4096));
+  sub->add_flag("--no-plot", command.no_plot, "do not draw calibrate.png");
+  sub->footer(calibrate_footer);
+  return sub;
+}
+
+/// The calibrate command's options; a malformed --target, --range or --set is bad usage.
+firn::app::CalibrateOptions calibrate_options(const CalibrateCommand& c) {
+  firn::app::CalibrateOptions o;
+  o.scene = c.scene;
+  o.param = c.param;
+  try {
+    o.target = firn::app::parse_calibrate_target(c.target);
+  } catch (const firn::app::CalibrateUsageError& e) {
+    throw CLI::ValidationError("--target", e.what());
+  }
+  try {
+    std::tie(o.lo, o.hi) = firn::app::parse_calibrate_range(c.range);
+  } catch (const firn::app::CalibrateUsageError& e) {
+    throw CLI::ValidationError("--range", e.what());
+  }
+  for (const auto& [key, value] : parse_sets(c.sets)) {
+    if (key == c.param)
+      throw CLI::ValidationError("--set", "'" + key + "' is the calibrated parameter (--param); it cannot be fixed");
+    if (c.seeds > 0 && key == c.seed_param)
+      throw CLI::ValidationError("--set", "'" + key + "' is set to 1..K by --seeds; give one or the other");
+    o.sets.emplace_back(key, value);
+  }
+  o.seeds = c.seeds;
+  o.seed_param = c.seed_param;
+  o.tolerance = c.tolerance;
+  o.max_points = c.max_points;
+  o.out_dir = c.out;
+  o.jobs = c.jobs;
+  o.threads = c.threads;
+  o.plot = !c.no_plot;
+  return o;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -188,11 +283,14 @@ int main(int argc, char** argv) {
   CLI::App* check = add_scene_command(app, "check", "Check a scene: report what it would run, step nothing.", command);
   SweepCommand sweep_command;
   CLI::App* sweep = add_sweep_command(app, sweep_command);
+  CalibrateCommand calibrate_command;
+  CLI::App* calibrate = add_calibrate_command(app, calibrate_command);
   CLI::App* info = app.add_subcommand("info", "Version, build options, plugin directories and plugins found.");
   CLI::App* doc = app.add_subcommand("doc", "Print the scene reference (Markdown) generated from the schema");
 
   firn::scene::SceneOptions options;
   firn::app::SweepOptions sweep_options;
+  firn::app::CalibrateOptions calibrate_options_;
   try {
     app.parse(argc, argv);
     options.sets = parse_sets(command.sets);
@@ -203,6 +301,7 @@ int main(int argc, char** argv) {
         throw CLI::ValidationError("--set", e.what());
       }
     }
+    if (calibrate->parsed()) calibrate_options_ = calibrate_options(calibrate_command);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);  // prints the help, the version or the error
     return code == 0 ? 0 : exit_bad_usage;
@@ -226,6 +325,15 @@ int main(int argc, char** argv) {
       return firn::app::run_sweep(sweep_options, std::cout);
     } catch (const std::exception& e) {
       std::cerr << "firn: sweep: " << e.what() << std::endl;
+      return exit_scene_failed;
+    }
+  }
+  if (calibrate->parsed()) {
+    calibrate_options_.command_line = firn::app::shell_command_line(argc, argv);
+    try {
+      return firn::app::run_calibrate(calibrate_options_, std::cout);
+    } catch (const std::exception& e) {
+      std::cerr << "firn: calibrate: " << e.what() << std::endl;
       return exit_scene_failed;
     }
   }

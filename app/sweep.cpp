@@ -1,31 +1,12 @@
-// `firn sweep`: the grid, the child processes (fork, exec of /proc/self/exe, waitpid),
-// reading back what each run printed, and the table (docs/sweep.md).
+// `firn sweep`: the grid and its table (docs/sweep.md); the child processes and reading back
+// what each printed are child_runs.cpp's.
 #include "sweep.hpp"
 
 #include <firn/io.hpp>
-#include <firn/types.hpp>
-
-#include <fcntl.h>
-#include <sched.h>
-#include <signal.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cctype>
-#include <cerrno>
-#include <chrono>
-#include <cmath>
-#include <cstdio>
-#include <cstdlib>
-#include <cstring>
-#include <fstream>
 #include <iostream>
-#include <map>
-#include <optional>
 #include <ostream>
-#include <set>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -34,274 +15,10 @@ namespace firn::app {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-std::string format(const char* spec, double x) {
-  char text[48];
-  std::snprintf(text, sizeof text, spec, x);
-  return text;
-}
-
-bool starts_with(const std::string& s, std::string_view prefix) { return s.compare(0, prefix.size(), prefix) == 0; }
-
-std::string trim(const std::string& s) {
-  const auto first = s.find_first_not_of(" \t\r\n");
-  if (first == std::string::npos) return {};
-  return s.substr(first, s.find_last_not_of(" \t\r\n") - first + 1);
-}
-
-/// One `result NAME = VALUE UNIT` line of a run; the value is kept as printed (%.6g, inf, nan).
-struct RunResult {
-  std::string name;   ///< with _2, _3, ... when a run reports the same name again
-  std::string value;
-  std::string unit;
+/// A run of the grid: its values, one per SweepParam.
+struct Run : ChildRun {
+  std::vector<std::string> values;
 };
-
-struct Run {
-  int number = 0;                   ///< 1-based
-  std::vector<std::string> values;  ///< one per SweepParam
-  fs::path dir;
-  pid_t pid = -1;
-  Clock::time_point started;
-  bool finished = false;
-  double wall_s = 0.0;
-  int exit_status = 0;  ///< 128 + N when killed by signal N, as a shell reports it
-  std::string error;    ///< the first line of the error of a failed run
-  std::vector<RunResult> results;
-  std::optional<double> particle_steps_per_s;  ///< over all its sim:run calls
-  std::optional<double> timestep_fraction;     ///< the largest of its simulations
-};
-
-// ------------------------------------------------------------ the run's log
-
-/// `result NAME = VALUE UNIT   (paper: TEXT)`
-std::optional<RunResult> parse_result_line(const std::string& line) {
-  constexpr std::string_view prefix = "result ";
-  if (!starts_with(line, prefix)) return std::nullopt;
-  const auto eq = line.find(" = ", prefix.size());
-  if (eq == std::string::npos) return std::nullopt;
-  RunResult result;
-  result.name = line.substr(prefix.size(), eq - prefix.size());
-  const auto value_start = eq + 3;
-  const auto value_end = std::min(line.find(' ', value_start), line.size());
-  result.value = line.substr(value_start, value_end - value_start);
-  std::string unit = value_end < line.size() ? line.substr(value_end + 1) : std::string();
-  const auto paper = unit.find("   (paper: ");
-  if (paper != std::string::npos) unit.resize(paper);
-  result.unit = trim(unit);
-  if (result.name.empty() || result.value.empty()) return std::nullopt;
-  return result;
-}
-
-/// The number that follows `marker` in `line`, if any.
-std::optional<double> number_after(const std::string& line, std::string_view marker) {
-  const auto at = line.find(marker);
-  if (at == std::string::npos) return std::nullopt;
-  const char* begin = line.c_str() + at + marker.size();
-  char* end = nullptr;
-  const double x = std::strtod(begin, &end);
-  if (end == begin) return std::nullopt;
-  return x;
-}
-
-bool is_progress_line(const std::string& line) {
-  return starts_with(line, "firn: t = ") || starts_with(line, "firn: ran ") || starts_with(line, "firn: warning:") ||
-         (starts_with(line, "firn: ") && line.find(" x critical ") != std::string::npos);
-}
-
-/// Reads DIR/run_NNN/log.txt: the results, the rates, the time step and the error.
-void read_log(Run& run) {
-  std::ifstream in(run.dir / "log.txt");
-  std::string line, last_firn_line, last_line;
-  std::map<std::string, int> seen;
-  double particle_steps = 0.0, stepping_s = 0.0;
-  bool ran = false;
-  while (std::getline(in, line)) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (auto result = parse_result_line(line)) {
-      const int count = ++seen[result->name];
-      if (count > 1) result->name += "_" + std::to_string(count);
-      run.results.push_back(std::move(*result));
-      continue;
-    }
-    if (starts_with(line, "firn: ran ")) {
-      // firn: ran N steps to t = T s in W s (R steps/s, P particle-steps/s)
-      const auto wall = number_after(line, " s in ");
-      const auto rate = number_after(line, " steps/s, ");
-      if (wall && rate) {
-        particle_steps += *wall * *rate;
-        stepping_s += *wall;
-        ran = true;
-      }
-    } else if (starts_with(line, "firn: ") && line.find(" x critical ") != std::string::npos) {
-      // firn: N particles, B bonds; time step X s = F x critical C s (limited by ...)
-      if (const auto fraction = number_after(line, " s = "))
-        run.timestep_fraction = std::max(run.timestep_fraction.value_or(*fraction), *fraction);
-    }
-    if (starts_with(line, "firn: ") && !is_progress_line(line)) last_firn_line = line.substr(6);
-    if (!trim(line).empty() && !is_progress_line(line) && !starts_with(line, "Run with --help"))
-      last_line = trim(line);
-  }
-  if (ran) run.particle_steps_per_s = stepping_s > 0 ? particle_steps / stepping_s : 0.0;
-  if (run.exit_status != 0 && run.error.empty()) {
-    // `firn run` prints its error last, as `firn: MESSAGE` (continued on further lines).
-    run.error = !last_firn_line.empty() ? last_firn_line
-                : !last_line.empty()    ? last_line
-                                        : "exit status " + std::to_string(run.exit_status) + ", nothing printed";
-  }
-}
-
-// ------------------------------------------------------------ child processes
-
-std::string run_dir_name(int number, int runs) {
-  const int width = std::max(3, static_cast<int>(std::to_string(runs).size()));
-  std::string digits = std::to_string(number);
-  return "run_" + std::string(static_cast<std::size_t>(std::max(0, width - static_cast<int>(digits.size()))), '0') +
-         digits;
-}
-
-/// Starts `/proc/self/exe ARGS...` with stdout and stderr into `log` and stdin from
-/// /dev/null. Returns the pid, or -1 with `error` set.
-pid_t spawn(const std::vector<std::string>& args, const fs::path& log, std::string& error) {
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  const int log_fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (log_fd < 0) {
-    error = "cannot write " + log.string() + ": " + std::strerror(errno);
-    return -1;
-  }
-  const int null_fd = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
-  const pid_t parent = ::getpid();
-  std::fflush(nullptr);
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    // The child: only async-signal-safe calls until exec. It ends with the sweep.
-    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
-    if (::getppid() != parent) ::_exit(128 + SIGTERM);
-    if (null_fd >= 0) ::dup2(null_fd, STDIN_FILENO);
-    ::dup2(log_fd, STDOUT_FILENO);
-    ::dup2(log_fd, STDERR_FILENO);
-    ::execv("/proc/self/exe", argv.data());
-    constexpr char message[] = "firn: sweep: cannot execute /proc/self/exe\n";
-    [[maybe_unused]] const auto written = ::write(STDERR_FILENO, message, sizeof message - 1);
-    ::_exit(127);
-  }
-  const int fork_errno = errno;
-  ::close(log_fd);
-  if (null_fd >= 0) ::close(null_fd);
-  if (pid < 0) {
-    error = std::string("cannot start a process: ") + std::strerror(fork_errno);
-    return -1;
-  }
-  return pid;
-}
-
-// ------------------------------------------------------------ the table
-
-/// A unit as part of a column name: kPa -> kPa, kg/m^3 -> kg_per_m3, % -> percent.
-std::string unit_suffix(const std::string& unit) {
-  std::string text;
-  for (const char c : unit) {
-    if (std::isalnum(static_cast<unsigned char>(c))) text += c;
-    else if (c == '/') text += "_per_";
-    else if (c == '%') text += "percent";
-    else if (c == '^') continue;
-    else if (!text.empty() && text.back() != '_') text += '_';
-  }
-  while (!text.empty() && text.back() == '_') text.pop_back();
-  while (!text.empty() && text.front() == '_') text.erase(0, 1);
-  return text;
-}
-
-struct Column {
-  std::string header;
-  std::string result_name, result_unit;  ///< for a result column
-};
-
-struct Table {
-  std::vector<std::string> header;
-  std::vector<std::vector<std::string>> rows;
-};
-
-Table make_table(const std::vector<SweepParam>& params, const std::vector<Run>& runs) {
-  std::vector<std::string> fixed_head{"run"};
-  std::vector<std::size_t> swept;
-  for (std::size_t k = 0; k < params.size(); ++k)
-    if (params[k].swept()) swept.push_back(k), fixed_head.push_back(params[k].key);
-  const std::vector<std::string> tail{"wall_time_s", "particle_steps_per_s", "timestep_fraction", "exit_status",
-                                      "error"};
-  std::set<std::string> taken(fixed_head.begin(), fixed_head.end());
-  taken.insert(tail.begin(), tail.end());
-
-  // A column per result name and unit, in the order the runs (by number) first report them.
-  std::vector<std::pair<std::string, std::string>> result_keys;
-  for (const auto& run : runs) {
-    if (!run.finished) continue;
-    for (const auto& r : run.results)
-      if (std::find(result_keys.begin(), result_keys.end(), std::pair(r.name, r.unit)) == result_keys.end())
-        result_keys.emplace_back(r.name, r.unit);
-  }
-  std::vector<std::string> result_heads;
-  for (const auto& [name, unit] : result_keys) {
-    const std::string suffix = unit_suffix(unit);
-    std::string head = suffix.empty() ? name : name + "_" + suffix;
-    if (taken.count(head)) head = "result_" + head;
-    while (taken.count(head)) head += "_";
-    taken.insert(head);
-    result_heads.push_back(head);
-  }
-
-  Table table;
-  table.header = fixed_head;
-  table.header.insert(table.header.end(), result_heads.begin(), result_heads.end());
-  table.header.insert(table.header.end(), tail.begin(), tail.end());
-  for (const auto& run : runs) {
-    if (!run.finished) continue;
-    std::vector<std::string> row{std::to_string(run.number)};
-    for (const std::size_t k : swept) row.push_back(run.values[k]);
-    for (const auto& key : result_keys) {
-      const auto found = std::find_if(run.results.begin(), run.results.end(),
-                                      [&](const RunResult& r) { return r.name == key.first && r.unit == key.second; });
-      row.push_back(found == run.results.end() ? std::string() : found->value);
-    }
-    row.push_back(format("%.3f", run.wall_s));
-    row.push_back(run.particle_steps_per_s ? format("%.4g", *run.particle_steps_per_s) : std::string());
-    row.push_back(run.timestep_fraction ? format("%.4g", *run.timestep_fraction) : std::string());
-    row.push_back(std::to_string(run.exit_status));
-    row.push_back(run.error);
-    table.rows.push_back(std::move(row));
-  }
-  return table;
-}
-
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string quoted = "\"";
-  for (const char c : s) quoted += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return quoted + "\"";
-}
-
-std::string to_csv(const Table& table) {
-  std::ostringstream out;
-  auto line = [&](const std::vector<std::string>& cells) {
-    for (std::size_t k = 0; k < cells.size(); ++k) out << (k ? "," : "") << csv_field(cells[k]);
-    out << "\n";
-  };
-  line(table.header);
-  for (const auto& row : table.rows) line(row);
-  return out.str();
-}
-
-std::string md_cell(const std::string& s) {
-  std::string text;
-  for (const char c : s) {
-    if (c == '|') text += "\\|";
-    else if (c == '\n' || c == '\r') text += ' ';
-    else text += c;
-  }
-  return text;
-}
 
 std::string to_markdown(const Table& table, const SweepOptions& options, const fs::path& dir, int runs,
                         int passed, int failed) {
@@ -318,16 +35,7 @@ std::string to_markdown(const Table& table, const SweepOptions& options, const f
     out << ".";
   }
   out << " Each run's output and log are in `" << (dir / "run_NNN").string() << "/` (`log.txt`).\n\n";
-  auto line = [&](const std::vector<std::string>& cells) {
-    out << "|";
-    for (const auto& c : cells) out << " " << md_cell(c) << " |";
-    out << "\n";
-  };
-  line(table.header);
-  out << "|";
-  for (std::size_t k = 0; k < table.header.size(); ++k) out << (table.header[k] == "error" ? " --- |" : " ---: |");
-  out << "\n";
-  for (const auto& row : table.rows) line(row);
+  out << table_markdown(table);
   return out.str();
 }
 
@@ -336,18 +44,6 @@ std::string describe_values(const std::vector<SweepParam>& params, const Run& ru
   for (std::size_t k = 0; k < params.size(); ++k)
     if (params[k].swept()) text += (text.empty() ? "" : ", ") + params[k].key + "=" + run.values[k];
   return text.empty() ? "" : " (" + text + ")";
-}
-
-std::string describe_results(const Run& run) {
-  std::string text;
-  for (const auto& r : run.results)
-    text += (text.empty() ? "" : ", ") + r.name + " = " + r.value + (r.unit.empty() || r.unit == "-" ? "" : " " + r.unit);
-  return text;
-}
-
-std::string signal_name(int sig) {
-  const char* name = ::strsignal(sig);
-  return name ? name : "unknown signal";
 }
 
 }  // namespace
@@ -389,31 +85,6 @@ std::vector<SweepParam> parse_sweep_sets(const std::vector<std::string>& sets) {
 
 fs::path default_sweep_dir(const fs::path& scene) { return fs::path("out") / ("sweep_" + scene.stem().string()); }
 
-int default_threads_per_run(int jobs) {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  int cores = ::sched_getaffinity(0, sizeof set, &set) == 0 ? CPU_COUNT(&set) : 0;
-  if (cores <= 0) cores = static_cast<int>(std::max(1L, ::sysconf(_SC_NPROCESSORS_ONLN)));
-  return std::max(1, cores / std::max(1, jobs));
-}
-
-std::string shell_command_line(int argc, char** argv) {
-  std::string line = "firn";
-  for (int k = 1; k < argc; ++k) {
-    const std::string arg = argv[k];
-    const bool plain = !arg.empty() && arg.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
-                                                             "0123456789_./=,:+-@%") == std::string::npos;
-    if (plain) {
-      line += " " + arg;
-      continue;
-    }
-    std::string quoted = "'";
-    for (const char c : arg) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
-    line += " " + quoted + "'";
-  }
-  return line;
-}
-
 int run_sweep(const SweepOptions& options, std::ostream& out) {
   const fs::path dir = options.out_dir.empty() ? default_sweep_dir(options.scene) : options.out_dir;
   const int jobs = std::max(1, options.jobs);
@@ -441,6 +112,10 @@ int run_sweep(const SweepOptions& options, std::ostream& out) {
       rest /= values.size();
     }
     run.dir = dir / run_dir_name(run.number, static_cast<int>(total));
+    run.args = {"run", options.scene.string()};
+    for (std::size_t k = 0; k < options.params.size(); ++k)
+      run.args.insert(run.args.end(), {"--set", options.params[k].key + "=" + run.values[k]});
+    run.args.insert(run.args.end(), {"--out", run.dir.string(), "--threads", std::to_string(threads)});
     runs.push_back(std::move(run));
   }
 
@@ -459,9 +134,20 @@ int run_sweep(const SweepOptions& options, std::ostream& out) {
   int passed = 0, failed = 0;
   bool table_failed = false;
   auto write_tables = [&] {
-    const Table table = make_table(options.params, runs);
+    std::vector<std::string> lead{"run"};
+    for (const auto& p : options.params)
+      if (p.swept()) lead.push_back(p.key);
+    std::vector<const ChildRun*> rows;
+    for (const auto& run : runs) rows.push_back(&run);
+    const Table table = runs_table(lead, rows, [&](const ChildRun& child) {
+      const Run& run = static_cast<const Run&>(child);
+      std::vector<std::string> cells{std::to_string(run.number)};
+      for (std::size_t k = 0; k < options.params.size(); ++k)
+        if (options.params[k].swept()) cells.push_back(run.values[k]);
+      return cells;
+    });
     try {
-      io::write_file_atomically(dir / "sweep.csv", to_csv(table));
+      io::write_file_atomically(dir / "sweep.csv", table_csv(table));
       io::write_file_atomically(dir / "sweep.md",
                                 to_markdown(table, options, dir, static_cast<int>(total), passed, failed));
     } catch (const std::exception& e) {
@@ -471,74 +157,23 @@ int run_sweep(const SweepOptions& options, std::ostream& out) {
   };
   write_tables();  // the header alone: an older table of this folder is not mistaken for this sweep's
 
-  auto finish = [&](Run& run) {
-    run.finished = true;
-    read_log(run);
+  auto finish = [&](ChildRun& child) {
+    const Run& run = static_cast<const Run&>(child);
     (run.exit_status == 0 ? passed : failed) += 1;
     write_tables();
     out << "sweep: run " << run.number << "/" << total << describe_values(options.params, run);
     if (run.exit_status == 0) {
       const std::string results = describe_results(run);
-      out << " done in " << format("%.1f", run.wall_s) << " s" << (results.empty() ? "" : ": " + results);
+      out << " done in " << format_number("%.1f", run.wall_s) << " s" << (results.empty() ? "" : ": " + results);
     } else {
-      out << " failed (exit status " << run.exit_status << ") in " << format("%.1f", run.wall_s) << " s: " << run.error;
+      out << " failed (exit status " << run.exit_status << ") in " << format_number("%.1f", run.wall_s)
+          << " s: " << run.error;
     }
     out << std::endl;
   };
-
-  std::error_code exe_error;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", exe_error);
-  std::size_t next = 0, running = 0;
-  while (next < runs.size() || running > 0) {
-    while (running < static_cast<std::size_t>(jobs) && next < runs.size()) {
-      Run& run = runs[next++];
-      std::vector<std::string> args{exe_error ? std::string("firn") : exe.string(), "run", options.scene.string()};
-      for (std::size_t k = 0; k < options.params.size(); ++k)
-        args.insert(args.end(), {"--set", options.params[k].key + "=" + run.values[k]});
-      args.insert(args.end(), {"--out", run.dir.string(), "--threads", std::to_string(threads)});
-      std::string why;
-      std::error_code dir_error;
-      fs::create_directories(run.dir, dir_error);
-      run.started = Clock::now();
-      if (dir_error) why = "cannot create the folder '" + run.dir.string() + "': " + dir_error.message();
-      else run.pid = spawn(args, run.dir / "log.txt", why);
-      if (run.pid < 0) {
-        run.exit_status = 127;
-        run.error = "sweep: " + why;
-        finish(run);
-        continue;
-      }
-      ++running;
-    }
-    if (running == 0) continue;
-    int status = 0;
-    const pid_t pid = ::waitpid(-1, &status, 0);
-    const Clock::time_point ended = Clock::now();
-    if (pid < 0) {
-      if (errno == EINTR) continue;
-      // No child left to wait for (should not happen): the runs still marked running failed.
-      for (auto& run : runs)
-        if (run.pid > 0 && !run.finished) {
-          run.exit_status = 127;
-          run.error = std::string("sweep: lost the process: ") + std::strerror(errno);
-          finish(run);
-        }
-      running = 0;
-      continue;
-    }
-    const auto found = std::find_if(runs.begin(), runs.end(), [&](const Run& r) { return r.pid == pid && !r.finished; });
-    if (found == runs.end()) continue;
-    --running;
-    Run& run = *found;
-    run.wall_s = std::chrono::duration<double>(ended - run.started).count();
-    if (WIFEXITED(status)) {
-      run.exit_status = WEXITSTATUS(status);
-    } else if (WIFSIGNALED(status)) {
-      run.exit_status = 128 + WTERMSIG(status);
-      run.error = "killed by signal " + std::to_string(WTERMSIG(status)) + " (" + signal_name(WTERMSIG(status)) + ")";
-    }
-    finish(run);
-  }
+  std::vector<ChildRun*> children;
+  for (auto& run : runs) children.push_back(&run);
+  run_children(children, jobs, "sweep", finish);
 
   out << "sweep: " << total << " run" << (total == 1 ? "" : "s") << ": " << passed << " passed, " << failed
       << " failed; table in " << (dir / "sweep.csv").string() << " and " << (dir / "sweep.md").string() << std::endl;

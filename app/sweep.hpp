@@ -2,6 +2,8 @@
 // `firn sweep`: runs a scene over the grid (Cartesian product) of --set values, each
 // run a child process `firn run SCENE --set k=v ... --out DIR/run_NNN --threads T`,
 // and tabulates what each run printed in DIR/sweep.csv and DIR/sweep.md (docs/sweep.md).
+#include "child_runs.hpp"
+
 #include <filesystem>
 #include <iosfwd>
 #include <stdexcept>
@@ -42,14 +44,8 @@ struct SweepOptions {
 /// out/sweep_<scene stem>
 std::filesystem::path default_sweep_dir(const std::filesystem::path& scene);
 
-/// The cores this process may use, divided by `jobs`, at least 1.
-int default_threads_per_run(int jobs);
-
 /// Runs the sweep, printing a line per finished run to `out`. Returns the exit status:
 /// 0 if every run passed, 1 if any failed or the table could not be written.
 int run_sweep(const SweepOptions& options, std::ostream& out);
-
-/// argv as a shell command line (quoted where needed), argv[0] shown as "firn".
-std::string shell_command_line(int argc, char** argv);
 
 }  // namespace firn::app
