@@ -38,6 +38,12 @@ std::string trim(const std::string& s) {
 }
 
 std::string g6(double x) { return format_number("%.6g", x); }
+
+/// Half a unit in the last digit of x printed with %.6g, as firn.result prints.
+double print_resolution(double x) {
+  if (x == 0 || !std::isfinite(x)) return 0.0;
+  return 0.5 * std::pow(10.0, std::floor(std::log10(std::abs(x))) - 5);
+}
 std::string g3(double x) { return format_number("%.3g", x); }
 
 /// A run failed, or did not report the result as a number: exit status 1.
@@ -62,6 +68,7 @@ struct Point {
   std::vector<double> values;  ///< the target result of each run
   double mean = 0.0;
   double se = 0.0;  ///< standard error of the mean; 0 with one run
+  double sigma = 0.0;  ///< se with the print resolution: what the root finder gets
 };
 
 /// A finished run found in the folder.
@@ -421,7 +428,9 @@ int run_calibrate(const CalibrateOptions& o, std::ostream& out) {
       double ss = 0;
       for (const double v : p.values) ss += (v - p.mean) * (v - p.mean);
       p.se = n > 1 ? std::sqrt(ss / (n - 1) / n) : 0.0;
-      values.push_back({p.mean - o.target.value, p.se});
+      // The runs print 6 significant digits: half the last one is known no better, and adds to the scatter.
+      p.sigma = std::hypot(p.se, print_resolution(p.mean));
+      values.push_back({p.mean - o.target.value, p.sigma});
       out << "calibrate: point " << p.number << ": " << point_text(p) << std::endl;
     }
     write_tables();
@@ -466,17 +475,18 @@ int run_calibrate(const CalibrateOptions& o, std::ostream& out) {
               g3(std::abs(best.mean - o.target.value)) + " <= " + with_unit(g3(tolerance));
         break;
       case RootStop::scatter:
-        why = "the target is within the seed scatter: |" + g6(best.mean) + " - " + g6(o.target.value) +
-              "| <= the standard error " + with_unit(g3(best.se));
+        why = "the target is within the scatter: |" + g6(best.mean) + " - " + g6(o.target.value) + "| <= " +
+              with_unit(g3(best.sigma)) + " (" + (best.values.size() > 1 ? "the standard error of the mean and " : "") +
+              "the printed digits)";
         break;
       case RootStop::bracket_scatter:
-        why = "the bracket " + bracket + " is inside the seed scatter: its ends' means differ by " +
+        why = "the bracket " + bracket + " is inside the scatter: its ends' means differ by " +
               g3(std::abs(best.mean - other.mean)) + " <= their standard errors together " +
-              with_unit(g3(best.se + other.se));
+              with_unit(g3(best.sigma + other.sigma));
         break;
       default: why = "the bracket " + bracket + " is narrower than the x tolerance"; break;
     }
-    summary = o.param + " = " + g6(best.x) + " +- " + g3(root.uncertainty) + " (seed scatter +- " +
+    summary = o.param + " = " + g6(best.x) + " +- " + g3(root.uncertainty) + " (scatter +- " +
               g3(root.x_sigma) + ", search +- " + g3(root.x_search) + ", local slope " + g3(root.slope) + " " +
               (result_unit == "-" ? "" : result_unit + " ") + "per unit of " + o.param + ")";
     out << "calibrate: found " << summary << "; " << name << " = " << value_text(best) << " at " << o.param << " = " << g6(best.x)

@@ -54,7 +54,7 @@ struct RootResult {
   double slope = 0.0;               ///< df/dx near best (see local_slope)
   double x_sigma = 0.0;             ///< best.sigma / |slope|: the seed scatter carried to x
   double x_search = 0.0;            ///< |best.f| / |slope|: how far the root still is from best
-  double uncertainty = 0.0;         ///< sqrt(x_sigma^2 + x_search^2)
+  double uncertainty = 0.0;         ///< x_search + x_sigma: the search's offset (of known sign) plus the scatter
   RootSample violation_left, violation_right;  ///< for not_monotone: the offending neighbours, by x
 };
 
@@ -117,7 +117,7 @@ inline RootResult find_root(double lo, double hi, const RootEvaluator& evaluate,
       } else {
         result.x_sigma = result.x_search = std::abs(other.x - best.x);
       }
-      result.uncertainty = std::hypot(result.x_sigma, result.x_search);
+      result.uncertainty = result.x_search + result.x_sigma;
     }
     return result;
   };
