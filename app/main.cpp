@@ -186,7 +186,7 @@ folder reuses the runs that passed. See docs/calibrate.md.
 Exit status: 0 found, 1 a run failed, the target is out of reach of the range, the result
 is not monotone there or no convergence in --max-points, 2 bad usage.
 Example: firn calibrate scenes/unconfined_compression.lua --param ratio --range 0.1,0.3
-           --target compressive_strength=60kPa --seeds 2 --jobs 2 --set fidelity=smoke)";
+           --target compressive_strength=2kPa --seeds 2 --jobs 2 --set fidelity=fast)";
 
 CLI::App* add_calibrate_command(CLI::App& app, CalibrateCommand& command) {
   CLI::App* sub = app.add_subcommand(

@@ -64,8 +64,8 @@ def main():
     for panel, ax in enumerate(axes):
         if rcol:
             good = [r for r in runs if r["exit_status"] == "0" and number(r[rcol[0]]) is not None]
-            ax.plot([number(r[param]) for r in good], [number(r[rcol[0]]) for r in good], ".", color="0.55",
-                    markersize=4, label="runs (one per seed)", zorder=2)
+            ax.plot([number(r[param]) for r in good], [number(r[rcol[0]]) for r in good], "x", color="0.35",
+                    markersize=5, markeredgewidth=0.9, label="runs (one per seed)", zorder=5)
         if points:
             order = sorted(range(len(px)), key=lambda k: px[k])
             ax.plot([px[k] for k in order], [py[k] for k in order], "-", color="C0", linewidth=0.8, zorder=3)
