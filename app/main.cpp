@@ -240,6 +240,8 @@ firn::app::CalibrateOptions calibrate_options(const CalibrateCommand& c) {
   } catch (const firn::app::CalibrateUsageError& e) {
     throw CLI::ValidationError("--range", e.what());
   }
+  if (c.seeds > 0 && c.param == c.seed_param)
+    throw CLI::ValidationError("--param", "'" + c.param + "' is the seed parameter that --seeds sets to 1..K");
   for (const auto& [key, value] : parse_sets(c.sets)) {
     if (key == c.param)
       throw CLI::ValidationError("--set", "'" + key + "' is the calibrated parameter (--param); it cannot be fixed");

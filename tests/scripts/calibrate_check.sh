@@ -142,6 +142,8 @@ case $case in
     expect "--range: expects LO,HI \(two numbers\), got '0'"
     calibrate 2 "$scene" --param x --range 0,4 --target value=3 --set x=1 --out .
     expect "--set: 'x' is the calibrated parameter"
+    calibrate 2 "$scene" --param seed --range 1,4 --target value=3 --seeds 2 --out .
+    expect "--param: 'seed' is the seed parameter that --seeds sets to 1..K"
     ! ls -d run_* 2>/dev/null || fail "runs were started"
     ;;
   bad_unit)
