@@ -306,7 +306,8 @@ int run_calibrate(const CalibrateOptions& o, std::ostream& out) {
     point_table.header = {"point", o.param, column, suffix.empty() ? "standard_error" : "standard_error_" + suffix,
                           "seeds"};
     for (const auto& p : points)
-      point_table.rows.push_back({std::to_string(p.number), p.x_text, g6(p.mean), g6(p.se), std::to_string(p.values.size())});
+      if (!p.values.empty() && p.values.size() == p.runs.size())  // its runs all read
+        point_table.rows.push_back({std::to_string(p.number), p.x_text, g6(p.mean), g6(p.se), std::to_string(p.values.size())});
     std::ostringstream md;
     md << "# Calibration of " << o.param << " in " << o.scene.filename().string() << "\n\n";
     if (!o.command_line.empty()) md << "`" << o.command_line << "`\n\n";
