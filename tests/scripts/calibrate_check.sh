@@ -5,7 +5,7 @@
 #   calibrate_check.sh FIRN SOURCE_DIR WORK CASE
 #
 # cubic, noisy, resume, plot, out_of_reach, not_monotone, unknown_result, unknown_param,
-# bad_target, bad_unit, no_convergence, physical. Prints what it ran; exits 1 with FAIL: ...
+# bad_target, bad_unit, run_failed, no_convergence, physical. Prints what it ran; exits 1 with FAIL: ...
 set -u
 firn=$1 src=$2 work=$3 case=$4
 scene=$src/tests/scenes/calibrate_analytic.lua
@@ -153,6 +153,12 @@ case $case in
     calibrate 0 "$scene" --param x --range 0,4 --target "value=10 kPa" --no-plot --out .
     calibrate 0 "$scene" --param x --range 0,4 --target x_squared=4- --no-plot --out .
     check "abs(v - 2) <= u" "x^2 = 4 not at 2"
+    ;;
+  run_failed)
+    # The run at x = 4 fails (the check, at x = 0, passes): status 1, the run and its error named.
+    calibrate 1 "$scene" --param x --range 0,4 --target value=10 --set fail_above=3.5 --no-plot --out .
+    expect "firn: calibrate: run 2 \(x=4\) failed \(exit status 1\): .*calibrate_analytic.lua:[0-9]+: x = 4 is above fail_above = 3.5; see \./run_002/log.txt"
+    grep -q '^2,2,4,no,,,[0-9.]*,,,1,' calibrate.csv || fail "calibrate.csv has no failed row of run 2: $(cat calibrate.csv)"
     ;;
   no_convergence)
     calibrate 1 "$scene" --param x --range 0,4 --target value=10 --max-points 4 --no-plot --out .
