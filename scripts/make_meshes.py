@@ -542,6 +542,11 @@ def outputs():
     facets[0] = (n0, [p0[0], p0[1], (p0[2][0], p0[2][1], float("nan"))])
     add(os.path.join(TEST_DIR, "nan.stl"), stl_ascii_text("nan", facets))
     add(os.path.join(TEST_DIR, "not_a_mesh.stl"), NOT_A_MESH)
+    # A 'comment' line inside the face list, as some scanners write (PLY allows comments only
+    # in the header): Debian's assimp asserted on it (docs/troubleshooting.md).
+    ply = ply_ascii_text(plate, ["the plate of plate.ply with a 'comment' line among its faces (not PLY): " + m_])
+    last_face = ply.rindex("3 0 ")
+    add(os.path.join(TEST_DIR, "comment_in_faces.ply"), ply[:last_face] + "comment second half\n" + ply[last_face:])
     return files
 
 
@@ -625,6 +630,8 @@ def read_ply_ascii(text):
             counts[t[1]] = int(t[2])
         k += 1
     body = lines[k + 1:]
+    if any(line.startswith("comment") for line in body):
+        raise NotAMesh("a 'comment' line among the data (PLY allows comments only in the header)")
     nv, nf = counts.get("vertex", 0), counts.get("face", 0)
     v = [tuple(float(x) for x in line.split()[:3]) for line in body[:nv]]
     f = []
@@ -750,6 +757,7 @@ def expectations():
     E[os.path.join(TEST_DIR, "points_only.obj")] = dict(triangles=0, vertices=4, closed=False)
     E[os.path.join(TEST_DIR, "nan.stl")] = dict(triangles=2, finite=False)
     E[os.path.join(TEST_DIR, "not_a_mesh.stl")] = None
+    E[os.path.join(TEST_DIR, "comment_in_faces.ply")] = None
     return E
 
 

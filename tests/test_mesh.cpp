@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <numeric>
 #include <random>
@@ -17,6 +18,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #ifndef FIRN_SOURCE_DIR
 #error "FIRN_SOURCE_DIR must name the source directory (for tests/data/meshes)"
@@ -639,6 +642,71 @@ TEST_CASE("loading errors name the file", "[mesh]") {
       CHECK(contains(msg.message, name));
     }
   }
+}
+
+// Malformed files of every format Firn is tested with, written here: each must give a
+// firn::Error naming the file, its format and the reason, never abort the process. Debian's
+// assimp asserts (abort, exit 134) when its triangulation meets a face without vertices,
+// which a 'comment' line inside a PLY's face list becomes.
+TEST_CASE("malformed meshes of each format give an error naming file, format and reason", "[mesh]") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("firn_test_mesh_malformed_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  auto write = [&](const std::string& name, const std::string& bytes) {
+    std::ofstream(dir / name, std::ios::binary) << bytes;
+    return (dir / name).string();
+  };
+  auto le = [](auto x) { return std::string(reinterpret_cast<const char*>(&x), sizeof x); };  // x86: little-endian
+  const std::string ply_head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                               "property float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n";
+  std::string bin_head = ply_head;
+  bin_head.replace(bin_head.find("ascii"), 5, "binary_little_endian");
+  std::string bin_vertices;
+  for (float x : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f}) bin_vertices += le(x);
+  auto bin_face = [&](std::initializer_list<int> v) {
+    std::string f(1, static_cast<char>(v.size()));
+    for (int k : v) f += le(k);
+    return f;
+  };
+  std::string stl_triangle;
+  for (float x : {0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f}) stl_triangle += le(x);
+  stl_triangle += le(std::uint16_t{0});
+  struct Case {
+    std::string name, bytes, format, reason;
+  };
+  const std::vector<Case> cases = {
+      {"comment_in_faces.ply", ply_head + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\ncomment a scanner's note\n3 0 2 1\n",
+       "PLY, ASCII", "line 14 is a 'comment' line among the data"},
+      {"index_out_of_range.ply", ply_head + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 1 9\n", "PLY, ASCII",
+       "out of range"},
+      {"empty_face.ply", bin_head + bin_vertices + bin_face({}) + bin_face({0, 1, 2}), "PLY, binary",
+       "face 1 of 2 has no vertices"},
+      {"index_out_of_range_binary.ply", bin_head + bin_vertices + bin_face({0, 1, 2}) + bin_face({0, 1, 7}),
+       "PLY, binary", "out of range"},
+      {"truncated_binary.ply", bin_head + bin_vertices + bin_face({0, 1, 2}), "PLY, binary", "out of range"},
+      {"index_out_of_range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", "OBJ", "vertex index out of range"},
+      {"index_zero.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", "OBJ", "Invalid face index"},
+      {"truncated_ascii.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0\n", "STL, ASCII",
+       "Cannot parse"},
+      {"letters_ascii.stl",
+       "solid x\nfacet normal 0 0 1\nouter loop\nvertex a b c\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\n"
+       "endsolid x\n",
+       "STL, ASCII", "Cannot parse"},
+      {"truncated_binary.stl", std::string(80, '\0') + le(std::uint32_t{5}) + stl_triangle, "STL, binary",
+       "Failed to determine STL storage representation"},
+  };
+  for (const Case& c : cases) {
+    DYNAMIC_SECTION(c.name) {
+      const std::string path = write(c.name, c.bytes);
+      const Thrown msg = thrown_by([&] { TriangleMesh::load(path); });
+      INFO(msg.message);
+      CHECK(msg.firn_error);
+      CHECK(contains(msg.message, "mesh file '" + path + "' (" + c.format + ") could not be read: "));
+      CHECK(contains(msg.message, c.reason));
+    }
+  }
+  std::error_code error;
+  fs::remove_all(dir, error);
 }
 
 // =========================================================================================
