@@ -1,6 +1,8 @@
 // The `firn` command line program: run, check, sweep, calibrate, info and doc.
 // Exit codes: 0 ok, 1 the scene failed (doc: the output could not be written; sweep:
-// a run failed; calibrate: a run failed or no root), 2 bad usage.
+// a run failed; calibrate: a run failed or no root; also standard output that cannot be
+// written), 2 bad usage, 130 (SIGINT) or 143 (SIGTERM) stopped after a checkpoint or in the
+// scene's Lua code.
 #include "scene/doc.hpp"
 #include "scene/scene.hpp"
 #include "calibrate.hpp"
@@ -16,13 +18,19 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <map>
 #include <string>
+#include <thread>
 #include <tuple>
+#include <unistd.h>
 #include <vector>
 
 namespace fs = std::filesystem;
@@ -32,14 +40,21 @@ namespace {
 constexpr int exit_scene_failed = 1;
 constexpr int exit_bad_usage = 2;
 constexpr int exit_interrupted = 130;  // as a shell reports a process stopped by SIGINT
+constexpr int exit_terminated = 143;   // by SIGTERM
 
-// SIGINT asks the run to write a checkpoint and stop; a second one stops at once.
+// SIGINT or SIGTERM (what batch systems send at a time limit) asks the run to write a
+// checkpoint and stop, and stops the scene's Lua code (an endless loop); a second one
+// stops at once.
 std::atomic<bool> interrupt_requested{false};
-extern "C" void on_interrupt(int) {
+std::atomic<int> interrupt_signal{0};
+extern "C" void on_interrupt(int signal) {
   if (interrupt_requested.exchange(true)) {
-    std::signal(SIGINT, SIG_DFL);
-    std::raise(SIGINT);
+    std::signal(signal, SIG_DFL);
+    std::raise(signal);
+    return;
   }
+  interrupt_signal.store(signal);
+  firn::scene::interrupt_scene_lua();
 }
 
 /// FIRN_PLUGIN_PATH entries, then beside the executable (build tree), then the
@@ -89,6 +104,63 @@ void print_info(firn::PluginRegistry& registry) {
     }
     std::cout << "  " << plugin.name << "   " << plugin.path.string() << "\n      " << summary << "\n";
   }
+}
+
+/// The cores this machine offers (at least 1).
+unsigned machine_cores() { return std::max(1u, std::thread::hardware_concurrency()); }
+
+/// --threads: 1 to 4 x the cores (more threads than cores only slow a run; far more exhaust
+/// the OpenMP runtime).
+CLI::Validator threads_check() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        long long n = 0;
+        std::size_t used = 0;
+        try {
+          n = std::stoll(text, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used != text.size() || used == 0) return "expects a whole number of threads, got '" + text + "'";
+        const long long most = 4LL * machine_cores();
+        if (n < 1 || n > most)
+          return "give 1 to " + std::to_string(most) + " threads, not " + text + " (this machine has " +
+                 std::to_string(machine_cores()) + " cores; more threads than cores only slow a run)";
+        return "";
+      },
+      "1..4xCORES");
+}
+
+/// --checkpoint-every: a finite number of minutes, 0 or more.
+CLI::Validator minutes_check() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        double x = 0;
+        std::size_t used = 0;
+        try {
+          x = std::stod(text, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used != text.size() || used == 0 || !std::isfinite(x) || x < 0)
+          return "expects a finite number of minutes, 0 or more (0: no checkpoints), got '" + text + "'";
+        return "";
+      },
+      "MINUTES");
+}
+
+/// Flushes standard output; false (with a message) when what was printed could not be written.
+bool stdout_written() {
+  errno = 0;
+  std::cout.flush();  // through stdio (synced): an error sets errno and stdout's error flag
+  if (std::fflush(stdout) == 0 && !std::ferror(stdout) && std::cout) return true;
+  int error = errno;
+  // The failed write may have been an earlier one, whose errno is gone: one byte more finds
+  // the reason (the output is incomplete anyway).
+  if (error == 0 && ::write(STDOUT_FILENO, "\n", 1) < 0) error = errno;
+  std::cerr << "firn: cannot write to standard output" << (error ? std::string(": ") + std::strerror(error) : "")
+            << " (what firn printed there, the results among it, is lost)" << std::endl;
+  return false;
 }
 
 /// "key=value" pairs into a map; a malformed or repeated key is bad usage.
@@ -160,7 +232,7 @@ CLI::App* add_sweep_command(CLI::App& app, SweepCommand& command) {
       ->type_name("DIR");
   sub->add_option("--threads", command.threads,
                   "OpenMP threads of each run (default: the cores available / --jobs, at least 1)")
-      ->check(CLI::Range(1, 4096));
+      ->check(threads_check());
   sub->footer(sweep_footer);
   return sub;
 }
@@ -270,18 +342,18 @@ int main(int argc, char** argv) {
 
   SceneCommand command;
   CLI::App* run = add_scene_command(app, "run", "Run a scene script.", command);
-  run->add_option("--threads", command.threads, "OpenMP threads (default: OpenMP's choice)")->check(CLI::PositiveNumber);
+  run->add_option("--threads", command.threads, "OpenMP threads (default: OpenMP's choice)")->check(threads_check());
   run->add_option("--out", command.out, "output folder, replacing the one the scene names");
   run->add_option("--checkpoint-every", command.checkpoint_minutes,
                   "minutes of wall time between checkpoints (OUT/checkpoint.firn) inside sim:run; 0: none (default 10)")
       ->type_name("MINUTES")
-      ->check(CLI::NonNegativeNumber);
+      ->check(minutes_check());
   run->add_option("--resume", command.resume,
                   "continue the run whose checkpoint is in DIR (its output folder) or in the file DIR; give the "
                   "same scene, --set values and --out")
       ->type_name("DIR");
-  run->footer("Ctrl-C (SIGINT) writes a checkpoint and stops (exit status 130); a second Ctrl-C stops at once. "
-              "See docs/checkpoints.md.");
+  run->footer("Ctrl-C (SIGINT) writes a checkpoint and stops (exit status 130; SIGTERM the same, 143); a second "
+              "one stops at once. See docs/checkpoints.md.");
   CLI::App* check = add_scene_command(app, "check", "Check a scene: report what it would run, step nothing.", command);
   SweepCommand sweep_command;
   CLI::App* sweep = add_sweep_command(app, sweep_command);
@@ -324,7 +396,8 @@ int main(int argc, char** argv) {
     sweep_options.threads = sweep_command.threads;
     sweep_options.command_line = firn::app::shell_command_line(argc, argv);
     try {
-      return firn::app::run_sweep(sweep_options, std::cout);
+      const int status = firn::app::run_sweep(sweep_options, std::cout);
+      return stdout_written() ? status : exit_scene_failed;
     } catch (const std::exception& e) {
       std::cerr << "firn: sweep: " << e.what() << std::endl;
       return exit_scene_failed;
@@ -342,7 +415,7 @@ int main(int argc, char** argv) {
   firn::PluginRegistry registry(plugin_search_dirs());
   if (info->parsed()) {
     print_info(registry);
-    return 0;
+    return stdout_written() ? 0 : exit_scene_failed;
   }
   options.path = command.scene;
   options.out_dir = command.out;
@@ -351,7 +424,10 @@ int main(int argc, char** argv) {
   options.checkpoint_minutes = command.checkpoint_minutes;
   options.resume = command.resume;
   options.interrupt = &interrupt_requested;
-  if (!options.check_only) std::signal(SIGINT, on_interrupt);
+  if (!options.check_only) {
+    std::signal(SIGINT, on_interrupt);
+    std::signal(SIGTERM, on_interrupt);
+  }
   if (!options.check_only && !options.out_dir.empty()) {
     // Before the scene's set-up (a packing can take minutes): a folder that cannot be written.
     std::error_code error;
@@ -373,11 +449,13 @@ int main(int argc, char** argv) {
   try {
     firn::scene::run_scene(options, registry);
   } catch (const firn::scene::Interrupted& e) {
-    std::cerr << "firn: " << e.what() << std::endl;
-    return exit_interrupted;
+    const bool term = interrupt_signal.load() == SIGTERM;
+    std::cerr << "firn: " << (term ? "SIGTERM: " : "") << e.what() << std::endl;
+    return term ? exit_terminated : exit_interrupted;
   } catch (const std::exception& e) {
     std::cerr << "firn: " << e.what() << std::endl;
+    stdout_written();
     return exit_scene_failed;
   }
-  return 0;
+  return stdout_written() ? 0 : exit_scene_failed;
 }

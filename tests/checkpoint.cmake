@@ -16,6 +16,8 @@ endfunction()
 
 firn_resume_test(kill_direct_shear direct_shear.lua KILL)
 firn_resume_test(interrupt_angle_of_repose angle_of_repose.lua INT --set count=120)
+# SIGTERM, what a batch system sends at its time limit: the same as Ctrl-C, exit status 143.
+firn_resume_test(terminate_direct_shear direct_shear.lua TERM)
 # Killed in the settling loop, which reads the spheres the callbacks fed after each finished
 # sim:run: the resume must answer those reads from its journal (they failed: "no particle 17").
 firn_resume_test(kill_angle_of_repose_settling angle_of_repose.lua KILL --set count=120)

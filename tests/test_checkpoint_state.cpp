@@ -423,3 +423,59 @@ TEST_CASE("read_state() refuses a checkpoint of another set-up, or a cut one, an
   }
 }
 
+
+TEST_CASE("state stream sections: CRC-32C, and a flipped bit refused naming its section", "[checkpoint]") {
+  // The standard check value of CRC-32C, and a buffer long enough for the 8-byte steps.
+  CHECK(firn::crc32c("123456789", 9) == 0xE3069283u);
+  std::string long_text(1000, 'x');
+  for (std::size_t k = 0; k < long_text.size(); ++k) long_text[k] = static_cast<char>(k * 7 + 3);
+  std::uint32_t bytewise = 0;  // the same CRC fed one byte at a time
+  for (char c : long_text) bytewise = firn::crc32c(&c, 1, bytewise);
+  CHECK(firn::crc32c(long_text.data(), long_text.size()) == bytewise);
+
+  firn::StateWriter out;
+  out.tag("start");
+  out.section("first");
+  out.value(1.5);
+  out.text("hello");
+  out.end_section();
+  out.section("second");
+  out.array(std::vector<double>(100, 2.0));
+  out.end_section();
+  out.tag("end");
+  const std::string good = out.bytes();
+  auto read_all = [](const std::string& bytes) {
+    firn::StateReader in(bytes, "test.firn");
+    in.tag("start");
+    firn::StateReader(in).check_sections("end");
+    in.section("first");
+    CHECK(in.value<double>() == 1.5);
+    CHECK(in.text() == "hello");
+    in.end_section();
+    in.section("second");
+    std::vector<double> v;
+    in.array(v);
+    CHECK(v.size() == 100);
+    in.end_section();
+    in.tag("end");
+    CHECK(in.at_end());
+  };
+  REQUIRE_NOTHROW(read_all(good));
+  // Every bit inside a section's data: refused by check_sections, naming that section.
+  const std::size_t second_at = good.find("section second");
+  for (std::size_t byte = good.find("hello") - 12; byte < good.size() - 20; byte += 37) {
+    if (byte >= second_at - 8 && byte < second_at + 30) continue;  // the tag and length between the sections
+    std::string bad = good;
+    bad[byte] = static_cast<char>(bad[byte] ^ 0x10);
+    const std::string section = byte < second_at ? "first" : "second";
+    INFO("byte " << byte << " of " << good.size());
+    try {
+      read_all(bad);
+      FAIL("a flipped bit was read");
+    } catch (const firn::Error& e) {
+      const std::string message = e.what();
+      INFO(message);
+      CHECK(message.find("test.firn: damaged checkpoint: section '" + section + "'") != std::string::npos);
+    }
+  }
+}

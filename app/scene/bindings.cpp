@@ -288,6 +288,7 @@ int firn_simulation(lua_State* L) {
   } catch (const Error& e) {
     std::vector<std::string> found;
     for (const auto& f : context.plugins.discover()) found.push_back(f.name);
+    found.erase(std::remove(found.begin(), found.end(), contact), found.end());  // it is there, and failed
     const std::string best = closest_match(contact, found);
     if (best.empty()) throw;
     throw Error(std::string(e.what()) + "\n(did you mean '" + best + "'?)");
@@ -449,6 +450,7 @@ int sim_read_packing(lua_State* L) {
   Args args(L, 2, schema_of("sim:read_packing"));
   const int material = args.material("material");
   const PackingFile file = read_packing_csv(args.string("file"));
+  sim.context.checkpoints->note_input(args.string("file"));
   const double density = sim.context.materials[static_cast<std::size_t>(material)].density;
   const Index material_id = sim.material_id(material);
   ParticleStore& store = sim.simulation->particles();

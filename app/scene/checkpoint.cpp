@@ -19,7 +19,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* file_name = "checkpoint.firn";
-constexpr std::uint32_t format_version = 1;
+constexpr std::uint32_t format_version = 2;  // 2: sections with checksums, input files
 enum Entry : std::uint8_t { call_entry = 1, run_end_entry = 2 };
 
 // Registry keys (their addresses): library tables and functions the snapshots leave
@@ -763,6 +763,7 @@ void Checkpoints::write(SceneSim& sim, RunSpan span, const std::string& where) {
   StateWriter out;
   out.tag("firn checkpoint");
   out.value(format_version);
+  out.section("header");
   out.text(fs::absolute(context_.options.path).lexically_normal().string());
   out.value<std::uint64_t>(file_hash(context_.options.path));
   out.text(current_dir());
@@ -772,17 +773,30 @@ void Checkpoints::write(SceneSim& sim, RunSpan span, const std::string& where) {
     out.text(key);
     out.text(value);
   }
+  out.value<std::uint64_t>(inputs_.size());
+  for (const auto& [file, hash] : inputs_) {
+    out.text(file);
+    out.value(hash);
+  }
+  out.end_section();
+  out.section("journal");
   out.text(journal_.bytes());
+  out.end_section();
+  out.section("script");
   out.value(sim.number);
   out.value(runs_started_);
   out.text(where);
   out.value(span);
   write_lua_state(context_.L, out);
   out.value<std::uint64_t>(context_.sims.size());
+  out.end_section();
   for (const SceneSim& s : context_.sims) {
+    out.section("simulation " + std::to_string(s.number));
     write_scene_sim(out, s);
     s.simulation->write_state(out);
+    out.end_section();
   }
+  out.section("results");
   const SceneOutcome& outcome = context_.outcome;
   out.value<std::uint64_t>(outcome.results.size());
   for (const SceneResult& r : outcome.results) {
@@ -794,6 +808,7 @@ void Checkpoints::write(SceneSim& sim, RunSpan span, const std::string& where) {
   out.value(outcome.steps);
   out.value<std::uint64_t>(outcome.output_dirs.size());
   for (const auto& dir : outcome.output_dirs) out.text(dir.string());
+  out.end_section();
   out.tag("end");
   const fs::path path = file();
   std::error_code error;
@@ -824,8 +839,12 @@ void Checkpoints::start_resume(const fs::path& given) {
   loaded->rest = std::make_unique<StateReader>(loaded->bytes, path.string());
   StateReader& in = *loaded->rest;
   in.tag("firn checkpoint");
-  if (in.value<std::uint32_t>() != format_version)
-    throw SceneError(path.string() + ": a checkpoint of another Firn version: cannot resume it");
+  if (const auto version = in.value<std::uint32_t>(); version != format_version)
+    throw SceneError(path.string() + ": a checkpoint of another Firn version (format " + std::to_string(version) +
+                     ", this Firn reads " + std::to_string(format_version) + "), or a damaged one: cannot resume it");
+  // Every section's checksum first, so a damaged file is refused before the scene's set-up.
+  StateReader(in).check_sections("end");
+  in.section("header");
   const std::string scene = in.text();
   const fs::path here = fs::absolute(context_.options.path).lexically_normal();
   if (scene != here.string())
@@ -851,14 +870,33 @@ void Checkpoints::start_resume(const fs::path& given) {
     throw SceneError("cannot resume: give the same --set values as the run that wrote the checkpoint:" +
                      (list.empty() ? std::string(" none") : list));
   }
+  // The files the scene read (meshes, packings, Lua modules): the same content, or the
+  // replay would build another set-up than the one the checkpoint continues.
+  std::vector<std::pair<std::string, std::uint64_t>> inputs(in.value<std::uint64_t>());
+  for (auto& [file, hash] : inputs) {
+    file = in.text();
+    in.value(hash);
+    std::error_code missing;
+    if (!fs::is_regular_file(file, missing))
+      throw SceneError("cannot resume: " + file + ", which the scene read, is gone since " + path.string() +
+                       " was written");
+    if (file_hash(file) != hash)
+      throw SceneError("cannot resume: " + file + ", which the scene read, has changed since " + path.string() +
+                       " was written");
+  }
+  in.end_section();
+  in.section("journal");
   loaded->journal = in.text();
+  in.end_section();
   loaded->replay = std::make_unique<StateReader>(loaded->journal, path.string());
   loaded_ = std::move(loaded);
+  inputs_ = std::move(inputs);
   mode_ = Mode::replay;
 }
 
 RunSpan Checkpoints::resume_run(SceneSim& sim, const std::string& where) {
   StateReader& in = *loaded_->rest;
+  in.section("script");
   const int number = in.value<int>();
   const auto runs = in.value<std::int64_t>();
   const std::string then = in.text();
@@ -870,10 +908,14 @@ RunSpan Checkpoints::resume_run(SceneSim& sim, const std::string& where) {
   read_lua_state(context_.L, in);
   if (in.value<std::uint64_t>() != context_.sims.size())
     throw SceneError("cannot resume: the scene has another number of simulations");
+  in.end_section();
   for (SceneSim& s : context_.sims) {
+    in.section("simulation " + std::to_string(s.number));
     read_scene_sim(in, s);
     s.simulation->read_state(in);
+    in.end_section();
   }
+  in.section("results");
   SceneOutcome& outcome = context_.outcome;
   std::vector<SceneResult> results(in.value<std::uint64_t>());
   for (SceneResult& r : results) {
@@ -886,6 +928,7 @@ RunSpan Checkpoints::resume_run(SceneSim& sim, const std::string& where) {
   in.value(outcome.steps);
   outcome.output_dirs.resize(in.value<std::uint64_t>());
   for (auto& dir : outcome.output_dirs) dir = in.text();
+  in.end_section();
   in.tag("end");
   journal_.bytes() = std::move(loaded_->journal);
   const fs::path from = loaded_->file;
@@ -913,7 +956,66 @@ void Checkpoints::between_chunks(SceneSim& sim, RunSpan span, const std::string&
   command += " --resume " + file().parent_path().string();
   interrupted_ = "interrupted at step " + std::to_string(sim.simulation->step_count()) + ": checkpoint written to " +
                  file().string() + "; continue with\n  " + command;
+  stop_lua_now(context_.L);  // so that a pcall in the scene cannot go on after it
   throw Interrupted(interrupted_);
+}
+
+void Checkpoints::note_input(const fs::path& path) {
+  if (mode_ == Mode::off) return;
+  std::error_code error;
+  const std::string file = fs::absolute(path, error).lexically_normal().string();
+  for (const auto& [known, hash] : inputs_)
+    if (known == file) return;
+  if (fs::is_regular_file(file, error)) inputs_.emplace_back(file, file_hash(file));
+}
+
+namespace {
+
+/// dofile and loadfile as Lua's (their upvalue), noting the file they read first.
+int noting_file_loader(lua_State* L) {
+  if (lua_type(L, 1) == LUA_TSTRING) {
+    try {
+      SceneContext::of(L).checkpoints->note_input(lua_tostring(L, 1));
+    } catch (const std::exception&) {
+      // Not noted (out of memory): the resume then does not check that file.
+    }
+  }
+  const int given = lua_gettop(L);
+  lua_pushvalue(L, lua_upvalueindex(1));
+  lua_insert(L, 1);
+  lua_call(L, given, LUA_MULTRET);  // errors travel on: no C++ object lives in this frame
+  return lua_gettop(L);
+}
+
+/// require's searcher of Lua files, as Lua's (its upvalue), noting the file it found.
+int noting_searcher(lua_State* L) {
+  lua_pushvalue(L, lua_upvalueindex(1));
+  lua_insert(L, 1);
+  lua_call(L, lua_gettop(L) - 1, LUA_MULTRET);
+  if (lua_gettop(L) >= 2 && lua_type(L, 1) == LUA_TFUNCTION && lua_type(L, 2) == LUA_TSTRING) {
+    try {
+      SceneContext::of(L).checkpoints->note_input(lua_tostring(L, 2));
+    } catch (const std::exception&) {
+    }
+  }
+  return lua_gettop(L);
+}
+
+}  // namespace
+
+void Checkpoints::track_inputs(lua_State* L) {
+  for (const char* name : {"dofile", "loadfile"}) {
+    lua_getglobal(L, name);
+    lua_pushcclosure(L, noting_file_loader, 1);
+    lua_setglobal(L, name);
+  }
+  lua_getglobal(L, "package");
+  if (lua_getfield(L, -1, "searchers") == LUA_TTABLE) {
+    lua_rawgeti(L, -1, 2);  // the searcher of Lua files (package.path)
+    lua_pushcclosure(L, noting_searcher, 1);
+    lua_rawseti(L, -2, 2);
+  }
+  lua_pop(L, 2);
 }
 
 void Checkpoints::scene_finished() {

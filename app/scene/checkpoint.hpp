@@ -24,6 +24,8 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace firn::scene {
 
@@ -71,8 +73,19 @@ class Checkpoints {
   void run_finished();
   /// The message of the interrupt that stopped the run, or nullptr.
   const std::string* interrupted() const { return interrupted_.empty() ? nullptr : &interrupted_; }
+  /// The interrupt hook stopped the scene's Lua code (no checkpoint): `message` says where.
+  void stopped_in_lua(std::string message) { interrupted_ = std::move(message); }
+  /// Whether a running callback was given its grace after an interrupt (see interrupt_scene_lua).
+  bool lua_grace_given() const { return lua_grace_given_; }
+  void give_lua_grace() { lua_grace_given_ = true; }
   /// The scene ended: its checkpoint is no longer needed.
   void scene_finished();
+
+  /// The scene read `path` (a mesh, a packing, a Lua module): its content is hashed
+  /// into the checkpoints, and a resume is refused when it has changed.
+  void note_input(const std::filesystem::path& path);
+  /// Makes dofile, loadfile and require note the files they read.
+  void track_inputs(lua_State* L);
 
   /// Writes a checkpoint now; throws Error naming the file when it cannot (the last one stays).
   void write(SceneSim& sim, RunSpan span, const std::string& where);
@@ -90,6 +103,8 @@ class Checkpoints {
   std::unique_ptr<Loaded> loaded_;   ///< replay: the checkpoint being resumed
   std::chrono::steady_clock::time_point last_written_;
   std::string interrupted_;
+  bool lua_grace_given_ = false;
+  std::vector<std::pair<std::string, std::uint64_t>> inputs_;  ///< files the scene read, their hashes
   std::int64_t runs_started_ = 0;   ///< sim:run calls so far, of all simulations
   std::uint64_t state_[4];          ///< math.random's generator (xoshiro256**)
   friend int checkpoint_random(lua_State* L);

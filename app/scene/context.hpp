@@ -163,6 +163,9 @@ class SceneContext {
 };
 
 /// The sim's output folder, created (and noted among the outcome's folders).
+/// After an interrupt's checkpoint: the scene's Lua code stops at its next instruction.
+void stop_lua_now(lua_State* L);
+
 std::filesystem::path prepared_output_dir(SceneSim& sim);
 
 /// Installs the `firn` table and the metatables (bindings.cpp).

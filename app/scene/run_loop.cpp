@@ -144,7 +144,13 @@ double column_value(SceneSim& sim, const Record& record, RecordColumn& column) {
   }
   lua_State* L = sim.context.L;
   lua_rawgeti(L, LUA_REGISTRYINDEX, column.function_ref);
-  protected_call(L, 0, 1);
+  try {
+    protected_call(L, 0, 1);
+  } catch (const LuaError& e) {
+    if (sim.context.checkpoints->interrupted()) throw;
+    throw LuaError(record.where + ": sim:record column '" + column.name + "', called at t = " +
+                   format_quantity(s.time()) + " s (step " + std::to_string(s.step_count()) + "): " + e.what());
+  }
   const bool is_number = lua_type(L, -1) == LUA_TNUMBER;
   const double value = lua_tonumber(L, -1);
   const std::string got = describe_value(L, -1);
@@ -212,7 +218,13 @@ void fire_due_events(SceneSim& sim) {
     callback.schedule.fired(now);
     lua_rawgeti(L, LUA_REGISTRYINDEX, callback.function_ref);
     lua_rawgeti(L, LUA_REGISTRYINDEX, sim.self_ref);
-    protected_call(L, 1, 0);
+    try {
+      protected_call(L, 1, 0);
+    } catch (const LuaError& e) {
+      if (sim.context.checkpoints->interrupted()) throw;  // an interrupt, not the callback's error
+      throw LuaError(callback.where + ": sim:every callback, called at t = " + format_quantity(now) + " s (step " +
+                     std::to_string(s.step_count()) + "): " + e.what());
+    }
   }
 }
 

@@ -4,6 +4,7 @@
 #include "scene/lua_args.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cstdlib>
 #include <filesystem>
 #include <string_view>
@@ -76,6 +77,40 @@ double SceneSim::now() const { return context.options.check_only ? planned_time 
 // -------------------------------------------------------------- SceneContext
 
 namespace {
+
+/// The scene's Lua state while one runs, for interrupt_scene_lua.
+std::atomic<lua_State*> active_lua{nullptr};
+static_assert(std::atomic<lua_State*>::is_always_lock_free);
+
+/// Set on an interrupt (see interrupt_scene_lua): stops the Lua code where it is, or,
+/// inside sim:run, gives a callback lua_interrupt_grace instructions to return first.
+/// Raises with luaL_error-style messages: no C++ object may live across lua_error here.
+void interrupt_hook(lua_State* L, lua_Debug* ar) {
+  SceneContext& context = SceneContext::of(L);
+  Checkpoints& checkpoints = *context.checkpoints;
+  bool in_run = false;
+  for (const SceneSim& sim : context.sims) in_run = in_run || sim.running;
+  const std::string* done = checkpoints.interrupted();
+  if (!done && in_run && !checkpoints.lua_grace_given()) {
+    checkpoints.give_lua_grace();
+    lua_sethook(L, interrupt_hook, LUA_MASKCOUNT, lua_interrupt_grace);
+    return;
+  }
+  if (!done) {
+    lua_getinfo(L, "Sl", ar);
+    std::string where = std::string(ar->short_src) + ":" + std::to_string(ar->currentline);
+    checkpoints.stopped_in_lua(
+        "interrupted at " + where +
+        (in_run ? ", in a callback or record column that had not returned " + std::to_string(lua_interrupt_grace) +
+                      " Lua instructions after the interrupt: no checkpoint was written (the last one, if any, is kept)"
+                : ", in the scene's Lua code outside sim:run: no checkpoint was written"));
+    done = checkpoints.interrupted();
+  }
+  // Again at every instruction, so that a pcall in the scene cannot swallow the stop.
+  lua_sethook(L, interrupt_hook, LUA_MASKCOUNT, 1);
+  lua_pushstring(L, done->c_str());
+  lua_error(L);
+}
 
 /// firn.snow: the paper's snow types, a Lua file among the resources (resources/snow.lua).
 void install_snow_presets(lua_State* L) {
@@ -152,15 +187,26 @@ SceneContext::SceneContext(const SceneOptions& options, PluginRegistry& plugins)
   install_snow_presets(L);
   checkpoints = std::make_unique<Checkpoints>(*this);
   checkpoints->install_random(L);
+  checkpoints->track_inputs(L);
   checkpoints->note_baseline(L);
   set_return_hook(L, [](lua_State* L, const char* name, int results) {
     return SceneContext::of(L).checkpoints->binding_returned(L, name, results);
   });
   set_call_hook(L, [](lua_State* L, const char* name) { return SceneContext::of(L).checkpoints->replayed_query(L, name); });
+  if (!options.check_only && options.interrupt) {
+    active_lua.store(L);
+    if (options.interrupt->load()) interrupt_scene_lua();  // it came before the state existed
+  }
 }
 
 // Lua goes first: its registry holds references into the simulations' events.
-SceneContext::~SceneContext() { lua_close(L); }
+SceneContext::~SceneContext() {
+  lua_State* expected = L;
+  active_lua.compare_exchange_strong(expected, nullptr);
+  lua_close(L);
+}
+
+void stop_lua_now(lua_State* L) { lua_sethook(L, interrupt_hook, LUA_MASKCOUNT, 1); }
 
 SceneContext& SceneContext::of(lua_State* L) { return **static_cast<SceneContext**>(lua_getextraspace(L)); }
 
@@ -183,6 +229,13 @@ void SceneContext::note_output_dir(const std::filesystem::path& dir) {
 }
 
 // ----------------------------------------------------------------- run_scene
+
+void interrupt_scene_lua() noexcept {
+  // As lua.c does for Ctrl-C: lua_sethook may be called from a signal handler. The hook runs
+  // at the Lua code's next instruction (Linux gives a process's signal to its main thread,
+  // the one running Lua, unless that thread blocks it).
+  if (lua_State* L = active_lua.load()) lua_sethook(L, interrupt_hook, LUA_MASKCOUNT, 1);
+}
 
 SceneOutcome run_scene(const SceneOptions& options, PluginRegistry& plugins) {
   const std::string path = options.path.string();

@@ -48,11 +48,21 @@ class SceneError : public Error {
   using Error::Error;
 };
 
-/// The run stopped on request (SIGINT) after writing a checkpoint; the message says how to continue.
+/// The run stopped on request (SIGINT, SIGTERM): after writing a checkpoint (the message says how to
+/// continue), or in the scene's Lua code (the message says where).
 class Interrupted : public SceneError {
  public:
   using SceneError::SceneError;
 };
+
+/// For a signal handler (async-signal-safe): makes the Lua code of the running scene, if
+/// any, stop at its next instruction when it is outside sim:run, or when a callback has not
+/// returned within lua_interrupt_grace instructions, with an Interrupted naming where. Call it
+/// after setting SceneOptions::interrupt.
+void interrupt_scene_lua() noexcept;
+/// Lua instructions a callback or record column may still run after an interrupt before it
+/// is stopped; the chunk's end, where the checkpoint is written, normally comes first.
+constexpr int lua_interrupt_grace = 100'000'000;
 
 /// Runs (or checks) a scene. Throws SceneError.
 SceneOutcome run_scene(const SceneOptions& options, PluginRegistry& plugins);

@@ -189,6 +189,7 @@ int firn_mesh_region(lua_State* L) {
   SceneContext& context = SceneContext::of(L);
   Args args(L, 1, schema_of("firn.mesh_region"));
   const std::filesystem::path path = find_mesh(context, args.string("mesh"));
+  context.checkpoints->note_input(path);
   TriangleMesh mesh;
   try {
     mesh = TriangleMesh::load(path.string(), args.number("scale"));
@@ -208,6 +209,7 @@ int sim_tool(lua_State* L) {
   SceneSim& sim = self_sim(L);
   Args args(L, 2, schema_of("sim:tool"));
   const std::filesystem::path path = find_mesh(sim.context, args.string("mesh"));
+  sim.context.checkpoints->note_input(path);
   Tool tool;
   MeshReport report;
   try {

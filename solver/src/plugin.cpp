@@ -74,16 +74,23 @@ const FirnPluginInfo* PluginRegistry::ensure_loaded(const std::string& name, con
 std::unique_ptr<ContactLaw> PluginRegistry::create(const std::string& name) {
   const FirnPluginInfo* info = ensure_loaded(name, "contact law");
   if (!info->create) throw Error("plugin '" + name + "' is a bond law, not a contact law");
-  return std::unique_ptr<ContactLaw>(info->create());
+  std::unique_ptr<ContactLaw> law(info->create());
+  if (!law) throw Error("plugin '" + name + "': its create() returned no contact law (a null pointer)");
+  return law;
 }
 
 std::unique_ptr<BondLaw> PluginRegistry::create_bond(const std::string& name) {
   const FirnPluginInfo* info = ensure_loaded(name, "bond law");
   if (!info->create_bond) throw Error("plugin '" + name + "' is a contact law, not a bond law");
-  return std::unique_ptr<BondLaw>(info->create_bond());
+  std::unique_ptr<BondLaw> law(info->create_bond());
+  if (!law) throw Error("plugin '" + name + "': its create_bond() returned no bond law (a null pointer)");
+  return law;
 }
 
-std::string PluginRegistry::summary(const std::string& name) { return ensure_loaded(name, "law")->summary; }
+std::string PluginRegistry::summary(const std::string& name) {
+  const char* summary = ensure_loaded(name, "law")->summary;
+  return summary ? summary : "(the plugin gives no summary)";
+}
 
 std::vector<std::string> PluginRegistry::loaded() const {
   std::vector<std::string> names;

@@ -5,7 +5,7 @@
 #   resume_check.sh FIRN SCENE_DIR SCENE WORK SIGNAL [--set k=v ...]
 #
 # SIGNAL: KILL (the run dies; the last periodic checkpoint is resumed) or INT (the run
-# writes a checkpoint, says how to continue and exits with 130), or DISK (full disk:
+# writes a checkpoint, says how to continue and exits with 130), TERM (the same, 143), or DISK (full disk:
 # a checkpoint that cannot be written stops the run with status 1 and a message, and
 # a resumed run whose output cannot be written stops and keeps the checkpoint).
 set -u
@@ -96,8 +96,10 @@ for attempt in 1 2 3; do
 done
 wait "$pid"
 status=$?
-if [ "$signal" = INT ]; then
-  [ $status -eq 130 ] || fail "status $status after SIGINT (expected 130): $(tail -3 "$work/cut.log")"
+if [ "$signal" = INT ] || [ "$signal" = TERM ]; then
+  want=130
+  [ "$signal" = TERM ] && want=143
+  [ $status -eq $want ] || fail "status $status after SIG$signal (expected $want): $(tail -3 "$work/cut.log")"
   grep -q "checkpoint written to .*continue with" "$work/cut.log" || fail "no resume hint: $(tail -3 "$work/cut.log")"
 fi
 [ -s "$work/cut/checkpoint.firn" ] || fail "no checkpoint left"
