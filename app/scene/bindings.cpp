@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <fstream>
+#include <numbers>
 #include <cstdio>
 #include <limits>
 #include <random>
@@ -340,6 +342,52 @@ struct ParticleKind {
   Vec3 velocity, angular_velocity;
 };
 
+/// Memory a particle costs in a run: its state, neighbour-list and contact entries,
+/// output buffers (measured on granular and bonded scenes; bonds add to it).
+constexpr double bytes_per_particle = 800.0;
+
+/// Bytes of memory the machine has available now (MemAvailable), or +inf when unknown.
+double available_memory() {
+  std::ifstream meminfo("/proc/meminfo");
+  std::string key;
+  double kilobytes = 0;
+  std::string unit;
+  while (meminfo >> key >> kilobytes >> unit)
+    if (key == "MemAvailable:") return kilobytes * 1024.0;
+  return std::numeric_limits<double>::infinity();
+}
+
+std::string format_bytes(double bytes) {
+  char text[32];
+  if (bytes >= 1e9) std::snprintf(text, sizeof text, "%.3g GB", bytes / 1e9);
+  else std::snprintf(text, sizeof text, "%.3g MB", bytes / 1e6);
+  return text;
+}
+
+/// Before adding about `count` particles: refuses when they and the scene's particles
+/// would need more memory than the machine has available, rather than fail mid-way.
+void check_particle_memory(const SceneContext& context, double count) {
+  double existing = 0;
+  for (const SceneSim& sim : context.sims) existing += static_cast<double>(sim.simulation->particles().size());
+  const double needed = (existing + count) * bytes_per_particle;
+  const double available = available_memory();
+  if (!(needed <= available))
+    throw ArgError("would make about " + format_number(std::round(count)) + " particles" +
+                   (existing > 0 ? " (besides the scene's " + format_number(existing) + ")" : std::string()) +
+                   ", needing about " + format_bytes(needed) + " of memory (about " + format_number(bytes_per_particle) +
+                   " bytes a particle), but " + format_bytes(available) +
+                   " are available: use a smaller region or larger particles (check the units)");
+}
+
+/// An interval shorter than the time step fires at every step: said once, where it is declared.
+void warn_interval_below_step(SceneSim& sim, lua_State* L, const char* what, double every, const char* outcome) {
+  const double dt = sim.simulation->timestep();
+  if (every < dt)
+    sim.context.progress << "firn: warning: " << calling_line(L) << ": " << what << ": " << format_number(every)
+                         << " s is shorter than the time step " << format_number(dt) << " s: " << outcome
+                         << " at every step\n";
+}
+
 ParticleKind particle_kind(SceneSim& sim, const Args& args) {
   const int material = args.material("material");
   return {args.number("radius"), sim.context.materials[static_cast<std::size_t>(material)].density,
@@ -387,6 +435,7 @@ int sim_lattice(lua_State* L) {
   if (total > max_particles)
     throw ArgError("would create " + format_number(total) + " particles (more than " + format_number(max_particles) +
                    "); check the units of min, max and spacing");
+  check_particle_memory(sim.context, total);
 
   std::mt19937_64 random(static_cast<std::uint64_t>(args.integer("seed")));
   std::uniform_real_distribution<double> offset(-jitter * spacing, jitter * spacing);
@@ -418,6 +467,11 @@ int sim_pack(lua_State* L) {
   if (method == "settling") request.method = PackingMethod::settling;
   else if (method != "deposition")
     throw ArgError("key 'method' = \"" + method + "\" is not a packing method: use \"deposition\" or \"settling\"");
+  // The count the target density asks for: region volume x density / a sphere's mass.
+  const double sphere_mass = request.particle_density * std::numbers::pi / 6.0 * std::pow(request.diameter, 3);
+  // Above 2e7 the generator refuses with a message about units, which says more.
+  const double expected = sphere_mass > 0 ? request.region.volume() * request.target_density / sphere_mass : 0.0;
+  if (expected <= 2e7) check_particle_memory(sim.context, expected);
   const PackingResult packing = generate_packing(request);
 
   const Index material_id = sim.material_id(material);
@@ -450,6 +504,7 @@ int sim_read_packing(lua_State* L) {
   Args args(L, 2, schema_of("sim:read_packing"));
   const int material = args.material("material");
   const PackingFile file = read_packing_csv(args.string("file"));
+  check_particle_memory(sim.context, static_cast<double>(file.centres.size()));
   sim.context.checkpoints->note_input(args.string("file"));
   const double density = sim.context.materials[static_cast<std::size_t>(material)].density;
   const Index material_id = sim.material_id(material);
@@ -619,6 +674,7 @@ int sim_output(lua_State* L) {
     }
     lua_pop(L, 1);
   }
+  warn_interval_below_step(sim, L, "sim:output every", args.number("every"), "a frame (a file) is written");
   sim.output.emplace(ParticleOutput{args.has("dir") ? args.string("dir") : "", fields,
                                     Schedule(args.number("every"), sim.now(), sim.simulation->timestep()),
                                     calling_line(L), nullptr, nullptr, {}});
@@ -693,6 +749,7 @@ int sim_record(lua_State* L) {
   const std::string file = args.has("file") ? args.string("file") : sim.context.stem + ".csv";
   for (const Record& other : sim.records)
     if (other.file == file) throw ArgError("file '" + file + "' is already recorded (at " + other.where + ")");
+  warn_interval_below_step(sim, L, "sim:record every", args.number("every"), "a row is recorded");
   sim.records.push_back(Record{file, std::move(columns),
                                Schedule(args.number("every"), sim.now(), sim.simulation->timestep()),
                                calling_line(L), nullptr});
@@ -704,6 +761,7 @@ int sim_every(lua_State* L) {
   Args args(L, 2, schema_of("sim:every"));
   args.push("call");
   const int ref = luaL_ref(L, LUA_REGISTRYINDEX);
+  warn_interval_below_step(sim, L, "sim:every interval", args.number("interval"), "the callback is called");
   sim.callbacks.push_back(
       Callback{ref, Schedule(args.number("interval"), sim.now(), sim.simulation->timestep()), calling_line(L)});
   return 0;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <new>
 
 namespace firn::scene {
 
@@ -26,6 +27,7 @@ void set_hook_at(lua_State* L, const char* key, Hook hook) {
 }
 
 int call_throwing_function(lua_State* L) {
+  bool out_of_memory = false;
   ThrowingFunction function;
   std::memcpy(&function, lua_touserdata(L, lua_upvalueindex(2)), sizeof function);
   try {
@@ -39,12 +41,21 @@ int call_throwing_function(lua_State* L) {
     return after ? after(L, name, results) : results;
   } catch (const LuaError& e) {
     lua_pushstring(L, e.what());
+  } catch (const std::bad_alloc&) {
+    out_of_memory = true;  // the message is made below, once the exception is gone and its memory free
   } catch (const std::exception& e) {
     luaL_where(L, 1);
     lua_pushvalue(L, lua_upvalueindex(1));
     lua_pushstring(L, ": ");
     lua_pushstring(L, e.what());
     lua_concat(L, 4);
+  }
+  if (out_of_memory) {
+    luaL_where(L, 1);
+    lua_pushvalue(L, lua_upvalueindex(1));
+    lua_pushstring(L, ": out of memory: an allocation failed (the scene needs more memory than the machine, or the "
+                      "limit set by ulimit -v, allows: use fewer or larger particles)");
+    lua_concat(L, 3);
   }
   // Out of the handlers: the exception is destroyed before lua_error's longjmp.
   return lua_error(L);

@@ -15,6 +15,8 @@ namespace firn::scene {
 // Events fire at the first step whose time is within 1% of a step of the due
 // time or past it, so that accumulated rounding never skips a due time.
 constexpr double due_tolerance = 0.01;
+// The most particle frames (one file each) a sim:run may write.
+constexpr double max_frames_per_run = 1e5;
 
 Schedule::Schedule(double every, double now, double dt)
     : every_(every),
@@ -343,6 +345,16 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
     s.tools()[t].track_triangle_forces = sim.output.has_value();  // per-triangle sums only for the output
   }
   sim.prepare();  // refuses a bad time step before anything is written
+  if (sim.output) {
+    // At most a frame a step; a run that would write more files than anyone can open is a mistake.
+    const double every = std::max(sim.output->schedule.every(), s.config().timestep);
+    const double frames = std::floor(static_cast<double>(steps) * s.config().timestep / every) + 1;
+    if (frames > max_frames_per_run)
+      throw ArgError("sim:output (at " + sim.output->where + ") every " + format_quantity(sim.output->schedule.every()) +
+                     " s would write about " + format_quantity(frames) + " frames (files) in this run of " +
+                     format_quantity(static_cast<double>(steps) * s.config().timestep) + " s, more than " +
+                     format_quantity(max_frames_per_run) + ": give a larger every");
+  }
   ++sim.runs;
   if (context.options.check_only) {
     report_stage(sim, steps, where);

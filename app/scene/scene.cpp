@@ -265,6 +265,9 @@ SceneOutcome run_scene(const SceneOptions& options, PluginRegistry& plugins) {
     throw;
   } catch (const LuaError& e) {
     throw SceneError(e.what());  // Lua's message already names file and line
+  } catch (const std::bad_alloc&) {
+    throw SceneError(path + ": out of memory: an allocation failed (the scene needs more memory than the machine, or "
+                            "the limit set by ulimit -v, allows)");
   } catch (const std::exception& e) {
     throw SceneError(path + ": " + e.what());
   }

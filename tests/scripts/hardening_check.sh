@@ -193,5 +193,37 @@ LUA
     fi
     echo "ok: --checkpoint-every nan, --threads 0 and 100000 refused; a full stdout is an error"
     ;;
+  limits)
+    cat >scene.lua <<'LUA'
+local p = firn.params { n = 10, every = 1e-6, steps = 10 }
+local ice = firn.material { density = 917, young = 9e9, poisson = 0.3, friction = 0.3, restitution = 0.2 }
+local sim = firn.simulation { timestep = 1e-7, contact = "hertz_mindlin" }
+sim:lattice { min = { 0, 0, 0 }, max = { p.n * 1e-3, p.n * 1e-3, p.n * 1e-3 }, spacing = 1e-3, radius = 5e-4, material = ice }
+sim:output { every = p.every }
+sim:run { steps = p.steps }
+LUA
+    available_kb=$(awk '/^MemAvailable:/ { print $2 }' /proc/meminfo)
+    # 581^3 = 1.96e8 spheres, about 157 GB: refused before anything is allocated.
+    if [ "$available_kb" -lt 150000000 ]; then
+      "$firn" check scene.lua --set n=580 >memory.log 2>&1
+      status=$?
+      expect 1 memory.log "scene.lua:4: sim:lattice: would make about 196122941 particles, needing about 157 GB of memory (about 800 bytes a particle), but"
+    fi
+    # Allocation failure (ulimit -v 2 GB, 171^3 = 5e6 spheres): a message, not an abort.
+    if [ "$available_kb" -gt 8000000 ]; then
+      (ulimit -v 2000000; exec "$firn" run scene.lua --set n=170 --threads 1 --out out >alloc.log 2>&1)
+      status=$?
+      expect 1 alloc.log "out of memory: an allocation failed"
+    fi
+    # An output interval below the step: warned; a run of more than 1e5 frames: refused.
+    "$firn" run scene.lua --set every=1e-8 --set steps=20 --threads 1 --out out >below.log 2>&1
+    status=$?
+    expect 0 below.log "firn: warning: scene.lua:5: sim:output every: 1e-08 s is shorter than the time step 1e-07 s: a frame (a file) is written at every step"
+    [ "$(ls out/particles_*.vtp 2>/dev/null | wc -l)" -eq 21 ] || fail "not a frame a step: $(ls out)"
+    "$firn" check scene.lua --set every=1e-7 --set steps=2000000 >frames.log 2>&1
+    status=$?
+    expect 1 frames.log "scene.lua:6: sim:run: sim:output (at scene.lua:5) every 1e-07 s would write about 2e+06 frames (files) in this run of 0.2 s, more than 1e+05: give a larger every"
+    echo "ok: a packing larger than the memory refused, allocation failure reported, absurd frame counts refused"
+    ;;
   *) fail "unknown case $case" ;;
 esac
