@@ -8,7 +8,7 @@ target_link_libraries(firn_null_law PRIVATE firn_solver)
 set_target_properties(firn_null_law PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY
                       ${CMAKE_CURRENT_BINARY_DIR}/null_plugin)
 
-foreach(case mesh damaged_checkpoint changed_input lua_loop plugin usage limits)
+foreach(case mesh damaged_checkpoint changed_input lua_loop plugin usage limits journal)
   add_test(NAME hardening_${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/hardening_check.sh $<TARGET_FILE:firn>
                    ${CMAKE_CURRENT_BINARY_DIR}/hardening_${case} ${case} ${CMAKE_CURRENT_BINARY_DIR}/null_plugin)

@@ -28,6 +28,13 @@ std::string calling_line(lua_State* L);
 SceneSim& self_sim(lua_State* L);
 void set_field(lua_State* L, const char* key, double value);
 void set_field(lua_State* L, const char* key, const Vec3& value);
+/// What sim:particle returns: {position, velocity, angular_velocity, radius}. The journal
+/// stores these 10 numbers and rebuilds the table with this on a resume.
+struct ParticleView {
+  Vec3 position, velocity, angular_velocity;
+  double radius;
+};
+void push_particle(lua_State* L, const ParticleView& particle);
 
 struct Binding {
   const char* name;  ///< as messages call it

@@ -41,6 +41,14 @@ void set_field(lua_State* L, const char* key, const Vec3& value) {
   lua_setfield(L, -2, key);
 }
 
+void push_particle(lua_State* L, const ParticleView& particle) {
+  lua_createtable(L, 0, 4);
+  set_field(L, "position", particle.position);
+  set_field(L, "velocity", particle.velocity);
+  set_field(L, "angular_velocity", particle.angular_velocity);
+  set_field(L, "radius", particle.radius);
+}
+
 void set_functions(lua_State* L, const std::vector<Binding>& bindings) {
   for (const auto& b : bindings) {
     push_lua_function(L, b.name, b.function);
@@ -812,11 +820,8 @@ int sim_particle(lua_State* L) {
   Args args(L, 2, schema_of("sim:particle"));
   const Index i = sim.particle_index(args.integer("number"));
   const ParticleStore& p = sim.simulation->particles();
-  lua_createtable(L, 0, 4);
-  set_field(L, "position", p.position[static_cast<std::size_t>(i)]);
-  set_field(L, "velocity", p.velocity[static_cast<std::size_t>(i)]);
-  set_field(L, "angular_velocity", p.angular_velocity[static_cast<std::size_t>(i)]);
-  set_field(L, "radius", p.radius[static_cast<std::size_t>(i)]);
+  const auto k = static_cast<std::size_t>(i);
+  push_particle(L, {p.position[k], p.velocity[k], p.angular_velocity[k], p.radius[k]});
   return 1;
 }
 

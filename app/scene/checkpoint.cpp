@@ -20,7 +20,9 @@ namespace {
 
 constexpr const char* file_name = "checkpoint.firn";
 constexpr std::uint32_t format_version = 2;  // 2: sections with checksums, input files
-enum Entry : std::uint8_t { call_entry = 1, run_end_entry = 2 };
+// particle_entry: a sim:particle call, its result as 10 numbers (81 bytes, not the 294 of a
+// generic entry): a script that reads every sphere between runs grows the journal by that.
+enum Entry : std::uint8_t { call_entry = 1, run_end_entry = 2, particle_entry = 3 };
 
 // Registry keys (their addresses): library tables and functions the snapshots leave
 // alone, and the names of the globals that exist before the script runs.
@@ -686,9 +688,42 @@ void Checkpoints::read_lua_state(lua_State* L, StateReader& in) {
 
 // ------------------------------------------------------------ journal
 
+namespace {
+
+/// The 10 numbers of sim:particle's result table at `index` (pushed by push_particle).
+ParticleView particle_view(lua_State* L, int index) {
+  index = lua_absindex(L, index);
+  ParticleView view;
+  auto vec3 = [&](const char* key, Vec3& out) {
+    lua_getfield(L, index, key);
+    for (int k = 0; k < 3; ++k) {
+      lua_rawgeti(L, -1, k + 1);
+      out[k] = lua_tonumber(L, -1);
+      lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+  };
+  vec3("position", view.position);
+  vec3("velocity", view.velocity);
+  vec3("angular_velocity", view.angular_velocity);
+  lua_getfield(L, index, "radius");
+  view.radius = lua_tonumber(L, -1);
+  lua_pop(L, 1);
+  return view;
+}
+
+bool is_particle_call(const char* name, int results) { return results == 1 && std::string_view(name) == "sim:particle"; }
+
+}  // namespace
+
 int Checkpoints::binding_returned(lua_State* L, const char* name, int results) {
   if (mode_ == Mode::off || std::string_view(name) == "sim:run" || !script_outside_runs()) return results;
   const int base = lua_gettop(L) - results + 1;
+  if (mode_ == Mode::record && is_particle_call(name, results)) {
+    journal_.value<std::uint8_t>(particle_entry);
+    journal_.value(particle_view(L, base));
+    return results;
+  }
   if (mode_ == Mode::record) {
     journal_.value<std::uint8_t>(call_entry);
     journal_.text(name);
@@ -697,7 +732,11 @@ int Checkpoints::binding_returned(lua_State* L, const char* name, int results) {
     for (int k = 0; k < results; ++k) writer.value(base + k);
     return results;
   }
-  journaled_call(name, results);
+  if (journaled_call(name, results) == particle_entry_results) {
+    push_particle(L, loaded_->replay->value<ParticleView>());
+    lua_replace(L, base);
+    return results;
+  }
   LuaReader reader(L, *loaded_->replay);
   for (int k = 0; k < results; ++k) {
     reader.value(base + k);
@@ -713,7 +752,13 @@ int Checkpoints::journaled_call(const char* name, int results) {
                 "checkpoint " + then + " (was the scene or a file it reads changed?)");
   };
   if (in.at_end()) other_path("was already in the sim:run it was written in");
-  if (in.value<std::uint8_t>() != call_entry) other_path("called sim:run");
+  const auto entry = in.value<std::uint8_t>();
+  if (entry == particle_entry) {
+    if (std::string_view(name) != "sim:particle") other_path("called sim:particle");
+    if (results >= 0 && results != 1) other_path("got another number of results");
+    return particle_entry_results;
+  }
+  if (entry != call_entry) other_path("called sim:run");
   const std::string then = in.text();
   if (then != name) other_path("called " + then);
   const int journaled = in.value<std::int32_t>();
@@ -731,6 +776,10 @@ int Checkpoints::replayed_query(lua_State* L, const char* name) {
   if (mode_ != Mode::replay || loaded_->replay->at_end() || !script_outside_runs()) return -1;
   if (std::find(std::begin(queries), std::end(queries), std::string_view(name)) == std::end(queries)) return -1;
   const int results = journaled_call(name, -1);
+  if (results == particle_entry_results) {
+    push_particle(L, loaded_->replay->value<ParticleView>());
+    return 1;
+  }
   LuaReader reader(L, *loaded_->replay);
   for (int k = 0; k < results; ++k) reader.value(0);  // pushed above the call's arguments
   return results;

@@ -92,8 +92,10 @@ class Checkpoints {
 
  private:
   /// Reads the journal's next entry, which must be a call of `name` with `results` results
-  /// (any count when < 0); returns its count. Throws Error (the scene or a file changed) otherwise.
+  /// (any count when < 0); returns its count, or particle_entry_results for a sim:particle
+  /// entry, whose 10 numbers follow. Throws Error (the scene or a file changed) otherwise.
   int journaled_call(const char* name, int results);
+  static constexpr int particle_entry_results = -2;
   enum class Mode { off, record, replay };
   struct Loaded;
   bool script_outside_runs() const;

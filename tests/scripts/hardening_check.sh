@@ -225,5 +225,49 @@ LUA
     expect 1 frames.log "scene.lua:6: sim:run: sim:output (at scene.lua:5) every 1e-07 s would write about 2e+06 frames (files) in this run of 0.2 s, more than 1e+05: give a larger every"
     echo "ok: a packing larger than the memory refused, allocation failure reported, absurd frame counts refused"
     ;;
+  journal)
+    # Every sphere read after each of 50 short runs (8,100 sim:particle reads), then a run that
+    # is interrupted: the journal stays near 81 bytes a read (it was 296), and the resumed run
+    # gives the results and the CSV of an uninterrupted one.
+    cat >scene.lua <<'LUA'
+local ice = firn.material { density = 917, young = 9e9, poisson = 0.3, friction = 0.3, restitution = 0.2 }
+local sim = firn.simulation { timestep = 1e-7, gravity = { 0, 0, -9.81 }, contact = "hertz_mindlin" }
+sim:lattice { min = { 0, 0, 1e-3 }, max = { 8e-3, 8e-3, 2e-3 }, spacing = 1e-3, radius = 4e-4, material = ice }
+sim:plane { point = { 0, 0, 0 }, normal = { 0, 0, 1 }, material = ice }
+local top, speed = 0, 0
+for loop = 1, 50 do
+  sim:run { steps = 10 }
+  for k = 1, sim:particle_count() do
+    local q = sim:particle(k)
+    top = math.max(top, q.position[3] + q.radius)
+    speed = speed + math.abs(q.velocity[3]) + math.abs(q.angular_velocity[1])
+  end
+end
+sim:record { file = "ke.csv", every = 1e-5, columns = { "time", "kinetic_energy" } }
+sim:run { steps = 100000 }
+firn.result("top", top, "m")
+firn.result("speed", speed, "m/s")
+LUA
+    "$firn" run scene.lua --threads 1 --out whole >whole.log 2>&1 || fail "the uninterrupted run failed: $(tail -3 whole.log)"
+    "$firn" run scene.lua --threads 1 --out out --checkpoint-every 0.001 >run.log 2>&1 &
+    pid=$!
+    for _ in $(seq 1 600); do
+      [ -s out/checkpoint.firn ] && break
+      kill -0 "$pid" 2>/dev/null || fail "the run ended before its first checkpoint: $(tail -3 run.log)"
+      sleep 0.05
+    done
+    kill -INT "$pid"
+    wait "$pid"
+    status=$?
+    expect 130 run.log "checkpoint written to"
+    journal=$(sed -n 's/.*(journal \([0-9.e+-]*\) MB).*/\1/p' run.log | tail -1)
+    awk -v j="$journal" 'BEGIN { exit !(j * 1e6 / 8100 < 100) }' ||
+      fail "the journal is $journal MB for 8,100 reads: more than 100 bytes a read"
+    "$firn" run scene.lua --threads 1 --out out --resume out >resume.log 2>&1 || fail "the resume failed: $(tail -3 resume.log)"
+    grep -q "firn: resumed from" resume.log || fail "not resumed"
+    diff <(grep '^result' whole.log) <(grep '^result' resume.log) || fail "the results differ"
+    cmp -s whole/ke.csv out/ke.csv || fail "ke.csv differs after the resume"
+    echo "ok: 8,100 sim:particle reads, journal $journal MB, resumed to the same results"
+    ;;
   *) fail "unknown case $case" ;;
 esac
