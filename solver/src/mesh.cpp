@@ -337,7 +337,8 @@ TriangleMesh TriangleMesh::load(const std::string& path, double scale, MeshRepor
   // post-processing step handed a mesh it does not expect aborts the process instead of
   // failing. TriangulateProcess does so for a face without vertices (what a PLY 'comment'
   // line inside the face list becomes): the mesh is then marked as holding polygons but
-  // has none. So the file is read and validated first (ValidateDataStructure: indices in
+  // has none; SortByPType alone crashes on the same file (a bus error, not an assert), and
+  // ValidateDataStructure lets such a face pass. So the file is read and validated first (ValidateDataStructure: indices in
   // range, counts consistent), the faces are checked and the primitive types set from
   // them, and only then do the post-processing steps run. Checking beforehand is enough
   // for the formats Firn is tested with and costs nothing; loading in a forked child
