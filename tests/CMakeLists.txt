@@ -1,13 +1,20 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
-# Two test programs: the solver's tests link the solver alone (no Lua), the scene layer's
-# (the files that include its headers) link the scene layer too.
+# Two test programs: the solver's tests link the solver alone (no Lua), the app's (the files
+# that include a header of app/, directly or through scene_helpers.hpp) link the scene layer too.
 file(GLOB FIRN_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 set(FIRN_SOLVER_TEST_SOURCES)
 set(FIRN_SCENE_TEST_SOURCES)
 foreach(source ${FIRN_TEST_SOURCES})
-  file(STRINGS ${source} uses_scene REGEX "#include \"(scene/|scene_helpers)")
+  file(STRINGS ${source} includes REGEX "^#include \"")
+  set(uses_scene FALSE)
+  foreach(line ${includes})
+    string(REGEX REPLACE "^#include \"([^\"]+)\".*" "\\1" header "${line}")
+    if(header STREQUAL "scene_helpers.hpp" OR EXISTS ${PROJECT_SOURCE_DIR}/app/${header})
+      set(uses_scene TRUE)
+    endif()
+  endforeach()
   if(uses_scene)
     list(APPEND FIRN_SCENE_TEST_SOURCES ${source})
   else()
