@@ -11,24 +11,18 @@ namespace {
 
 using namespace firn;
 
-struct HertzMindlinKernel {
+struct HertzMindlinCoefficients {
+  double four_thirds_young, eight_shear;  // 4/3 E*, 8 G*
+  double normal_damping;                  // 2 sqrt(5/6) |beta| sqrt(2 E*)
+  double tangential_damping;              // 2 sqrt(5/6) |beta| sqrt(8 G*)
+  double friction, rolling_friction;
+};
+
+struct HertzMindlinKernel : FrictionalKernel<HertzMindlinCoefficients> {
   // Tangential spring (3), rolling spring torque (3): both change sign when a re-sort makes the
   // pair's second particle its first (KernelContactLaw's default reverse_history).
   static constexpr int history_size = 6;
-
-  struct Coefficients {
-    double four_thirds_young, eight_shear;  // 4/3 E*, 8 G*
-    double normal_damping;                  // 2 sqrt(5/6) |beta| sqrt(2 E*)
-    double tangential_damping;              // 2 sqrt(5/6) |beta| sqrt(8 G*)
-    double friction, rolling_friction;
-  };
-  std::vector<Coefficients> pairs;
-  Index materials = 0;
-  RollingModel rolling_model = RollingModel::none;
-  bool any_rolling = false;
-
-  Index material_count() const { return materials; }
-  bool rolling() const { return any_rolling; }
+  using Coefficients = HertzMindlinCoefficients;
 
   template <int W>
   FIRN_KERNEL_INLINE void operator()(const ContactLanes<W>& c, double dt, ResultLanes<W>& out) const {
@@ -58,20 +52,17 @@ class HertzMindlin final : public KernelContactLaw<HertzMindlinKernel> {
 
   void configure(const Options& options) override {
     check_options("contact law hertz_mindlin", options, option_specs());
-    kernel_.rolling_model = rolling_model_from(option_string(options, "rolling", "none"));
+    kernel_.configure_rolling(options);
   }
 
   void prepare(const MaterialTable& materials) override {
-    kernel_.materials = static_cast<Index>(materials.size());
-    kernel_.pairs.clear();
-    kernel_.any_rolling = false;
-    for (const MaterialPair& p : materials.pair_table()) {
+    kernel_.prepare_pairs(materials, [](const MaterialPair& p) {
       const double beta = restitution_beta(p.restitution);
       const double damping = 2.0 * std::sqrt(5.0 / 6.0) * std::abs(beta);
-      kernel_.pairs.push_back({4.0 / 3.0 * p.young_eff, 8.0 * p.shear_eff, damping * std::sqrt(2.0 * p.young_eff),
-                               damping * std::sqrt(8.0 * p.shear_eff), p.friction, p.rolling_friction});
-      kernel_.any_rolling |= kernel_.rolling_model != RollingModel::none && p.rolling_friction > 0.0;
-    }
+      return HertzMindlinCoefficients{4.0 / 3.0 * p.young_eff, 8.0 * p.shear_eff,
+                                      damping * std::sqrt(2.0 * p.young_eff), damping * std::sqrt(8.0 * p.shear_eff),
+                                      p.friction, p.rolling_friction};
+    });
     young_eff_.clear();
     for (const MaterialPair& p : materials.pair_table()) young_eff_.push_back(p.young_eff);
   }

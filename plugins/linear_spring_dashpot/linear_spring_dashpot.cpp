@@ -10,22 +10,16 @@ namespace {
 
 using namespace firn;
 
-struct LinearKernel {
+struct LinearCoefficients {
+  double stiffness_per_radius;  // kn = this * R*
+  double damping;               // -2 beta (times sqrt(k m*))
+  double friction, rolling_friction;
+};
+
+struct LinearKernel : FrictionalKernel<LinearCoefficients> {
   static constexpr int history_size = 6;  // as hertz_mindlin's: springs that change sign with the pair
-
-  struct Coefficients {
-    double stiffness_per_radius;  // kn = this * R*
-    double damping;               // -2 beta (times sqrt(k m*))
-    double friction, rolling_friction;
-  };
-  std::vector<Coefficients> pairs;
-  Index materials = 0;
+  using Coefficients = LinearCoefficients;
   double tangential_ratio = 2.0 / 7.0;
-  RollingModel rolling_model = RollingModel::none;
-  bool any_rolling = false;
-
-  Index material_count() const { return materials; }
-  bool rolling() const { return any_rolling; }
 
   template <int W>
   FIRN_KERNEL_INLINE void operator()(const ContactLanes<W>& c, double dt, ResultLanes<W>& out) const {
@@ -58,22 +52,18 @@ class LinearSpringDashpot final : public KernelContactLaw<LinearKernel> {
     check_options("contact law linear_spring_dashpot", options, option_specs());
     reference_overlap_ = option_number(options, "reference_overlap", 0.01);
     kernel_.tangential_ratio = option_number(options, "tangential_ratio", 2.0 / 7.0);
-    kernel_.rolling_model = rolling_model_from(option_string(options, "rolling", "none"));
+    kernel_.configure_rolling(options);
     if (!(reference_overlap_ > 0.0 && reference_overlap_ < 1.0))
       throw Error("contact law linear_spring_dashpot: reference_overlap must be in (0, 1)");
     if (!(kernel_.tangential_ratio >= 0.0)) throw Error("contact law linear_spring_dashpot: tangential_ratio must be >= 0");
   }
 
   void prepare(const MaterialTable& materials) override {
-    kernel_.materials = static_cast<Index>(materials.size());
-    kernel_.pairs.clear();
-    kernel_.any_rolling = false;
-    for (const MaterialPair& p : materials.pair_table()) {
-      // For a linear spring the textbook beta gives exactly the asked restitution.
-      kernel_.pairs.push_back({2.0 * p.young_eff * std::sqrt(reference_overlap_),
-                               -2.0 * restitution_beta(p.restitution), p.friction, p.rolling_friction});
-      kernel_.any_rolling |= kernel_.rolling_model != RollingModel::none && p.rolling_friction > 0.0;
-    }
+    // For a linear spring the textbook beta gives exactly the asked restitution.
+    kernel_.prepare_pairs(materials, [&](const MaterialPair& p) {
+      return LinearCoefficients{2.0 * p.young_eff * std::sqrt(reference_overlap_),
+                                -2.0 * restitution_beta(p.restitution), p.friction, p.rolling_friction};
+    });
   }
 
   double contact_duration(Index pair, double radius_eff, double mass_eff, double) const override {

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 namespace firn {
 
@@ -123,5 +124,34 @@ FIRN_KERNEL_INLINE void apply_friction(const ContactLanes<W>& c, double dt, Lane
 inline OptionSpec rolling_option_spec() {
   return {"rolling", "string", "-", "none", "rolling resistance model: " + rolling_model_names() + " (docs/model.md)"};
 }
+
+/// What the kernels of frictional laws share (hertz_mindlin, linear_spring_dashpot): a table of
+/// per-material-pair coefficients, the rolling model, and whether any pair rolls at all (else the
+/// block loops skip the angular velocities). A kernel derives from it with its own Coefficients.
+template <class Coefficients>
+struct FrictionalKernel {
+  std::vector<Coefficients> pairs;  ///< per material pair (MaterialTable::pair_table's order)
+  Index materials = 0;
+  RollingModel rolling_model = RollingModel::none;
+  bool any_rolling = false;
+
+  Index material_count() const { return materials; }
+  bool rolling() const { return any_rolling; }
+  /// Reads the `rolling` option (rolling_option_spec).
+  void configure_rolling(const Options& options) {
+    rolling_model = rolling_model_from(option_string(options, "rolling", "none"));
+  }
+  /// Fills `pairs` with coefficients_of(pair) for every material pair.
+  template <class Make>
+  void prepare_pairs(const MaterialTable& table, Make coefficients_of) {
+    materials = static_cast<Index>(table.size());
+    pairs.clear();
+    any_rolling = false;
+    for (const MaterialPair& p : table.pair_table()) {
+      pairs.push_back(coefficients_of(p));
+      any_rolling |= rolling_model != RollingModel::none && p.rolling_friction > 0.0;
+    }
+  }
+};
 
 }  // namespace firn
