@@ -2,6 +2,7 @@
 // Bonds between particles (sintered snow) and the bond-law plugin interface.
 // A bond law is a plugin like a contact law; the solver hands it whole blocks
 // of bonds. Bonds that break stay in the store (state broken) for the output.
+#include <firn/lanes.hpp>
 #include <firn/options.hpp>
 #include <firn/particles.hpp>
 
@@ -64,6 +65,34 @@ struct BondBlock {
   double dt;
   double time;              ///< time at the end of this step (break times)
   std::size_t newly_broken = 0;  ///< out
+};
+
+/// `lanes` bonds as a law sees them: geometry in the world frame, from the spheres' present
+/// state, and the bond's section, strengths and loads (from the store; the loads are updated
+/// by the kernel). Lanes past `count` repeat lane 0 and are not stored.
+struct BondLanes {
+  int count;                    ///< lanes in use
+  Vec3L normal;                 ///< unit, from j toward i
+  Lane gap;                     ///< ri + rj - distance, m (< 0 in tension)
+  Lane lever_i, lever_j;        ///< from each centre to the bond's middle, m
+  Lane normal_velocity;         ///< v . n of i relative to j at the bond, m/s (< 0 closing)
+  Vec3L tangential_velocity;    ///< the rest of that velocity, m/s
+  Lane twist_rate;              ///< (wi - wj) . n, rad/s
+  Vec3L bend_rate;              ///< (wi - wj) across n, rad/s
+  Lane axial_spin;              ///< 0.5 (wi + wj) . n: the bond's own turn about its axis, rad/s
+  Lane mass_i, mass_j;          ///< kg
+  Lane radius, kn, ks;          ///< Rb (m), stiffness per area (N/m^3)
+  Lane normal_strength, shear_strength, damping;
+  Lane normal_force, twist_moment;  ///< on i: last step's, then the kernel's (N, N m)
+  Vec3L shear_force, bend_moment;   ///< on i, in the bond's plane
+};
+
+/// What the kernel returns: acting on particle i (j gets the opposite force and moment, and the
+/// loop adds the lever arms' torques), max(sigma / sigma_c, tau / tau_c), and which lanes broke.
+struct BondResultLanes {
+  Vec3L force, moment;
+  Lane stress_ratio;
+  LaneMask breaks;
 };
 
 class BondLaw {

@@ -3,7 +3,7 @@
 //
 // A plugin is a shared module firn_NAME.so that exports one C function,
 // firn_plugin_entry, returning a FirnPluginInfo. Write it with FIRN_PLUGIN(...).
-#include <firn/bond.hpp>
+#include <firn/bond_law.hpp>
 #include <firn/contact_law.hpp>
 
 #include <filesystem>
