@@ -1,7 +1,7 @@
 # The scene layer (Lua 5.4 bindings, run loop) as a library the tests link too,
 # and the `firn` command line program on top of it.
 file(GLOB FIRN_SCENE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scene/*.cpp)
-add_library(firn_scene STATIC ${FIRN_SCENE_SOURCES})
+add_library(firn_scene STATIC ${FIRN_SCENE_SOURCES} run_record.cpp run_folder.cpp)
 target_include_directories(firn_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${LUA_INCLUDE_DIR})
 target_link_libraries(firn_scene PUBLIC firn::solver ${LUA_LIBRARIES})
 # Where the scene layer finds resources/snow.lua (firn.snow): FIRN_RESOURCE_DIR, then the
@@ -9,6 +9,18 @@ target_link_libraries(firn_scene PUBLIC firn::solver ${LUA_LIBRARIES})
 target_compile_definitions(firn_scene PRIVATE
   FIRN_RESOURCE_DIRS="${PROJECT_SOURCE_DIR}/resources:${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/firn/resources")
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/resources/ DESTINATION ${CMAKE_INSTALL_DATADIR}/firn/resources)
+
+# A run's record (scene/run_record.cpp, run.json): JSON, the commit and the build options.
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(firn_scene PRIVATE nlohmann_json::nlohmann_json)
+set(FIRN_COMMIT_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/firn_commit.hpp)
+add_custom_target(firn_commit BYPRODUCTS ${FIRN_COMMIT_HEADER}
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${FIRN_COMMIT_HEADER}
+          -P ${PROJECT_SOURCE_DIR}/cmake/firn_commit.cmake)
+add_dependencies(firn_scene firn_commit)
+target_include_directories(firn_scene PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_compile_definitions(firn_scene PRIVATE FIRN_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
+  FIRN_BUILD_OPTIONS="FIRN_OPENMP=${FIRN_OPENMP} FIRN_NATIVE=${FIRN_NATIVE}")
 
 add_executable(firn main.cpp sweep.cpp)
 target_link_libraries(firn PRIVATE firn_scene CLI11::CLI11)

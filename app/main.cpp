@@ -3,6 +3,8 @@
 // a run failed), 2 bad usage.
 #include "scene/doc.hpp"
 #include "scene/scene.hpp"
+#include "run_folder.hpp"
+#include "run_record.hpp"
 #include "sweep.hpp"
 
 #include <firn/build_info.hpp>
@@ -20,6 +22,7 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -108,6 +111,7 @@ struct SceneCommand {
   int threads = 0;
   double checkpoint_minutes = 10.0;
   std::string resume;
+  bool overwrite = false;
 };
 
 CLI::App* add_scene_command(CLI::App& app, const char* name, const char* description, SceneCommand& command) {
@@ -130,12 +134,13 @@ struct SweepCommand {
 
 constexpr const char* sweep_footer = R"(Runs SCENE once per point of the grid (Cartesian product) of the --set value lists; a
 --set with one value is a fixed override for every run. Each run is a child process
-  firn run SCENE --set KEY=VALUE ... --out DIR/run_NNN --threads T
-with its stdout and stderr in DIR/run_NNN/log.txt. The first --set varies slowest.
+  firn run SCENE --set KEY=VALUE ... --out DIR/run_NNN --threads T --overwrite
+with its record in DIR/run_NNN/run.json and what it printed in DIR/run_NNN/log.txt
+(--overwrite: a sweep run again replaces its runs' files). The first --set varies slowest.
 
 DIR/sweep.csv and DIR/sweep.md (a Markdown table), rewritten after each finished run,
-have a row per run: run, the swept parameters, a column NAME_UNIT per `result` the
-scene printed, wall_time_s (around the child process), particle_steps_per_s (all its
+have a row per run: run, the swept parameters, a column NAME_UNIT per result in the
+run's run.json, wall_time_s (around the child process), particle_steps_per_s (all its
 sim:run calls' particle-steps over their stepping time), timestep_fraction (time step /
 critical step, the largest of its simulations), exit_status and error (the first line
 of a failed run's error). See docs/sweep.md.
@@ -163,6 +168,90 @@ CLI::App* add_sweep_command(CLI::App& app, SweepCommand& command) {
   return sub;
 }
 
+int check_scene(const firn::scene::SceneOptions& options, firn::PluginRegistry& registry) {
+  try {
+    firn::scene::run_scene(options, registry);
+  } catch (const std::exception& e) {
+    std::cerr << "firn: " << e.what() << std::endl;
+    return exit_scene_failed;
+  }
+  return 0;
+}
+
+/// `firn run`: locks and checks the run's folder, then runs the scene with its record
+/// (run.json) and log (log.txt) in the folder (docs/output.md).
+int run_scene_recorded(firn::scene::SceneOptions options, firn::PluginRegistry& registry, bool overwrite,
+                       std::vector<std::string> argv) {
+  // The run's folder holds its record, log and checkpoint: --out, or out/<scene name>.
+  const fs::path dir = options.out_dir.empty() ? fs::path("out") / options.path.stem() : options.out_dir;
+  // Before the scene's set-up (a packing can take minutes): a folder that cannot be written.
+  std::error_code error;
+  fs::create_directories(dir, error);
+  if (error) {
+    std::cerr << "firn: --out " << dir.string() << ": cannot create the folder: " << error.message()
+              << " (nothing was run)" << std::endl;
+    return exit_scene_failed;
+  }
+  try {
+    firn::io::write_file_atomically(dir / ".firn_write_test", "");
+    fs::remove(dir / ".firn_write_test", error);
+  } catch (const std::exception& e) {
+    std::cerr << "firn: --out " << dir.string() << ": cannot write there: " << e.what() << " (nothing was run)"
+              << std::endl;
+    return exit_scene_failed;
+  }
+  // One run at a time in a folder; then its files are another run's only if it left them.
+  std::optional<firn::app::FolderLock> lock;
+  try {
+    lock.emplace(dir);
+    if (options.resume.empty()) firn::app::prepare_run_folder(dir, overwrite);
+  } catch (const firn::app::FolderRefused& e) {
+    std::cerr << "firn: " << e.what() << " (nothing was run)" << std::endl;
+    return exit_bad_usage;
+  } catch (const std::exception& e) {
+    std::cerr << "firn: " << e.what() << " (nothing was run)" << std::endl;
+    return exit_scene_failed;
+  }
+
+  std::optional<firn::app::OutputLog> log;
+  std::optional<firn::app::RunRecord> record;
+  firn::app::RunStart start;
+  start.argv = std::move(argv);
+  start.scene = options.path;
+  start.dir = dir;
+  start.sets = options.sets;
+  start.threads = options.threads > 0 ? options.threads : firn::build_info().max_threads;
+  start.resumed_from = options.resume;
+  try {
+    log.emplace(dir / firn::app::run_log_name, !options.resume.empty());  // a resumed run's log goes on
+    record.emplace(std::move(start));
+  } catch (const std::exception& e) {
+    std::cerr << "firn: " << e.what() << " (nothing was run)" << std::endl;
+    return exit_scene_failed;
+  }
+
+  firn::scene::SceneOutcome outcome;
+  options.live = &outcome;
+  int status = 0;
+  std::string state = "finished", reason;
+  try {
+    firn::scene::run_scene(options, registry);
+  } catch (const firn::scene::Interrupted& e) {
+    std::cerr << "firn: " << e.what() << std::endl;
+    status = exit_interrupted, state = "interrupted", reason = e.what();
+  } catch (const std::exception& e) {
+    std::cerr << "firn: " << e.what() << std::endl;
+    status = exit_scene_failed, state = outcome.blew_up ? "blew_up" : "failed", reason = e.what();
+  }
+  try {
+    record->finish(status, state, reason, outcome);
+  } catch (const std::exception& e) {
+    std::cerr << "firn: the run's record was not written: " << e.what() << std::endl;
+    if (status == 0) status = exit_scene_failed;
+  }
+  return status;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -183,8 +272,13 @@ int main(int argc, char** argv) {
                   "continue the run whose checkpoint is in DIR (its output folder) or in the file DIR; give the "
                   "same scene, --set values and --out")
       ->type_name("DIR");
-  run->footer("Ctrl-C (SIGINT) writes a checkpoint and stops (exit status 130); a second Ctrl-C stops at once. "
-              "See docs/checkpoints.md.");
+  run->add_flag("--overwrite", command.overwrite,
+                "replace the files of an earlier run in the output folder (a checkpoint too); without it a run into "
+                "a folder holding another run's files refuses")
+      ->excludes("--resume");
+  run->footer("The output folder (--out, or out/<scene name>) gets run.json (the run's record) and log.txt "
+              "(everything it printed); see docs/output.md. Ctrl-C (SIGINT) writes a checkpoint and stops (exit "
+              "status 130); a second Ctrl-C stops at once. See docs/checkpoints.md.");
   CLI::App* check = add_scene_command(app, "check", "Check a scene: report what it would run, step nothing.", command);
   SweepCommand sweep_command;
   CLI::App* sweep = add_sweep_command(app, sweep_command);
@@ -241,33 +335,7 @@ int main(int argc, char** argv) {
   options.checkpoint_minutes = command.checkpoint_minutes;
   options.resume = command.resume;
   options.interrupt = &interrupt_requested;
-  if (!options.check_only) std::signal(SIGINT, on_interrupt);
-  if (!options.check_only && !options.out_dir.empty()) {
-    // Before the scene's set-up (a packing can take minutes): a folder that cannot be written.
-    std::error_code error;
-    std::filesystem::create_directories(options.out_dir, error);
-    if (error) {
-      std::cerr << "firn: --out " << options.out_dir.string() << ": cannot create the folder: " << error.message()
-                << " (nothing was run)" << std::endl;
-      return exit_scene_failed;
-    }
-    try {
-      firn::io::write_file_atomically(options.out_dir / ".firn_write_test", "");
-      std::filesystem::remove(options.out_dir / ".firn_write_test", error);
-    } catch (const std::exception& e) {
-      std::cerr << "firn: --out " << options.out_dir.string() << ": cannot write there: " << e.what()
-                << " (nothing was run)" << std::endl;
-      return exit_scene_failed;
-    }
-  }
-  try {
-    firn::scene::run_scene(options, registry);
-  } catch (const firn::scene::Interrupted& e) {
-    std::cerr << "firn: " << e.what() << std::endl;
-    return exit_interrupted;
-  } catch (const std::exception& e) {
-    std::cerr << "firn: " << e.what() << std::endl;
-    return exit_scene_failed;
-  }
-  return 0;
+  if (options.check_only) return check_scene(options, registry);
+  std::signal(SIGINT, on_interrupt);
+  return run_scene_recorded(options, registry, command.overwrite, std::vector<std::string>(argv, argv + argc));
 }

@@ -1,6 +1,8 @@
 // `firn sweep`: the grid, the child processes (fork, exec of /proc/self/exe, waitpid),
-// reading back what each run printed, and the table (docs/sweep.md).
+// reading back each run's record (its run.json), and the table (docs/sweep.md).
 #include "sweep.hpp"
+
+#include "run_record.hpp"
 
 #include <firn/io.hpp>
 #include <firn/types.hpp>
@@ -15,6 +17,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -50,7 +53,7 @@ std::string trim(const std::string& s) {
   return s.substr(first, s.find_last_not_of(" \t\r\n") - first + 1);
 }
 
-/// One `result NAME = VALUE UNIT` line of a run; the value is kept as printed (%.6g, inf, nan).
+/// One result of a run, its value in the shortest form that reads back the same (inf, nan).
 struct RunResult {
   std::string name;   ///< with _2, _3, ... when a run reports the same name again
   std::string value;
@@ -70,88 +73,68 @@ struct Run {
   std::vector<RunResult> results;
   std::optional<double> particle_steps_per_s;  ///< over all its sim:run calls
   std::optional<double> timestep_fraction;     ///< the largest of its simulations
+  fs::path console;                            ///< what it printed, kept when it left no record
 };
 
-// ------------------------------------------------------------ the run's log
+// ------------------------------------------------------------ what a run reports
 
-/// `result NAME = VALUE UNIT   (paper: TEXT)`
-std::optional<RunResult> parse_result_line(const std::string& line) {
-  constexpr std::string_view prefix = "result ";
-  if (!starts_with(line, prefix)) return std::nullopt;
-  const auto eq = line.find(" = ", prefix.size());
-  if (eq == std::string::npos) return std::nullopt;
-  RunResult result;
-  result.name = line.substr(prefix.size(), eq - prefix.size());
-  const auto value_start = eq + 3;
-  const auto value_end = std::min(line.find(' ', value_start), line.size());
-  result.value = line.substr(value_start, value_end - value_start);
-  std::string unit = value_end < line.size() ? line.substr(value_end + 1) : std::string();
-  const auto paper = unit.find("   (paper: ");
-  if (paper != std::string::npos) unit.resize(paper);
-  result.unit = trim(unit);
-  if (result.name.empty() || result.value.empty()) return std::nullopt;
-  return result;
+std::string first_line(const std::string& text) { return trim(text.substr(0, text.find('\n'))); }
+
+std::string shortest(double x) {
+  char text[32];
+  const auto r = std::to_chars(text, text + sizeof text, x);
+  return std::string(text, r.ptr);
 }
 
-/// The number that follows `marker` in `line`, if any.
-std::optional<double> number_after(const std::string& line, std::string_view marker) {
-  const auto at = line.find(marker);
-  if (at == std::string::npos) return std::nullopt;
-  const char* begin = line.c_str() + at + marker.size();
-  char* end = nullptr;
-  const double x = std::strtod(begin, &end);
-  if (end == begin) return std::nullopt;
-  return x;
-}
-
-bool is_progress_line(const std::string& line) {
-  return starts_with(line, "firn: t = ") || starts_with(line, "firn: ran ") || starts_with(line, "firn: warning:") ||
-         (starts_with(line, "firn: ") && line.find(" x critical ") != std::string::npos);
-}
-
-/// Reads DIR/run_NNN/log.txt: the results, the rates, the time step and the error.
-void read_log(Run& run) {
-  std::ifstream in(run.dir / "log.txt");
+/// What a child printed before it had a record (bad usage, a refused folder): its last
+/// `firn: ` line, or its last line.
+std::string last_error_line(const fs::path& console) {
+  std::ifstream in(console);
   std::string line, last_firn_line, last_line;
-  std::map<std::string, int> seen;
-  double particle_steps = 0.0, stepping_s = 0.0;
-  bool ran = false;
   while (std::getline(in, line)) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (auto result = parse_result_line(line)) {
-      const int count = ++seen[result->name];
-      if (count > 1) result->name += "_" + std::to_string(count);
-      run.results.push_back(std::move(*result));
-      continue;
-    }
-    if (starts_with(line, "firn: ran ")) {
-      // firn: ran N steps to t = T s in W s (R steps/s, P particle-steps/s)
-      const auto wall = number_after(line, " s in ");
-      const auto rate = number_after(line, " steps/s, ");
-      if (wall && rate) {
-        particle_steps += *wall * *rate;
-        stepping_s += *wall;
-        ran = true;
-      }
-    } else if (starts_with(line, "firn: ") && line.find(" x critical ") != std::string::npos) {
-      // firn: N particles, B bonds; time step X s = F x critical C s (limited by ...)
-      if (const auto fraction = number_after(line, " s = "))
-        run.timestep_fraction = std::max(run.timestep_fraction.value_or(*fraction), *fraction);
-    }
-    if (starts_with(line, "firn: ") && !is_progress_line(line)) last_firn_line = line.substr(6);
-    if (!trim(line).empty() && !is_progress_line(line) && !starts_with(line, "Run with --help"))
-      last_line = trim(line);
+    if (starts_with(line, "firn: ")) last_firn_line = line.substr(6);
+    if (!trim(line).empty() && !starts_with(line, "Run with --help")) last_line = trim(line);
   }
-  if (ran) run.particle_steps_per_s = stepping_s > 0 ? particle_steps / stepping_s : 0.0;
+  return !last_firn_line.empty() ? last_firn_line : last_line;
+}
+
+/// The run's results, rates, time step and error, from its record (DIR/run_NNN/run.json);
+/// from what it printed (`console`) when it wrote none. Returns whether the record was read.
+bool read_run(Run& run, const fs::path& console) {
+  std::optional<RunResults> record;
+  try {
+    record = read_run_results(run.dir);
+    if (record->pid != run.pid) record.reset();  // an earlier sweep's record: this run never started
+  } catch (const std::exception&) {
+  }
+  if (record) {
+    std::map<std::string, int> seen;
+    for (const auto& r : record->results) {
+      RunResult result{r.name, shortest(r.value), r.unit};
+      const int count = ++seen[result.name];
+      if (count > 1) result.name += "_" + std::to_string(count);
+      run.results.push_back(std::move(result));
+    }
+    run.particle_steps_per_s = record->particle_steps_per_s;
+    run.timestep_fraction = record->timestep_fraction;
+  }
   if (run.exit_status != 0 && run.error.empty()) {
-    // `firn run` prints its error last, as `firn: MESSAGE` (continued on further lines).
-    run.error = !last_firn_line.empty() ? last_firn_line
-                : !last_line.empty()    ? last_line
-                                        : "exit status " + std::to_string(run.exit_status) + ", nothing printed";
+    run.error = record && !record->reason.empty() ? first_line(record->reason) : last_error_line(console);
+    if (run.error.empty()) run.error = "exit status " + std::to_string(run.exit_status) + ", nothing printed";
   }
+  return record.has_value();
 }
 
 // ------------------------------------------------------------ child processes
+
+/// DIR/.run_NNN.console: what a run prints, until the sweep has read its record.
+fs::path console_file(const fs::path& dir, const Run& run) {
+  std::string name = ".";
+  name += run.dir.filename().string();
+  name += ".console";
+  return dir / name;
+}
 
 std::string run_dir_name(int number, int runs) {
   const int width = std::max(3, static_cast<int>(std::to_string(runs).size()));
@@ -317,7 +300,8 @@ std::string to_markdown(const Table& table, const SweepOptions& options, const f
     for (std::size_t k = 0; k < fixed.size(); ++k) out << (k ? ", " : " ") << "`" << fixed[k] << "`";
     out << ".";
   }
-  out << " Each run's output and log are in `" << (dir / "run_NNN").string() << "/` (`log.txt`).\n\n";
+  out << " Each run's output, record and log are in `" << (dir / "run_NNN").string()
+      << "/` (`run.json`, `log.txt`).\n\n";
   auto line = [&](const std::vector<std::string>& cells) {
     out << "|";
     for (const auto& c : cells) out << " " << md_cell(c) << " |";
@@ -473,7 +457,17 @@ int run_sweep(const SweepOptions& options, std::ostream& out) {
 
   auto finish = [&](Run& run) {
     run.finished = true;
-    read_log(run);
+    // The run's own log.txt has what it printed once it had a record; the console copy goes
+    // then, and stays (DIR/run_NNN.console.txt) when it had none.
+    const fs::path console = console_file(dir, run);
+    std::error_code rm_error;
+    if (read_run(run, console)) {
+      fs::remove(console, rm_error);
+    } else if (fs::exists(console, rm_error)) {
+      run.console = dir / (run.dir.filename().string() + ".console.txt");
+      fs::rename(console, run.console, rm_error);
+      if (rm_error) run.console = console;
+    }
     (run.exit_status == 0 ? passed : failed) += 1;
     write_tables();
     out << "sweep: run " << run.number << "/" << total << describe_values(options.params, run);
@@ -495,13 +489,14 @@ int run_sweep(const SweepOptions& options, std::ostream& out) {
       std::vector<std::string> args{exe_error ? std::string("firn") : exe.string(), "run", options.scene.string()};
       for (std::size_t k = 0; k < options.params.size(); ++k)
         args.insert(args.end(), {"--set", options.params[k].key + "=" + run.values[k]});
-      args.insert(args.end(), {"--out", run.dir.string(), "--threads", std::to_string(threads)});
+      // --overwrite: a sweep run again into its folder replaces its runs' earlier files.
+      args.insert(args.end(), {"--out", run.dir.string(), "--threads", std::to_string(threads), "--overwrite"});
       std::string why;
       std::error_code dir_error;
       fs::create_directories(run.dir, dir_error);
       run.started = Clock::now();
       if (dir_error) why = "cannot create the folder '" + run.dir.string() + "': " + dir_error.message();
-      else run.pid = spawn(args, run.dir / "log.txt", why);
+      else run.pid = spawn(args, console_file(dir, run), why);
       if (run.pid < 0) {
         run.exit_status = 127;
         run.error = "sweep: " + why;
@@ -543,7 +538,9 @@ int run_sweep(const SweepOptions& options, std::ostream& out) {
   out << "sweep: " << total << " run" << (total == 1 ? "" : "s") << ": " << passed << " passed, " << failed
       << " failed; table in " << (dir / "sweep.csv").string() << " and " << (dir / "sweep.md").string() << std::endl;
   for (const auto& run : runs)
-    if (run.exit_status != 0) out << "sweep: run " << run.number << " failed: see " << (run.dir / "log.txt").string() << "\n";
+    if (run.exit_status != 0)
+      out << "sweep: run " << run.number << " failed: see "
+          << (run.console.empty() ? run.dir / "log.txt" : run.console).string() << "\n";
   out << std::flush;
   return failed > 0 || table_failed ? 1 : 0;
 }

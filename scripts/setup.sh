@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-packages=(g++ cmake make pkg-config libeigen3-dev libassimp-dev liblua5.4-dev catch2 libcli11-dev
+packages=(g++ cmake make pkg-config libeigen3-dev libassimp-dev liblua5.4-dev catch2 libcli11-dev nlohmann-json3-dev
           paraview python3-paraview paraview-dev xvfb xauth python3-matplotlib)
 missing=()
 for p in "${packages[@]}"; do

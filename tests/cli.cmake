@@ -11,7 +11,8 @@ function(firn_cli_test name status args)
   set_tests_properties(cli_${name} PROPERTIES TIMEOUT 120)
 endfunction()
 
-firn_cli_test(run_ok 0 "run \"${FIRN_CLI_SCENES}/small.lua\" --threads 1 --set time=2e-4 --out \"${FIRN_CLI_OUT}\"")
+# --overwrite: a run again into its folder replaces the files the last ctest left there.
+firn_cli_test(run_ok 0 "run \"${FIRN_CLI_SCENES}/small.lua\" --threads 1 --set time=2e-4 --out \"${FIRN_CLI_OUT}\" --overwrite")
 firn_cli_test(check_ok 0 "check \"${FIRN_CLI_SCENES}/small.lua\" --set layers=2")
 firn_cli_test(info_ok 0 "info")
 firn_cli_test(help_ok 0 "run --help")
@@ -28,7 +29,7 @@ firn_cli_test(exit_bad_threads 2 "run \"${FIRN_CLI_SCENES}/small.lua\" --threads
 # What the commands print, beside their status.
 add_test(NAME cli_run_prints_results
          COMMAND $<TARGET_FILE:firn> run ${FIRN_CLI_SCENES}/small.lua --threads 1 --set time=2e-4
-                 --out ${FIRN_CLI_OUT}_results
+                 --out ${FIRN_CLI_OUT}_results --overwrite
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(cli_run_prints_results PROPERTIES TIMEOUT 120
                      PASS_REGULAR_EXPRESSION "result steps = 2000 -")

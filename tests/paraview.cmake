@@ -27,11 +27,12 @@ function(firn_paraview_check name fixture pvd points arrays)
                        PASS_REGULAR_EXPRESSION "points: ${points}\n.*png bytes: [1-9]" FAIL_REGULAR_EXPRESSION "error:")
 endfunction()
 
+# The runs give --overwrite: they write again into the folders an earlier ctest left.
 # The default scene: 1000 spheres (the 10 x 10 x 10 lattice of scenes/default.lua).
 set(FIRN_DEFAULT_OUT ${CMAKE_CURRENT_BINARY_DIR}/default_out)
 add_test(NAME default_scene_short
          COMMAND $<TARGET_FILE:firn> run ${PROJECT_SOURCE_DIR}/scenes/default.lua --set time=2e-3 --threads 1
-                 --out ${FIRN_DEFAULT_OUT}
+                 --out ${FIRN_DEFAULT_OUT} --overwrite
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(default_scene_short PROPERTIES FIXTURES_SETUP firn_default_out TIMEOUT 300
                      PASS_REGULAR_EXPRESSION "result floor_force_over_weight = ")
@@ -41,7 +42,7 @@ firn_paraview_check(paraview_reads_default_scene firn_default_out ${FIRN_DEFAULT
 # Bonds: a crushed bonded sample writes a bond series that ParaView reads as lines.
 set(FIRN_BONDED_OUT ${CMAKE_CURRENT_BINARY_DIR}/bonded_out)
 add_test(NAME bonded_scene_short
-         COMMAND $<TARGET_FILE:firn> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/bonded.lua --threads 1 --out ${FIRN_BONDED_OUT}
+         COMMAND $<TARGET_FILE:firn> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/bonded.lua --threads 1 --out ${FIRN_BONDED_OUT} --overwrite
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(bonded_scene_short PROPERTIES FIXTURES_SETUP firn_bonded_out TIMEOUT 300
                      PASS_REGULAR_EXPRESSION "bond: 733 bonds.*time step [0-9.e+-]+ s = 0.5 x critical [0-9.e+-]+ s .limited by bond.")
@@ -53,7 +54,7 @@ firn_paraview_check(paraview_reads_bonded_particles firn_bonded_out ${FIRN_BONDE
 # Tools: a plate pressing a bed writes a tool series that ParaView reads as a surface.
 set(FIRN_TOOL_OUT ${CMAKE_CURRENT_BINARY_DIR}/tool_out)
 add_test(NAME tool_scene_short
-         COMMAND $<TARGET_FILE:firn> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/tool_press.lua --threads 1 --out ${FIRN_TOOL_OUT}
+         COMMAND $<TARGET_FILE:firn> run ${CMAKE_CURRENT_SOURCE_DIR}/scenes/tool_press.lua --threads 1 --out ${FIRN_TOOL_OUT} --overwrite
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tool_scene_short PROPERTIES FIXTURES_SETUP firn_tool_out TIMEOUT 300
                      PASS_REGULAR_EXPRESSION "tool 'plate': .*2 triangles")

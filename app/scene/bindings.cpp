@@ -99,6 +99,36 @@ void push_parameter_override(lua_State* L, const std::string& key, const std::st
   }
 }
 
+std::string parameter_type(lua_State* L, int index) {
+  if (lua_type(L, index) == LUA_TBOOLEAN) return "boolean";
+  if (lua_type(L, index) == LUA_TNUMBER) return lua_isinteger(L, index) ? "integer" : "number";
+  return "string";
+}
+
+/// A parameter's value as text: numbers in the shortest form that reads back the same.
+std::string parameter_text(lua_State* L, int index) {
+  if (lua_type(L, index) == LUA_TBOOLEAN) return lua_toboolean(L, index) ? "true" : "false";
+  if (lua_type(L, index) == LUA_TNUMBER) {
+    if (lua_isinteger(L, index)) return std::to_string(lua_tointeger(L, index));
+    char text[32];
+    const auto r = std::to_chars(text, text + sizeof text, lua_tonumber(L, index));
+    return std::string(text, r.ptr);
+  }
+  std::size_t length = 0;
+  const char* text = lua_tolstring(L, index, &length);
+  return std::string(text, length);
+}
+
+/// A scene (or a module it loads) may declare a parameter again: the last declaration counts.
+void note_parameter(std::vector<SceneParam>& params, SceneParam param) {
+  for (auto& p : params)
+    if (p.name == param.name) {
+      p = std::move(param);
+      return;
+    }
+  params.push_back(std::move(param));
+}
+
 int firn_params(lua_State* L) {
   SceneContext& context = SceneContext::of(L);
   const Args checked(L, 1, schema_of("firn.params"));  // a table whose keys are all names
@@ -112,15 +142,19 @@ int firn_params(lua_State* L) {
       throw ArgError("parameter '" + key + "' must default to a number, string or boolean, got " +
                      describe_value(L, -1));
     context.declared_params.insert(key);
+    SceneParam param{key, parameter_type(L, -1), parameter_text(L, -1), parameter_text(L, -1), false};
     lua_pushvalue(L, -2);  // key
     const auto set = context.options.sets.find(key);
     if (set != context.options.sets.end()) {
       lua_pushvalue(L, -2);  // the default, which decides the type
       push_parameter_override(L, key, set->second);
       lua_remove(L, -2);
+      param.value = parameter_text(L, -1);
+      param.from_set = true;
     } else {
       lua_pushvalue(L, -2);
     }
+    note_parameter(context.outcome.params, std::move(param));
     lua_rawset(L, values);
     lua_pop(L, 1);
   }

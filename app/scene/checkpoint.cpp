@@ -812,6 +812,7 @@ void Checkpoints::write(SceneSim& sim, RunSpan span, const std::string& where) {
                 std::chrono::duration<double>(now - started).count());
   context_.progress << line << std::flush;
   last_written_ = now;
+  wrote_ = true;
 }
 
 void Checkpoints::start_resume(const fs::path& given) {
@@ -854,6 +855,7 @@ void Checkpoints::start_resume(const fs::path& given) {
   loaded->journal = in.text();
   loaded->replay = std::make_unique<StateReader>(loaded->journal, path.string());
   loaded_ = std::move(loaded);
+  resumed_from_ = path;
   mode_ = Mode::replay;
 }
 
@@ -919,7 +921,8 @@ void Checkpoints::between_chunks(SceneSim& sim, RunSpan span, const std::string&
 void Checkpoints::scene_finished() {
   if (mode_ == Mode::off) return;
   std::error_code error;
-  fs::remove(file(), error);
+  const bool resumed_this = !resumed_from_.empty() && fs::equivalent(resumed_from_, file(), error);
+  if (wrote_ || resumed_this) fs::remove(file(), error);
 }
 
 }  // namespace firn::scene

@@ -71,7 +71,8 @@ class Checkpoints {
   void run_finished();
   /// The message of the interrupt that stopped the run, or nullptr.
   const std::string* interrupted() const { return interrupted_.empty() ? nullptr : &interrupted_; }
-  /// The scene ended: its checkpoint is no longer needed.
+  /// The scene ended: its checkpoint is no longer needed. Removes it only when this run
+  /// wrote it or resumed from it: never another run's resume point.
   void scene_finished();
 
   /// Writes a checkpoint now; throws Error naming the file when it cannot (the last one stays).
@@ -90,6 +91,8 @@ class Checkpoints {
   std::unique_ptr<Loaded> loaded_;   ///< replay: the checkpoint being resumed
   std::chrono::steady_clock::time_point last_written_;
   std::string interrupted_;
+  bool wrote_ = false;               ///< this run wrote file() at least once
+  std::filesystem::path resumed_from_;  ///< the checkpoint file this run resumed
   std::int64_t runs_started_ = 0;   ///< sim:run calls so far, of all simulations
   std::uint64_t state_[4];          ///< math.random's generator (xoshiro256**)
   friend int checkpoint_random(lua_State* L);

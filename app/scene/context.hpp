@@ -158,7 +158,10 @@ class SceneContext {
   std::deque<SceneSim> sims;
   std::set<std::string> declared_params;
   std::vector<std::string> result_names;  ///< also in check mode, where results are not computed
-  SceneOutcome outcome;
+ private:
+  SceneOutcome own_outcome_;
+ public:
+  SceneOutcome& outcome;  ///< options.live, or a member of its own
   std::unique_ptr<Checkpoints> checkpoints;
 };
 

@@ -347,6 +347,7 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
   const bool resumed = checkpoints.resumes_here();
   if (resumed) span = checkpoints.resume_run(sim, where);
   const double dt = s.config().timestep;
+  context.outcome.timestep_fraction = std::max(context.outcome.timestep_fraction, s.time_step_report().fraction());
   if (sim.runs == 1 && !resumed) {
     const TimeStepReport ts = s.time_step_report();
     context.progress << "firn: " << s.particles().size() << " particles, " << s.bonds().size() << " bonds; time step "
@@ -365,11 +366,14 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
     try {
       s.run_steps(n);
     } catch (const BlowUp& e) {
+      context.outcome.blew_up = true;
       throw Error(std::string(e.what()) + write_last_good_state(sim));
     }
-    context.outcome.steps += n;
-    progress.add_chunk(n, particles);
     const double elapsed = seconds_since(started);
+    context.outcome.steps += n;
+    context.outcome.particle_steps += static_cast<double>(n) * static_cast<double>(particles);
+    context.outcome.stepping_seconds += elapsed;
+    progress.add_chunk(n, particles);
     const double wanted = elapsed > 0 ? 0.2 * static_cast<double>(n) / elapsed : 2.0 * static_cast<double>(chunk);
     chunk = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::min(wanted, 2.0 * static_cast<double>(chunk) + 1)));
     fire_due_events(sim);

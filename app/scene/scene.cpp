@@ -111,6 +111,22 @@ void install_snow_presets(lua_State* L) {
   lua_pop(L, 1);
 }
 
+/// print, as Lua's, but into the scene's output stream (std::cout for `firn run`), so that
+/// what a scene prints lands in the run's log.txt, in order with the rest.
+int scene_print(lua_State* L) {
+  std::ostream& out = SceneContext::of(L).out;
+  const int n = lua_gettop(L);
+  for (int k = 1; k <= n; ++k) {
+    std::size_t length = 0;
+    const char* text = luaL_tolstring(L, k, &length);
+    if (k > 1) out << '\t';
+    out.write(text, static_cast<std::streamsize>(length));
+    lua_pop(L, 1);
+  }
+  out << '\n' << std::flush;
+  return 0;
+}
+
 }  // namespace
 
 SceneContext::SceneContext(const SceneOptions& options, PluginRegistry& plugins)
@@ -119,10 +135,12 @@ SceneContext::SceneContext(const SceneOptions& options, PluginRegistry& plugins)
       out(options.out ? *options.out : std::cout),
       progress(options.progress ? *options.progress : std::cerr),
       stem(options.path.stem().string()),
-      L(luaL_newstate()) {
+      L(luaL_newstate()),
+      outcome(options.live ? *options.live : own_outcome_) {
   if (!L) throw SceneError("cannot create a Lua state (out of memory)");
   *static_cast<SceneContext**>(lua_getextraspace(L)) = this;
   luaL_openlibs(L);
+  lua_register(L, "print", scene_print);
   install_bindings(L);
   install_snow_presets(L);
   checkpoints = std::make_unique<Checkpoints>(*this);
@@ -182,7 +200,7 @@ SceneOutcome run_scene(const SceneOptions& options, PluginRegistry& plugins) {
       for (auto& record : sim.records)
         if (record.table) record.table->flush();
     context.checkpoints->scene_finished();
-    return std::move(context.outcome);
+    return context.outcome;
   } catch (const SceneError&) {
     throw;
   } catch (const LuaError& e) {

@@ -14,6 +14,8 @@
 
 namespace firn::scene {
 
+struct SceneOutcome;
+
 struct SceneOptions {
   std::filesystem::path path;                 ///< the scene script
   std::map<std::string, std::string> sets;    ///< --set key=value overrides of firn.params
@@ -25,6 +27,7 @@ struct SceneOptions {
   double checkpoint_minutes = 10.0;           ///< wall-clock minutes between checkpoints inside sim:run; 0: none
   std::filesystem::path resume;               ///< a checkpoint (file, or the folder holding checkpoint.firn) to continue
   const std::atomic<bool>* interrupt = nullptr;  ///< when it turns true (SIGINT): write a checkpoint and stop
+  SceneOutcome* live = nullptr;  ///< when set, filled as the scene runs: a failed run's record keeps what it reached
 };
 
 /// One `firn.result(name, value, unit, paper)` of the scene.
@@ -35,10 +38,23 @@ struct SceneResult {
   std::string paper;
 };
 
+/// One firn.params parameter: the value the scene ran with, and whether --set gave it.
+struct SceneParam {
+  std::string name;
+  std::string type;  ///< "number", "integer", "string" or "boolean"
+  std::string value, default_value;  ///< as text; numbers in the shortest form that reads back the same
+  bool from_set = false;
+};
+
 struct SceneOutcome {
   std::vector<SceneResult> results;
+  std::vector<SceneParam> params;                  ///< in the order firn.params declared them
   std::vector<std::filesystem::path> output_dirs;  ///< where output or records were written
   std::int64_t steps = 0;                          ///< steps taken by all runs (0 in check mode)
+  double particle_steps = 0.0;                     ///< particle-steps of the steps this process took
+  double stepping_seconds = 0.0;                   ///< wall time inside those steps
+  double timestep_fraction = 0.0;                  ///< time step / critical step, the largest of the simulations; 0: none ran
+  bool blew_up = false;                            ///< the watchdog stopped a run (the error says where)
 };
 
 /// The scene failed: a Lua error, a bad argument, a refused time step... The

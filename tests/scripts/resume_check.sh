@@ -109,6 +109,8 @@ grep -q "firn: resumed from" "$work/resume.log" || fail "the run did not resume 
 count=0
 for file in "$work/whole"/*; do
   name=$(basename "$file")
+  # The run's record and log hold times; the resumed run's log holds both parts.
+  [ "$name" = run.json ] || [ "$name" = log.txt ] && continue
   cmp -s "$file" "$work/cut/$name" || fail "$name differs after the resume"
   count=$((count + 1))
 done

@@ -22,10 +22,11 @@ run avx2 FIRN_NO_AVX512=1
 run best
 grep -q avx2 /proc/cpuinfo 2> /dev/null || echo "note: this CPU has no AVX2: every run took the portable loops"
 grep -q avx512vl /proc/cpuinfo 2> /dev/null || echo "note: this CPU has no AVX-512VL: the best run took the AVX2 loops"
-files=$(cd "$work/portable" && find . -type f | sort)
+# run.json and log.txt (the run's record and log) hold times and the loops' names: not compared.
+files=$(cd "$work/portable" && find . -type f ! -name run.json ! -name log.txt | sort)
 [ -n "$files" ] || { echo "FAIL: no output files"; exit 1; }
 for name in avx2 best; do
-  [ "$files" = "$(cd "$work/$name" && find . -type f | sort)" ] || { echo "FAIL: the $name run wrote different files"; exit 1; }
+  [ "$files" = "$(cd "$work/$name" && find . -type f ! -name run.json ! -name log.txt | sort)" ] || { echo "FAIL: the $name run wrote different files"; exit 1; }
   for f in $files; do
     cmp -s "$work/$name/$f" "$work/portable/$f" || { echo "FAIL: $f differs between the $name and portable runs"; exit 1; }
   done
