@@ -222,6 +222,36 @@ TEST_CASE("CsvTable round trip", "[io]") {
   CHECK(back[3] == std::vector<double>{0.3, 1.0, 2.0});
 }
 
+TEST_CASE("CsvTable appends the new rows at a flush; a new table writes its file whole", "[io]") {
+  TempDir tmp;
+  const fs::path file = tmp.path / "t.csv";
+  std::string expected = "time_s,x_m\n";
+  {
+    firn::io::CsvTable t(file, {"time_s", "x_m"});
+    t.append({0.0, 0.1});
+    t.flush();
+    expected += "0,0.1\n";
+    CHECK(slurp(file) == expected);
+    // A mark only an append keeps: a rewrite of the file would drop it.
+    { std::ofstream(file, std::ios::app) << "mark\n"; }
+    expected += "mark\n";
+    t.append({1.0 / 3.0, 2e-300});
+    t.append({1.0, -0.0});
+    t.flush();
+    expected += "0.3333333333333333,2e-300\n1,-0\n";
+    CHECK(slurp(file) == expected);
+    t.flush();  // nothing new: nothing written
+    CHECK(slurp(file) == expected);
+  }
+  CHECK(slurp(file) == expected);  // the destructor had nothing to add
+  // A table made afresh over the file (a resumed run's, from its checkpoint) replaces it.
+  firn::io::CsvTable again(file, {"time_s", "x_m"});
+  again.append({0.0, 0.1});
+  again.flush();
+  CHECK(slurp(file) == "time_s,x_m\n0,0.1\n");
+  CHECK_FALSE(any_tmp_file(tmp.path));
+}
+
 TEST_CASE("CsvTable rejects rows of the wrong width", "[io]") {
   TempDir tmp;
   firn::io::CsvTable t(tmp.path / "t.csv", {"a", "b"});

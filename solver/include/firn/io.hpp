@@ -98,8 +98,10 @@ class ToolSeriesWriter {
   PvdIndex index_;
 };
 
-/// A CSV table with a header row; rows are kept and the file is rewritten
-/// atomically on flush() (and by the destructor).
+/// A CSV table with a header row. Numbers are written in the shortest form that reads back
+/// as the same double. The first flush() writes the file atomically (header and rows so far,
+/// replacing any file of that name); later ones append the rows added since (one write each),
+/// so a long record costs each row once. Rows are also kept (checkpoints save them).
 class CsvTable {
  public:
   CsvTable(std::filesystem::path file, std::vector<std::string> columns);
@@ -117,6 +119,8 @@ class CsvTable {
   std::vector<std::string> columns_;
   std::vector<std::vector<double>> rows_;
   bool dirty_ = false;
+  bool rewrite_ = true;       ///< the next flush writes the whole file (first one, or after a failed append)
+  std::size_t written_ = 0;   ///< rows in the file
 };
 
 }  // namespace firn::io

@@ -360,16 +360,35 @@ void CsvTable::append(const std::vector<double>& row) {
 
 void CsvTable::flush() {
   std::string text;
-  for (std::size_t j = 0; j < columns_.size(); ++j) text += (j ? "," : "") + columns_[j];
-  text += '\n';
-  for (const auto& row : rows_) {
-    for (std::size_t j = 0; j < row.size(); ++j) {
-      if (j) text += ',';
-      append_number(text, row[j]);
+  auto add_rows = [&](std::size_t from) {
+    for (std::size_t i = from; i < rows_.size(); ++i) {
+      const auto& row = rows_[i];
+      for (std::size_t j = 0; j < row.size(); ++j) {
+        if (j) text += ',';
+        append_number(text, row[j]);
+      }
+      text += '\n';
     }
+  };
+  if (rewrite_) {
+    for (std::size_t j = 0; j < columns_.size(); ++j) text += (j ? "," : "") + columns_[j];
     text += '\n';
+    add_rows(0);
+    write_file_atomically(file_, text);
+    rewrite_ = false;
+  } else if (written_ < rows_.size()) {
+    add_rows(written_);
+    std::FILE* f = std::fopen(file_.c_str(), "ab");
+    if (!f) throw Error("cannot write " + file_.string() + ": " + std::strerror(errno));
+    const bool written = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+    int err = written ? 0 : errno;
+    if (std::fclose(f) != 0 && err == 0) err = errno;
+    if (!written || err != 0) {
+      rewrite_ = true;  // a part of the rows may be in: the next flush writes the file whole
+      throw Error("cannot write " + file_.string() + ": " + std::strerror(err != 0 ? err : EIO));
+    }
   }
-  write_file_atomically(file_, text);
+  written_ = rows_.size();
   dirty_ = false;
 }
 
