@@ -117,16 +117,19 @@ void prepare_run_folder(const fs::path& dir, bool overwrite) {
     }
     return;
   }
-  std::string names;
-  const std::size_t shown = std::min<std::size_t>(files.size(), 4);
-  for (std::size_t k = 0; k < shown; ++k) names += (k ? ", " : "") + files[k].filename().string();
-  if (files.size() > shown) names += " and " + std::to_string(files.size() - shown) + " more";
   std::error_code error;
   const bool checkpoint = fs::exists(dir / checkpoint_name, error);
+  std::vector<std::string> others;
+  for (const auto& file : files)
+    if (!checkpoint || file.filename() != checkpoint_name) others.push_back(file.filename().string());
+  std::string names;
+  const std::size_t shown = std::min<std::size_t>(others.size(), 4);
+  for (std::size_t k = 0; k < shown; ++k) names += (k ? ", " : "") + others[k];
+  if (others.size() > shown) names += " and " + std::to_string(others.size() - shown) + " more";
   if (checkpoint)
     throw FolderRefused(dir.string() + " holds the checkpoint of an unfinished run (" +
-                        (dir / checkpoint_name).string() + ") and its files (" + names +
-                        "): continue that run with --resume " + dir.string() +
+                        (dir / checkpoint_name).string() + ")" + (names.empty() ? "" : " and its files (" + names + ")") +
+                        ": continue that run with --resume " + dir.string() +
                         ", replace it with --overwrite (the checkpoint is lost), or give this run another folder "
                         "with --out");
   throw FolderRefused(dir.string() + " holds another run's files (" + names +

@@ -325,7 +325,8 @@ std::string describe_values(const std::vector<SweepParam>& params, const Run& ru
 std::string describe_results(const Run& run) {
   std::string text;
   for (const auto& r : run.results)
-    text += (text.empty() ? "" : ", ") + r.name + " = " + r.value + (r.unit.empty() || r.unit == "-" ? "" : " " + r.unit);
+    text += (text.empty() ? "" : ", ") + r.name + " = " + format("%.6g", std::strtod(r.value.c_str(), nullptr)) +
+            (r.unit.empty() || r.unit == "-" ? "" : " " + r.unit);  // 6 digits here; the table has them all
   return text;
 }
 

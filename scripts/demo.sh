@@ -6,5 +6,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 build="${FIRN_BUILD_DIR:-build}"
-"$build/bin/firn" run scenes/default.lua --out out/default "$@"
+# --overwrite: the demo run again replaces its earlier run's files in out/default.
+"$build/bin/firn" run scenes/default.lua --out out/default --overwrite "$@"
 echo "demo: open out/default/particles.pvd in ParaView"
