@@ -3,6 +3,7 @@
 #include "sweep.hpp"
 
 #include "run_record.hpp"
+#include "scene/scene.hpp"
 
 #include <firn/io.hpp>
 #include <firn/types.hpp>
@@ -182,21 +183,6 @@ pid_t spawn(const std::vector<std::string>& args, const fs::path& log, std::stri
 
 // ------------------------------------------------------------ the table
 
-/// A unit as part of a column name: kPa -> kPa, kg/m^3 -> kg_per_m3, % -> percent.
-std::string unit_suffix(const std::string& unit) {
-  std::string text;
-  for (const char c : unit) {
-    if (std::isalnum(static_cast<unsigned char>(c))) text += c;
-    else if (c == '/') text += "_per_";
-    else if (c == '%') text += "percent";
-    else if (c == '^') continue;
-    else if (!text.empty() && text.back() != '_') text += '_';
-  }
-  while (!text.empty() && text.back() == '_') text.pop_back();
-  while (!text.empty() && text.front() == '_') text.erase(0, 1);
-  return text;
-}
-
 struct Column {
   std::string header;
   std::string result_name, result_unit;  ///< for a result column
@@ -227,8 +213,7 @@ Table make_table(const std::vector<SweepParam>& params, const std::vector<Run>& 
   }
   std::vector<std::string> result_heads;
   for (const auto& [name, unit] : result_keys) {
-    const std::string suffix = unit_suffix(unit);
-    std::string head = suffix.empty() ? name : name + "_" + suffix;
+    std::string head = scene::column_name(name, unit);  // the rule of every Firn table
     if (taken.count(head)) head = "result_" + head;
     while (taken.count(head)) head += "_";
     taken.insert(head);

@@ -74,7 +74,7 @@
 --   sector's surface profile and angle; result angle_of_repose (deg, mean of the six sectors),
 --   angle_of_repose_spread (deg, standard deviation across the sectors), heap_particles (spheres on the
 --   pedestal) and heap_height (m, the top of the highest sphere above the pedestal).
--- Writes: angle_of_repose.csv (time, particles, kinetic_energy, max_speed every 5 ms), particles.pvd,
+-- Writes: angle_of_repose.csv (time_s, particles, kinetic_energy_J, max_speed_m_per_s every 5 ms), particles.pvd,
 --   tool_pedestal.pvd (the pedestal).
 --
 -- Measured with this scene (one thread of a shared 2-core machine):

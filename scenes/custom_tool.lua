@@ -39,9 +39,9 @@
 --   every = 0: VTK frame interval, s (0: 20 frames)
 -- Prints: result peak_force (N, the highest interval mean at a record row), mean_force (N, over the
 --   travel after the gap is closed), final_displacement (m), and the packing's density.
--- Writes: custom_tool.csv (time, displacement along the direction, m, force_N: the tool's force on
---   the snow along the direction, mean over the row's interval, fx/fy/fz: the interval mean force of
---   the snow on the tool, bonds), particles.pvd, bonds.pvd, tool_tool.pvd.
+-- Writes: custom_tool.csv (time_s, displacement_m along the direction, force_N: the tool's force on
+--   the snow along the direction, mean over the row's interval, fx_N/fy_N/fz_N: the interval mean
+--   force of the snow on the tool, bonds), particles.pvd, bonds.pvd, tool_tool.pvd.
 local p = firn.params { fidelity = "smoke", mesh = "../resources/meshes/compression_plate.stl", scale = 0.001,
                         rotate = "0,0,0", direction = "-z", velocity = 0.5, at = "auto", travel = 0.0,
                         push = 0.25, density = 400.0, ratio = 0.2, seed = 1, every = 0.0 }
@@ -223,9 +223,9 @@ local function push_force()
 end
 sim:output { every = p.every > 0 and p.every or duration / 20 }
 sim:record { every = duration / 300,
-             columns = { "time", { "displacement", displacement }, { "force_N", push_force },
-                         { "fx", function() return mean[1] end }, { "fy", function() return mean[2] end },
-                         { "fz", function() return mean[3] end }, "bonds_intact", "bonds_broken" } }
+             columns = { "time", { "displacement", displacement, "m" }, { "force_N", push_force },
+                         { "fx", function() return mean[1] end, "N" }, { "fy", function() return mean[2] end, "N" },
+                         { "fz", function() return mean[3] end, "N" }, "bonds_intact", "bonds_broken" } }
 sim:run { time = duration }
 
 if rows == 0 and sim:step_count() > 0 then error("no record row after the tool reached the block") end

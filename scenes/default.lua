@@ -17,7 +17,7 @@
 -- divided by the weight of all spheres; 1 once the packing has settled and the
 -- side walls carry no weight by friction.
 -- Writes: out/default/particles.pvd (ParaView) and out/default/default.csv
--- (time, kinetic energy, contacts, floor_fz: the floor's force z, negative = load).
+-- (time_s, kinetic_energy_J, contacts, floor_fz_N: the floor's force z, negative = load).
 
 local p = firn.params { time = 0.02, dt = 1e-7, every = 1e-3 }
 
@@ -48,7 +48,7 @@ sim:plane { name = "wall y+", point = { 0, half_width, 0 }, normal = { 0, -1, 0 
 sim:output { every = p.every }
 sim:record { file = "default.csv", every = p.every / 10,
              columns = { "time", "kinetic_energy", "contacts",
-                         { "floor_fz", function() return floor:force()[3] end } } }
+                         { "floor_fz", function() return floor:force()[3] end, "N" } } }
 
 sim:run { time = p.time }
 

@@ -151,7 +151,7 @@ sim:record { every = expected_duration / 400,
                          { "normal_stress_Pa", function() return sim:time() > 0 and lid:force()[3] / area or 0 end },
                          { "shear_stress_Pa", shear_stress }, { "shear_displacement_m", displacement },
                          { "shear_strain", function() return displacement() / height() end },
-                         { "density", function() return mass / (area * height()) end },
+                         { "density", function() return mass / (area * height()) end, "kg/m^3" },
                          "bonds_intact", "bonds_broken" } }
 
 -- Compression: at most down to 30 % of the height (the low-density snow densifies about 2x).

@@ -47,8 +47,8 @@
 --   blade's width across the travel, next to two references: the snow's momentum flux rho v^2, what
 --   merely setting the cut snow moving at the blade's speed costs, and the model snow's compressive
 --   strength), travelled (m) and the packing's density.
--- Writes: plow.csv (time, distance: travelled along -x, m, plow.fx/fy/fz: the interval mean force
---   of the snow on the blade, N, plow.x, bonds), particles.pvd, bonds.pvd, tool_plow.pvd.
+-- Writes: plow.csv (time_s, distance_m: travelled along -x, plow_fx_N/fy/fz: the interval mean
+--   force of the snow on the blade, plow_x_m, bonds), particles.pvd, bonds.pvd, tool_plow.pvd.
 local p = firn.params { fidelity = "smoke", speed = 2.0, angle = 30.0, density = 400.0, depth = 0.0,
                         ratio = 0.2, clearance = 0.0, travel = 0.0, seed = 1, every = 0.0 }
 
@@ -121,7 +121,7 @@ local plow = sim:tool { mesh = "../resources/meshes/plow_blade.stl", scale = 0.0
 local function distance() return -plow:position()[1] end
 sim:output { every = p.every > 0 and p.every or duration / 20 }
 sim:record { every = duration / 200,
-             columns = { "time", { "distance", distance }, "plow.fx", "plow.fy", "plow.fz", "plow.x",
+             columns = { "time", { "distance", distance, "m" }, "plow.fx", "plow.fy", "plow.fz", "plow.x",
                          "bonds_intact", "bonds_broken" } }
 
 -- First half: the blade fills; second half: the steady state, averaged by tool:mean_force.

@@ -59,9 +59,9 @@
 -- Prints: result mean_traction (N), mean_load (N, next to its target), mean_sinkage (m),
 --   mean_driving_torque (N m), mean_rolling_resistance (N), traction_coefficient and
 --   rolling_resistance_coefficient (over the mean load), omega (rad/s) and the packing's density.
--- Writes: tyre.csv (time, stage: 0 sink / 1 roll, distance: the axle's x, traction_N, load_N,
---   torque_y_Nm and rolling_resistance_N: means over each row's interval, sinkage: at the row, m,
---   tyre.z, bonds), particles.pvd, bonds.pvd, tool_tyre.pvd.
+-- Writes: tyre.csv (time_s, stage: 0 sink / 1 roll, distance_m: the axle's x, traction_N, load_N,
+--   torque_y_Nm and rolling_resistance_N: means over each row's interval, sinkage_m: at the row,
+--   tyre_z_m, bonds), particles.pvd, bonds.pvd, tool_tyre.pvd.
 local p = firn.params { fidelity = "smoke", slip = 0.2, speed = 2.0, load = 0.0, density = 400.0, depth = 0.0,
                         travel = 0.0, ratio = 0.2, seed = 1, every = 0.0 }
 
@@ -167,11 +167,11 @@ end
 sim:output { every = p.every > 0 and p.every or total / 20 }
 sim:record { every = total / 300,
              columns = { "time", { "stage", function() return tyre:stage() == "sink" and 0 or 1 end },
-                         { "distance", distance }, { "traction_N", sample },
+                         { "distance", distance, "m" }, { "traction_N", sample },
                          { "load_N", function() return mean.fz end },
                          { "torque_y_Nm", function() return mean.ty end },
                          { "rolling_resistance_N", function() return -mean.ty / R - mean.fx end },
-                         { "sinkage", sinkage }, "tyre.z", "bonds_intact", "bonds_broken" } }
+                         { "sinkage", sinkage, "m" }, "tyre.z", "bonds_intact", "bonds_broken" } }
 
 sim:run { time = level.sink }
 local sunk = sinkage()

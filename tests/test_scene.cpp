@@ -87,7 +87,7 @@ TEST_CASE("a good scene runs two stages and writes its results, CSV and VTK seri
 
   const auto csv = lines_of(out.path / "small.csv");
   REQUIRE(csv.size() == 12);  // header and t = 0, 1e-4, ..., 1e-3
-  CHECK(csv[0] == "time,step,kinetic_energy,max_speed,particles,contacts,floor_fz");
+  CHECK(csv[0] == "time_s,step,kinetic_energy_J,max_speed_m_per_s,particles,contacts,floor_fz_N");
   CHECK_THAT(csv[11], Contains(",10000,"));
 
   const auto pvd = lines_of(out.path / "particles.pvd");

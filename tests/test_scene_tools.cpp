@@ -48,7 +48,8 @@ TEST_CASE("a scene's plate tool approaches, holds a servo force, lifts, and writ
 
   const auto csv = read_csv(out.path / "press.csv");
   REQUIRE(csv.size() > 10);
-  CHECK(csv[0] == std::vector<std::string>{"time", "plate.fz", "plate.z", "plate.vz", "contacts", "plate_mean_fz"});
+  CHECK(csv[0] == std::vector<std::string>{"time_s", "plate_fz_N", "plate_z_m", "plate_vz_m_per_s", "contacts",
+                                            "plate_mean_fz_N"});
   // The interval means of the record and of tool:mean_force agree row by row.
   for (std::size_t r = 2; r < csv.size(); ++r) CHECK(std::stod(csv[r][1]) == Approx(std::stod(csv[r][5])).margin(1e-12));
   // The plate went down at 0.1 m/s in the approach: 0.2 mm between rows.

@@ -677,19 +677,25 @@ RecordColumn builtin_column(const SceneSim& sim, const std::string& name, const 
     if (qit == quantities.end())
       throw ArgError("key 'columns' entry " + std::to_string(entry) + ": unknown tool quantity '" + q + "'" +
                      unknown_name_hint(q, quantities));
-    RecordColumn column{Source::tool, name, LUA_NOREF};
-    column.tool = static_cast<Index>(it - names.begin());
     const auto k = qit - quantities.begin();
+    RecordColumn column{Source::tool, column_name(name, k < 3 ? "N" : k < 6 ? "N m" : k < 9 ? "m" : "m/s"), LUA_NOREF};
+    column.tool = static_cast<Index>(it - names.begin());
     column.quantity = k < 3 ? 'f' : k < 6 ? 't' : k < 9 ? 'x' : 'v';
     column.component = static_cast<int>(k % 3);
     return column;
   }
-  static const std::pair<const char*, Source> sources[] = {
-      {"time", Source::time},           {"step", Source::step},           {"kinetic_energy", Source::kinetic_energy},
-      {"bonds_intact", Source::bonds_intact}, {"bonds_broken", Source::bonds_broken},
-      {"max_speed", Source::max_speed}, {"particles", Source::particles}, {"contacts", Source::contacts}};
-  for (const auto& [builtin, source] : sources)
-    if (name == builtin) return {source, name, LUA_NOREF};
+  struct Builtin {
+    const char* name;
+    Source source;
+    const char* unit;
+  };
+  static const Builtin sources[] = {
+      {"time", Source::time, "s"},          {"step", Source::step, "-"},
+      {"kinetic_energy", Source::kinetic_energy, "J"}, {"bonds_intact", Source::bonds_intact, "-"},
+      {"bonds_broken", Source::bonds_broken, "-"},     {"max_speed", Source::max_speed, "m/s"},
+      {"particles", Source::particles, "-"},          {"contacts", Source::contacts, "-"}};
+  for (const auto& builtin : sources)
+    if (name == builtin.name) return {builtin.source, column_name(name, builtin.unit), LUA_NOREF};
   throw ArgError("key 'columns' entry " + std::to_string(entry) + ": unknown column '" + name + "'" +
                  unknown_name_hint(name, builtins) + "; a computed column is {\"name\", function() ... end}");
 }
@@ -706,15 +712,23 @@ int sim_record(lua_State* L) {
     if (lua_type(L, -1) == LUA_TSTRING) {
       columns.push_back(builtin_column(sim, lua_tostring(L, -1), builtins, k));
       lua_pop(L, 1);
-    } else if (lua_type(L, -1) == LUA_TTABLE && lua_rawlen(L, -1) == 2 && lua_rawgeti(L, -1, 1) == LUA_TSTRING &&
-               lua_rawgeti(L, -2, 2) == LUA_TFUNCTION) {
+    } else if (lua_type(L, -1) == LUA_TTABLE && (lua_rawlen(L, -1) == 2 || lua_rawlen(L, -1) == 3) &&
+               lua_rawgeti(L, -1, 1) == LUA_TSTRING && lua_rawgeti(L, -2, 2) == LUA_TFUNCTION) {
       const std::string name = lua_tostring(L, -2);
+      std::string unit;
+      if (lua_rawlen(L, -3) == 3) {  // {"name", function, "unit"}
+        if (lua_rawgeti(L, -3, 3) != LUA_TSTRING)
+          throw ArgError("key 'columns' entry " + std::to_string(k) + ": the third value, the unit, must be a string "
+                         "like \"kPa\", got " + describe_value(L, -1));
+        unit = lua_tostring(L, -1);
+        lua_pop(L, 1);
+      }
       const int ref = luaL_ref(L, LUA_REGISTRYINDEX);  // pops the function
-      columns.push_back({RecordColumn::Source::function, name, ref});
+      columns.push_back({RecordColumn::Source::function, column_name(name, unit), ref});
       lua_pop(L, 2);  // name, entry
     } else {
       throw ArgError("key 'columns' entry " + std::to_string(k) +
-                     " must be a column name or {\"name\", function() return number end}");
+                     " must be a column name or {\"name\", function() return number end, \"unit\"}");
     }
   }
   lua_pop(L, 1);

@@ -147,6 +147,32 @@ std::string scene_reference_markdown() {
       "`integer` means a whole number, `vec3` a table `{x, y, z}` of finite numbers.\n"
       "\n";
   for (const auto& f : scene_schema()) append_function(out, f);
+  out +=
+      "## Column names\n"
+      "\n"
+      "Every table Firn writes names a column by one rule: the quantity, then `_` and its unit, "
+      "unless it is a count or dimensionless. Dots become `_`; in the unit `/` becomes `_per_`, `^` is "
+      "dropped, `%` becomes `percent`, spaces `_`. So `sim:record`'s columns `time`, `plate.fz`, "
+      "`{\"stress\", f, \"kPa\"}` and `bonds_broken` are the CSV columns `time_s`, `plate_fz_N`, `stress_kPa` "
+      "and `bonds_broken`; `firn sweep`'s table names a result `compressive_strength` in kPa "
+      "`compressive_strength_kPa`, one in kg/m^3 `density_kg_per_m3`. A computed column without a unit, "
+      "`{\"strain\", f}`, keeps its name as given. Numbers are written in the shortest form that reads "
+      "back as the same double.\n"
+      "\n"
+      "| column | CSV name | unit |\n"
+      "| --- | --- | --- |\n"
+      "| `time` | `time_s` | s |\n"
+      "| `step` | `step` | - |\n"
+      "| `kinetic_energy` | `kinetic_energy_J` | J |\n"
+      "| `max_speed` | `max_speed_m_per_s` | m/s |\n"
+      "| `particles`, `contacts`, `bonds_intact`, `bonds_broken` | the same | - |\n"
+      "| `TOOL.fx`, `.fy`, `.fz` | `TOOL_fx_N`, ... | N |\n"
+      "| `TOOL.tx`, `.ty`, `.tz` | `TOOL_tx_N_m`, ... | N m |\n"
+      "| `TOOL.x`, `.y`, `.z` | `TOOL_x_m`, ... | m |\n"
+      "| `TOOL.vx`, `.vy`, `.vz` | `TOOL_vx_m_per_s`, ... | m/s |\n"
+      "| `{\"NAME\", function, \"UNIT\"}` | `NAME_UNIT` | UNIT |\n"
+      "\n"
+      "(A tool's name with spaces, `tool 1`, gives `tool_1_fx_N`.)\n";
   // One final newline, no blank line at the end of the file.
   while (out.size() >= 2 && out[out.size() - 1] == '\n' && out[out.size() - 2] == '\n') out.pop_back();
   return out;

@@ -4,6 +4,7 @@
 #include "scene/lua_args.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cstdlib>
 #include <filesystem>
 #include <string_view>
@@ -173,6 +174,30 @@ void SceneContext::check_sets_declared(const std::string& when) const {
 void SceneContext::note_output_dir(const std::filesystem::path& dir) {
   auto& dirs = outcome.output_dirs;
   if (std::find(dirs.begin(), dirs.end(), dir) == dirs.end()) dirs.push_back(dir);
+}
+
+// ------------------------------------------------------------- column names
+
+std::string unit_suffix(const std::string& unit) {
+  std::string text;
+  for (const char c : unit) {
+    if (std::isalnum(static_cast<unsigned char>(c))) text += c;
+    else if (c == '/') text += "_per_";
+    else if (c == '%') text += "percent";
+    else if (c == '^') continue;
+    else if (!text.empty() && text.back() != '_') text += '_';
+  }
+  while (!text.empty() && text.back() == '_') text.pop_back();
+  while (!text.empty() && text.front() == '_') text.erase(0, 1);
+  return text;
+}
+
+std::string column_name(const std::string& quantity, const std::string& unit) {
+  std::string name = quantity;
+  for (char& c : name)
+    if (c == '.' || c == ' ') c = '_';
+  const std::string suffix = unit_suffix(unit);
+  return suffix.empty() ? name : name + "_" + suffix;
 }
 
 // ----------------------------------------------------------------- run_scene

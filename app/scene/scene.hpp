@@ -70,6 +70,15 @@ class Interrupted : public SceneError {
   using SceneError::SceneError;
 };
 
+/// A unit as part of a name (docs/scenes.md, "Column names"): kPa -> kPa, kg/m^3 -> kg_per_m3,
+/// m/s -> m_per_s, N m -> N_m, % -> percent; "-" and "" (dimensionless) -> "".
+std::string unit_suffix(const std::string& unit);
+
+/// A CSV column's name by the one rule of Firn's tables: the quantity's name, dots made '_',
+/// then '_' and the unit's suffix unless dimensionless: (time, s) -> time_s, (plate.fz, N) ->
+/// plate_fz_N, (stress, kPa) -> stress_kPa, (particles, -) -> particles.
+std::string column_name(const std::string& quantity, const std::string& unit);
+
 /// Runs (or checks) a scene. Throws SceneError.
 SceneOutcome run_scene(const SceneOptions& options, PluginRegistry& plugins);
 

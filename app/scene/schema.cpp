@@ -345,7 +345,9 @@ std::vector<FunctionSchema> build_schema() {
                 key("every", number, "s", required, above(0), "simulated time between rows"),
                 list_key("columns", ValueType::any, "", required,
                          "built-in column names, TOOL.Q for a tool (Q: fx fy fz tx ty tz, means over the "
-                         "interval; x y z vx vy vz of its pivot), or {\"name\", function() return number end}",
+                         "interval; x y z vx vy vz of its pivot), or {\"name\", function() return number end, "
+                         "\"unit\"} (the unit optional); the CSV header adds the unit: time_s, plate_fz_N, "
+                         "stress_kPa (see Column names)",
                          {"time", "step", "kinetic_energy", "max_speed", "particles", "contacts", "bonds_intact",
                           "bonds_broken"})},
                ""});

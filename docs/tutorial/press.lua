@@ -11,8 +11,8 @@
 --   ratio    bond radius / particle radius (0.2)
 --   mesh     the plate's mesh file, and scale: the factor on its coordinates
 --            (0.001: the file is in mm)
--- Records out/press/press.csv: time, plate.fz (N, force on the plate), plate.z (m,
--- the plate's lower face), bonds_broken. Prints result peak_force (N).
+-- Records out/press/press.csv: time_s, plate_fz_N (force on the plate), plate_z_m (the
+-- plate's lower face), bonds_broken. Prints result peak_force (N).
 local p = firn.params { speed = 0.3, travel = 1e-3, density = 350, ratio = 0.2, seed = 1,
                         mesh = "resources/meshes/compression_plate.stl", scale = 0.001 }
 

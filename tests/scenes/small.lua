@@ -25,7 +25,7 @@ assert(floor:name() == "floor")
 sim:output { every = 2e-4, fields = { "velocity", "force" } }
 sim:record { file = "small.csv", every = 1e-4,
              columns = { "time", "step", "kinetic_energy", "max_speed", "particles", "contacts",
-                         { "floor_fz", function() return floor:force()[3] end } } }
+                         { "floor_fz", function() return floor:force()[3] end, "N" } } }
 local calls = 0
 sim:every { interval = 1e-4, call = function(s) calls = calls + 1; assert(s == sim) end }
 

@@ -41,7 +41,7 @@ sim:record { file = "press.csv", every = 2e-3,
                              hold_sum, hold_rows = hold_sum + fz, hold_rows + 1
                            end
                            return fz
-                         end } } }
+                         end, "N" } } }
 local stages_seen = {}
 hold_sum, hold_rows = 0, 0
 sim:every { interval = 1e-3, call = function() stages_seen[plate:stage()] = true end }
