@@ -30,7 +30,7 @@ install(TARGETS firn RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # Kernel benchmarks (docs/benchmarks.md); measures, never asserts.
 add_executable(firn-bench bench/bench_main.cpp)
 target_include_directories(firn-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(firn-bench PRIVATE firn::solver)
+target_link_libraries(firn-bench PRIVATE firn::solver CLI11::CLI11)
 if(FIRN_OPENMP)
   target_link_libraries(firn-bench PRIVATE OpenMP::OpenMP_CXX)
 endif()

@@ -47,3 +47,15 @@ add_test(NAME cli_info_plugin_path
          COMMAND ${CMAKE_COMMAND} -E env FIRN_PLUGIN_PATH=/firn/first:/firn/second $<TARGET_FILE:firn> info)
 set_tests_properties(cli_info_plugin_path PROPERTIES
                      PASS_REGULAR_EXPRESSION "  /firn/first[^\n]*\n  /firn/second[^\n]*\n  [^\n]*/plugins.*plugins found: [1-9].*hertz_mindlin")
+
+# firn-bench parses its command line like firn (CLI11): bad usage is exit status 2 with a
+# message naming the option, before any benchmark runs.
+function(firn_bench_cli_test name status args regex)
+  # The status is printed: with a PASS_REGULAR_EXPRESSION ctest ignores the exit code.
+  add_test(NAME cli_bench_${name} COMMAND sh -c "\"$<TARGET_FILE:firn-bench>\" ${args} 2>&1; echo \"exit status $?\"")
+  set_tests_properties(cli_bench_${name} PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "${regex}.*exit status ${status}\n")
+endfunction()
+firn_bench_cli_test(bad_steps 2 "--steps abc" "--steps: Value abc")
+firn_bench_cli_test(bad_threads 2 "--threads 1,0" "--threads: Value 0 not in range")
+firn_bench_cli_test(unknown_benchmark 2 "granualr" "benchmark: granualr not in .granular,bonded,tools,all,features.")
+firn_bench_cli_test(help 0 "--help" "Usage: firn-bench .*--no-side-by-side")

@@ -6,6 +6,8 @@
 //   bench granular side_by_side=2 particles=10000 steps=20000 particle_steps_per_s=4.0e+07
 // With --repeat N (granular) the thread counts run in N rounds and these lines give medians (runs=N).
 // Usage: firn-bench [granular|bonded|tools|all|features] [--steps N] [--particles N] [--threads 1,2] [--no-side-by-side] [--repeat N] [--relax N] [--plugins DIR] [--cache DIR]
+#include <CLI/CLI.hpp>
+
 #include <firn/build_info.hpp>
 #include <firn/io.hpp>
 #include <firn/packing.hpp>
@@ -787,14 +789,6 @@ int run_bonded(const Args& args, PluginRegistry& registry) {
   return 0;
 }
 
-std::vector<int> parse_list(const std::string& s) {
-  std::vector<int> out;
-  std::stringstream in(s);
-  std::string item;
-  while (std::getline(in, item, ',')) out.push_back(std::stoi(item));
-  return out;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -804,28 +798,32 @@ int main(int argc, char** argv) {
   const std::filesystem::path exe_dir = std::filesystem::canonical("/proc/self/exe").parent_path();
   args.plugins = exe_dir / "plugins";
   args.cache = exe_dir.parent_path() / "bench_cache";
-  for (int k = 1; k < argc; ++k) {
-    const std::string a = argv[k];
-    auto value = [&]() -> std::string {
-      if (k + 1 >= argc) {
-        std::fprintf(stderr, "firn-bench: %s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++k];
-    };
-    if (a == "--steps") args.steps = std::stoll(value());
-    else if (a == "--particles") args.particles = std::stoi(value());
-    else if (a == "--relax") args.relax = std::stoll(value());
-    else if (a == "--threads") args.threads = parse_list(value());
-    else if (a == "--no-side-by-side") args.side_by_side = false;
-    else if (a == "--repeat") args.repeat = std::max(1, std::stoi(value()));
-    else if (a == "--plugins") args.plugins = value();
-    else if (a == "--cache") args.cache = value();
-    else if (a == "granular" || a == "bonded" || a == "tools" || a == "all" || a == "features") args.which = a;
-    else {
-      std::fprintf(stderr, "usage: firn-bench [granular|bonded|tools|all|features] [--steps N] [--particles N] [--threads 1,2] [--no-side-by-side] [--repeat N] [--relax N] [--plugins DIR] [--cache DIR]\n");
-      return 2;
-    }
+  // The command line, as firn's (CLI11): a malformed number or an unknown word is bad usage,
+  // exit status 2, with a message naming the option.
+  CLI::App app{"Firn's kernel benchmarks: particle-steps per second of settled granular, bonded and tool "
+               "scenes (docs/benchmarks.md). Measures, never asserts.",
+               "firn-bench"};
+  app.add_option("benchmark", args.which, "which: granular (default), bonded, tools, all, features")
+      ->check(CLI::IsMember({"granular", "bonded", "tools", "all", "features"}));
+  app.add_option("--steps", args.steps, "timed steps of each run (default 20000)")->check(CLI::Range(1LL, 1000000000LL));
+  app.add_option("--particles", args.particles, "spheres of the granular packing (default 10000)")
+      ->check(CLI::Range(1, 100000000));
+  app.add_option("--relax", args.relax, "untimed steps before timing (default 2000)")->check(CLI::Range(0LL, 1000000000LL));
+  app.add_option("--threads", args.threads, "thread counts to time, comma-separated (default 1,2)")
+      ->delimiter(',')
+      ->type_name("N,N,...")
+      ->check(CLI::Range(1, 4096));
+  app.add_flag("!--no-side-by-side", args.side_by_side, "granular: do not time one-thread runs side by side too");
+  app.add_option("--repeat", args.repeat, "granular: rounds of every thread count; the summary gives medians")
+      ->check(CLI::Range(1, 1000));
+  app.add_option("--plugins", args.plugins, "the plugin folder (default: beside the program)")->type_name("DIR");
+  app.add_option("--cache", args.cache, "where settled packings are kept between runs")->type_name("DIR");
+  app.set_version_flag("--version", build_info().version);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
   }
   const BuildInfo info = build_info();
   std::printf("firn-bench %s, %s, OpenMP %s, up to %d threads, lane loops %s\n", info.version.c_str(),
