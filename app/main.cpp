@@ -1,6 +1,6 @@
 // The `firn` command line program: run, check, sweep, info and doc.
 // Exit codes: 0 ok, 1 the scene failed (doc: the output could not be written; sweep:
-// a run failed), 2 bad usage.
+// a run failed), 2 bad usage (also a --set key the scene does not declare, a folder refused).
 #include "scene/doc.hpp"
 #include "scene/scene.hpp"
 #include "run_folder.hpp"
@@ -171,6 +171,9 @@ CLI::App* add_sweep_command(CLI::App& app, SweepCommand& command) {
 int check_scene(const firn::scene::SceneOptions& options, firn::PluginRegistry& registry) {
   try {
     firn::scene::run_scene(options, registry);
+  } catch (const firn::scene::BadUsage& e) {
+    std::cerr << "firn: " << e.what() << std::endl;
+    return exit_bad_usage;
   } catch (const std::exception& e) {
     std::cerr << "firn: " << e.what() << std::endl;
     return exit_scene_failed;
@@ -239,6 +242,9 @@ int run_scene_recorded(firn::scene::SceneOptions options, firn::PluginRegistry& 
   } catch (const firn::scene::Interrupted& e) {
     std::cerr << "firn: " << e.what() << std::endl;
     status = exit_interrupted, state = "interrupted", reason = e.what();
+  } catch (const firn::scene::BadUsage& e) {
+    std::cerr << "firn: " << e.what() << std::endl;
+    status = exit_bad_usage, state = "bad_usage", reason = e.what();
   } catch (const std::exception& e) {
     std::cerr << "firn: " << e.what() << std::endl;
     status = exit_scene_failed, state = outcome.blew_up ? "blew_up" : "failed", reason = e.what();

@@ -89,15 +89,16 @@ std::vector<fs::path> run_files_in(const fs::path& dir) {
 
 namespace {
 
-/// Only the record and log of a run that failed before it wrote anything else (a bad --set, a
-/// Lua error in the set-up): replacing them loses nothing but that error's record.
+/// Only the record and log of a run that failed before it wrote anything else (a misspelt
+/// --set, a Lua error in the set-up): replacing them loses nothing but that error's record.
 bool only_a_failed_start(const fs::path& dir, const std::vector<fs::path>& files) {
   for (const auto& file : files) {
     const std::string name = file.filename().string();
     if (name != run_record_name && name != run_log_name) return false;
   }
   try {
-    return read_run_results(dir).status == "failed";
+    const std::string status = read_run_results(dir).status;
+    return status == "failed" || status == "bad_usage";
   } catch (const std::exception&) {
     return false;
   }

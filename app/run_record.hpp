@@ -48,7 +48,7 @@ class RunRecord {
  public:
   /// Writes DIR/run.json; throws Error naming it.
   explicit RunRecord(RunStart start);
-  /// `status`: "finished", "failed", "blew_up" or "interrupted"; `reason`: why it ended so
+  /// `status`: "finished", "failed", "blew_up", "bad_usage" or "interrupted"; `reason`: why it ended so
   /// (the error message; empty when it finished). Throws Error naming the file.
   void finish(int exit_status, const std::string& status, const std::string& reason,
               const scene::SceneOutcome& outcome);
@@ -72,7 +72,7 @@ struct RunResultValue {
 
 /// What DIR/run.json says of a finished (or failed) run: what `firn sweep` tabulates.
 struct RunResults {
-  std::string status;                   ///< "running", "finished", "failed", "blew_up", "interrupted"
+  std::string status;                   ///< "running", "finished", "failed", "blew_up", "bad_usage", "interrupted"
   std::optional<int> exit_status;       ///< none while "running" (or a run killed outright)
   std::string reason;                   ///< why it ended so; empty when it finished
   std::vector<RunResultValue> results;  ///< in the order the scene reported them

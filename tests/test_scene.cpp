@@ -175,10 +175,16 @@ TEST_CASE("firn.params: defaults, and --set converted to the default's type", "[
     CHECK_THAT(message, Contains("params.lua: --set bogus=1: no firn.params call declares 'bogus'"));
     CHECK_THAT(message, Contains("declared: count, flag, label, other, scale"));
   }
-  SECTION("an undeclared key stops the scene before its first run") {
-    const std::string message = SceneRun("small.lua", out.path, {{"tme", "1"}}).error();
-    CHECK_THAT(message, Contains("small.lua:36: sim:run: --set tme=1"));
-    CHECK_THAT(message, Contains("(did you mean 'time'?)"));
+  SECTION("an undeclared key is bad usage, found at the scene's first call after firn.params") {
+    SceneRun run("small.lua", out.path, {{"tme", "1"}});
+    try {
+      run.run();
+      FAIL("small.lua ran with --set tme=1");
+    } catch (const firn::scene::BadUsage& e) {
+      CHECK_THAT(e.what(), Contains("small.lua: --set tme=1: no firn.params call declares 'tme' before the "
+                                    "scene's set-up (did you mean 'time'?); declared: dt, label, layers, time, verbose"));
+    }
+    CHECK(run.progress.str().empty());  // nothing was built, packed or stepped
     CHECK_FALSE(fs::exists(out.path));
   }
 }

@@ -143,8 +143,8 @@ class SceneContext {
 
   static SceneContext& of(lua_State* L);
 
-  /// Throws ArgError when a --set key was not declared by firn.params; `when`
-  /// ends the message ("before the first sim:run").
+  /// Throws ArgError when a --set key was not declared by firn.params, and keeps the message
+  /// (with the scene's name) in bad_usage; `when` ends it ("before the first sim:run").
   void check_sets_declared(const std::string& when) const;
   void note_output_dir(const std::filesystem::path& dir);
 
@@ -157,6 +157,8 @@ class SceneContext {
   std::vector<Material> materials;
   std::deque<SceneSim> sims;
   std::set<std::string> declared_params;
+  bool sets_checked = false;        ///< the --set keys were checked at the scene's first call after firn.params
+  mutable std::string bad_usage;    ///< why a --set key is bad usage, once found
   std::vector<std::string> result_names;  ///< also in check mode, where results are not computed
  private:
   SceneOutcome own_outcome_;

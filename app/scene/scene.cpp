@@ -150,7 +150,16 @@ SceneContext::SceneContext(const SceneOptions& options, PluginRegistry& plugins)
   set_return_hook(L, [](lua_State* L, const char* name, int results) {
     return SceneContext::of(L).checkpoints->binding_returned(L, name, results);
   });
-  set_call_hook(L, [](lua_State* L, const char* name) { return SceneContext::of(L).checkpoints->replayed_query(L, name); });
+  set_call_hook(L, [](lua_State* L, const char* name) {
+    SceneContext& context = SceneContext::of(L);
+    // A misspelt --set key is found at the scene's first call after its parameters, before a
+    // packing or a mesh costs minutes.
+    if (!context.sets_checked && !context.declared_params.empty() && std::string_view(name) != "firn.params") {
+      context.sets_checked = true;
+      context.check_sets_declared("before the scene's set-up");
+    }
+    return context.checkpoints->replayed_query(L, name);
+  });
 }
 
 // Lua goes first: its registry holds references into the simulations' events.
@@ -165,9 +174,11 @@ void SceneContext::check_sets_declared(const std::string& when) const {
     const std::string close = closest_match(key, declared);
     std::string list;
     for (const auto& d : declared) list += (list.empty() ? "" : ", ") + d;
-    throw ArgError("--set " + key + "=" + value + ": no firn.params call declares '" + key + "' " + when +
-                   (close.empty() ? "" : " (did you mean '" + close + "'?)") +
-                   "; declared: " + (list.empty() ? "none" : list));
+    const std::string message = "--set " + key + "=" + value + ": no firn.params call declares '" + key + "' " +
+                                when + (close.empty() ? "" : " (did you mean '" + close + "'?)") +
+                                "; declared: " + (list.empty() ? "none" : list);
+    bad_usage = options.path.string() + ": " + message;
+    throw ArgError(message);
   }
 }
 
@@ -217,9 +228,14 @@ SceneOutcome run_scene(const SceneOptions& options, PluginRegistry& plugins) {
     } catch (const LuaError&) {
       // An interrupt travels through Lua as an error: give it back its kind.
       if (const std::string* message = context.checkpoints->interrupted()) throw Interrupted(*message);
+      if (!context.bad_usage.empty()) throw BadUsage(context.bad_usage);
       throw;
     }
-    context.check_sets_declared("anywhere in the scene");
+    try {
+      context.check_sets_declared("anywhere in the scene");
+    } catch (const ArgError&) {
+      throw BadUsage(context.bad_usage);
+    }
     if (options.check_only) report_check_summary(context);
     for (auto& sim : context.sims)
       for (auto& record : sim.records)

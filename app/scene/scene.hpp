@@ -64,6 +64,13 @@ class SceneError : public Error {
   using Error::Error;
 };
 
+/// The command line asked for what the scene does not have: a --set key no firn.params
+/// declares. Bad usage (exit status 2); found before the scene's set-up where it can be.
+class BadUsage : public SceneError {
+ public:
+  using SceneError::SceneError;
+};
+
 /// The run stopped on request (SIGINT) after writing a checkpoint; the message says how to continue.
 class Interrupted : public SceneError {
  public:

@@ -97,7 +97,10 @@ std::vector<FunctionSchema> build_schema() {
   std::vector<FunctionSchema> s;
 
   s.push_back({"firn.params",
-               "Declares the scene's parameters with their defaults; `firn run --set key=value` overrides one.",
+               "Declares the scene's parameters with their defaults; `firn run --set key=value` overrides one. "
+               "A --set key that no firn.params call declares is bad usage (exit status 2), found at the "
+               "scene's first other call, before its set-up: make every firn.params call before the others. "
+               "The run's run.json lists every parameter, its value and whether --set gave it.",
                {},
                "a table of the values: each default, or its --set override converted to the default's type "
                "(number, string or boolean)",
