@@ -112,6 +112,7 @@ struct SceneCommand {
   double checkpoint_minutes = 10.0;
   std::string resume;
   bool overwrite = false;
+  bool quiet = false, verbose = false;
 };
 
 CLI::App* add_scene_command(CLI::App& app, const char* name, const char* description, SceneCommand& command) {
@@ -183,7 +184,7 @@ int check_scene(const firn::scene::SceneOptions& options, firn::PluginRegistry& 
 
 /// `firn run`: locks and checks the run's folder, then runs the scene with its record
 /// (run.json) and log (log.txt) in the folder (docs/output.md).
-int run_scene_recorded(firn::scene::SceneOptions options, firn::PluginRegistry& registry, bool overwrite,
+int run_scene_recorded(firn::scene::SceneOptions options, firn::PluginRegistry& registry, bool overwrite, bool quiet,
                        std::vector<std::string> argv) {
   // The run's folder holds its record, log and checkpoint: --out, or out/<scene name>.
   const fs::path dir = options.out_dir.empty() ? fs::path("out") / options.path.stem() : options.out_dir;
@@ -227,11 +228,16 @@ int run_scene_recorded(firn::scene::SceneOptions options, firn::PluginRegistry& 
   start.resumed_from = options.resume;
   try {
     log.emplace(dir / firn::app::run_log_name, !options.resume.empty());  // a resumed run's log goes on
-    record.emplace(std::move(start));
+    record.emplace(start);
   } catch (const std::exception& e) {
     std::cerr << "firn: " << e.what() << " (nothing was run)" << std::endl;
     return exit_scene_failed;
   }
+  if (quiet) options.progress = options.info = &log->log_only();
+  if (options.verbose)
+    std::cerr << "firn: " << firn::build_info().version << ", " << start.threads << " thread"
+              << (start.threads == 1 ? "" : "s") << "; the record is " << (dir / firn::app::run_record_name).string()
+              << ", the log " << (dir / firn::app::run_log_name).string() << std::endl;
 
   firn::scene::SceneOutcome outcome;
   options.live = &outcome;
@@ -282,6 +288,12 @@ int main(int argc, char** argv) {
                 "replace the files of an earlier run in the output folder (a checkpoint too); without it a run into "
                 "a folder holding another run's files refuses")
       ->excludes("--resume");
+  CLI::Option* quiet = run->add_flag("-q,--quiet", command.quiet,
+                                     "print only the results, the scene's own lines, warnings and errors (log.txt "
+                                     "still gets everything)");
+  run->add_flag("-v,--verbose", command.verbose,
+                "also print where the record and log go, and a line at each sim:run saying what it runs")
+      ->excludes(quiet);
   run->footer("The output folder (--out, or out/<scene name>) gets run.json (the run's record) and log.txt "
               "(everything it printed); see docs/output.md. Ctrl-C (SIGINT) writes a checkpoint and stops (exit "
               "status 130); a second Ctrl-C stops at once. See docs/checkpoints.md.");
@@ -343,5 +355,7 @@ int main(int argc, char** argv) {
   options.interrupt = &interrupt_requested;
   if (options.check_only) return check_scene(options, registry);
   std::signal(SIGINT, on_interrupt);
-  return run_scene_recorded(options, registry, command.overwrite, std::vector<std::string>(argv, argv + argc));
+  options.verbose = command.verbose;
+  return run_scene_recorded(options, registry, command.overwrite, command.quiet,
+                            std::vector<std::string>(argv, argv + argc));
 }

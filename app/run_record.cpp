@@ -74,7 +74,7 @@ class OutputLog::Sink {
   std::mutex mutex_;
 };
 
-/// A stream buffer that passes everything to the terminal's buffer and to the sink.
+/// A stream buffer that passes everything to the terminal's buffer (when there is one) and to the sink.
 class OutputLog::Tee : public std::streambuf {
  public:
   Tee(std::streambuf* terminal, Sink& sink) : terminal_(terminal), sink_(sink) {}
@@ -84,15 +84,15 @@ class OutputLog::Tee : public std::streambuf {
     if (c == traits_type::eof()) return traits_type::not_eof(c);
     const char ch = traits_type::to_char_type(c);
     sink_.write(&ch, 1);
-    return terminal_->sputc(ch);
+    return terminal_ ? terminal_->sputc(ch) : c;
   }
   std::streamsize xsputn(const char* s, std::streamsize n) override {
     sink_.write(s, static_cast<std::size_t>(n));
-    return terminal_->sputn(s, n);
+    return terminal_ ? terminal_->sputn(s, n) : n;
   }
   int sync() override {
     sink_.flush();
-    return terminal_->pubsync();
+    return terminal_ ? terminal_->pubsync() : 0;
   }
 
  private:
@@ -104,6 +104,8 @@ OutputLog::OutputLog(const fs::path& file, bool append)
     : sink_(std::make_unique<Sink>(file, append)),
       out_(std::make_unique<Tee>(std::cout.rdbuf(), *sink_)),
       err_(std::make_unique<Tee>(std::cerr.rdbuf(), *sink_)),
+      log_only_buf_(std::make_unique<Tee>(nullptr, *sink_)),
+      log_only_(std::make_unique<std::ostream>(log_only_buf_.get())),
       old_out_(std::cout.rdbuf()),
       old_err_(std::cerr.rdbuf()) {
   std::cout.flush();
@@ -112,6 +114,7 @@ OutputLog::OutputLog(const fs::path& file, bool append)
 }
 
 OutputLog::~OutputLog() {
+  log_only_->flush();
   std::cout.flush();
   std::cerr.flush();
   std::cout.rdbuf(old_out_);

@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <ostream>
 #include <streambuf>
 #include <string>
 #include <vector>
@@ -24,12 +25,15 @@ class OutputLog {
   ~OutputLog();
   OutputLog(const OutputLog&) = delete;
   OutputLog& operator=(const OutputLog&) = delete;
+  /// A stream into the log alone, in order with the rest: what --quiet keeps off the terminal.
+  std::ostream& log_only() { return *log_only_; }
 
  private:
   class Sink;
   class Tee;
   std::unique_ptr<Sink> sink_;
-  std::unique_ptr<Tee> out_, err_;
+  std::unique_ptr<Tee> out_, err_, log_only_buf_;
+  std::unique_ptr<std::ostream> log_only_;
   std::streambuf *old_out_, *old_err_;
 };
 

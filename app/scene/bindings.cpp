@@ -464,7 +464,7 @@ int sim_pack(lua_State* L) {
                 static_cast<long long>(count), packing.achieved_density, format_number(request.target_density).c_str(),
                 packing.solid_fraction, packing.coordination_number,
                 request.method == PackingMethod::settling ? " (settled)" : "");
-  sim.context.out << line << "\n" << std::flush;
+  sim.context.info << line << "\n" << std::flush;
 
   push_group(L, first, count);
   set_field(L, "density", packing.achieved_density);
@@ -546,7 +546,7 @@ int sim_bond(lua_State* L) {
   std::snprintf(line, sizeof line, "bond: %zu bonds among %lld particles (%.2f per particle), radius ratio %s, %s",
                 made, static_cast<long long>(count), count > 0 ? 2.0 * static_cast<double>(made) / static_cast<double>(count) : 0.0,
                 format_number(p.radius_ratio).c_str(), stiffness.c_str());
-  sim.context.out << line << "\n" << std::flush;
+  sim.context.info << line << "\n" << std::flush;
   lua_pushinteger(L, static_cast<lua_Integer>(made));
   return 1;
 }

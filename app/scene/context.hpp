@@ -152,6 +152,8 @@ class SceneContext {
   PluginRegistry& plugins;
   std::ostream& out;
   std::ostream& progress;
+  std::ostream& info;
+  std::ostream& warnings;
   std::string stem;  ///< scene file name without extension
   lua_State* L;
   std::vector<Material> materials;

@@ -356,6 +356,11 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
   }
   if (!resumed) fire_due_events(sim);  // a resumed run's events at its start had fired
   const std::int64_t left = span.last_step - s.step_count();
+  if (context.options.verbose)
+    context.progress << "firn: sim:run at " << where << ": simulation " << sim.number << ", run " << sim.runs << ", "
+                     << left << " steps of " << format_quantity(dt) << " s, t = " << format_quantity(s.time())
+                     << " to " << format_quantity(s.time() + static_cast<double>(left) * dt) << " s, "
+                     << s.particles().size() << " particles" << std::endl;
   ProgressLine progress(context.progress, left, s.time() + static_cast<double>(left) * dt);
   // Chunks of about 0.2 s of wall time keep the progress line and the clock checks cheap.
   std::int64_t chunk = 1;

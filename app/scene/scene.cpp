@@ -135,6 +135,8 @@ SceneContext::SceneContext(const SceneOptions& options, PluginRegistry& plugins)
       plugins(plugins),
       out(options.out ? *options.out : std::cout),
       progress(options.progress ? *options.progress : std::cerr),
+      info(options.info ? *options.info : out),
+      warnings(options.warnings ? *options.warnings : std::cerr),
       stem(options.path.stem().string()),
       L(luaL_newstate()),
       outcome(options.live ? *options.live : own_outcome_) {

@@ -24,6 +24,9 @@ struct SceneOptions {
   bool check_only = false;                    ///< sim:run reports what it would do instead of stepping
   std::ostream* out = nullptr;                ///< results and the check report; nullptr: std::cout
   std::ostream* progress = nullptr;           ///< progress lines; nullptr: std::cerr
+  std::ostream* info = nullptr;               ///< the set-up's report (pack:, bond:, tool lines); nullptr: out
+  std::ostream* warnings = nullptr;           ///< warnings; nullptr: std::cerr
+  bool verbose = false;                       ///< also a line at each sim:run (what it runs)
   double checkpoint_minutes = 10.0;           ///< wall-clock minutes between checkpoints inside sim:run; 0: none
   std::filesystem::path resume;               ///< a checkpoint (file, or the folder holding checkpoint.firn) to continue
   const std::atomic<bool>* interrupt = nullptr;  ///< when it turns true (SIGINT): write a checkpoint and stop

@@ -168,11 +168,11 @@ void check_tool_size(SceneSim& sim, std::size_t index) {
   char factor[32];
   std::snprintf(factor, sizeof factor, "%.3g", ratio);
   if (ratio > 1e4)
-    sim.context.progress << "firn: warning: tool '" << tool.name << "' is " << factor << " particle diameters across ("
+    sim.context.warnings << "firn: warning: tool '" << tool.name << "' is " << factor << " particle diameters across ("
                          << format_length(size) << " against " << format_length(diameter)
                          << " particles): is the mesh in millimetres? Then give scale = 0.001\n";
   else if (ratio < 0.5)
-    sim.context.progress << "firn: warning: tool '" << tool.name << "' is only " << factor
+    sim.context.warnings << "firn: warning: tool '" << tool.name << "' is only " << factor
                          << " particle diameters across (" << format_length(size) << " against "
                          << format_length(diameter) << " particles): check the mesh's units and scale\n";
 }
@@ -219,13 +219,13 @@ int sim_tool(lua_State* L) {
   tool.pivot_body = rotation.transpose() * (pivot - tool.position);
   tool.set_motion(read_motion(L, args, tool), sim.simulation->time());
   const Vec3 extent = tool.mesh.upper() - tool.mesh.lower();
-  std::ostream& out = sim.context.out;
+  std::ostream& out = sim.context.info;
   out << "tool '" << tool.name << "': " << path.string() << ", " << tool.mesh.triangle_count() << " triangles, "
       << tool.mesh.vertices().size() << " vertices, size " << format_length(extent.x()) << " x "
       << format_length(extent.y()) << " x " << format_length(extent.z()) << "\n"
       << std::flush;
   if (report.degenerate_dropped > 0)
-    sim.context.progress << "firn: warning: tool '" << tool.name << "' (" << path.string() << "): dropped "
+    sim.context.warnings << "firn: warning: tool '" << tool.name << "' (" << path.string() << "): dropped "
                          << report.degenerate_dropped << " zero-area triangle(s) of " << report.triangles_read << "\n";
   const Index index = sim.simulation->add_tool(std::move(tool));
   check_tool_size(sim, static_cast<std::size_t>(index));

@@ -4,7 +4,8 @@
 # - a finished run's run.json: version, commit, build, command line, every parameter with
 #   its value and whether --set gave it, threads, ranks, host, times, steps, results with
 #   units and the paper's values, exit status 0; log.txt: both streams, in order, while
-#   stdout and stderr still get their own lines;
+#   stdout and stderr still get their own lines; --quiet keeps the progress off the terminal
+#   (not out of the log), --verbose adds a line per sim:run;
 # - a failed run's run.json: status, exit status 1 and the reason (a blow-up's too); a folder
 #   holding only a failed run's record is used again;
 # - Ctrl-C: run.json "interrupted", 130; then a fresh run into that folder is refused (exit 2,
@@ -79,6 +80,17 @@ grep -q '^result distance' ok.out && grep -q '^scene: before' ok.out || fail "st
 ! grep -q '^firn: ran' ok.out && grep -q '^firn: ran' ok.err || fail "the progress lines left stderr"
 [ "$(cat ok.out ok.err | sort)" = "$(sort ok/log.txt)" ] || fail "log.txt is not what the run printed"
 [ ! -e ok/.firn.lock ] || fail "the lock file stayed"
+
+# --quiet: on the terminal only the results and the scene's prints; the log still has it all.
+"$firn" run printing.lua --threads 1 --out quiet --quiet >quiet.out 2>quiet.err || fail "the quiet run failed"
+[ ! -s quiet.err ] || fail "--quiet printed on stderr: $(cat quiet.err)"
+[ "$(grep -c -v -e '^result ' -e '^scene: ' quiet.out)" -eq 0 ] || fail "--quiet printed more than results: $(cat quiet.out)"
+grep -q '^firn: ran 1000 steps' quiet/log.txt && grep -q '^result distance' quiet/log.txt || fail "the quiet run's log lacks lines"
+# --verbose: where the record goes, and what each sim:run runs.
+"$firn" run printing.lua --threads 1 --out verbose --verbose >verbose.out 2>verbose.err || fail "the verbose run failed"
+grep -q "^firn: .*the record is verbose/run.json, the log verbose/log.txt" verbose.err &&
+  grep -q "^firn: sim:run at printing.lua:12: simulation 1, run 1, 1000 steps of 1e-07 s" verbose.err ||
+  fail "--verbose did not say what it runs: $(cat verbose.err)"
 
 # 2. A failed run: the reason, exit status 1.
 "$firn" run "$scenes/bad_runtime.lua" --out failed >failed.log 2>&1
