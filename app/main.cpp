@@ -189,19 +189,19 @@ int run_scene_recorded(firn::scene::SceneOptions options, firn::PluginRegistry& 
   // The run's folder holds its record, log and checkpoint: --out, or out/<scene name>.
   const fs::path dir = options.out_dir.empty() ? fs::path("out") / options.path.stem() : options.out_dir;
   // Before the scene's set-up (a packing can take minutes): a folder that cannot be written.
+  const std::string named = (options.out_dir.empty() ? "the output folder " : "--out ") + dir.string();
   std::error_code error;
   fs::create_directories(dir, error);
   if (error) {
-    std::cerr << "firn: --out " << dir.string() << ": cannot create the folder: " << error.message()
-              << " (nothing was run)" << std::endl;
+    std::cerr << "firn: " << named << ": cannot create the folder: " << error.message() << " (nothing was run)"
+              << std::endl;
     return exit_scene_failed;
   }
   try {
     firn::io::write_file_atomically(dir / ".firn_write_test", "");
     fs::remove(dir / ".firn_write_test", error);
   } catch (const std::exception& e) {
-    std::cerr << "firn: --out " << dir.string() << ": cannot write there: " << e.what() << " (nothing was run)"
-              << std::endl;
+    std::cerr << "firn: " << named << ": cannot write there: " << e.what() << " (nothing was run)" << std::endl;
     return exit_scene_failed;
   }
   // One run at a time in a folder; then its files are another run's only if it left them.

@@ -52,6 +52,7 @@ struct SceneRun {
     options.check_only = check_only;
     options.out = &printed;
     options.progress = &progress;
+    options.warnings = &progress;  // in order with the progress lines, as on a terminal's stderr
   }
   SceneOutcome run() { return firn::scene::run_scene(options, test_plugins()); }
   std::string error() {
