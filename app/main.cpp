@@ -2,6 +2,7 @@
 // Exit codes: 0 ok, 1 the scene failed (doc: the output could not be written; sweep:
 // a run failed), 2 bad usage (also a --set key the scene does not declare, a folder refused).
 #include "scene/doc.hpp"
+#include "scene/schema.hpp"  // closest_match
 #include "scene/scene.hpp"
 #include "run_folder.hpp"
 #include "run_record.hpp"
@@ -302,6 +303,21 @@ int main(int argc, char** argv) {
   CLI::App* sweep = add_sweep_command(app, sweep_command);
   CLI::App* info = app.add_subcommand("info", "Version, build options, plugin directories and plugins found.");
   CLI::App* doc = app.add_subcommand("doc", "Print the scene reference (Markdown) generated from the schema");
+
+  // A word that names no command: say so (CLI11 would only say that a command is required).
+  if (argc > 1 && argv[1][0] != '-') {
+    std::vector<std::string> names;
+    for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) names.push_back(sub->get_name());
+    if (std::find(names.begin(), names.end(), argv[1]) == names.end()) {
+      const std::string close = firn::scene::closest_match(argv[1], names);
+      std::string list;
+      for (const auto& name : names) list += (list.empty() ? "" : ", ") + name;
+      std::cerr << "firn: unknown command '" << argv[1] << "'"
+                << (close.empty() ? "" : " (did you mean '" + close + "'?)") << "; the commands: " << list
+                << "\nRun with --help for more information." << std::endl;
+      return exit_bad_usage;
+    }
+  }
 
   firn::scene::SceneOptions options;
   firn::app::SweepOptions sweep_options;

@@ -21,6 +21,10 @@ firn_cli_test(exit_check_refused_time_step 1 "check \"${FIRN_CLI_SCENES}/bad_tim
 firn_cli_test(exit_undeclared_set 2 "check \"${FIRN_CLI_SCENES}/small.lua\" --set bogus=1")
 firn_cli_test(exit_undeclared_set_run 2 "run \"${FIRN_CLI_SCENES}/small.lua\" --set bogus=1 --threads 1 --out \"${FIRN_CLI_OUT}_bogus\"")
 firn_cli_test(exit_bad_usage 2 "run --bogus")
+firn_cli_test(exit_unknown_command 2 "rnu scene.lua")
+add_test(NAME cli_unknown_command_is_named COMMAND $<TARGET_FILE:firn> rnu scene.lua)
+set_tests_properties(cli_unknown_command_is_named PROPERTIES TIMEOUT 60
+                     PASS_REGULAR_EXPRESSION "firn: unknown command 'rnu' \\(did you mean 'run'\\?\\); the commands: run, check, sweep, info, doc")
 firn_cli_test(exit_no_subcommand 2 "")
 firn_cli_test(exit_missing_scene 2 "run \"${FIRN_CLI_SCENES}/no_such_scene.lua\"")
 firn_cli_test(exit_missing_argument 2 "run")
