@@ -25,7 +25,6 @@
 #include <fstream>
 #include <iostream>
 #include <mutex>
-#include <sstream>
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -276,7 +275,9 @@ void RunRecord::write(const std::string& status, std::optional<int> exit_status,
   json dirs = json::array();
   for (const auto& dir : outcome.output_dirs) dirs.push_back(dir.string());
   r["output_dirs"] = dirs;
-  io::write_file_atomically(start_.dir / run_record_name, r.dump(2) + "\n");
+  // Text that is not UTF-8 (a path, an argument) is written with U+FFFD, not refused.
+  io::write_file_atomically(start_.dir / run_record_name,
+                            r.dump(2, ' ', false, json::error_handler_t::replace) + "\n");
 }
 
 // ------------------------------------------------------------ reading it back

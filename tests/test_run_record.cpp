@@ -144,6 +144,17 @@ TEST_CASE("run.json: written running, then with the outcome; read back by read_r
   CHECK_FALSE(fs::exists(tmp.path / "run.json.tmp"));
 }
 
+TEST_CASE("run.json takes text that is not UTF-8", "[record]") {
+  SceneTempDir tmp;
+  fs::create_directories(tmp.path);
+  firn::app::RunStart start;
+  start.argv = {"firn", "run", "sc\xe9ne.lua"};  // Latin-1
+  start.dir = tmp.path;
+  firn::app::RunRecord record(start);
+  CHECK(firn::app::read_run_results(tmp.path).status == "running");
+  CHECK_THAT(slurp(tmp.path / "run.json"), Contains("sc\xef\xbf\xbdne.lua"));
+}
+
 TEST_CASE("read_run_results names the file it cannot read", "[record]") {
   SceneTempDir tmp;
   fs::create_directories(tmp.path);
