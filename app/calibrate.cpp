@@ -5,6 +5,7 @@
 #include "calibrate.hpp"
 
 #include "child_runs.hpp"
+#include "scene/scene.hpp"
 #include "root_finder.hpp"
 
 #include <firn/io.hpp>
@@ -300,7 +301,7 @@ int run_calibrate(const CalibrateOptions& o, std::ostream& out) {
       cells.push_back(run.reused ? "yes" : "no");
       return cells;
     });
-    const std::string suffix = unit_suffix(result_unit);
+    const std::string suffix = scene::unit_suffix(result_unit);
     const std::string column = suffix.empty() ? name : name + "_" + suffix;
     Table point_table;
     point_table.header = {"point", o.param, column, suffix.empty() ? "standard_error" : "standard_error_" + suffix,
@@ -389,7 +390,7 @@ int run_calibrate(const CalibrateOptions& o, std::ostream& out) {
         if (run->exit_status != 0)
           throw RunFailure("run " + std::to_string(run->number) + describe(*run) + " failed (exit status " +
                            std::to_string(run->exit_status) + "): " + run->error + "; see " +
-                           (run->dir / "log.txt").string());
+                           run_log_of(*run).string());
 
     std::vector<RootValue> values;
     for (std::size_t k = first_point; k < points.size(); ++k) {
@@ -402,7 +403,7 @@ int run_calibrate(const CalibrateOptions& o, std::ostream& out) {
           for (const auto& r : run->results) list += (list.empty() ? "" : ", ") + r.name;
           throw RunFailure("run " + std::to_string(run->number) + describe(*run) + " did not report '" + name +
                            "' (it reported: " + (list.empty() ? "nothing" : list) + "); see " +
-                           (run->dir / "log.txt").string());
+                           run_log_of(*run).string());
         }
         if (!unit_known) {
           result_unit = found->unit;
@@ -419,7 +420,7 @@ int run_calibrate(const CalibrateOptions& o, std::ostream& out) {
         const double value = std::strtod(found->value.c_str(), &end);
         if (end == found->value.c_str() || !std::isfinite(value))
           throw RunFailure("run " + std::to_string(run->number) + describe(*run) + " reported " + name + " = " +
-                           found->value + ", not a finite number; see " + (run->dir / "log.txt").string());
+                           found->value + ", not a finite number; see " + run_log_of(*run).string());
         p.values.push_back(value);
       }
       const double n = static_cast<double>(p.values.size());

@@ -2,6 +2,9 @@
 // `firn calibrate` (child_runs.hpp).
 #include "child_runs.hpp"
 
+#include "run_record.hpp"
+#include "scene/scene.hpp"
+
 #include <fcntl.h>
 #include <sched.h>
 #include <signal.h>
@@ -11,6 +14,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -139,8 +143,34 @@ std::optional<RunResult> parse_result_line(const std::string& line) {
   return result;
 }
 
-void read_run_log(ChildRun& run) {
-  std::ifstream in(run.dir / "log.txt");
+namespace {
+
+/// A `firn run` child, or one reused from an earlier calibration (no arguments): anything but a `firn check`.
+bool is_run(const ChildRun& run) { return run.args.empty() || run.args[0] != "check"; }
+
+/// Where a `firn run` child's stdout and stderr go, DIR/.run_NNN.console, beside its folder:
+/// the child writes its own log.txt (both streams) in the folder once it has a record.
+fs::path console_file(const ChildRun& run) {
+  std::string name(1, '.');  // appended in steps: GCC 12 warns falsely (-Wrestrict) on "." + std::string
+  name += run.dir.filename().string();
+  name += ".console";
+  return run.dir.parent_path() / name;
+}
+
+/// What a child prints to: the console file of a `firn run`, DIR/log.txt of a `firn check`
+/// (which writes no log of its own).
+fs::path output_file(const ChildRun& run) { return is_run(run) ? console_file(run) : run.dir / "log.txt"; }
+
+std::string shortest(double x) {
+  char text[32];
+  const auto r = std::to_chars(text, text + sizeof text, x);
+  return std::string(text, r.ptr);
+}
+
+/// Reads what a child printed: its `result` lines, rates and time step, the results a
+/// `firn check` lists, and (for a failed run) its error.
+void read_printed(ChildRun& run, const fs::path& file) {
+  std::ifstream in(file);
   std::string line, last_firn_line, last_line;
   std::map<std::string, int> seen;
   double particle_steps = 0.0, stepping_s = 0.0;
@@ -194,6 +224,49 @@ void read_run_log(ChildRun& run) {
   }
 }
 
+}  // namespace
+
+void read_run_log(ChildRun& run) {
+  if (!is_run(run)) return read_printed(run, output_file(run));
+  // A `firn run`: its record (run.json), when it wrote one in this attempt (its process id);
+  // a run reused from an earlier calibration (pid -1) takes the record it left.
+  std::optional<RunResults> record;
+  try {
+    record = read_run_results(run.dir);
+    if (run.pid > 0 && record->pid != run.pid) record.reset();
+  } catch (const std::exception&) {
+  }
+  const fs::path console = console_file(run);
+  std::error_code error;
+  if (!record) {
+    // No record (bad usage, a refused folder): what it printed is all there is, kept beside it.
+    if (fs::exists(console, error)) {
+      run.console = run.dir.parent_path() / (run.dir.filename().string() + ".console.txt");
+      fs::rename(console, run.console, error);
+      if (error) run.console = console;
+    }
+    read_printed(run, run.console.empty() ? run.dir / "log.txt" : run.console);
+    return;
+  }
+  fs::remove(console, error);  // the run's log.txt has it all
+  std::map<std::string, int> seen;
+  for (const auto& r : record->results) {
+    RunResult result{r.name, shortest(r.value), r.unit};
+    const int count = ++seen[result.name];
+    if (count > 1) result.name.append(1, '_').append(std::to_string(count));
+    run.results.push_back(std::move(result));
+  }
+  run.particle_steps_per_s = record->particle_steps_per_s;
+  run.timestep_fraction = record->timestep_fraction;
+  if (run.exit_status != 0 && run.error.empty()) {
+    const std::string& reason = record->reason;
+    run.error = trim(reason.substr(0, reason.find('\n')));
+    if (run.error.empty()) run.error = "exit status " + std::to_string(run.exit_status) + ", nothing printed";
+  }
+}
+
+fs::path run_log_of(const ChildRun& run) { return run.console.empty() ? run.dir / "log.txt" : run.console; }
+
 // ------------------------------------------------------------ child processes
 
 std::string run_dir_name(int number, int runs) {
@@ -219,12 +292,14 @@ void run_children(const std::vector<ChildRun*>& runs, int jobs, const std::strin
       ChildRun& run = *runs[next++];
       std::vector<std::string> args{exe_error ? std::string("firn") : exe.string()};
       args.insert(args.end(), run.args.begin(), run.args.end());
+      // A run again into its folder (a sweep or calibration rerun) replaces its earlier files.
+      if (is_run(run)) args.push_back("--overwrite");
       std::string why;
       std::error_code dir_error;
       fs::create_directories(run.dir, dir_error);
       run.started = Clock::now();
       if (dir_error) why = "cannot create the folder '" + run.dir.string() + "': " + dir_error.message();
-      else run.pid = spawn(args, run.dir / "log.txt", why);
+      else run.pid = spawn(args, output_file(run), why);
       if (run.pid < 0) {
         run.exit_status = 127;
         run.error = who + ": " + why;
@@ -267,20 +342,6 @@ void run_children(const std::vector<ChildRun*>& runs, int jobs, const std::strin
 
 // ------------------------------------------------------------ the table
 
-std::string unit_suffix(const std::string& unit) {
-  std::string text;
-  for (const char c : unit) {
-    if (std::isalnum(static_cast<unsigned char>(c))) text += c;
-    else if (c == '/') text += "_per_";
-    else if (c == '%') text += "percent";
-    else if (c == '^') continue;
-    else if (!text.empty() && text.back() != '_') text += '_';
-  }
-  while (!text.empty() && text.back() == '_') text.pop_back();
-  while (!text.empty() && text.front() == '_') text.erase(0, 1);
-  return text;
-}
-
 Table runs_table(const std::vector<std::string>& lead_header, const std::vector<const ChildRun*>& runs,
                  const std::function<std::vector<std::string>(const ChildRun&)>& lead_cells) {
   const std::vector<std::string> tail{"wall_time_s", "particle_steps_per_s", "timestep_fraction", "exit_status",
@@ -298,8 +359,7 @@ Table runs_table(const std::vector<std::string>& lead_header, const std::vector<
   }
   std::vector<std::string> result_heads;
   for (const auto& [name, unit] : result_keys) {
-    const std::string suffix = unit_suffix(unit);
-    std::string head = suffix.empty() ? name : name + "_" + suffix;
+    std::string head = scene::column_name(name, unit);  // the rule of every Firn table
     if (taken.count(head)) head = "result_" + head;
     while (taken.count(head)) head += "_";
     taken.insert(head);
@@ -358,7 +418,8 @@ std::string table_markdown(const Table& table) {
 std::string describe_results(const ChildRun& run) {
   std::string text;
   for (const auto& r : run.results)
-    text += (text.empty() ? "" : ", ") + r.name + " = " + r.value + (r.unit.empty() || r.unit == "-" ? "" : " " + r.unit);
+    text += (text.empty() ? "" : ", ") + r.name + " = " + format_number("%.6g", std::strtod(r.value.c_str(), nullptr)) +
+            (r.unit.empty() || r.unit == "-" ? "" : " " + r.unit);  // 6 digits here; the tables have them all
   return text;
 }
 

@@ -12,14 +12,18 @@
 
 namespace firn::app {
 
-/// One `result NAME = VALUE UNIT` line of a run; the value is kept as printed (%.6g, inf, nan).
+/// One result of a run: from its record (run.json) in the shortest form that reads back the
+/// same double (inf, nan), or a `result NAME = VALUE UNIT` line as printed.
 struct RunResult {
   std::string name;  ///< with _2, _3, ... when a run reports the same name again
   std::string value;
   std::string unit;
 };
 
-/// One child process `firn ARGS...` with its stdout and stderr in DIR/log.txt.
+/// One child process `firn ARGS...`. A `firn run` writes its own record and log (run.json,
+/// log.txt) in its folder and is started with --overwrite; what it prints goes to a console
+/// file beside the folder, kept as run_NNN.console.txt only when it wrote no record. A
+/// `firn check` prints into DIR/log.txt.
 struct ChildRun {
   int number = 0;                 ///< 1-based; its folder is run_dir_name(number, ...)
   std::vector<std::string> args;  ///< after the executable: run SCENE --set ... --out DIR --threads T
@@ -34,13 +38,17 @@ struct ChildRun {
   std::optional<double> particle_steps_per_s;  ///< over all its sim:run calls
   std::optional<double> timestep_fraction;     ///< the largest of its simulations
   std::vector<std::string> check_results;      ///< `firn check`: the names after "check: results it reports:"
+  std::filesystem::path console;               ///< what a run printed, when it left no record
 };
 
 /// `result NAME = VALUE UNIT   (paper: TEXT)`
 std::optional<RunResult> parse_result_line(const std::string& line);
 
-/// Reads run.dir/log.txt: the results, the rates, the time step and (for a failed run) the error.
+/// A `firn run`'s results, rates, time step and (failed) error from its record, run.dir/run.json
+/// (or from what it printed when it wrote none); a `firn check`'s from run.dir/log.txt.
 void read_run_log(ChildRun& run);
+/// Where to read what a run printed: its log.txt, or the kept console file.
+std::filesystem::path run_log_of(const ChildRun& run);
 
 /// run_001 ... (at least three digits, more when `runs` needs them)
 std::string run_dir_name(int number, int runs);
@@ -64,9 +72,6 @@ Table runs_table(const std::vector<std::string>& lead_header, const std::vector<
 std::string table_csv(const Table& table);
 /// The Markdown table (header, alignment row, rows); numbers right-aligned, `error` left.
 std::string table_markdown(const Table& table);
-
-/// A unit as part of a column name: kPa -> kPa, kg/m^3 -> kg_per_m3, % -> percent.
-std::string unit_suffix(const std::string& unit);
 
 /// "name = value unit, ..." of a run's results (a dimensionless "-" unit left out).
 std::string describe_results(const ChildRun& run);

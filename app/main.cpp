@@ -1,11 +1,14 @@
 // The `firn` command line program: run, check, sweep, calibrate, info and doc.
 // Exit codes: 0 ok, 1 the scene failed (doc: the output could not be written; sweep:
 // a run failed; calibrate: a run failed or no root; also standard output that cannot be
-// written), 2 bad usage, 130 (SIGINT) or 143 (SIGTERM) stopped after a checkpoint or in the
-// scene's Lua code.
+// written), 2 bad usage (also a --set key the scene does not declare, a folder refused), 130
+// (SIGINT) or 143 (SIGTERM) stopped after a checkpoint or in the scene's Lua code.
 #include "scene/doc.hpp"
+#include "scene/schema.hpp"  // closest_match
 #include "scene/scene.hpp"
 #include "calibrate.hpp"
+#include "run_folder.hpp"
+#include "run_record.hpp"
 #include "sweep.hpp"
 
 #include <firn/build_info.hpp>
@@ -27,6 +30,7 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <string>
 #include <thread>
 #include <tuple>
@@ -182,6 +186,8 @@ struct SceneCommand {
   int threads = 0;
   double checkpoint_minutes = 10.0;
   std::string resume;
+  bool overwrite = false;
+  bool quiet = false, verbose = false;
 };
 
 CLI::App* add_scene_command(CLI::App& app, const char* name, const char* description, SceneCommand& command) {
@@ -204,12 +210,13 @@ struct SweepCommand {
 
 constexpr const char* sweep_footer = R"(Runs SCENE once per point of the grid (Cartesian product) of the --set value lists; a
 --set with one value is a fixed override for every run. Each run is a child process
-  firn run SCENE --set KEY=VALUE ... --out DIR/run_NNN --threads T
-with its stdout and stderr in DIR/run_NNN/log.txt. The first --set varies slowest.
+  firn run SCENE --set KEY=VALUE ... --out DIR/run_NNN --threads T --overwrite
+with its record in DIR/run_NNN/run.json and what it printed in DIR/run_NNN/log.txt
+(--overwrite: a sweep run again replaces its runs' files). The first --set varies slowest.
 
 DIR/sweep.csv and DIR/sweep.md (a Markdown table), rewritten after each finished run,
-have a row per run: run, the swept parameters, a column NAME_UNIT per `result` the
-scene printed, wall_time_s (around the child process), particle_steps_per_s (all its
+have a row per run: run, the swept parameters, a column NAME_UNIT per result in the
+run's run.json, wall_time_s (around the child process), particle_steps_per_s (all its
 sim:run calls' particle-steps over their stepping time), timestep_fraction (time step /
 critical step, the largest of its simulations), exit_status and error (the first line
 of a failed run's error). See docs/sweep.md.
@@ -332,6 +339,105 @@ firn::app::CalibrateOptions calibrate_options(const CalibrateCommand& c) {
   return o;
 }
 
+int check_scene(const firn::scene::SceneOptions& options, firn::PluginRegistry& registry) {
+  try {
+    firn::scene::run_scene(options, registry);
+  } catch (const firn::scene::BadUsage& e) {
+    std::cerr << "firn: " << e.what() << std::endl;
+    return exit_bad_usage;
+  } catch (const std::exception& e) {
+    std::cerr << "firn: " << e.what() << std::endl;
+    stdout_written();
+    return exit_scene_failed;
+  }
+  return stdout_written() ? 0 : exit_scene_failed;
+}
+
+/// `firn run`: locks and checks the run's folder, then runs the scene with its record
+/// (run.json) and log (log.txt) in the folder (docs/output.md).
+int run_scene_recorded(firn::scene::SceneOptions options, firn::PluginRegistry& registry, bool overwrite, bool quiet,
+                       std::vector<std::string> argv) {
+  // The run's folder holds its record, log and checkpoint: --out, or out/<scene name>.
+  const fs::path dir = options.out_dir.empty() ? fs::path("out") / options.path.stem() : options.out_dir;
+  // Before the scene's set-up (a packing can take minutes): a folder that cannot be written.
+  const std::string named = (options.out_dir.empty() ? "the output folder " : "--out ") + dir.string();
+  std::error_code error;
+  fs::create_directories(dir, error);
+  if (error) {
+    std::cerr << "firn: " << named << ": cannot create the folder: " << error.message() << " (nothing was run)"
+              << std::endl;
+    return exit_scene_failed;
+  }
+  try {
+    firn::io::write_file_atomically(dir / ".firn_write_test", "");
+    fs::remove(dir / ".firn_write_test", error);
+  } catch (const std::exception& e) {
+    std::cerr << "firn: " << named << ": cannot write there: " << e.what() << " (nothing was run)" << std::endl;
+    return exit_scene_failed;
+  }
+  // One run at a time in a folder; then its files are another run's only if it left them.
+  std::optional<firn::app::FolderLock> lock;
+  try {
+    lock.emplace(dir);
+    if (options.resume.empty()) firn::app::prepare_run_folder(dir, overwrite);
+  } catch (const firn::app::FolderRefused& e) {
+    std::cerr << "firn: " << e.what() << " (nothing was run)" << std::endl;
+    return exit_bad_usage;
+  } catch (const std::exception& e) {
+    std::cerr << "firn: " << e.what() << " (nothing was run)" << std::endl;
+    return exit_scene_failed;
+  }
+
+  std::optional<firn::app::OutputLog> log;
+  std::optional<firn::app::RunRecord> record;
+  firn::app::RunStart start;
+  start.argv = std::move(argv);
+  start.scene = options.path;
+  start.dir = dir;
+  start.sets = options.sets;
+  start.threads = options.threads > 0 ? options.threads : firn::build_info().max_threads;
+  start.resumed_from = options.resume;
+  try {
+    log.emplace(dir / firn::app::run_log_name, !options.resume.empty());  // a resumed run's log goes on
+    record.emplace(start);
+  } catch (const std::exception& e) {
+    std::cerr << "firn: " << e.what() << " (nothing was run)" << std::endl;
+    return exit_scene_failed;
+  }
+  if (quiet) options.progress = options.info = &log->log_only();
+  if (options.verbose)
+    std::cerr << "firn: " << firn::build_info().version << ", " << start.threads << " thread"
+              << (start.threads == 1 ? "" : "s") << "; the record is " << (dir / firn::app::run_record_name).string()
+              << ", the log " << (dir / firn::app::run_log_name).string() << std::endl;
+
+  firn::scene::SceneOutcome outcome;
+  options.live = &outcome;
+  int status = 0;
+  std::string state = "finished", reason;
+  try {
+    firn::scene::run_scene(options, registry);
+  } catch (const firn::scene::Interrupted& e) {
+    const bool term = interrupt_signal.load() == SIGTERM;
+    std::cerr << "firn: " << (term ? "SIGTERM: " : "") << e.what() << std::endl;
+    status = term ? exit_terminated : exit_interrupted, state = "interrupted";
+    reason = (term ? "SIGTERM: " : "") + std::string(e.what());
+  } catch (const firn::scene::BadUsage& e) {
+    std::cerr << "firn: " << e.what() << std::endl;
+    status = exit_bad_usage, state = "bad_usage", reason = e.what();
+  } catch (const std::exception& e) {
+    std::cerr << "firn: " << e.what() << std::endl;
+    status = exit_scene_failed, state = outcome.blew_up ? "blew_up" : "failed", reason = e.what();
+  }
+  try {
+    record->finish(status, state, reason, outcome);
+  } catch (const std::exception& e) {
+    std::cerr << "firn: the run's record was not written: " << e.what() << std::endl;
+    if (status == 0) status = exit_scene_failed;
+  }
+  if (!stdout_written() && status == 0) status = exit_scene_failed;
+  return status;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -352,8 +458,19 @@ int main(int argc, char** argv) {
                   "continue the run whose checkpoint is in DIR (its output folder) or in the file DIR; give the "
                   "same scene, --set values and --out")
       ->type_name("DIR");
-  run->footer("Ctrl-C (SIGINT) writes a checkpoint and stops (exit status 130; SIGTERM the same, 143); a second "
-              "one stops at once. See docs/checkpoints.md.");
+  run->add_flag("--overwrite", command.overwrite,
+                "replace the files of an earlier run in the output folder (a checkpoint too); without it a run into "
+                "a folder holding another run's files refuses")
+      ->excludes("--resume");
+  CLI::Option* quiet = run->add_flag("-q,--quiet", command.quiet,
+                                     "print only the results, the scene's own lines, warnings and errors (log.txt "
+                                     "still gets everything)");
+  run->add_flag("-v,--verbose", command.verbose,
+                "also print where the record and log go, and a line at each sim:run saying what it runs")
+      ->excludes(quiet);
+  run->footer("The output folder (--out, or out/<scene name>) gets run.json (the run's record) and log.txt "
+              "(everything it printed); see docs/output.md. Ctrl-C (SIGINT) writes a checkpoint and stops (exit "
+              "status 130); a second Ctrl-C stops at once. See docs/checkpoints.md.");
   CLI::App* check = add_scene_command(app, "check", "Check a scene: report what it would run, step nothing.", command);
   SweepCommand sweep_command;
   CLI::App* sweep = add_sweep_command(app, sweep_command);
@@ -361,6 +478,21 @@ int main(int argc, char** argv) {
   CLI::App* calibrate = add_calibrate_command(app, calibrate_command);
   CLI::App* info = app.add_subcommand("info", "Version, build options, plugin directories and plugins found.");
   CLI::App* doc = app.add_subcommand("doc", "Print the scene reference (Markdown) generated from the schema");
+
+  // A word that names no command: say so (CLI11 would only say that a command is required).
+  if (argc > 1 && argv[1][0] != '-') {
+    std::vector<std::string> names;
+    for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) names.push_back(sub->get_name());
+    if (std::find(names.begin(), names.end(), argv[1]) == names.end()) {
+      const std::string close = firn::scene::closest_match(argv[1], names);
+      std::string list;
+      for (const auto& name : names) list += (list.empty() ? "" : ", ") + name;
+      std::cerr << "firn: unknown command '" << argv[1] << "'"
+                << (close.empty() ? "" : " (did you mean '" + close + "'?)") << "; the commands: " << list
+                << "\nRun with --help for more information." << std::endl;
+      return exit_bad_usage;
+    }
+  }
 
   firn::scene::SceneOptions options;
   firn::app::SweepOptions sweep_options;
@@ -424,38 +556,10 @@ int main(int argc, char** argv) {
   options.checkpoint_minutes = command.checkpoint_minutes;
   options.resume = command.resume;
   options.interrupt = &interrupt_requested;
-  if (!options.check_only) {
-    std::signal(SIGINT, on_interrupt);
-    std::signal(SIGTERM, on_interrupt);
-  }
-  if (!options.check_only && !options.out_dir.empty()) {
-    // Before the scene's set-up (a packing can take minutes): a folder that cannot be written.
-    std::error_code error;
-    std::filesystem::create_directories(options.out_dir, error);
-    if (error) {
-      std::cerr << "firn: --out " << options.out_dir.string() << ": cannot create the folder: " << error.message()
-                << " (nothing was run)" << std::endl;
-      return exit_scene_failed;
-    }
-    try {
-      firn::io::write_file_atomically(options.out_dir / ".firn_write_test", "");
-      std::filesystem::remove(options.out_dir / ".firn_write_test", error);
-    } catch (const std::exception& e) {
-      std::cerr << "firn: --out " << options.out_dir.string() << ": cannot write there: " << e.what()
-                << " (nothing was run)" << std::endl;
-      return exit_scene_failed;
-    }
-  }
-  try {
-    firn::scene::run_scene(options, registry);
-  } catch (const firn::scene::Interrupted& e) {
-    const bool term = interrupt_signal.load() == SIGTERM;
-    std::cerr << "firn: " << (term ? "SIGTERM: " : "") << e.what() << std::endl;
-    return term ? exit_terminated : exit_interrupted;
-  } catch (const std::exception& e) {
-    std::cerr << "firn: " << e.what() << std::endl;
-    stdout_written();
-    return exit_scene_failed;
-  }
-  return stdout_written() ? 0 : exit_scene_failed;
+  if (options.check_only) return check_scene(options, registry);
+  std::signal(SIGINT, on_interrupt);
+  std::signal(SIGTERM, on_interrupt);
+  options.verbose = command.verbose;
+  return run_scene_recorded(options, registry, command.overwrite, command.quiet,
+                            std::vector<std::string>(argv, argv + argc));
 }

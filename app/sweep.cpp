@@ -34,7 +34,8 @@ std::string to_markdown(const Table& table, const SweepOptions& options, const f
     for (std::size_t k = 0; k < fixed.size(); ++k) out << (k ? ", " : " ") << "`" << fixed[k] << "`";
     out << ".";
   }
-  out << " Each run's output and log are in `" << (dir / "run_NNN").string() << "/` (`log.txt`).\n\n";
+  out << " Each run's output, record and log are in `" << (dir / "run_NNN").string()
+      << "/` (`run.json`, `log.txt`).\n\n";
   out << table_markdown(table);
   return out.str();
 }
@@ -178,7 +179,7 @@ int run_sweep(const SweepOptions& options, std::ostream& out) {
   out << "sweep: " << total << " run" << (total == 1 ? "" : "s") << ": " << passed << " passed, " << failed
       << " failed; table in " << (dir / "sweep.csv").string() << " and " << (dir / "sweep.md").string() << std::endl;
   for (const auto& run : runs)
-    if (run.exit_status != 0) out << "sweep: run " << run.number << " failed: see " << (run.dir / "log.txt").string() << "\n";
+    if (run.exit_status != 0) out << "sweep: run " << run.number << " failed: see " << run_log_of(run).string() << "\n";
   out << std::flush;
   return failed > 0 || table_failed ? 1 : 0;
 }

@@ -11,14 +11,20 @@ function(firn_cli_test name status args)
   set_tests_properties(cli_${name} PROPERTIES TIMEOUT 120)
 endfunction()
 
-firn_cli_test(run_ok 0 "run \"${FIRN_CLI_SCENES}/small.lua\" --threads 1 --set time=2e-4 --out \"${FIRN_CLI_OUT}\"")
+# --overwrite: a run again into its folder replaces the files the last ctest left there.
+firn_cli_test(run_ok 0 "run \"${FIRN_CLI_SCENES}/small.lua\" --threads 1 --set time=2e-4 --out \"${FIRN_CLI_OUT}\" --overwrite")
 firn_cli_test(check_ok 0 "check \"${FIRN_CLI_SCENES}/small.lua\" --set layers=2")
 firn_cli_test(info_ok 0 "info")
 firn_cli_test(help_ok 0 "run --help")
 firn_cli_test(exit_scene_error 1 "run \"${FIRN_CLI_SCENES}/bad_runtime.lua\" --threads 1")
 firn_cli_test(exit_check_refused_time_step 1 "check \"${FIRN_CLI_SCENES}/bad_timestep_refused.lua\"")
-firn_cli_test(exit_undeclared_set 1 "check \"${FIRN_CLI_SCENES}/small.lua\" --set bogus=1")
+firn_cli_test(exit_undeclared_set 2 "check \"${FIRN_CLI_SCENES}/small.lua\" --set bogus=1")
+firn_cli_test(exit_undeclared_set_run 2 "run \"${FIRN_CLI_SCENES}/small.lua\" --set bogus=1 --threads 1 --out \"${FIRN_CLI_OUT}_bogus\"")
 firn_cli_test(exit_bad_usage 2 "run --bogus")
+firn_cli_test(exit_unknown_command 2 "rnu scene.lua")
+add_test(NAME cli_unknown_command_is_named COMMAND $<TARGET_FILE:firn> rnu scene.lua)
+set_tests_properties(cli_unknown_command_is_named PROPERTIES TIMEOUT 60
+                     PASS_REGULAR_EXPRESSION "firn: unknown command 'rnu' \\(did you mean 'run'\\?\\); the commands: run, check, sweep, info, doc")
 firn_cli_test(exit_no_subcommand 2 "")
 firn_cli_test(exit_missing_scene 2 "run \"${FIRN_CLI_SCENES}/no_such_scene.lua\"")
 firn_cli_test(exit_missing_argument 2 "run")
@@ -28,7 +34,7 @@ firn_cli_test(exit_bad_threads 2 "run \"${FIRN_CLI_SCENES}/small.lua\" --threads
 # What the commands print, beside their status.
 add_test(NAME cli_run_prints_results
          COMMAND $<TARGET_FILE:firn> run ${FIRN_CLI_SCENES}/small.lua --threads 1 --set time=2e-4
-                 --out ${FIRN_CLI_OUT}_results
+                 --out ${FIRN_CLI_OUT}_results --overwrite
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(cli_run_prints_results PROPERTIES TIMEOUT 120
                      PASS_REGULAR_EXPRESSION "result steps = 2000 -")
@@ -65,7 +71,7 @@ endforeach()
 # `require "lib.NAME"` finds Firn's scenes/lib from a scene in another folder; lib.fidelity's
 # choice, override and errors (naming the scene's line).
 add_test(NAME cli_require_scene_lib
-         COMMAND $<TARGET_FILE:firn> run ${FIRN_CLI_SCENES}/require_lib.lua --set speed=3 --out ${FIRN_CLI_OUT}_require)
+         COMMAND $<TARGET_FILE:firn> run ${FIRN_CLI_SCENES}/require_lib.lua --set speed=3 --overwrite --out ${FIRN_CLI_OUT}_require)
 set_tests_properties(cli_require_scene_lib PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "result speed = 3 m/s")
 add_test(NAME cli_require_scene_lib_unknown_fidelity
          COMMAND sh -c "\"$<TARGET_FILE:firn>\" check \"${FIRN_CLI_SCENES}/require_lib.lua\" --set fidelity=paper 2>&1; echo status $?")
@@ -75,3 +81,14 @@ add_test(NAME cli_fidelity_override_negative
          COMMAND sh -c "\"$<TARGET_FILE:firn>\" check \"${PROJECT_SOURCE_DIR}/scenes/plow.lua\" --set depth=-1 2>&1; echo status $?")
 set_tests_properties(cli_fidelity_override_negative PROPERTIES TIMEOUT 60
                      PASS_REGULAR_EXPRESSION "plow.lua:[0-9]+: depth must be >= 0 \\(0: the fidelity's\\), got -1[^\n]*\nstatus 1")
+# firn-bench parses its command line like firn (CLI11): bad usage is exit status 2 with a
+# message naming the option, before any benchmark runs.
+function(firn_bench_cli_test name status args regex)
+  # The status is printed: with a PASS_REGULAR_EXPRESSION ctest ignores the exit code.
+  add_test(NAME cli_bench_${name} COMMAND sh -c "\"$<TARGET_FILE:firn-bench>\" ${args} 2>&1; echo \"exit status $?\"")
+  set_tests_properties(cli_bench_${name} PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "${regex}.*exit status ${status}\n")
+endfunction()
+firn_bench_cli_test(bad_steps 2 "--steps abc" "--steps: Value abc")
+firn_bench_cli_test(bad_threads 2 "--threads 1,0" "--threads: Value 0 not in range")
+firn_bench_cli_test(unknown_benchmark 2 "granualr" "benchmark: granualr not in .granular,bonded,tools,all,features.")
+firn_bench_cli_test(help 0 "--help" "Usage: firn-bench .*--no-side-by-side")

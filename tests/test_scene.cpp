@@ -87,7 +87,7 @@ TEST_CASE("a good scene runs two stages and writes its results, CSV and VTK seri
 
   const auto csv = lines_of(out.path / "small.csv");
   REQUIRE(csv.size() == 12);  // header and t = 0, 1e-4, ..., 1e-3
-  CHECK(csv[0] == "time,step,kinetic_energy,max_speed,particles,contacts,floor_fz");
+  CHECK(csv[0] == "time_s,step,kinetic_energy_J,max_speed_m_per_s,particles,contacts,floor_fz_N");
   CHECK_THAT(csv[11], Contains(",10000,"));
 
   const auto pvd = lines_of(out.path / "particles.pvd");
@@ -175,10 +175,16 @@ TEST_CASE("firn.params: defaults, and --set converted to the default's type", "[
     CHECK_THAT(message, Contains("params.lua: --set bogus=1: no firn.params call declares 'bogus'"));
     CHECK_THAT(message, Contains("declared: count, flag, label, other, scale"));
   }
-  SECTION("an undeclared key stops the scene before its first run") {
-    const std::string message = SceneRun("small.lua", out.path, {{"tme", "1"}}).error();
-    CHECK_THAT(message, Contains("small.lua:36: sim:run: --set tme=1"));
-    CHECK_THAT(message, Contains("(did you mean 'time'?)"));
+  SECTION("an undeclared key is bad usage, found at the scene's first call after firn.params") {
+    SceneRun run("small.lua", out.path, {{"tme", "1"}});
+    try {
+      run.run();
+      FAIL("small.lua ran with --set tme=1");
+    } catch (const firn::scene::BadUsage& e) {
+      CHECK_THAT(e.what(), Contains("small.lua: --set tme=1: no firn.params call declares 'tme' before the "
+                                    "scene's set-up (did you mean 'time'?); declared: dt, label, layers, time, verbose"));
+    }
+    CHECK(run.progress.str().empty());  // nothing was built, packed or stepped
     CHECK_FALSE(fs::exists(out.path));
   }
 }

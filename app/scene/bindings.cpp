@@ -109,6 +109,36 @@ void push_parameter_override(lua_State* L, const std::string& key, const std::st
   }
 }
 
+std::string parameter_type(lua_State* L, int index) {
+  if (lua_type(L, index) == LUA_TBOOLEAN) return "boolean";
+  if (lua_type(L, index) == LUA_TNUMBER) return lua_isinteger(L, index) ? "integer" : "number";
+  return "string";
+}
+
+/// A parameter's value as text: numbers in the shortest form that reads back the same.
+std::string parameter_text(lua_State* L, int index) {
+  if (lua_type(L, index) == LUA_TBOOLEAN) return lua_toboolean(L, index) ? "true" : "false";
+  if (lua_type(L, index) == LUA_TNUMBER) {
+    if (lua_isinteger(L, index)) return std::to_string(lua_tointeger(L, index));
+    char text[32];
+    const auto r = std::to_chars(text, text + sizeof text, lua_tonumber(L, index));
+    return std::string(text, r.ptr);
+  }
+  std::size_t length = 0;
+  const char* text = lua_tolstring(L, index, &length);
+  return std::string(text, length);
+}
+
+/// A scene (or a module it loads) may declare a parameter again: the last declaration counts.
+void note_parameter(std::vector<SceneParam>& params, SceneParam param) {
+  for (auto& p : params)
+    if (p.name == param.name) {
+      p = std::move(param);
+      return;
+    }
+  params.push_back(std::move(param));
+}
+
 int firn_params(lua_State* L) {
   SceneContext& context = SceneContext::of(L);
   const Args checked(L, 1, schema_of("firn.params"));  // a table whose keys are all names
@@ -122,15 +152,19 @@ int firn_params(lua_State* L) {
       throw ArgError("parameter '" + key + "' must default to a number, string or boolean, got " +
                      describe_value(L, -1));
     context.declared_params.insert(key);
+    SceneParam param{key, parameter_type(L, -1), parameter_text(L, -1), parameter_text(L, -1), false};
     lua_pushvalue(L, -2);  // key
     const auto set = context.options.sets.find(key);
     if (set != context.options.sets.end()) {
       lua_pushvalue(L, -2);  // the default, which decides the type
       push_parameter_override(L, key, set->second);
       lua_remove(L, -2);
+      param.value = parameter_text(L, -1);
+      param.from_set = true;
     } else {
       lua_pushvalue(L, -2);
     }
+    note_parameter(context.outcome.params, std::move(param));
     lua_rawset(L, values);
     lua_pop(L, 1);
   }
@@ -493,7 +527,7 @@ int sim_pack(lua_State* L) {
                 static_cast<long long>(count), packing.achieved_density, format_number(request.target_density).c_str(),
                 packing.solid_fraction, packing.coordination_number,
                 request.method == PackingMethod::settling ? " (settled)" : "");
-  sim.context.out << line << "\n" << std::flush;
+  sim.context.info << line << "\n" << std::flush;
 
   push_group(L, first, count);
   set_field(L, "density", packing.achieved_density);
@@ -577,7 +611,7 @@ int sim_bond(lua_State* L) {
   std::snprintf(line, sizeof line, "bond: %zu bonds among %lld particles (%.2f per particle), radius ratio %s, %s",
                 made, static_cast<long long>(count), count > 0 ? 2.0 * static_cast<double>(made) / static_cast<double>(count) : 0.0,
                 format_number(p.radius_ratio).c_str(), stiffness.c_str());
-  sim.context.out << line << "\n" << std::flush;
+  sim.context.info << line << "\n" << std::flush;
   lua_pushinteger(L, static_cast<lua_Integer>(made));
   return 1;
 }
@@ -709,19 +743,25 @@ RecordColumn builtin_column(const SceneSim& sim, const std::string& name, const 
     if (qit == quantities.end())
       throw ArgError("key 'columns' entry " + std::to_string(entry) + ": unknown tool quantity '" + q + "'" +
                      unknown_name_hint(q, quantities));
-    RecordColumn column{Source::tool, name, LUA_NOREF};
-    column.tool = static_cast<Index>(it - names.begin());
     const auto k = qit - quantities.begin();
+    RecordColumn column{Source::tool, column_name(name, k < 3 ? "N" : k < 6 ? "N m" : k < 9 ? "m" : "m/s"), LUA_NOREF};
+    column.tool = static_cast<Index>(it - names.begin());
     column.quantity = k < 3 ? 'f' : k < 6 ? 't' : k < 9 ? 'x' : 'v';
     column.component = static_cast<int>(k % 3);
     return column;
   }
-  static const std::pair<const char*, Source> sources[] = {
-      {"time", Source::time},           {"step", Source::step},           {"kinetic_energy", Source::kinetic_energy},
-      {"bonds_intact", Source::bonds_intact}, {"bonds_broken", Source::bonds_broken},
-      {"max_speed", Source::max_speed}, {"particles", Source::particles}, {"contacts", Source::contacts}};
-  for (const auto& [builtin, source] : sources)
-    if (name == builtin) return {source, name, LUA_NOREF};
+  struct Builtin {
+    const char* name;
+    Source source;
+    const char* unit;
+  };
+  static const Builtin sources[] = {
+      {"time", Source::time, "s"},          {"step", Source::step, "-"},
+      {"kinetic_energy", Source::kinetic_energy, "J"}, {"bonds_intact", Source::bonds_intact, "-"},
+      {"bonds_broken", Source::bonds_broken, "-"},     {"max_speed", Source::max_speed, "m/s"},
+      {"particles", Source::particles, "-"},          {"contacts", Source::contacts, "-"}};
+  for (const auto& builtin : sources)
+    if (name == builtin.name) return {builtin.source, column_name(name, builtin.unit), LUA_NOREF};
   throw ArgError("key 'columns' entry " + std::to_string(entry) + ": unknown column '" + name + "'" +
                  unknown_name_hint(name, builtins) + "; a computed column is {\"name\", function() ... end}");
 }
@@ -738,15 +778,23 @@ int sim_record(lua_State* L) {
     if (lua_type(L, -1) == LUA_TSTRING) {
       columns.push_back(builtin_column(sim, lua_tostring(L, -1), builtins, k));
       lua_pop(L, 1);
-    } else if (lua_type(L, -1) == LUA_TTABLE && lua_rawlen(L, -1) == 2 && lua_rawgeti(L, -1, 1) == LUA_TSTRING &&
-               lua_rawgeti(L, -2, 2) == LUA_TFUNCTION) {
+    } else if (lua_type(L, -1) == LUA_TTABLE && (lua_rawlen(L, -1) == 2 || lua_rawlen(L, -1) == 3) &&
+               lua_rawgeti(L, -1, 1) == LUA_TSTRING && lua_rawgeti(L, -2, 2) == LUA_TFUNCTION) {
       const std::string name = lua_tostring(L, -2);
+      std::string unit;
+      if (lua_rawlen(L, -3) == 3) {  // {"name", function, "unit"}
+        if (lua_rawgeti(L, -3, 3) != LUA_TSTRING)
+          throw ArgError("key 'columns' entry " + std::to_string(k) + ": the third value, the unit, must be a string "
+                         "like \"kPa\", got " + describe_value(L, -1));
+        unit = lua_tostring(L, -1);
+        lua_pop(L, 1);
+      }
       const int ref = luaL_ref(L, LUA_REGISTRYINDEX);  // pops the function
-      columns.push_back({RecordColumn::Source::function, name, ref});
+      columns.push_back({RecordColumn::Source::function, column_name(name, unit), ref});
       lua_pop(L, 2);  // name, entry
     } else {
       throw ArgError("key 'columns' entry " + std::to_string(k) +
-                     " must be a column name or {\"name\", function() return number end}");
+                     " must be a column name or {\"name\", function() return number end, \"unit\"}");
     }
   }
   lua_pop(L, 1);

@@ -876,6 +876,7 @@ void Checkpoints::write(SceneSim& sim, RunSpan span, const std::string& where) {
                 std::chrono::duration<double>(now - started).count());
   context_.progress << line << std::flush;
   last_written_ = now;
+  wrote_ = true;
 }
 
 void Checkpoints::start_resume(const fs::path& given) {
@@ -940,6 +941,7 @@ void Checkpoints::start_resume(const fs::path& given) {
   loaded->replay = std::make_unique<StateReader>(loaded->journal, path.string());
   loaded_ = std::move(loaded);
   inputs_ = std::move(inputs);
+  resumed_from_ = path;
   mode_ = Mode::replay;
 }
 
@@ -1070,7 +1072,8 @@ void Checkpoints::track_inputs(lua_State* L) {
 void Checkpoints::scene_finished() {
   if (mode_ == Mode::off) return;
   std::error_code error;
-  fs::remove(file(), error);
+  const bool resumed_this = !resumed_from_.empty() && fs::equivalent(resumed_from_, file(), error);
+  if (wrote_ || resumed_this) fs::remove(file(), error);
 }
 
 }  // namespace firn::scene

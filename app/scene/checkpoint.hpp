@@ -78,7 +78,8 @@ class Checkpoints {
   /// Whether a running callback was given its grace after an interrupt (see interrupt_scene_lua).
   bool lua_grace_given() const { return lua_grace_given_; }
   void give_lua_grace() { lua_grace_given_ = true; }
-  /// The scene ended: its checkpoint is no longer needed.
+  /// The scene ended: its checkpoint is no longer needed. Removes it only when this run
+  /// wrote it or resumed from it: never another run's resume point.
   void scene_finished();
 
   /// The scene read `path` (a mesh, a packing, a Lua module): its content is hashed
@@ -107,6 +108,8 @@ class Checkpoints {
   std::string interrupted_;
   bool lua_grace_given_ = false;
   std::vector<std::pair<std::string, std::uint64_t>> inputs_;  ///< files the scene read, their hashes
+  bool wrote_ = false;               ///< this run wrote file() at least once
+  std::filesystem::path resumed_from_;  ///< the checkpoint file this run resumed
   std::int64_t runs_started_ = 0;   ///< sim:run calls so far, of all simulations
   std::uint64_t state_[4];          ///< math.random's generator (xoshiro256**)
   friend int checkpoint_random(lua_State* L);

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cstdlib>
 #include <filesystem>
 #include <string_view>
@@ -170,6 +171,22 @@ void set_module_path(lua_State* L, const std::filesystem::path& scene) {
   lua_pop(L, 1);
 }
 
+/// print, as Lua's, but into the scene's output stream (std::cout for `firn run`), so that
+/// what a scene prints lands in the run's log.txt, in order with the rest.
+int scene_print(lua_State* L) {
+  std::ostream& out = SceneContext::of(L).out;
+  const int n = lua_gettop(L);
+  for (int k = 1; k <= n; ++k) {
+    std::size_t length = 0;
+    const char* text = luaL_tolstring(L, k, &length);
+    if (k > 1) out << '\t';
+    out.write(text, static_cast<std::streamsize>(length));
+    lua_pop(L, 1);
+  }
+  out << '\n' << std::flush;
+  return 0;
+}
+
 }  // namespace
 
 SceneContext::SceneContext(const SceneOptions& options, PluginRegistry& plugins)
@@ -177,12 +194,16 @@ SceneContext::SceneContext(const SceneOptions& options, PluginRegistry& plugins)
       plugins(plugins),
       out(options.out ? *options.out : std::cout),
       progress(options.progress ? *options.progress : std::cerr),
+      info(options.info ? *options.info : out),
+      warnings(options.warnings ? *options.warnings : std::cerr),
       stem(options.path.stem().string()),
-      L(luaL_newstate()) {
+      L(luaL_newstate()),
+      outcome(options.live ? *options.live : own_outcome_) {
   if (!L) throw SceneError("cannot create a Lua state (out of memory)");
   *static_cast<SceneContext**>(lua_getextraspace(L)) = this;
   luaL_openlibs(L);
   set_module_path(L, options.path);
+  lua_register(L, "print", scene_print);
   install_bindings(L);
   install_snow_presets(L);
   checkpoints = std::make_unique<Checkpoints>(*this);
@@ -192,7 +213,16 @@ SceneContext::SceneContext(const SceneOptions& options, PluginRegistry& plugins)
   set_return_hook(L, [](lua_State* L, const char* name, int results) {
     return SceneContext::of(L).checkpoints->binding_returned(L, name, results);
   });
-  set_call_hook(L, [](lua_State* L, const char* name) { return SceneContext::of(L).checkpoints->replayed_query(L, name); });
+  set_call_hook(L, [](lua_State* L, const char* name) {
+    SceneContext& context = SceneContext::of(L);
+    // A misspelt --set key is found at the scene's first call after its parameters, before a
+    // packing or a mesh costs minutes.
+    if (!context.sets_checked && !context.declared_params.empty() && std::string_view(name) != "firn.params") {
+      context.sets_checked = true;
+      context.check_sets_declared("before the scene's set-up");
+    }
+    return context.checkpoints->replayed_query(L, name);
+  });
   if (!options.check_only && options.interrupt) {
     active_lua.store(L);
     if (options.interrupt->load()) interrupt_scene_lua();  // it came before the state existed
@@ -217,15 +247,41 @@ void SceneContext::check_sets_declared(const std::string& when) const {
     const std::string close = closest_match(key, declared);
     std::string list;
     for (const auto& d : declared) list += (list.empty() ? "" : ", ") + d;
-    throw ArgError("--set " + key + "=" + value + ": no firn.params call declares '" + key + "' " + when +
-                   (close.empty() ? "" : " (did you mean '" + close + "'?)") +
-                   "; declared: " + (list.empty() ? "none" : list));
+    const std::string message = "--set " + key + "=" + value + ": no firn.params call declares '" + key + "' " +
+                                when + (close.empty() ? "" : " (did you mean '" + close + "'?)") +
+                                "; declared: " + (list.empty() ? "none" : list);
+    bad_usage = options.path.string() + ": " + message;
+    throw ArgError(message);
   }
 }
 
 void SceneContext::note_output_dir(const std::filesystem::path& dir) {
   auto& dirs = outcome.output_dirs;
   if (std::find(dirs.begin(), dirs.end(), dir) == dirs.end()) dirs.push_back(dir);
+}
+
+// ------------------------------------------------------------- column names
+
+std::string unit_suffix(const std::string& unit) {
+  std::string text;
+  for (const char c : unit) {
+    if (std::isalnum(static_cast<unsigned char>(c))) text += c;
+    else if (c == '/') text += "_per_";
+    else if (c == '%') text += "percent";
+    else if (c == '^') continue;
+    else if (!text.empty() && text.back() != '_') text += '_';
+  }
+  while (!text.empty() && text.back() == '_') text.pop_back();
+  while (!text.empty() && text.front() == '_') text.erase(0, 1);
+  return text;
+}
+
+std::string column_name(const std::string& quantity, const std::string& unit) {
+  std::string name = quantity;
+  for (char& c : name)
+    if (c == '.' || c == ' ') c = '_';
+  const std::string suffix = unit_suffix(unit);
+  return suffix.empty() ? name : name + "_" + suffix;
 }
 
 // ----------------------------------------------------------------- run_scene
@@ -252,15 +308,20 @@ SceneOutcome run_scene(const SceneOptions& options, PluginRegistry& plugins) {
     } catch (const LuaError&) {
       // An interrupt travels through Lua as an error: give it back its kind.
       if (const std::string* message = context.checkpoints->interrupted()) throw Interrupted(*message);
+      if (!context.bad_usage.empty()) throw BadUsage(context.bad_usage);
       throw;
     }
-    context.check_sets_declared("anywhere in the scene");
+    try {
+      context.check_sets_declared("anywhere in the scene");
+    } catch (const ArgError&) {
+      throw BadUsage(context.bad_usage);
+    }
     if (options.check_only) report_check_summary(context);
     for (auto& sim : context.sims)
       for (auto& record : sim.records)
         if (record.table) record.table->flush();
     context.checkpoints->scene_finished();
-    return std::move(context.outcome);
+    return context.outcome;
   } catch (const SceneError&) {
     throw;
   } catch (const LuaError& e) {

@@ -134,7 +134,7 @@ LUA
     # An endless loop in the scene's own code, outside sim:run: the first signal stops it.
     printf 'local n = 0\nwhile true do\n  n = n + 1\nend\n' >loop.lua
     for signal in INT TERM; do
-      "$firn" run loop.lua --out out >$signal.log 2>&1 &
+      "$firn" run loop.lua --out out_$signal >$signal.log 2>&1 &
       pid=$!
       sleep 1
       kill -$signal "$pid"
@@ -149,7 +149,7 @@ LUA
     # An endless loop in a callback during sim:run: stopped after its grace.
     write_scene
     sed -i 's/^sim:run/sim:every { interval = 1e-6, call = function() while true do end end }\nsim:run/' scene.lua
-    "$firn" run scene.lua --threads 1 --out out >callback.log 2>&1 &
+    "$firn" run scene.lua --threads 1 --out out_callback >callback.log 2>&1 &
     pid=$!
     sleep 2
     kill -TERM "$pid"
@@ -244,7 +244,7 @@ for loop = 1, 50 do
   end
 end
 sim:record { file = "ke.csv", every = 1e-5, columns = { "time", "kinetic_energy" } }
-sim:run { steps = 100000 }
+sim:run { steps = 1000000 }  -- long enough (about a second) for the checkpoint to come first
 firn.result("top", top, "m")
 firn.result("speed", speed, "m/s")
 LUA
