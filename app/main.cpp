@@ -440,7 +440,28 @@ int run_scene_recorded(firn::scene::SceneOptions options, firn::PluginRegistry& 
 
 }  // namespace
 
+/// The number of ranks of the MPI job this process was started in by mpirun or srun (1: none).
+/// Open MPI, MPICH and the PMI of srun tell a process through its environment (not SLURM_NTASKS:
+/// a batch script that starts firn once has it too).
+long mpi_job_size() {
+  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "MV2_COMM_WORLD_SIZE"}) {
+    if (const char* value = std::getenv(name)) {
+      const long n = std::strtol(value, nullptr, 10);
+      if (n > 1) return n;
+    }
+  }
+  return 1;
+}
+
 int main(int argc, char** argv) {
+  // This build runs one process: under mpirun -np N it would run the same scene N times over,
+  // every copy writing the same folder. Refuse before anything runs.
+  if (const long ranks = mpi_job_size(); ranks > 1) {
+    std::cerr << "firn: started as one of " << ranks << " MPI processes (mpirun, srun), but this build of firn has "
+              << "no MPI: the " << ranks << " copies would each run the whole scene into the same folder. Run it "
+              << "without mpirun (one process, --threads for the cores), or with -np 1 (nothing was run)" << std::endl;
+    return exit_bad_usage;
+  }
   firn::app::prefer_passive_openmp_wait(argv);
   CLI::App app{"Firn: discrete element simulation of snow and tools.", "firn"};
   app.set_version_flag("--version", firn::build_info().version);
