@@ -375,15 +375,7 @@ int run_calibrate(const CalibrateOptions& o, std::ostream& out) {
         std::cerr << "firn: calibrate: " << e.what() << std::endl;
       }
       write_tables();
-      out << "calibrate: run " << run.number << describe(run);
-      if (run.exit_status == 0) {
-        const std::string results = describe_results(run);
-        out << " done in " << format_number("%.1f", run.wall_s) << " s" << (results.empty() ? "" : ": " + results);
-      } else {
-        out << " failed (exit status " << run.exit_status << ") in " << format_number("%.1f", run.wall_s)
-            << " s: " << run.error;
-      }
-      out << std::endl;
+      out << "calibrate: run " << run.number << describe(run) << describe_outcome(run) << std::endl;
     });
     for (std::size_t k = first_point; k < points.size(); ++k)
       for (const CalRun* run : points[k].runs)

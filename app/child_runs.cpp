@@ -423,6 +423,14 @@ std::string describe_results(const ChildRun& run) {
   return text;
 }
 
+std::string describe_outcome(const ChildRun& run) {
+  const std::string wall = format_number("%.1f", run.wall_s);
+  if (run.exit_status != 0)
+    return " failed (exit status " + std::to_string(run.exit_status) + ") in " + wall + " s: " + run.error;
+  const std::string results = describe_results(run);
+  return " done in " + wall + " s" + (results.empty() ? "" : ": " + results);
+}
+
 int default_threads_per_run(int jobs) {
   cpu_set_t set;
   CPU_ZERO(&set);

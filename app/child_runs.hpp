@@ -76,6 +76,10 @@ std::string table_markdown(const Table& table);
 /// "name = value unit, ..." of a run's results (a dimensionless "-" unit left out).
 std::string describe_results(const ChildRun& run);
 
+/// " done in W s: name = value unit, ..." of a run that passed, " failed (exit status N) in
+/// W s: ERROR" of one that did not: the line sweep and calibrate print as each run ends.
+std::string describe_outcome(const ChildRun& run);
+
 /// printf of one double.
 std::string format_number(const char* spec, double x);
 

@@ -162,15 +162,8 @@ int run_sweep(const SweepOptions& options, std::ostream& out) {
     const Run& run = static_cast<const Run&>(child);
     (run.exit_status == 0 ? passed : failed) += 1;
     write_tables();
-    out << "sweep: run " << run.number << "/" << total << describe_values(options.params, run);
-    if (run.exit_status == 0) {
-      const std::string results = describe_results(run);
-      out << " done in " << format_number("%.1f", run.wall_s) << " s" << (results.empty() ? "" : ": " + results);
-    } else {
-      out << " failed (exit status " << run.exit_status << ") in " << format_number("%.1f", run.wall_s)
-          << " s: " << run.error;
-    }
-    out << std::endl;
+    out << "sweep: run " << run.number << "/" << total << describe_values(options.params, run) << describe_outcome(run)
+        << std::endl;
   };
   std::vector<ChildRun*> children;
   for (auto& run : runs) children.push_back(&run);
