@@ -125,6 +125,22 @@ TEST_CASE("neighbour list equals brute force on a very sparse cloud, with cluste
   check_list(nl, p, 100);
 }
 
+TEST_CASE("neighbour list equals brute force where many cells share a bucket, across the origin", "[neighbor]") {
+  // 60 touching spheres along a diagonal through the origin span about 90 cells of the hashed
+  // grid, which has 128 buckets for 60 particles: cells share buckets, and a particle's 27
+  // neighbour cells can list one bucket twice (the list must hold each pair once). A cluster
+  // 1e9 m away and one beyond 1e15 cells (every coordinate there falls in one cell) join them.
+  ParticleStore p;
+  for (int k = -30; k < 30; ++k) p.add(Vec3(1.0, 1.0, 1.0) * (0.55e-3 * k), 0.5e-3, 917.0, 0);  // 0.95 mm apart
+  for (int k = 0; k < 4; ++k) p.add(Vec3(1e9, -1e9 + 0.8e-3 * k, 0.0), 0.5e-3, 917.0, 0);
+  p.add(Vec3(1e20, 0.0, 0.0), 0.5e-3, 917.0, 0);
+  p.add(Vec3(1e20, 0.0, 0.0) * 1.0000001, 0.5e-3, 917.0, 0);  // far apart, in the same last cell
+  NeighborList nl;
+  nl.skin = 0.1e-3;
+  nl.build(p);
+  check_list(nl, p, 59 + 3);
+}
+
 TEST_CASE("neighbour list equals brute force on a flat layer and on a line", "[neighbor]") {
   const double skin = 0.1e-3;
   SECTION("flat layer: every z exactly equal, the grid is one cell thick") {

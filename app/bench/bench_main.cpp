@@ -643,6 +643,45 @@ int run_granular(const Args& args, PluginRegistry& registry) {
   return 0;
 }
 
+// The neighbour search's cost against the extent of the particles: the settled granular packing
+// alone, then with one more sphere 0.1 m, 1 m, 10 m and 1 km above the box (a sphere a plow
+// threw, one that rolled off an endless floor). With a grid over the particles' bounding box the
+// far sphere coarsened every cell until the build was close to O(N^2); the hashed grid's cost
+// follows the particle count. Rounds of every variant in turn, one thread, ratios to the packing
+// alone of the same round.
+int run_far(const Args& args, PluginRegistry& registry) {
+  std::vector<Wall> walls;
+  const ParticleStore settled = settled_granular(args, registry, walls);
+  double top = 0.0, cx = 0.0, cy = 0.0;
+  for (std::size_t i = 0; i < settled.size(); ++i) {
+    top = std::max(top, settled.position[i].z());
+    cx += settled.position[i].x() / static_cast<double>(settled.size());
+    cy += settled.position[i].y() / static_cast<double>(settled.size());
+  }
+  const std::vector<double> distances{0.0, 0.1, 1.0, 10.0, 1000.0};  // 0: the packing alone
+  std::vector<std::vector<double>> rates(distances.size());
+  std::vector<std::size_t> rebuilds(distances.size(), 0);
+  for (int round = 1; round <= args.repeat; ++round) {
+    for (std::size_t k = 0; k < distances.size(); ++k) {
+      auto sim = granular_simulation(1, settled, walls, registry);
+      if (distances[k] > 0.0)
+        sim->particles().add(Vec3(cx, cy, top + distances[k]), settled.radius[0], ice().density, 0);
+      StepStats before;
+      const double wall = timed_steps(*sim, args, &before);
+      rates[k].push_back(static_cast<double>(sim->particles().size()) * static_cast<double>(args.steps) / wall);
+      rebuilds[k] = sim->stats().rebuilds - before.rebuilds;
+      std::printf("far sphere at %g m: %.4g particle-steps/s, %zu list builds (neighbour %.2f s of %.2f s)\n",
+                  distances[k], rates[k].back(), rebuilds[k], sim->stats().neighbor - before.neighbor, wall);
+    }
+  }
+  for (std::size_t k = 0; k < distances.size(); ++k)
+    std::printf("bench far_sphere distance_m=%g threads=1 particles=%zu steps=%lld particle_steps_per_s=%.4g "
+                "ratio=%.3f rebuilds=%zu\n",
+                distances[k], settled.size() + (distances[k] > 0.0 ? 1 : 0), static_cast<long long>(args.steps),
+                median(rates[k]), median(rates[k]) / median(rates[0]), rebuilds[k]);
+  return 0;
+}
+
 // The cost of a mesh tool: the settled granular packing, frozen by a 1e-12 s step as
 // in run_features, on one thread, with no tool, a 24 x 24 x 2 mm plate of 12 triangles
 // resting on the packing's top, and the same plate with its lower face cut into
@@ -803,8 +842,8 @@ int main(int argc, char** argv) {
   CLI::App app{"Firn's kernel benchmarks: particle-steps per second of settled granular, bonded and tool "
                "scenes (docs/benchmarks.md). Measures, never asserts.",
                "firn-bench"};
-  app.add_option("benchmark", args.which, "which: granular (default), bonded, tools, all, features")
-      ->check(CLI::IsMember({"granular", "bonded", "tools", "all", "features"}));
+  app.add_option("benchmark", args.which, "which: granular (default), bonded, tools, far, all, features")
+      ->check(CLI::IsMember({"granular", "bonded", "tools", "far", "all", "features"}));
   app.add_option("--steps", args.steps, "timed steps of each run (default 20000)")->check(CLI::Range(1LL, 1000000000LL));
   app.add_option("--particles", args.particles, "spheres of the granular packing (default 10000)")
       ->check(CLI::Range(1, 100000000));
@@ -834,6 +873,7 @@ int main(int argc, char** argv) {
     if (args.which == "granular" || args.which == "all" || args.which == "features") rc |= run_granular(args, registry);
     if (args.which == "bonded" || args.which == "all") rc |= run_bonded(args, registry);
     if (args.which == "tools" || args.which == "all") rc |= run_tools(args, registry);
+    if (args.which == "far" || args.which == "all") rc |= run_far(args, registry);
     return rc;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "firn-bench: %s\n", e.what());

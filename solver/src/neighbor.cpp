@@ -15,18 +15,31 @@ namespace firn {
 
 namespace {
 
+/// A hashed cell grid: cubic cells of side `cell` over all of space, each cell's particles in one
+/// of `mask + 1` buckets (a power of two, about two a particle) by a hash of its integer
+/// coordinates. Its size follows the particles, not their extent: a sphere thrown a kilometre
+/// away costs one bucket entry, where a grid over the bounding box would coarsen every cell. Two
+/// cells may share a bucket; the distance test drops what is not near.
 struct Grid {
-  Vec3 origin;
   double cell;
-  std::array<long, 3> dims;
-  long cells() const { return dims[0] * dims[1] * dims[2]; }
-  std::array<long, 3> coord(const Vec3& x) const {
-    std::array<long, 3> c;
-    for (int a = 0; a < 3; ++a)
-      c[a] = std::clamp(static_cast<long>((x[a] - origin[a]) / cell), 0L, dims[a] - 1);
+  std::uint64_t mask;
+  std::uint64_t buckets() const { return mask + 1; }
+  std::array<std::int64_t, 3> coord(const Vec3& x) const {
+    std::array<std::int64_t, 3> c;
+    for (int a = 0; a < 3; ++a) {
+      const double k = std::floor(x[a] / cell);
+      // Far beyond any scene (or not a number: the watchdog stops such a run first), one cell.
+      c[a] = k >= -1e15 && k <= 1e15 ? static_cast<std::int64_t>(k) : 0;
+    }
     return c;
   }
-  long linear(const std::array<long, 3>& c) const { return (c[2] * dims[1] + c[1]) * dims[0] + c[0]; }
+  std::uint64_t bucket(std::int64_t x, std::int64_t y, std::int64_t z) const {
+    std::uint64_t h = static_cast<std::uint64_t>(x) * 0x9E3779B97F4A7C15ull ^
+                      static_cast<std::uint64_t>(y) * 0xC2B2AE3D27D4EB4Full ^
+                      static_cast<std::uint64_t>(z) * 0x165667B19E3779F9ull;
+    h ^= h >> 31;
+    return h & mask;
+  }
 };
 
 /// A bounding box, and its longest side (0, 1, 2: x, y, z).
@@ -50,25 +63,11 @@ Box box_of(std::size_t count, const Position& position) {
   return b;
 }
 
-/// A grid over the bounding box of the particles, with cells at least `min_cell` wide
-/// and no more cells than a few per particle (a sparse cloud gets larger cells).
-Grid make_grid(const ParticleStore& p, double min_cell) {
-  const auto [lo, hi] = box_of(p.size(), [&](std::size_t k) { return p.position[k]; });
-  Grid g;
-  g.origin = lo;
-  g.cell = min_cell;
-  const double max_cells = 4.0 * static_cast<double>(p.size()) + 64.0;
-  const Vec3 extent = hi - lo;
-  for (int attempt = 0; attempt < 64; ++attempt) {
-    double total = 1;
-    for (int a = 0; a < 3; ++a) {
-      g.dims[a] = static_cast<long>(extent[a] / g.cell) + 1;
-      total *= static_cast<double>(g.dims[a]);
-    }
-    if (total <= max_cells) break;
-    g.cell *= std::max(1.01, std::cbrt(total / max_cells));
-  }
-  return g;
+/// The hashed grid for `particles` particles with cells `cell` wide.
+Grid make_grid(std::size_t particles, double cell) {
+  std::uint64_t buckets = 64;
+  while (buckets < 2 * static_cast<std::uint64_t>(particles)) buckets *= 2;
+  return Grid{cell, buckets - 1};
 }
 
 }  // namespace
@@ -90,13 +89,14 @@ void NeighborList::build(const ParticleStore& p) {
   ++builds_;
   if (n == 0) return;
   const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
-  const Grid g = make_grid(p, 2.0 * rmax + skin);
+  const Grid g = make_grid(n, 2.0 * rmax + skin);
 
-  // Counting sort of the particles into cells.
-  std::vector<long> cell_of(n);
-  cell_start_.assign(static_cast<std::size_t>(g.cells()) + 1, 0);
+  // Counting sort of the particles into their cells' buckets.
+  std::vector<std::uint64_t> cell_of(n);
+  cell_start_.assign(static_cast<std::size_t>(g.buckets()) + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
-    cell_of[i] = g.linear(g.coord(p.position[i]));
+    const auto c = g.coord(p.position[i]);
+    cell_of[i] = g.bucket(c[0], c[1], c[2]);
     ++cell_start_[static_cast<std::size_t>(cell_of[i]) + 1];
   }
   std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
@@ -129,16 +129,10 @@ void NeighborList::build(const ParticleStore& p) {
       const double ri = p.radius[ii];
       const auto c = g.coord(xi);
       std::size_t found = 0;  // candidates kept in mine[0, found)
-      for (long dz = -1; dz <= 1; ++dz) {
-        const long z = c[2] + dz;
-        if (z < 0 || z >= g.dims[2]) continue;
-        for (long dy = -1; dy <= 1; ++dy) {
-          const long y = c[1] + dy;
-          if (y < 0 || y >= g.dims[1]) continue;
-          for (long dx = -1; dx <= 1; ++dx) {
-            const long x = c[0] + dx;
-            if (x < 0 || x >= g.dims[0]) continue;
-            const long cell = (z * g.dims[1] + y) * g.dims[0] + x;
+      for (std::int64_t dz = -1; dz <= 1; ++dz) {
+        for (std::int64_t dy = -1; dy <= 1; ++dy) {
+          for (std::int64_t dx = -1; dx <= 1; ++dx) {
+            const std::uint64_t cell = g.bucket(c[0] + dx, c[1] + dy, c[2] + dz);
             const Index begin = cell_start_[cell], end = cell_start_[cell + 1];
             if (mine.size() < found + static_cast<std::size_t>(end - begin))
               mine.resize(2 * (found + static_cast<std::size_t>(end - begin)));
@@ -155,6 +149,9 @@ void NeighborList::build(const ParticleStore& p) {
         }
       }
       std::sort(mine.begin(), mine.begin() + static_cast<std::ptrdiff_t>(found));
+      // Two of the 27 cells in one bucket list its particles twice.
+      found = static_cast<std::size_t>(std::unique(mine.begin(), mine.begin() + static_cast<std::ptrdiff_t>(found)) -
+                                       mine.begin());
       for (std::size_t q = 0; q < found; ++q) {
         const Index j = mine[q];
         lf.push_back(i);

@@ -1,8 +1,9 @@
 #pragma once
 // Neighbour search: a cell grid builds a Verlet list of pairs within
 // (Ri + Rj + skin); the list is rebuilt only when some particle has moved more
-// than half the skin since the last build. Works in an unbounded domain: the grid
-// covers the particles' current bounding box at each build.
+// than half the skin since the last build. Works in an unbounded domain: the grid's
+// cells are hashed into about two buckets a particle, so its cost follows the particle
+// count, not how far apart the particles are.
 #include <firn/particles.hpp>
 
 #include <cstdint>
