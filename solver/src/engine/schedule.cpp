@@ -69,14 +69,19 @@ std::int64_t Engine::advance(std::int64_t most) {
   ParticleStore& p = particles_;
   const std::size_t n = p.size();
   const double dt = config_.timestep, half = 0.5 * dt;
-  // Velocity Verlet: kick with the forces of the last step and drift, checking the neighbour
-  // list's rebuild trigger; then the new forces, and the second half kick as each particle sums
-  // its forces. One parallel region runs several steps: a step's sums, second half kick, and the
-  // next step's first half kick and drift are one pass over each chunk, and the threads meet
-  // once a step, before the pairs (the rebuild trigger); each chunk's sums then wait only for the
-  // pairs of its writers (sums_pass). With tools, whose forces come after the sums, the threads
-  // also meet after the pairs, and the second half kick and the next drift are a pass of their
-  // own after the tool pass: four barriers. The region ends at a rebuild and at a watchdog step.
+  // The phases of step.cpp (numbered there), run as passes over chunks of particles, fused where
+  // a chunk's data are at hand, several steps in one parallel region (| is a barrier, -> a chunk's
+  // wait for its writers' stamps):
+  //
+  //   before the region   2 walls and tools move; 1 the first half kick and drift (drift pass)
+  //   without tools       | 3 trigger | 4-6 pairs, bonds, walls (pairs_pass) -> 7 sums, 9 second
+  //                       half kick, 1 the next step's first half kick and drift (sums_pass)
+  //   with tools          | 3 | 4-6 | 7 (sums_pass) then 8 (tool_pass_in_team, its own barriers) |
+  //                       9 and the next 1 (kick pass)
+  //   thread 0, between   10 end of step, 2 walls and tools move (next_step)
+  //   after the region    3 a rebuild and its force pass (compute_forces), 10, 11 (between_steps)
+  //
+  // The region ends at a rebuild (phase 3 found one due) and at a watchdog step.
   const std::int64_t to_watchdog = energy_sample_every - step_ % energy_sample_every;
   const std::int64_t steps = std::min(most, to_watchdog);
   const bool tool_step = !tools_.empty();
