@@ -428,6 +428,17 @@ int run_scene_recorded(firn::scene::SceneOptions options, firn::PluginRegistry& 
     std::cerr << "firn: " << e.what() << std::endl;
     status = exit_scene_failed, state = outcome.blew_up ? "blew_up" : "failed", reason = e.what();
   }
+  // A result that is not a number is a run that computed nothing meaningful for it (a radius
+  // of 1e200 gave ke = -nan with status 0): it fails, unless the scene says NaN is expected.
+  if (status == 0)
+    for (const auto& result : outcome.results)
+      if (std::isnan(result.value) && !result.nan_expected) {
+        reason = "result " + result.name + " is not a number (NaN): the run computed nothing meaningful for it; a "
+                 "scene whose result may rightly be NaN says so with firn.result(name, value, unit, paper, true)";
+        std::cerr << "firn: " << reason << std::endl;
+        status = exit_scene_failed, state = "failed";
+        break;
+      }
   try {
     record->finish(status, state, reason, outcome);
   } catch (const std::exception& e) {

@@ -103,3 +103,17 @@ set_tests_properties(cli_refuses_mpi_ranks PROPERTIES TIMEOUT 60
 add_test(NAME cli_one_mpi_rank_runs
          COMMAND sh -c "OMPI_COMM_WORLD_SIZE=1 SLURM_NTASKS=4 \"$<TARGET_FILE:firn>\" check \"${FIRN_CLI_SCENES}/small.lua\"")
 set_tests_properties(cli_one_mpi_rank_runs PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "check: ok")
+
+# A NaN result fails the run unless the scene expects it; absurd physical values are refused
+# by the schema's bounds, naming the key.
+add_test(NAME cli_nan_result_fails
+         COMMAND sh -c "\"$<TARGET_FILE:firn>\" run \"${FIRN_CLI_SCENES}/nan_result.lua\" --overwrite --out '${FIRN_CLI_OUT}_nan' 2>&1; echo \"status $?\"; grep -c '\"status\": \"failed\"' '${FIRN_CLI_OUT}_nan/run.json'")
+set_tests_properties(cli_nan_result_fails PROPERTIES TIMEOUT 60
+  PASS_REGULAR_EXPRESSION "result empty_mean = -?nan[^\n]*\n[^\n]*firn: result empty_mean is not a number \\(NaN\\)[^\n]*\nstatus 1\n1")
+add_test(NAME cli_nan_result_expected
+         COMMAND sh -c "\"$<TARGET_FILE:firn>\" run \"${FIRN_CLI_SCENES}/nan_result.lua\" --set expected=true --overwrite --out '${FIRN_CLI_OUT}_nan_ok' 2>&1; echo \"status $?\"")
+set_tests_properties(cli_nan_result_expected PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "result empty_mean = -?nan[^\n]*\nstatus 0")
+add_test(NAME cli_radius_out_of_bounds
+         COMMAND sh -c "\"$<TARGET_FILE:firn>\" check \"${FIRN_CLI_SCENES}/nan_result.lua\" --set big=true 2>&1; echo \"status $?\"")
+set_tests_properties(cli_radius_out_of_bounds PROPERTIES TIMEOUT 60
+  PASS_REGULAR_EXPRESSION "nan_result.lua:7: sim:particles: key 'radius'[^\n]*\nstatus 1")

@@ -356,7 +356,8 @@ int firn_simulation(lua_State* L) {
 int firn_result(lua_State* L) {
   SceneContext& context = SceneContext::of(L);
   Args args(L, 1, schema_of("firn.result"));
-  SceneResult result{args.string("name"), args.number("value"), args.string("unit"), args.string("paper")};
+  SceneResult result{args.string("name"), args.number("value"), args.string("unit"), args.string("paper"),
+                     args.boolean("nan_expected")};
   context.result_names.push_back(result.name);
   if (context.options.check_only) return 0;  // nothing was stepped: the value means nothing yet
   char value[32];

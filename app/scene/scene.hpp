@@ -39,6 +39,7 @@ struct SceneResult {
   double value = 0.0;
   std::string unit;
   std::string paper;
+  bool nan_expected = false;  ///< the scene says a NaN is this result's right value
 };
 
 /// One firn.params parameter: the value the scene ran with, and whether --set gave it.

@@ -91,7 +91,10 @@ KeySpec angular_velocity_key() {
 KeySpec particle_material_key() {
   return key("material", material, "", required, {}, "a firn.material handle");
 }
-KeySpec radius_key() { return key("radius", number, "m", required, above(0), "sphere radius"); }
+KeySpec radius_key() {
+  return key("radius", number, "m", required, between(0, false, 10, true),
+             "sphere radius (at most 10 m: a larger one is a unit mistake)");
+}
 
 std::vector<FunctionSchema> build_schema() {
   std::vector<FunctionSchema> s;
@@ -109,8 +112,10 @@ std::vector<FunctionSchema> build_schema() {
   s.push_back({"firn.material",
                "A material for particles and walls (SI units).",
                {key("name", string, "", "(material N)", {}, "name in messages and the check report"),
-                key("density", number, "kg/m^3", required, above(0), "density of the solid"),
-                key("young", number, "Pa", required, above(0), "Young's modulus"),
+                key("density", number, "kg/m^3", required, between(0, false, 1e5, true),
+                    "density of the solid (at most 1e5 kg/m^3: osmium has 2.26e4)"),
+                key("young", number, "Pa", required, between(1, true, 1e13, true),
+                    "Young's modulus (1 Pa to 1e13 Pa: diamond has 1.2e12)"),
                 key("poisson", number, "-", required, between(-1, false, 0.5, false), "Poisson's ratio"),
                 key("friction", number, "-", required, at_least(0), "Coulomb friction coefficient"),
                 key("restitution", number, "-", required, between(0, false, 1, true),
@@ -165,7 +170,10 @@ std::vector<FunctionSchema> build_schema() {
                {key("name", string, "", required, {}, "result name"),
                 any_number_key("value", "its value (inf and nan are printed as such)"),
                 key("unit", string, "", required, {}, "its unit (\"-\" when dimensionless)"),
-                key("paper", string, "", "\"\"", {}, "the paper's value or statement, for comparison")},
+                key("paper", string, "", "\"\"", {}, "the paper's value or statement, for comparison"),
+                key("nan_expected", boolean, "-", "false", {},
+                    "true: a value that is not a number is what this result should give; otherwise a NaN "
+                    "result ends the run with exit status 1")},
                "", true});
 
   s.push_back({"sim:particles",
@@ -215,7 +223,7 @@ std::vector<FunctionSchema> build_schema() {
                     "bonding distance in diameters of the group's smallest particle (the paper: 1.1)"),
                 key("ratio", number, "-", required, between(0, false, 1, true),
                     "bond radius / the smaller particle's radius (the paper: 0.05 - 0.5)"),
-                key("young", number, "Pa", "9e10", above(0),
+                key("young", number, "Pa", "9e10", between(1, true, 1e14, true),
                     "bond Young's modulus Eb: kn = Eb / L per bond, L its rest length (the paper's Table 1: "
                     "90 GPa; docs/model.md)"),
                 key("stiffness", number, "N/m^3", "(young / L)", above(0),
