@@ -322,6 +322,7 @@ int firn_simulation(lua_State* L) {
   config.skin = args.number("skin");
   config.expected_speed = args.number("expected_speed");
   config.unsafe_timestep = args.boolean("unsafe_timestep");
+  config.max_start_overlap = args.number("start_overlap");
   config.sort_every = static_cast<int>(args.integer("sort_every"));
   config.threads = context.options.threads;
 

@@ -265,6 +265,8 @@ void Engine::prepare() {
   prepared_particles_ = p.size();
   prepared_law_ = law_.get();
   rebuild_neighbors();
+  check_start_overlaps(prepared_next_id_);
+  prepared_next_id_ = p.next_id;
   if (again) return;  // new particles start their first half kick with zero force: a dt/2 lag
   compute_forces(/*advance_bonds=*/false);
   // That pass only gives the forces for the first half kick: its spring
@@ -300,6 +302,71 @@ double Engine::max_speed() const {
   double v2 = 0.0;
   for (const auto& v : particles_.velocity) v2 = std::max(v2, v.squaredNorm());
   return std::sqrt(v2);
+}
+
+void Engine::check_start_overlaps(std::int64_t first_id) const {
+  const double limit = config_.max_start_overlap;
+  if (!(limit < std::numeric_limits<double>::infinity())) return;
+  const ParticleStore& p = particles_;
+  const auto is_new = [&](std::size_t i) { return p.id[i] >= first_id; };
+  const auto where = [&](std::size_t i) {
+    std::ostringstream o;
+    o << "particle " << p.id[i] + 1 << " at (" << p.position[i].x() << ", " << p.position[i].y() << ", "
+      << p.position[i].z() << ") m";
+    return o.str();
+  };
+  // Pairs: the neighbour list holds every pair within reach.
+  std::size_t count = 0;
+  double worst = 0.0;
+  std::string worst_text;
+  for (std::size_t k = 0; k < neighbors_.first.size(); ++k) {
+    const auto i = static_cast<std::size_t>(neighbors_.first[k]), j = static_cast<std::size_t>(neighbors_.second[k]);
+    if (!is_new(i) && !is_new(j)) continue;
+    const double overlap = p.radius[i] + p.radius[j] - (p.position[i] - p.position[j]).norm();
+    const double share = overlap / std::min(p.radius[i], p.radius[j]);
+    if (!(share > limit)) continue;
+    ++count;
+    if (share > worst) {
+      worst = share;
+      std::ostringstream o;
+      o << where(i) << " and " << where(j) << " overlap by " << overlap << " m, " << 100.0 * share
+        << " % of the smaller radius";
+      worst_text = o.str();
+    }
+  }
+  // Walls: an overlap beyond the limit, or a particle behind an infinite plane (its normal the
+  // wrong way, or the particle on the wrong side), which would fall through it unseen.
+  for (const Wall& w : walls_)
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (!is_new(i)) continue;
+      std::ostringstream o;
+      double share = 0.0;
+      if (w.kind == Wall::Kind::plane && w.plane.half_u == 0.0 && w.plane.half_v == 0.0 &&
+          (p.position[i] - w.plane.point).dot(w.plane.normal) < 0.0) {
+        share = std::numeric_limits<double>::infinity();
+        o << where(i) << " is behind wall '" << w.name << "' (its centre on the side the normal points away "
+          << "from: is the normal the wrong way?)";
+      } else if (const auto hit = w.hit(p.position[i], p.radius[i])) {
+        share = hit->overlap / p.radius[i];
+        if (!(share > limit)) continue;
+        o << where(i) << " overlaps wall '" << w.name << "' by " << hit->overlap << " m, " << 100.0 * share
+          << " % of its radius";
+      } else {
+        continue;
+      }
+      ++count;
+      if (share > worst) {
+        worst = share;
+        worst_text = o.str();
+      }
+    }
+  if (count == 0) return;
+  std::ostringstream o;
+  o << count << " place" << (count == 1 ? "" : "s") << " where particles were added overlap by more than "
+    << 100.0 * limit << " % of a radius, or start behind a wall; the worst: " << worst_text
+    << ". Overlapping spheres start with large forces and fly apart: place them apart, or allow it with the "
+       "simulation's start_overlap";
+  throw Error(o.str());
 }
 
 }  // namespace firn::detail
