@@ -249,17 +249,7 @@ firn.result("top", top, "m")
 firn.result("speed", speed, "m/s")
 LUA
     "$firn" run scene.lua --threads 1 --out whole >whole.log 2>&1 || fail "the uninterrupted run failed: $(tail -3 whole.log)"
-    "$firn" run scene.lua --threads 1 --out out --checkpoint-every 0.001 >run.log 2>&1 &
-    pid=$!
-    for _ in $(seq 1 600); do
-      [ -s out/checkpoint.firn ] && break
-      kill -0 "$pid" 2>/dev/null || fail "the run ended before its first checkpoint: $(tail -3 run.log)"
-      sleep 0.05
-    done
-    kill -INT "$pid"
-    wait "$pid"
-    status=$?
-    expect 130 run.log "checkpoint written to"
+    checkpointed_and_interrupted
     journal=$(sed -n 's/.*(journal \([0-9.e+-]*\) MB).*/\1/p' run.log | tail -1)
     awk -v j="$journal" 'BEGIN { exit !(j * 1e6 / 8100 < 100) }' ||
       fail "the journal is $journal MB for 8,100 reads: more than 100 bytes a read"
