@@ -1,5 +1,5 @@
 #pragma once
-// Helpers shared by the binding files (bindings.cpp, tool_bindings.cpp): userdata,
+// Helpers shared by the binding files (bindings.cpp, tool_bindings.cpp, run_bindings.cpp): userdata,
 // the calling line, method tables.
 #include "scene/context.hpp"
 #include "scene/lua_args.hpp"
@@ -52,5 +52,7 @@ int sim_tool(lua_State* L);
 /// firn.mesh_region: a packing region inside a closed mesh file (tool_bindings.cpp, beside the mesh loading).
 int firn_mesh_region(lua_State* L);
 void install_tool_class(lua_State* L);
+/// The sim methods that run, output, record, call back and query (run_bindings.cpp).
+std::vector<Binding> run_methods();
 
 }  // namespace firn::scene
