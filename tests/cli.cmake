@@ -120,16 +120,18 @@ set_tests_properties(cli_radius_out_of_bounds PROPERTIES TIMEOUT 60
 
 # Particles added overlapping (at the start, or between runs) or behind a wall are refused,
 # naming them; start_overlap allows a larger overlap.
-foreach(case pair wall later)
+foreach(case pair wall later tool)
   add_test(NAME cli_start_overlap_${case}
            COMMAND sh -c "\"$<TARGET_FILE:firn>\" run \"${FIRN_CLI_SCENES}/start_overlap.lua\" --set case=${case} --overwrite --out '${FIRN_CLI_OUT}_overlap_${case}' 2>&1; echo \"status $?\"")
 endforeach()
 set_tests_properties(cli_start_overlap_pair PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION
-  "start_overlap.lua:15: sim:run: 1 place where particles were added overlap by more than 1 % of a radius, or start behind a wall; the worst: particle 1 at [^\n]* and particle 2 at [^\n]* overlap by 2.5e-05 m, 5 % of the smaller radius[^\n]*\nstatus 1")
+  "start_overlap.lua:[0-9]+: sim:run: 1 place where particles were added overlap by more than 1 % of a radius, or start behind a wall; the worst: particle 1 at [^\n]* and particle 2 at [^\n]* overlap by 2.5e-05 m, 5 % of the smaller radius[^\n]*\nstatus 1")
 set_tests_properties(cli_start_overlap_wall PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION
   "the worst: particle 1 at [^\n]* is behind wall 'floor'[^\n]*\nstatus 1")
+set_tests_properties(cli_start_overlap_tool PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION
+  "the worst: particle 1 at [^\n]* overlaps tool 'plate' by 0.0005 m, 100 % of its radius[^\n]*\nstatus 1")
 set_tests_properties(cli_start_overlap_later PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION
-  "start_overlap.lua:18: sim:run: [^\n]*particle 1 at [^\n]* and particle 2 at [^\n]* overlap by 0.00075 m, 150 % [^\n]*\nstatus 1")
+  "start_overlap.lua:21: sim:run: [^\n]*particle 1 at [^\n]* and particle 2 at [^\n]* overlap by 0.00075 m, 150 % [^\n]*\nstatus 1")
 add_test(NAME cli_start_overlap_allowed
          COMMAND $<TARGET_FILE:firn> run ${FIRN_CLI_SCENES}/start_overlap.lua --set allow=0.1 --overwrite --out ${FIRN_CLI_OUT}_overlap_ok)
 set_tests_properties(cli_start_overlap_allowed PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "result particles = 2 -")

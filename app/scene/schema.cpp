@@ -162,8 +162,8 @@ std::vector<FunctionSchema> build_schema() {
                     "highest impact speed the time step must resolve; 0 derives it"),
                 key("unsafe_timestep", boolean, "", "false", {}, "allow a time step above the critical one"),
                 key("start_overlap", number, "-", "0.01", at_least(0),
-                    "the most that particles added (at the start or between runs) may overlap another particle "
-                    "or a wall, as a fraction of the smaller radius; more, or a particle behind an infinite plane "
+                    "the most that particles added (at the start or between runs) may overlap another particle, "
+                    "a wall or a tool, as a fraction of the smaller radius; more, or a particle behind an infinite plane "
                     "wall, is refused naming them (a large number allows it)"),
                 key("sort_every", integer, "-", "20", at_least(0),
                     "re-sort particles for memory locality (recursive bisection) every N neighbour-list builds (0: never)")},

@@ -32,8 +32,8 @@ struct SimulationConfig {
   int sort_every = 20;                ///< re-sort for locality (NeighborList::locality_order) every N list builds (0: never)
   double expected_speed = 0.0;        ///< m/s for the contact time-step limit; 0 derives it
   bool unsafe_timestep = false;       ///< allow a step above the critical one
-  /// Particles added (at the start, or between runs: a heap being fed) may overlap another particle
-  /// or a wall by at most this fraction of the smaller radius; prepare() refuses more, naming the
+  /// Particles added (at the start, or between runs: a heap being fed) may overlap another particle,
+  /// a wall or a tool by at most this fraction of the smaller radius; prepare() refuses more, naming the
   /// particles and the overlap, as it does a particle that starts behind an infinite plane wall.
   /// Infinity: not checked (the solver's own default; the scene layer sets 0.01).
   double max_start_overlap = std::numeric_limits<double>::infinity();

@@ -96,8 +96,8 @@ class Engine {
   void between_steps(bool rebuilt);
   /// One step as its named phases, one particle at a time (step.cpp).
   void reference_step();
-  /// The particles added since the last prepare() (ids from `first_id`) against the others and
-  /// the walls: throws firn::Error naming the worst overlap beyond config_.max_start_overlap, or a
+  /// The particles added since the last prepare() (ids from `first_id`) against the others, the
+  /// walls and the tools: throws firn::Error naming the worst overlap beyond config_.max_start_overlap, or a
   /// particle behind an infinite plane (setup.cpp).
   void check_start_overlaps(std::int64_t first_id) const;
   std::int64_t prepared_next_id_ = 0;  ///< the particles' next_id at the last prepare()

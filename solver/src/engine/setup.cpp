@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <span>
 
 namespace firn::detail {
 
@@ -360,6 +361,32 @@ void Engine::check_start_overlaps(std::int64_t first_id) const {
         worst_text = o.str();
       }
     }
+  // Tools: the mesh contacts of each new particle among its candidate triangles.
+  std::vector<MeshContact> found;
+  for (std::size_t t = 0; t < tools_.size(); ++t) {
+    const Tool& tool = tools_[t];
+    const ToolCandidates& tc = tool_candidates_[t];
+    for (std::size_t c = 0; c < tc.particle.size(); ++c) {
+      const auto i = static_cast<std::size_t>(tc.particle[c]);
+      if (!is_new(i)) continue;
+      found.clear();
+      const std::span<const Index> candidates(tc.triangle.data() + tc.start[c], tc.start[c + 1] - tc.start[c]);
+      sphere_mesh_contacts(tool.mesh, tool.to_body(p.position[i]), p.radius[i], candidates, found,
+                           tc.bounds.data() + tc.start[c]);
+      double deepest = 0.0;
+      for (const MeshContact& mc : found) deepest = std::max(deepest, mc.overlap);
+      const double share = deepest / p.radius[i];
+      if (!(share > limit)) continue;
+      ++count;
+      if (share > worst) {
+        worst = share;
+        std::ostringstream o;
+        o << where(i) << " overlaps tool '" << tool.name << "' by " << deepest << " m, " << 100.0 * share
+          << " % of its radius";
+        worst_text = o.str();
+      }
+    }
+  }
   if (count == 0) return;
   std::ostringstream o;
   o << count << " place" << (count == 1 ? "" : "s") << " where particles were added overlap by more than "
