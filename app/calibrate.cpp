@@ -6,12 +6,12 @@
 
 #include "child_runs.hpp"
 #include "scene/scene.hpp"
+#include "scene/schema.hpp"  // format_number: the shortest text that reads back the same
 #include "root_finder.hpp"
 
 #include <firn/io.hpp>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <deque>
@@ -148,12 +148,6 @@ std::string shell_quote(const std::string& s) {
 
 // ------------------------------------------------------------ parsing
 
-std::string shortest_number(double x) {
-  char text[64];
-  const auto [end, ec] = std::to_chars(text, text + sizeof text, x);
-  return ec == std::errc() ? std::string(text, end) : format_number("%.17g", x);
-}
-
 CalibrateTarget parse_calibrate_target(const std::string& text) {
   const auto eq = text.find('=');
   if (eq == std::string::npos)
@@ -226,7 +220,7 @@ int run_calibrate(const CalibrateOptions& o, std::ostream& out) {
   std::vector<std::string> fixed_args;
   for (const auto& [key, value] : o.sets) fixed_args.insert(fixed_args.end(), {"--set", key + "=" + value});
 
-  out << "calibrate: " << o.param << " in [" << shortest_number(o.lo) << ", " << shortest_number(o.hi) << "] for "
+  out << "calibrate: " << o.param << " in [" << scene::format_number(o.lo) << ", " << scene::format_number(o.hi) << "] for "
       << name << " = " << g6(o.target.value) << (o.target.unit.empty() ? "" : " " + o.target.unit) << " in "
       << o.scene.string() << ", "
       << (seeds > 0 ? std::to_string(seeds) + " seed" + (seeds == 1 ? "" : "s") + " (" + o.seed_param + " = 1.." +
@@ -239,7 +233,7 @@ int run_calibrate(const CalibrateOptions& o, std::ostream& out) {
   {
     ChildRun check;
     check.dir = dir / "check";
-    check.args = {"check", o.scene.string(), "--set", o.param + "=" + shortest_number(o.lo)};
+    check.args = {"check", o.scene.string(), "--set", o.param + "=" + scene::format_number(o.lo)};
     if (seeds > 0) check.args.insert(check.args.end(), {"--set", o.seed_param + "=1"});
     check.args.insert(check.args.end(), fixed_args.begin(), fixed_args.end());
     run_children({&check}, 1, "calibrate", [](ChildRun&) {});
@@ -337,7 +331,7 @@ int run_calibrate(const CalibrateOptions& o, std::ostream& out) {
       Point p;
       p.number = static_cast<int>(points.size()) + 1;
       p.x = x;
-      p.x_text = shortest_number(x);
+      p.x_text = scene::format_number(x);
       for (const int seed : seed_list) {
         CalRun& run = runs.emplace_back();
         run.point = p.number;
@@ -459,7 +453,7 @@ int run_calibrate(const CalibrateOptions& o, std::ostream& out) {
   const Point& other = at(root.other.x);
   const std::string target_text = name + " = " + with_unit(g6(o.target.value));
   const double bracket_lo = std::min(root.best.x, root.other.x), bracket_hi = std::max(root.best.x, root.other.x);
-  const std::string bracket = "[" + shortest_number(bracket_lo) + ", " + shortest_number(bracket_hi) + "]";
+  const std::string bracket = "[" + scene::format_number(bracket_lo) + ", " + scene::format_number(bracket_hi) + "]";
   std::string summary;
   if (root_found(root.stop)) {
     std::string why;
@@ -490,16 +484,16 @@ int run_calibrate(const CalibrateOptions& o, std::ostream& out) {
   } else if (root.stop == RootStop::not_bracketed) {
     const Point& lo = at(o.lo);
     const Point& hi = at(o.hi);
-    message = "the target " + target_text + " is outside what " + o.param + " in [" + shortest_number(o.lo) + ", " +
-              shortest_number(o.hi) + "] reaches: " + name + " is " + value_text(lo) + " at " + o.param +
+    message = "the target " + target_text + " is outside what " + o.param + " in [" + scene::format_number(o.lo) + ", " +
+              scene::format_number(o.hi) + "] reaches: " + name + " is " + value_text(lo) + " at " + o.param +
               " = " + lo.x_text + " and " + value_text(hi) + " at " + o.param + " = " + hi.x_text +
               "; widen --range or change the target";
     status = 1;
   } else if (root.stop == RootStop::not_monotone) {
     const Point& a = at(root.violation_left.x);
     const Point& b = at(root.violation_right.x);
-    message = name + " is not monotone in " + o.param + " over [" + shortest_number(o.lo) + ", " +
-              shortest_number(o.hi) + "]: " + value_text(a) + " at " + o.param + " = " + g6(a.x) + " but " +
+    message = name + " is not monotone in " + o.param + " over [" + scene::format_number(o.lo) + ", " +
+              scene::format_number(o.hi) + "]: " + value_text(a) + " at " + o.param + " = " + g6(a.x) + " but " +
               value_text(b) + " at " + o.param + " = " + g6(b.x) + " (the ends give " + value_text(at(o.lo)) +
               " and " + value_text(at(o.hi)) + (seeds > 1 ? "; further apart than the standard errors allow" : "") +
               "); narrow --range to a part where it is monotone";
@@ -520,8 +514,8 @@ int run_calibrate(const CalibrateOptions& o, std::ostream& out) {
                      "stop", "points", "runs", "exit_status"};
     const bool found = root_found(root.stop);
     result.rows.push_back({o.param, found ? best.x_text : "", found ? g6(root.uncertainty) : "",
-                           found ? g6(root.x_sigma) : "", found ? g6(root.x_search) : "", shortest_number(bracket_lo),
-                           shortest_number(bracket_hi), found ? g6(root.slope) : "", name, result_unit,
+                           found ? g6(root.x_sigma) : "", found ? g6(root.x_search) : "", scene::format_number(bracket_lo),
+                           scene::format_number(bracket_hi), found ? g6(root.slope) : "", name, result_unit,
                            g6(o.target.value), g6(best.mean), g6(best.se), stop_name(root.stop),
                            std::to_string(points.size()), std::to_string(runs.size()), std::to_string(status)});
     try {

@@ -32,8 +32,6 @@ std::pair<double, double> parse_calibrate_range(const std::string& text);
 /// Whether a unit given in --target names the unit the scene printed: the same spelling, or the
 /// same but for '^' (kg/m^3 and kg/m3).
 bool same_unit(const std::string& given, const std::string& printed);
-/// The shortest text that reads back to x (what a run's --set gets).
-std::string shortest_number(double x);
 
 struct CalibrateOptions {
   std::filesystem::path scene;

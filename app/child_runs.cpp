@@ -4,6 +4,7 @@
 
 #include "run_record.hpp"
 #include "scene/scene.hpp"
+#include "scene/schema.hpp"  // format_number: the shortest text that reads back the same
 
 #include <fcntl.h>
 #include <sched.h>
@@ -14,7 +15,6 @@
 
 #include <algorithm>
 #include <cctype>
-#include <charconv>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -161,12 +161,6 @@ fs::path console_file(const ChildRun& run) {
 /// (which writes no log of its own).
 fs::path output_file(const ChildRun& run) { return is_run(run) ? console_file(run) : run.dir / "log.txt"; }
 
-std::string shortest(double x) {
-  char text[32];
-  const auto r = std::to_chars(text, text + sizeof text, x);
-  return std::string(text, r.ptr);
-}
-
 /// Reads what a child printed: its `result` lines, rates and time step, the results a
 /// `firn check` lists, and (for a failed run) its error.
 void read_printed(ChildRun& run, const fs::path& file) {
@@ -251,7 +245,7 @@ void read_run_log(ChildRun& run) {
   fs::remove(console, error);  // the run's log.txt has it all
   std::map<std::string, int> seen;
   for (const auto& r : record->results) {
-    RunResult result{r.name, shortest(r.value), r.unit};
+    RunResult result{r.name, scene::format_number(r.value), r.unit};
     const int count = ++seen[result.name];
     if (count > 1) result.name.append(1, '_').append(std::to_string(count));
     run.results.push_back(std::move(result));

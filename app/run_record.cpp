@@ -2,6 +2,7 @@
 #include "run_record.hpp"
 
 #include "firn_commit.hpp"  // generated at build time: FIRN_COMMIT
+#include "scene/schema.hpp"  // format_number: the shortest text that reads back the same
 
 #include <firn/build_info.hpp>
 #include <firn/io.hpp>
@@ -17,7 +18,6 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -178,12 +178,6 @@ json host() {
 /// A number for JSON, which has no NaN or infinity: those become null (their text goes beside).
 json number(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
 
-std::string number_text(double x) {
-  char text[32];
-  const auto r = std::to_chars(text, text + sizeof text, x);
-  return std::string(text, r.ptr);
-}
-
 json typed_value(const std::string& type, const std::string& text) {
   if (type == "boolean") return text == "true";
   if (type == "integer") return std::stoll(text);
@@ -267,7 +261,7 @@ void RunRecord::write(const std::string& status, std::optional<int> exit_status,
   json results = json::array();
   for (const auto& result : outcome.results) {
     json one{{"name", result.name}, {"value", number(result.value)}, {"unit", result.unit}};
-    if (!std::isfinite(result.value)) one["value_text"] = number_text(result.value);
+    if (!std::isfinite(result.value)) one["value_text"] = scene::format_number(result.value);
     one["paper"] = result.paper.empty() ? json(nullptr) : json(result.paper);
     results.push_back(std::move(one));
   }
