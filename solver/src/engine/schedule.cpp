@@ -114,14 +114,12 @@ std::int64_t Engine::advance(std::int64_t most) {
   // error, a value that is not finite). An exception must not leave a parallel region, so it is
   // kept here, every thread leaves the loop at the next barrier, and it is thrown after the region.
   std::exception_ptr failure;
-  bool failed = false;
   const auto next_step = [&] {
     try {
       end_step();
       wall_moved_far = move_walls_and_tools();
     } catch (...) {
       failure = std::current_exception();
-      failed = true;
     }
     queues_->pairs.reset(chunks, threads_);
   };
@@ -150,7 +148,7 @@ std::int64_t Engine::advance(std::int64_t most) {
         forces_since = Clock::now();
         stats_.integrate += seconds_between(particles_since, forces_since);
       }
-      if (failed) break;
+      if (failure) break;
       if (wall_moved_far || moved[s % 3] || !list) {
         if (t == 0) rebuild_at = s;
         break;
@@ -206,7 +204,7 @@ std::int64_t Engine::advance(std::int64_t most) {
       if (t == 0) next_step();
     }
   }
-  if (failed) std::rethrow_exception(failure);
+  if (failure) std::rethrow_exception(failure);
   std::int64_t done = steps;
   if (rebuild_at >= 0) {
     rebuild_neighbors(choose_skin(/*rebuilding=*/true));
