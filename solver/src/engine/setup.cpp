@@ -316,49 +316,46 @@ void Engine::check_start_overlaps(std::int64_t first_id) const {
       << p.position[i].z() << ") m";
     return o.str();
   };
-  // Pairs: the neighbour list holds every pair within reach.
+  // Each place beyond the limit is counted; the deepest is described (by `describe`, only then).
   std::size_t count = 0;
   double worst = 0.0;
   std::string worst_text;
+  const auto note = [&](double share, const auto& describe) {
+    ++count;
+    if (!(share > worst)) return;
+    worst = share;
+    std::ostringstream o;
+    describe(o);
+    worst_text = o.str();
+  };
+  // Pairs: the neighbour list holds every pair within reach.
   for (std::size_t k = 0; k < neighbors_.first.size(); ++k) {
     const auto i = static_cast<std::size_t>(neighbors_.first[k]), j = static_cast<std::size_t>(neighbors_.second[k]);
     if (!is_new(i) && !is_new(j)) continue;
     const double overlap = p.radius[i] + p.radius[j] - (p.position[i] - p.position[j]).norm();
     const double share = overlap / std::min(p.radius[i], p.radius[j]);
     if (!(share > limit)) continue;
-    ++count;
-    if (share > worst) {
-      worst = share;
-      std::ostringstream o;
+    note(share, [&](std::ostream& o) {
       o << where(i) << " and " << where(j) << " overlap by " << overlap << " m, " << 100.0 * share
         << " % of the smaller radius";
-      worst_text = o.str();
-    }
+    });
   }
   // Walls: an overlap beyond the limit, or a particle behind an infinite plane (its normal the
   // wrong way, or the particle on the wrong side), which would fall through it unseen.
   for (const Wall& w : walls_)
     for (std::size_t i = 0; i < p.size(); ++i) {
       if (!is_new(i)) continue;
-      std::ostringstream o;
-      double share = 0.0;
       if (w.kind == Wall::Kind::plane && w.plane.half_u == 0.0 && w.plane.half_v == 0.0 &&
           (p.position[i] - w.plane.point).dot(w.plane.normal) < 0.0) {
-        share = std::numeric_limits<double>::infinity();
-        o << where(i) << " is behind wall '" << w.name << "' (its centre on the side the normal points away "
-          << "from: is the normal the wrong way?)";
-      } else if (const auto hit = w.hit(p.position[i], p.radius[i])) {
-        share = hit->overlap / p.radius[i];
-        if (!(share > limit)) continue;
-        o << where(i) << " overlaps wall '" << w.name << "' by " << hit->overlap << " m, " << 100.0 * share
-          << " % of its radius";
-      } else {
-        continue;
-      }
-      ++count;
-      if (share > worst) {
-        worst = share;
-        worst_text = o.str();
+        note(std::numeric_limits<double>::infinity(), [&](std::ostream& o) {
+          o << where(i) << " is behind wall '" << w.name << "' (its centre on the side the normal points away "
+            << "from: is the normal the wrong way?)";
+        });
+      } else if (const auto hit = w.hit(p.position[i], p.radius[i]); hit && hit->overlap / p.radius[i] > limit) {
+        note(hit->overlap / p.radius[i], [&](std::ostream& o) {
+          o << where(i) << " overlaps wall '" << w.name << "' by " << hit->overlap << " m, "
+            << 100.0 * hit->overlap / p.radius[i] << " % of its radius";
+        });
       }
     }
   // Tools: the mesh contacts of each new particle among its candidate triangles.
@@ -377,14 +374,10 @@ void Engine::check_start_overlaps(std::int64_t first_id) const {
       for (const MeshContact& mc : found) deepest = std::max(deepest, mc.overlap);
       const double share = deepest / p.radius[i];
       if (!(share > limit)) continue;
-      ++count;
-      if (share > worst) {
-        worst = share;
-        std::ostringstream o;
+      note(share, [&](std::ostream& o) {
         o << where(i) << " overlaps tool '" << tool.name << "' by " << deepest << " m, " << 100.0 * share
           << " % of its radius";
-        worst_text = o.str();
-      }
+      });
     }
   }
   if (count == 0) return;
