@@ -72,6 +72,11 @@ struct WallHandle {
   Index wall;
 };
 
+struct SinkHandle {
+  SceneSim* sim;
+  Index sink;
+};
+
 WallHandle& self_wall(lua_State* L) {
   auto* wall = static_cast<WallHandle*>(luaL_testudata(L, 1, wall_metatable));
   if (!wall) throw ArgError("call it on a wall with a colon, wall:method(); got " + describe_value(L, 1));
@@ -308,6 +313,31 @@ Options read_contact_options(lua_State* L, const Args& args, const ContactLaw& l
   return options;
 }
 
+/// The `domain` table of firn.simulation (on the stack top) under its schema.
+Domain read_domain(lua_State* L) {
+  Args args(L, lua_gettop(L), schema_of("simulation domain"));
+  Domain domain;
+  domain.min = args.vec3("min");
+  domain.max = args.vec3("max");
+  const char* axes[3] = {"x", "y", "z"};
+  const auto face = [](const std::string& word) {
+    return word == "remove" ? DomainFace::remove : word == "periodic" ? DomainFace::periodic : DomainFace::open;
+  };
+  for (int a = 0; a < 3; ++a) {
+    const std::string text = args.string(axes[a]);
+    const auto slash = text.find('/');
+    const std::string lower = text.substr(0, slash), upper = slash == std::string::npos ? lower : text.substr(slash + 1);
+    domain.faces[static_cast<std::size_t>(2 * a)] = face(lower);
+    domain.faces[static_cast<std::size_t>(2 * a + 1)] = face(upper);
+  }
+  try {
+    domain.validate();
+  } catch (const Error& e) {
+    throw ArgError(std::string("key 'domain': ") + e.what());
+  }
+  return domain;
+}
+
 int firn_simulation(lua_State* L) {
   SceneContext& context = SceneContext::of(L);
   Args args(L, 1, schema_of("firn.simulation"));
@@ -325,6 +355,11 @@ int firn_simulation(lua_State* L) {
   config.max_start_overlap = args.number("start_overlap");
   config.sort_every = static_cast<int>(args.integer("sort_every"));
   config.threads = context.options.threads;
+  if (args.has("domain")) {
+    args.push("domain");
+    config.domain = read_domain(L);
+    lua_pop(L, 1);
+  }
 
   const std::string contact = args.string("contact");
   std::unique_ptr<ContactLaw> law;
@@ -503,6 +538,20 @@ int sim_pack(lua_State* L) {
   if (method == "settling") request.method = PackingMethod::settling;
   else if (method != "deposition")
     throw ArgError("key 'method' = \"" + method + "\" is not a packing method: use \"deposition\" or \"settling\"");
+  // In a periodic domain a box that spans a periodic axis (x or y) is packed periodic across it.
+  const Domain& domain = sim.simulation->config().domain;
+  if (domain.any_periodic() && request.region.kind == PackingRegion::Kind::box) {
+    const PeriodicBox box = domain.periodic_box();
+    for (int a = 0; a < 3; ++a) {
+      if (!box.periodic(a)) continue;
+      const double tolerance = 1e-9 * box.length[a];
+      if (std::abs(request.region.min[a] - domain.min[a]) <= tolerance &&
+          std::abs(request.region.max[a] - domain.max[a]) <= tolerance) {
+        request.periodic.origin = box.origin;
+        request.periodic.length[a] = box.length[a];
+      }
+    }
+  }
   // The count the target density asks for: region volume x density / a sphere's mass.
   const double sphere_mass = request.particle_density * std::numbers::pi / 6.0 * std::pow(request.diameter, 3);
   // Above 2e7 the generator refuses with a message about units, which says more.
@@ -520,7 +569,8 @@ int sim_pack(lua_State* L) {
                 "pack: %lld particles, density %.1f kg/m3 (target %s), solid fraction %.3f, coordination %.2f%s",
                 static_cast<long long>(count), packing.achieved_density, format_number(request.target_density).c_str(),
                 packing.solid_fraction, packing.coordination_number,
-                request.method == PackingMethod::settling ? " (settled)" : "");
+                request.method == PackingMethod::settling ? (request.periodic.any() ? " (settled, periodic)" : " (settled)")
+                                                          : "");
   sim.context.info << line << "\n" << std::flush;
 
   push_group(L, first, count);
@@ -669,6 +719,37 @@ int sim_cylinder(lua_State* L) {
   return push_wall(L, sim, std::move(wall));
 }
 
+int sim_sink(lua_State* L) {
+  SceneSim& sim = self_sim(L);
+  Args args(L, 2, schema_of("sim:sink"));
+  Sink sink;
+  sink.name = args.has("name") ? args.string("name") : "";
+  sink.region = args.region("region");
+  const Index index = sim.simulation->add_sink(std::move(sink));
+  new_userdata(L, sink_metatable, SinkHandle{&sim, index});
+  return 1;
+}
+
+SinkHandle& self_sink(lua_State* L) {
+  auto* sink = static_cast<SinkHandle*>(luaL_testudata(L, 1, sink_metatable));
+  if (!sink) throw ArgError("call it on a sink with a colon, sink:removed(); got " + describe_value(L, 1));
+  return *sink;
+}
+
+int sink_removed(lua_State* L) {
+  const SinkHandle& handle = self_sink(L);
+  lua_pushinteger(L, static_cast<lua_Integer>(
+                         handle.sim->simulation->sinks().at(static_cast<std::size_t>(handle.sink)).removed));
+  return 1;
+}
+
+int sink_tostring(lua_State* L) {
+  const SinkHandle& handle = self_sink(L);
+  lua_pushstring(L, ("firn sink '" + handle.sim->simulation->sinks().at(static_cast<std::size_t>(handle.sink)).name +
+                     "'").c_str());
+  return 1;
+}
+
 int wall_force(lua_State* L) {
   const WallHandle& handle = self_wall(L);
   push_vec3(L, handle.sim->simulation->walls().at(static_cast<std::size_t>(handle.wall)).force);
@@ -707,11 +788,13 @@ void install_bindings(lua_State* L) {
              {"sim:bond", "bond", sim_bond},
              {"sim:plane", "plane", sim_plane},
              {"sim:cylinder", "cylinder", sim_cylinder},
+             {"sim:sink", "sink", sim_sink},
              {"sim:tool", "tool", sim_tool}};
   for (const Binding& b : run_methods()) sim_methods.push_back(b);
   new_class(L, simulation_metatable, sim_methods, {"tostring", "__tostring", sim_tostring});
   new_class(L, wall_metatable, {{"wall:force", "force", wall_force}, {"wall:name", "name", wall_name}},
             {"tostring", "__tostring", wall_tostring});
+  new_class(L, sink_metatable, {{"sink:removed", "removed", sink_removed}}, {"tostring", "__tostring", sink_tostring});
   install_tool_class(L);
 
   // Materials read back their fields (ice.density) through an __index function.

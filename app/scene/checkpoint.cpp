@@ -19,7 +19,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* file_name = "checkpoint.firn";
-constexpr std::uint32_t format_version = 2;  // 2: sections with checksums, input files
+constexpr std::uint32_t format_version = 3;  // 2: sections with checksums, input files; 3: sinks, removals
 // particle_entry: a sim:particle call, its result as 10 numbers (81 bytes, not the 294 of a
 // generic entry): a script that reads every sphere between runs grows the journal by that.
 enum Entry : std::uint8_t { call_entry = 1, run_end_entry = 2, particle_entry = 3 };
@@ -772,7 +772,8 @@ int Checkpoints::replayed_query(lua_State* L, const char* name) {
   // are missing), so they are answered from the journal without running.
   static constexpr std::string_view queries[] = {
       "sim:time",  "sim:step_count", "sim:particle_count", "sim:kinetic_energy", "sim:max_speed", "sim:particle",
-      "wall:force", "tool:force",    "tool:torque",        "tool:position",      "tool:velocity", "tool:bounds"};
+      "wall:force", "tool:force",    "tool:torque",        "tool:position",      "tool:velocity", "tool:bounds",
+      "sink:removed", "sim:removed"};
   if (mode_ != Mode::replay || loaded_->replay->at_end() || !script_outside_runs()) return -1;
   if (std::find(std::begin(queries), std::end(queries), std::string_view(name)) == std::end(queries)) return -1;
   const int results = journaled_call(name, -1);

@@ -56,8 +56,8 @@ struct ParticleOutput {
 };
 
 struct RecordColumn {
-  enum class Source { time, step, kinetic_energy, max_speed, particles, contacts, bonds_intact, bonds_broken, function,
-                      tool };
+  enum class Source { time, step, kinetic_energy, max_speed, particles, removed, contacts, bonds_intact, bonds_broken,
+                      function, tool };
   Source source;
   std::string name;
   int function_ref = LUA_NOREF;  ///< Source::function: the Lua function in the registry

@@ -94,7 +94,8 @@ RecordColumn builtin_column(const SceneSim& sim, const std::string& name, const 
       {"time", Source::time, "s"},          {"step", Source::step, "-"},
       {"kinetic_energy", Source::kinetic_energy, "J"}, {"bonds_intact", Source::bonds_intact, "-"},
       {"bonds_broken", Source::bonds_broken, "-"},     {"max_speed", Source::max_speed, "m/s"},
-      {"particles", Source::particles, "-"},          {"contacts", Source::contacts, "-"}};
+      {"particles", Source::particles, "-"},          {"contacts", Source::contacts, "-"},
+      {"removed", Source::removed, "-"}};
   for (const auto& builtin : sources)
     if (name == builtin.name) return {builtin.source, column_name(name, builtin.unit), LUA_NOREF};
   throw ArgError("key 'columns' entry " + std::to_string(entry) + ": unknown column '" + name + "'" +
@@ -189,6 +190,10 @@ int sim_particle_count(lua_State* L) {
   lua_pushinteger(L, static_cast<lua_Integer>(self_sim(L).simulation->particles().size()));
   return 1;
 }
+int sim_removed(lua_State* L) {
+  lua_pushinteger(L, static_cast<lua_Integer>(self_sim(L).simulation->stats().removed));
+  return 1;
+}
 int sim_kinetic_energy(lua_State* L) {
   lua_pushnumber(L, self_sim(L).simulation->kinetic_energy());
   return 1;
@@ -233,6 +238,7 @@ std::vector<Binding> run_methods() {
           {"sim:time", "time", sim_time},
           {"sim:step_count", "step_count", sim_step_count},
           {"sim:particle_count", "particle_count", sim_particle_count},
+          {"sim:removed", "removed", sim_removed},
           {"sim:kinetic_energy", "kinetic_energy", sim_kinetic_energy},
           {"sim:max_speed", "max_speed", sim_max_speed},
           {"sim:particle", "particle", sim_particle},

@@ -75,8 +75,9 @@ class ProgressLine {
     particle_steps_ += static_cast<double>(steps) * static_cast<double>(particles);
   }
 
-  /// `bonds`: intact and total, shown when the scene has bonds.
-  void update(double time, std::size_t intact = 0, std::size_t bonds = 0) {
+  /// `bonds`: intact and total, shown when the scene has bonds; `removed`: particles removed by the
+  /// domain and the sinks, shown once there are some.
+  void update(double time, std::size_t intact = 0, std::size_t bonds = 0, std::size_t removed = 0) {
     if (seconds_since(last_) < interval_) return;
     last_ = Clock::now();
     const double elapsed = seconds_since(start_);
@@ -88,6 +89,7 @@ class ProgressLine {
          << "), " << format_quantity(rate) << " steps/s, " << format_quantity(particle_steps_ / elapsed)
          << " particle-steps/s, " << format_duration(left) << " left";
     if (bonds > 0) out_ << ", bonds broken " << bonds - intact << " of " << bonds;
+    if (removed > 0) out_ << ", " << removed << " particles removed";
     out_ << std::endl;
   }
 
@@ -132,6 +134,7 @@ double column_value(SceneSim& sim, const Record& record, RecordColumn& column) {
     case Source::bonds_broken: return static_cast<double>(s.bonds().size() - s.bonds().intact());
     case Source::max_speed: return s.max_speed();
     case Source::particles: return static_cast<double>(s.particles().size());
+    case Source::removed: return static_cast<double>(s.stats().removed);
     case Source::contacts:
       return static_cast<double>(s.stats().pairs_touching + s.stats().wall_touching + s.stats().tool_touching);
     case Source::tool: {
@@ -200,7 +203,7 @@ void fire_due_events(SceneSim& sim) {
       const std::vector<int> intact = s.intact_bond_count();
       output.writer->write(s.particles(), now, &intact);
       if (!output.bond_writer) output.bond_writer = std::make_unique<io::BondSeriesWriter>(prepared_output_dir(sim), "bonds");
-      output.bond_writer->write(s.particles(), s.bonds(), now);
+      output.bond_writer->write(s.particles(), s.bonds(), now, s.config().domain.periodic_box());
     } else {
       output.writer->write(s.particles(), now);
     }
@@ -295,6 +298,7 @@ void report_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
       << s.bonds().size() << (s.bond_law() ? " (" + s.bond_law()->name() + ")" : std::string()) << "\n"
       << "  walls: " << s.walls().size() << " (" << join(walls) << "), tools: " << s.tools().size() << " ("
       << join(tools) << ")\n"
+      << "  domain: " << s.config().domain.describe() << ", sinks: " << s.sinks().size() << "\n"
       << "  contact law: " << sim.contact << (options.empty() ? "" : " with ") << (options.empty() ? "" : join(options))
       << "\n"
       << "  time step: " << format_quantity(ts.chosen) << " s = " << format_quantity(ts.fraction())
@@ -377,6 +381,7 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
     context.progress << "firn: " << s.particles().size() << " particles, " << s.bonds().size() << " bonds; time step "
                      << format_quantity(ts.chosen) << " s = " << format_quantity(ts.fraction()) << " x critical "
                      << format_quantity(ts.critical) << " s (limited by " << ts.limited_by << ")\n";
+    if (s.config().domain.bounded()) context.progress << "firn: domain " << s.config().domain.describe() << "\n";
   }
   if (!resumed) fire_due_events(sim);  // a resumed run's events at its start had fired
   const std::int64_t left = span.last_step - s.step_count();
@@ -406,7 +411,7 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
     const double wanted = elapsed > 0 ? 0.2 * static_cast<double>(n) / elapsed : 2.0 * static_cast<double>(chunk);
     chunk = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::min(wanted, 2.0 * static_cast<double>(chunk) + 1)));
     fire_due_events(sim);
-    progress.update(s.time(), s.bonds().size() > 0 ? s.bonds().intact() : 0, s.bonds().size());
+    progress.update(s.time(), s.bonds().size() > 0 ? s.bonds().intact() : 0, s.bonds().size(), s.stats().removed);
     if (s.step_count() < span.last_step) checkpoints.between_chunks(sim, span, where);
   }
   flush_records(sim);

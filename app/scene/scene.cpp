@@ -47,7 +47,9 @@ Index SceneSim::particle_index(std::int64_t number) {
     index_of_id_.assign(static_cast<std::size_t>(p.next_id), -1);
     for (std::size_t i = 0; i < p.size(); ++i) index_of_id_[static_cast<std::size_t>(p.id[i])] = static_cast<Index>(i);
   }
-  if (index_of_id_[k] < 0) throw ArgError("particle " + std::to_string(number) + " no longer exists");
+  if (index_of_id_[k] < 0)
+    throw ArgError("particle " + std::to_string(number) +
+                   " no longer exists (removed: it left through a remove face of the domain, or entered a sink)");
   return index_of_id_[k];
 }
 

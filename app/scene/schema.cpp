@@ -146,6 +146,26 @@ std::vector<FunctionSchema> build_schema() {
                 key("at", vec3, "m", "{0, 0, 0}", {}, "where the file's origin goes")},
                "a region handle; its fields read back (kind = \"mesh\", volume, min, max, triangles)"});
 
+  {
+    const auto face_key = [](const char* axis) {
+      KeySpec k = key(axis, string, "", "\"open\"", {},
+                      std::string("what the two faces across ") + axis +
+                          " do: \"open\" (particles may leave), \"remove\" (a particle whose centre leaves is "
+                          "deleted), \"periodic\" (what leaves comes back on the other side), or the lower and the "
+                          "upper face apart, \"remove/open\" or \"open/remove\"");
+      k.choices = {"open", "remove", "periodic", "remove/open", "open/remove"};
+      return k;
+    };
+    s.push_back({"simulation domain",
+                 "The `domain` table of firn.simulation: the box the particles live in, and what each face does "
+                 "(docs/model.md, \"Domain, sinks and periodic boundaries\"). Removal and wrapping happen at list "
+                 "builds, within half the skin of a face. A periodic axis needs 3 x (largest diameter + skin) or "
+                 "more, has no wall across it, and a wall or tool along it spans the whole period.",
+                 {key("min", vec3, "m", required, {}, "lower corner"), key("max", vec3, "m", required, {}, "upper corner"),
+                  face_key("x"), face_key("y"), face_key("z")},
+                 ""});
+  }
+
   s.push_back({"firn.simulation",
                "Creates a simulation with one contact law (loaded from its plugin).",
                {key("timestep", number, "s", "(timestep_fraction x critical)", above(0),
@@ -166,7 +186,9 @@ std::vector<FunctionSchema> build_schema() {
                     "a wall or a tool, as a fraction of the smaller radius; more, or a particle behind an infinite plane "
                     "wall, is refused naming them (a large number allows it)"),
                 key("sort_every", integer, "-", "20", at_least(0),
-                    "re-sort particles for memory locality (recursive bisection) every N neighbour-list builds (0: never)")},
+                    "re-sort particles for memory locality (recursive bisection) every N neighbour-list builds (0: never)"),
+                key("domain", table, "", "(unbounded)", {},
+                    "a `simulation domain` table: the box and what its faces do (open, remove, periodic)")},
                "a simulation object (sim) with the methods below"});
 
   s.push_back({"firn.result",
@@ -202,7 +224,10 @@ std::vector<FunctionSchema> build_schema() {
                "method = \"settling\", a gas settled under its weight: denser), then random "
                "removal that keeps the packing connected, until the density is within 1% of the target. "
                "Prints `pack: N particles, density X kg/m3 (target Y), solid fraction F, coordination C`.",
-               {key("region", region, "", required, {}, "a firn.box, firn.cylinder or firn.mesh_region; every sphere lies inside it"),
+               {key("region", region, "", required, {},
+                    "a firn.box, firn.cylinder or firn.mesh_region; every sphere lies inside it. In a periodic "
+                    "domain, a box spanning a periodic axis (x or y) from face to face is packed periodic across it: "
+                    "no walls there, every centre inside the period (method = \"settling\" only)"),
                 key("diameter", number, "m", required, above(0), "sphere diameter"),
                 key("density", number, "kg/m^3", required, above(0),
                     "target snow density (particles' mass / region volume), met within 1%"),
@@ -264,6 +289,14 @@ std::vector<FunctionSchema> build_schema() {
                 key("velocity", vec3, "m/s", "{0, 0, 0}", {}, "translation velocity"),
                 key("name", string, "", "(plane N)", {}, "name in the output and the check report")},
                "a wall handle"});
+
+  s.push_back({"sim:sink",
+               "Adds a sink: every particle whose centre enters the region is removed (at the next list build), "
+               "with its bonds and contacts; the record's `removed` column counts them.",
+               {key("region", region, "", required, {}, "a firn.box, firn.cylinder or firn.mesh_region"),
+                key("name", string, "", "(sink N)", {}, "name in messages")},
+               "a sink handle: sink:removed() counts what it took"});
+  s.push_back({"sink:removed", "Particles this sink removed since the start.", {}, "integer", true});
 
   s.push_back({"sim:cylinder",
                "Adds a cylinder wall, a container (inside) or a post (outside).",
@@ -363,8 +396,8 @@ std::vector<FunctionSchema> build_schema() {
                          "interval; x y z vx vy vz of its pivot), or {\"name\", function() return number end, "
                          "\"unit\"} (the unit optional); the CSV header adds the unit: time_s, plate_fz_N, "
                          "stress_kPa (see Column names)",
-                         {"time", "step", "kinetic_energy", "max_speed", "particles", "contacts", "bonds_intact",
-                          "bonds_broken"})},
+                         {"time", "step", "kinetic_energy", "max_speed", "particles", "removed", "contacts",
+                          "bonds_intact", "bonds_broken"})},
                ""});
 
   s.push_back({"sim:every",
@@ -384,6 +417,8 @@ std::vector<FunctionSchema> build_schema() {
                "number, s", true});
   s.push_back({"sim:step_count", "Steps taken so far.", {}, "integer", true});
   s.push_back({"sim:particle_count", "Number of particles.", {}, "integer", true});
+  s.push_back({"sim:removed", "Particles removed since the start, by the domain's remove faces and the sinks.", {},
+               "integer", true});
   s.push_back({"sim:kinetic_energy", "Translational plus rotational kinetic energy.", {}, "number, J", true});
   s.push_back({"sim:max_speed", "Highest particle speed.", {}, "number, m/s", true});
   s.push_back({"sim:particle",

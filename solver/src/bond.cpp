@@ -49,16 +49,21 @@ void BondStore::add(Index i, Index j, double length, double min_radius, const Bo
 namespace {
 template <class T>
 void reorder(std::vector<T>& a, const std::vector<std::size_t>& order) {
-  std::vector<T> out(a.size());
+  std::vector<T> out(order.size());
   for (std::size_t k = 0; k < order.size(); ++k) out[k] = a[order[k]];
   a.swap(out);
 }
 }  // namespace
 
 void BondStore::renumber(const std::vector<Index>& new_index_of_old) {
+  std::vector<std::uint8_t> kept(size(), 1);
   for (std::size_t b = 0; b < size(); ++b) {
     Index i = new_index_of_old[static_cast<std::size_t>(first[b])];
     Index j = new_index_of_old[static_cast<std::size_t>(second[b])];
+    if (i < 0 || j < 0) {
+      kept[b] = 0;
+      continue;
+    }
     if (i > j) {
       // i and j swap roles: what acts on "i" is now what acted on the other particle.
       // The normal flips too, so the scalars along it (normal force, twist) keep their values.
@@ -69,8 +74,9 @@ void BondStore::renumber(const std::vector<Index>& new_index_of_old) {
     first[b] = i;
     second[b] = j;
   }
-  std::vector<std::size_t> order(size());
-  std::iota(order.begin(), order.end(), 0);
+  std::vector<std::size_t> order;
+  for (std::size_t b = 0; b < size(); ++b)
+    if (kept[b]) order.push_back(b);
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return first[a] != first[b] ? first[a] < first[b] : second[a] < second[b];
   });

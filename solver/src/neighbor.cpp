@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <limits>
 #include <numeric>
+#include <sstream>
 
 #ifdef FIRN_WITH_OPENMP
 #include <omp.h>
@@ -19,19 +20,36 @@ namespace {
 /// of `mask + 1` buckets (a power of two, about two a particle) by a hash of its integer
 /// coordinates. Its size follows the particles, not their extent: a sphere thrown a kilometre
 /// away costs one bucket entry, where a grid over the bounding box would coarsen every cell. Two
-/// cells may share a bucket; the distance test drops what is not near.
+/// cells may share a bucket; the distance test drops what is not near. A periodic axis has a
+/// whole number of cells (at least 3, each at least `cell` wide) across its period, and its cell
+/// coordinates wrap around.
 struct Grid {
   double cell;
   std::uint64_t mask;
+  PeriodicBox periodic;
+  std::int64_t count[3] = {0, 0, 0};  ///< cells across each periodic axis; 0: not periodic
+  double width[3] = {0.0, 0.0, 0.0};  ///< their width
   std::uint64_t buckets() const { return mask + 1; }
   std::array<std::int64_t, 3> coord(const Vec3& x) const {
     std::array<std::int64_t, 3> c;
     for (int a = 0; a < 3; ++a) {
+      if (count[a] > 0) {
+        const double k = std::floor((x[a] - periodic.origin[a]) / width[a]);
+        const std::int64_t whole = k >= -1e15 && k <= 1e15 ? static_cast<std::int64_t>(k) : 0;
+        c[a] = ((whole % count[a]) + count[a]) % count[a];
+        continue;
+      }
       const double k = std::floor(x[a] / cell);
       // Far beyond any scene (or not a number: the watchdog stops such a run first), one cell.
       c[a] = k >= -1e15 && k <= 1e15 ? static_cast<std::int64_t>(k) : 0;
     }
     return c;
+  }
+  /// The cell coordinate `step` cells from c on axis a (around a periodic axis).
+  std::int64_t neighbour(std::int64_t c, int a, std::int64_t step) const {
+    std::int64_t k = c + step;
+    if (count[a] > 0) k = k < 0 ? k + count[a] : k >= count[a] ? k - count[a] : k;
+    return k;
   }
   std::uint64_t bucket(std::int64_t x, std::int64_t y, std::int64_t z) const {
     std::uint64_t h = static_cast<std::uint64_t>(x) * 0x9E3779B97F4A7C15ull ^
@@ -63,11 +81,25 @@ Box box_of(std::size_t count, const Position& position) {
   return b;
 }
 
-/// The hashed grid for `particles` particles with cells `cell` wide.
-Grid make_grid(std::size_t particles, double cell) {
+/// The hashed grid for `particles` particles with cells `cell` wide (at least), wrapping around
+/// the periodic axes; throws Error for a period under 3 cells.
+Grid make_grid(std::size_t particles, double cell, const PeriodicBox& periodic) {
   std::uint64_t buckets = 64;
   while (buckets < 2 * static_cast<std::uint64_t>(particles)) buckets *= 2;
-  return Grid{cell, buckets - 1};
+  Grid g{cell, buckets - 1, periodic};
+  for (int a = 0; a < 3; ++a) {
+    if (!periodic.periodic(a)) continue;
+    const double across = std::floor(periodic.length[a] / cell);
+    if (!(across >= 3.0)) {
+      std::ostringstream o;
+      o << "the periodic " << "xyz"[a] << " axis is " << periodic.length[a] << " m long, less than 3 times the "
+        << "neighbour search's reach of " << cell << " m (the largest diameter plus the skin): widen the domain";
+      throw Error(o.str());
+    }
+    g.count[a] = static_cast<std::int64_t>(std::min(across, 1e6));
+    g.width[a] = periodic.length[a] / static_cast<double>(g.count[a]);
+  }
+  return g;
 }
 
 }  // namespace
@@ -89,7 +121,8 @@ void NeighborList::build(const ParticleStore& p) {
   ++builds_;
   if (n == 0) return;
   const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
-  const Grid g = make_grid(n, 2.0 * rmax + skin);
+  const Grid g = make_grid(n, 2.0 * rmax + skin, periodic);
+  const bool wraps = periodic.any();
 
   // Counting sort of the particles into their cells' buckets.
   std::vector<std::uint64_t> cell_of(n);
@@ -132,7 +165,7 @@ void NeighborList::build(const ParticleStore& p) {
       for (std::int64_t dz = -1; dz <= 1; ++dz) {
         for (std::int64_t dy = -1; dy <= 1; ++dy) {
           for (std::int64_t dx = -1; dx <= 1; ++dx) {
-            const std::uint64_t cell = g.bucket(c[0] + dx, c[1] + dy, c[2] + dz);
+            const std::uint64_t cell = g.bucket(g.neighbour(c[0], 0, dx), g.neighbour(c[1], 1, dy), g.neighbour(c[2], 2, dz));
             const Index begin = cell_start_[cell], end = cell_start_[cell + 1];
             if (mine.size() < found + static_cast<std::size_t>(end - begin))
               mine.resize(2 * (found + static_cast<std::size_t>(end - begin)));
@@ -141,7 +174,9 @@ void NeighborList::build(const ParticleStore& p) {
             for (Index k = begin; k < end; ++k) {
               const Index j = cell_particles_[static_cast<std::size_t>(k)];
               const double reach = ri + p.radius[static_cast<std::size_t>(j)] + skin;
-              const bool near = (p.position[static_cast<std::size_t>(j)] - xi).squaredNorm() < reach * reach;
+              Vec3 d = p.position[static_cast<std::size_t>(j)] - xi;
+              if (wraps) d = periodic.nearest_image(d);
+              const bool near = d.squaredNorm() < reach * reach;
               mine[found] = j;
               found += static_cast<std::size_t>(near & (j > i));
             }
@@ -169,13 +204,14 @@ void NeighborList::build(const ParticleStore& p) {
   }
 }
 
-std::vector<std::pair<Index, Index>> NeighborList::brute_force(const ParticleStore& p, double skin) {
+std::vector<std::pair<Index, Index>> NeighborList::brute_force(const ParticleStore& p, double skin,
+                                                               const PeriodicBox& periodic) {
   std::vector<std::pair<Index, Index>> pairs;
   const std::size_t n = p.size();
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = i + 1; j < n; ++j) {
       const double reach = p.radius[i] + p.radius[j] + skin;
-      if ((p.position[i] - p.position[j]).squaredNorm() < reach * reach)
+      if (periodic.nearest_image(p.position[i] - p.position[j]).squaredNorm() < reach * reach)
         pairs.emplace_back(static_cast<Index>(i), static_cast<Index>(j));
     }
   return pairs;

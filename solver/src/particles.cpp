@@ -28,14 +28,14 @@ Index ParticleStore::add(const Vec3& x, double r, double density, Index material
 namespace {
 template <class Array>
 void apply(Array& a, const std::vector<Index>& order, Array& scratch) {
-  scratch.resize(a.size());
+  scratch.resize(order.size());
   for (std::size_t k = 0; k < order.size(); ++k) scratch[k] = a[static_cast<std::size_t>(order[k])];
   a.swap(scratch);
 }
 }  // namespace
 
 void ParticleStore::permute(const std::vector<Index>& order) {
-  if (order.size() != size()) throw Error("ParticleStore::permute: order has the wrong size");
+  if (order.size() > size()) throw Error("ParticleStore::permute: order is longer than the store");
   Vec3Array sv;
   std::vector<double> sd;
   std::vector<Index> si;

@@ -27,7 +27,8 @@ constexpr double skin = 0.3;
 
 class Settling {
  public:
-  Settling(const PackingRegion& region, double diameter, std::uint64_t seed) : region_(region), d_(diameter) {
+  Settling(const PackingRegion& region, double diameter, std::uint64_t seed, const PeriodicBox& periodic)
+      : region_(region), d_(diameter) {
     cylinder_ = region.kind == PackingRegion::Kind::cylinder;
     origin_ = cylinder_ ? region.base : region.min;
     height_ = (region.top() - region.bottom()) / d_;
@@ -37,6 +38,9 @@ class Settling {
     } else {
       size_ = (region.max - region.min) / d_;
       area_ = size_.x() * size_.y();
+      // The periodic axes in diameters, from the box's corner.
+      for (int a = 0; a < 2; ++a)
+        if (periodic.periodic(a)) box_.length[a] = size_[a];
     }
     const double area = area_;
     // Spheres enough for a random close packing to stand a few diameters above the top,
@@ -54,8 +58,8 @@ class Settling {
         const double phi = 2.0 * pi * random.uniform();
         p = Vec3(r * std::cos(phi), r * std::sin(phi), 0.0);
       } else {
-        p = Vec3(half + std::max(0.0, size_.x() - shell) * random.uniform(),
-                 half + std::max(0.0, size_.y() - shell) * random.uniform(), 0.0);
+        for (int a = 0; a < 2; ++a)
+          p[a] = box_.periodic(a) ? size_[a] * random.uniform() : half + std::max(0.0, size_[a] - shell) * random.uniform();
       }
       p.z() = half + std::max(0.0, gas_height - shell) * random.uniform();
     }
@@ -85,7 +89,17 @@ class Settling {
     if (lid_ < height_ + 1.0)  // the spheres' count is meant to fill well past the top
       throw std::logic_error("settled pile " + std::to_string(lid_) + " diameters high, under the region's top");
     std::vector<Vec3> inside;
-    for (const Vec3& p : x_) {
+    for (Vec3 p : x_) {
+      if (box_.any()) {
+        // Across a periodic axis every centre in the period is kept; the other axes cut as usual.
+        p = box_.wrap(p);
+        Vec3 c = origin_ + d_ * p;
+        Vec3 probe = c;
+        for (int a = 0; a < 2; ++a)
+          if (box_.periodic(a)) probe[a] = region_.min[a] + 0.5 * (region_.max[a] - region_.min[a]);
+        if (region_.contains_sphere(probe, 0.5 * d_, 1e-9 * d_)) inside.push_back(c);
+        continue;
+      }
       const Vec3 c = origin_ + d_ * p;
       if (region_.contains_sphere(c, 0.5 * d_, 1e-9 * d_)) inside.push_back(c);
     }
@@ -95,7 +109,9 @@ class Settling {
 
  private:
   void rebuild() {
-    pairs_ = pairs_within(x_, shell + skin);
+    if (box_.any())
+      for (Vec3& p : x_) p = box_.wrap(p);
+    pairs_ = pairs_within(x_, shell + skin, box_);
     reference_ = x_;
   }
 
@@ -112,7 +128,7 @@ class Settling {
     for (Vec3& f : f_) f = Vec3(0, 0, -weight);
     lid_force_ = -pressure * area_;
     for (const auto& [i, j] : pairs_) {
-      const Vec3 d = x_[i] - x_[j];
+      const Vec3 d = box_.nearest_image(x_[i] - x_[j]);
       const double r2 = d.squaredNorm();
       if (r2 >= shell * shell) continue;
       const double r = std::sqrt(r2);
@@ -141,6 +157,7 @@ class Settling {
         }
       } else {
         for (int a = 0; a < 2; ++a) {
+          if (box_.periodic(a)) continue;  // no walls across a periodic axis
           f[a] += std::max(0.0, half - p[a]);
           f[a] -= std::max(0.0, p[a] - (size_[a] - half));
         }
@@ -208,7 +225,10 @@ class Settling {
   /// The closest centres' distance (diameters), or 1 when none are closer than one.
   double closest_distance() const {
     double closest2 = 1.0;
-    for (const auto& [i, j] : pairs_within(x_, 1.0)) closest2 = std::min(closest2, (x_[i] - x_[j]).squaredNorm());
+    std::vector<Vec3> x = x_;
+    for (Vec3& p : x) p = box_.wrap(p);
+    for (const auto& [i, j] : pairs_within(x, 1.0, box_))
+      closest2 = std::min(closest2, box_.nearest_image(x[i] - x[j]).squaredNorm());
     return std::sqrt(closest2);
   }
 
@@ -226,6 +246,7 @@ class Settling {
   Vec3 origin_ = Vec3::Zero(), size_ = Vec3::Zero();
   double radius_ = 0.0, height_ = 0.0, fill_ = 0.0, area_ = 0.0;
   double lid_ = 0.0, lid_force_ = 0.0;  ///< the lid's height (its plane) and the net force on it
+  PeriodicBox box_;  ///< the periodic axes, in diameters from the corner (none: walls on every side)
   std::vector<Vec3> x_, v_, f_, reference_;
   std::vector<std::pair<Index, Index>> pairs_;
   std::size_t iterations_ = 0;
@@ -233,8 +254,9 @@ class Settling {
 
 }  // namespace
 
-std::vector<Vec3> settle_in(const PackingRegion& region, double diameter, std::uint64_t seed) {
-  return Settling(region, diameter, seed).run();
+std::vector<Vec3> settle_in(const PackingRegion& region, double diameter, std::uint64_t seed,
+                            const PeriodicBox& periodic) {
+  return Settling(region, diameter, seed, periodic).run();
 }
 
 }  // namespace firn::detail

@@ -10,7 +10,10 @@ namespace firn::detail {
 /// Fills a box or cylinder region with spheres settled under their weight (see
 /// settle_spheres in packing.hpp) and returns the centres wholly inside it, lowest first.
 /// The region and diameter are checked by the caller.
-std::vector<Vec3> settle_in(const PackingRegion& region, double diameter, std::uint64_t seed);
+/// On `periodic`'s axes (a box region spanning them) there are no walls: the spheres meet across the
+/// faces, and every centre inside the period is kept.
+std::vector<Vec3> settle_in(const PackingRegion& region, double diameter, std::uint64_t seed,
+                            const PeriodicBox& periodic = {});
 
 /// The spheres' centres sit this fraction of a diameter apart at least (minimised as spheres
 /// of (1 + shell_gap) diameters): the settled spheres do not overlap.

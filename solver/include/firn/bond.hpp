@@ -2,6 +2,7 @@
 // Bonds between particles (sintered snow) and the bond-law plugin interface.
 // A bond law is a plugin like a contact law; the solver hands it whole blocks
 // of bonds. Bonds that break stay in the store (state broken) for the output.
+#include <firn/domain.hpp>
 #include <firn/lanes.hpp>
 #include <firn/options.hpp>
 #include <firn/particles.hpp>
@@ -45,7 +46,8 @@ struct BondStore {
   /// Adds an unloaded bond between particles i and j at distance `length`.
   void add(Index i, Index j, double length, double min_radius, const BondParameters& p);
   /// Follows a re-sort of the particles (new index of each old one), keeping
-  /// first < second and the bonds ordered by first (the solver's threads rely on it).
+  /// first < second and the bonds ordered by first (the solver's threads rely on it). A bond
+  /// of a particle whose new index is negative (removed) is removed with it.
   void renumber(const std::vector<Index>& new_index_of_old);
 };
 
@@ -65,6 +67,7 @@ struct BondBlock {
   double dt;
   double time;              ///< time at the end of this step (break times)
   std::size_t newly_broken = 0;  ///< out
+  const PeriodicBox* periodic = nullptr;  ///< the domain's periodic axes, or nullptr: none
 };
 
 /// `lanes` bonds as a law sees them: geometry in the world frame, from the spheres' present

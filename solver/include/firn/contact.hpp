@@ -3,6 +3,7 @@
 // ResultLanes, the history and coefficient helpers), the blocks of pairs and wall contacts the
 // solver hands a law, and the virtual interface (ContactLaw), called once per block. To write a
 // law, see firn/contact_law.hpp and docs/plugins.md.
+#include <firn/domain.hpp>
 #include <firn/lanes.hpp>
 #include <firn/material.hpp>
 #include <firn/options.hpp>
@@ -106,12 +107,14 @@ struct LaneRows {
 /// The two particles i and j of W pairs (contacts or bonds), gathered from the store.
 template <int W = lanes>
 struct ParticlePairLanes {
-  Vec3Of<W> d{};  ///< xi - xj
+  Vec3Of<W> d{};  ///< xi - xj (between nearest images on a periodic domain's axes)
   Vec3Of<W> vi{}, vj{}, wi{}, wj{};
   LaneOf<W> ri{}, rj{}, mi{}, mj{};
 
-  FIRN_LANE_INLINE void load(const ParticleStore& p, const Index* i, const Index* j) {
+  FIRN_LANE_INLINE void load(const ParticleStore& p, const Index* i, const Index* j,
+                             const PeriodicBox* periodic = nullptr) {
     d = gather_vec3s<W>(p.position.data(), i) - gather_vec3s<W>(p.position.data(), j);
+    if (periodic) periodic->nearest_image<W>(d);
     vi = gather_vec3s<W>(p.velocity.data(), i);
     vj = gather_vec3s<W>(p.velocity.data(), j);
     wi = gather_vec3s<W>(p.angular_velocity.data(), i);
@@ -149,6 +152,7 @@ struct PairBlock {
   const std::size_t* second_slot;  ///< per pair of the block
   double dt;
   std::size_t touching = 0;  ///< out: pairs in contact in this block
+  const PeriodicBox* periodic = nullptr;  ///< the domain's periodic axes, or nullptr: none
 };
 
 /// One contact of a particle with a wall or a tool, geometry computed by the solver.

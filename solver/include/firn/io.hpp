@@ -65,11 +65,14 @@ class ParticleSeriesWriter {
 
 /// Writes bonds as lines, DIR/NAME_000000.vtp, ... and DIR/NAME.pvd, with cell arrays
 /// broken (0/1), break_time, stress_ratio, normal_force, shear_force, twist_moment,
-/// bend_moment and radius. Broken bonds are kept, so ParaView shows where snow failed.
+/// bend_moment and radius. Broken bonds are kept, so ParaView shows where snow failed. In a
+/// periodic domain a bond across a periodic face is drawn from its first particle to the nearest
+/// image of its second: it sticks out of the box by at most its length, instead of crossing it.
 class BondSeriesWriter {
  public:
   BondSeriesWriter(std::filesystem::path dir, std::string name = "bonds");
-  std::filesystem::path write(const ParticleStore& particles, const BondStore& bonds, double time);
+  std::filesystem::path write(const ParticleStore& particles, const BondStore& bonds, double time,
+                              const PeriodicBox& periodic = {});
   std::size_t frames() const { return index_.size(); }
   PvdIndex& index() { return index_; }
 

@@ -3,7 +3,9 @@
 // (Ri + Rj + skin); the list is rebuilt only when some particle has moved more
 // than half the skin since the last build. Works in an unbounded domain: the grid's
 // cells are hashed into about two buckets a particle, so its cost follows the particle
-// count, not how far apart the particles are.
+// count, not how far apart the particles are. On periodic axes the cells wrap around and the
+// pairs are found between nearest images.
+#include <firn/domain.hpp>
 #include <firn/particles.hpp>
 
 #include <cstdint>
@@ -18,6 +20,9 @@ class NeighborList {
 
   double skin = 0.0;
   int threads = 0;  ///< OpenMP threads for the build; 0: the default
+  /// The periodic axes: pairs are found across them, between nearest images. Each must be at
+  /// least 3 x (2 rmax + skin) long, else build() throws Error naming the axis.
+  PeriodicBox periodic;
 
   /// True when a particle has moved more than skin/2 since the last build
   /// (or the particle count changed).
@@ -36,8 +41,9 @@ class NeighborList {
 
   std::size_t builds() const { return builds_; }
 
-  /// Brute-force reference used by the tests.
-  static std::vector<std::pair<Index, Index>> brute_force(const ParticleStore& p, double skin);
+  /// Brute-force reference used by the tests (nearest images on `periodic`'s axes).
+  static std::vector<std::pair<Index, Index>> brute_force(const ParticleStore& p, double skin,
+                                                          const PeriodicBox& periodic = {});
 
   /// An order of the particles that keeps neighbours close in memory and cuts well between
   /// threads: slabs `slab` thick (the list's cell) across the longest side of the particles'

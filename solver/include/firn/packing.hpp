@@ -5,6 +5,7 @@
 // disconnect the packing, until the target snow density is reached. Pairs closer
 // than the bonding distance (1.1 diameters) form the connectivity graph, and later
 // the bonds. Also: reading a packing someone else made (micro-tomography, ...).
+#include <firn/domain.hpp>
 #include <firn/mesh.hpp>
 #include <firn/types.hpp>
 
@@ -56,6 +57,9 @@ struct PackingRequest {
   double particle_density = 917;   ///< ice, kg/m^3
   double bond_distance = 1.1;      ///< connectivity distance in diameters (>= 1)
   std::uint64_t seed = 1;
+  /// Periodic axes (x and y only, a box region spanning each period from its origin): packed with
+  /// no walls across them, the spheres meeting across the faces; only by settling.
+  PeriodicBox periodic;
 };
 
 struct PackingResult {
@@ -95,7 +99,8 @@ std::vector<Vec3> deposit_spheres(const PackingRegion& region, double diameter, 
 /// reached 0.62, 570 kg/m3), cut at the region's top. The spheres do not overlap: they
 /// are minimised 0.2 % larger. A mesh region is settled as its bounding box and cut as
 /// deposit_spheres does. Deterministic for a seed. Throws Error as deposit_spheres does.
-std::vector<Vec3> settle_spheres(const PackingRegion& region, double diameter, std::uint64_t seed);
+std::vector<Vec3> settle_spheres(const PackingRegion& region, double diameter, std::uint64_t seed,
+                                 const PeriodicBox& periodic = {});
 
 /// Deposition (or settling), then seeded random removal that keeps the graph of pairs closer than
 /// bond_distance x diameter connected (it never removes an articulation point), until
@@ -109,8 +114,10 @@ std::vector<Vec3> settle_spheres(const PackingRegion& region, double diameter, s
 PackingResult generate_packing(const PackingRequest& request);
 
 /// Pairs (i, j), i < j, whose centres are closer than `distance` (up to a relative
-/// 1e-9, so that spheres touching at exactly `distance` count), in increasing order.
-std::vector<std::pair<Index, Index>> pairs_within(const std::vector<Vec3>& centres, double distance);
+/// 1e-9, so that spheres touching at exactly `distance` count), in increasing order. On
+/// `periodic`'s axes (each at least 3 x distance long, centres inside the box) between nearest images.
+std::vector<std::pair<Index, Index>> pairs_within(const std::vector<Vec3>& centres, double distance,
+                                                  const PeriodicBox& periodic = {});
 
 /// A packing read from a file.
 struct PackingFile {

@@ -28,7 +28,8 @@ struct ParticleStore {
   Index add(const Vec3& x, double r, double density, Index material_id,
             const Vec3& v = Vec3::Zero(), const Vec3& w = Vec3::Zero());
 
-  /// Reorders every array so that new index k holds old particle order[k].
+  /// Reorders every array so that new index k holds old particle order[k]; the particles that
+  /// `order` leaves out are removed.
   void permute(const std::vector<Index>& order);
 
   void clear_forces();

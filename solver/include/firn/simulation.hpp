@@ -4,7 +4,9 @@
 // callers step it and read it.
 #include <firn/bond.hpp>
 #include <firn/contact.hpp>
+#include <firn/domain.hpp>
 #include <firn/neighbor.hpp>
+#include <firn/packing.hpp>
 #include <firn/state_stream.hpp>
 #include <firn/timestep.hpp>
 #include <firn/tool.hpp>
@@ -38,6 +40,17 @@ struct SimulationConfig {
   /// Infinity: not checked (the solver's own default; the scene layer sets 0.01).
   double max_start_overlap = std::numeric_limits<double>::infinity();
   int threads = 0;                    ///< 0 leaves OpenMP's default
+  /// The box the particles live in and what each face does (firn/domain.hpp); every face open
+  /// (the default): unbounded. Particles that leave through a remove face are deleted at the next
+  /// list build (within half the skin of the face).
+  Domain domain;
+};
+
+/// A region that removes every particle whose centre enters it (at the next list build).
+struct Sink {
+  std::string name;
+  PackingRegion region;
+  std::size_t removed = 0;  ///< particles it removed since the start
 };
 
 /// Wall-clock seconds spent per phase, and counters.
@@ -48,6 +61,7 @@ struct StepStats {
   std::size_t tool_candidates = 0;  ///< (particle, triangle) candidates of the tools at the last list build
   double bonds = 0;            ///< seconds in the bond pass (inside `pairs`' parallel region)
   std::size_t bonds_broken = 0;  ///< bonds broken since the start
+  std::size_t removed = 0;       ///< particles removed since the start (remove faces and sinks)
 };
 
 /// The watchdog stopped a run that blew up (see Simulation::check_state).
@@ -91,6 +105,10 @@ class Simulation {
   Index add_wall(Wall wall);
   std::vector<Wall>& walls();
   const std::vector<Wall>& walls() const;
+
+  /// Adds a sink; throws firn::Error for a region that is not valid.
+  Index add_sink(Sink sink);
+  const std::vector<Sink>& sinks() const;
 
   /// Adds a rigid mesh tool; its mesh is in its body frame (see Tool).
   Index add_tool(Tool tool);

@@ -10,6 +10,7 @@
 //   neighbors.cpp      list builds, contact-history carry-over, the automatic skin
 //   tool_contacts.cpp  the tools' contact search, history matching and forces
 //   watchdog.cpp       the state and energy watchdogs, the last good state
+//   domain.cpp         the domain and the sinks: periodic wrapping, removal, their checks
 //   state_io.cpp       the checkpoint's bytes (write_state, read_state)
 #include <firn/simulation.hpp>
 
@@ -37,6 +38,7 @@ class Engine {
   std::vector<int> intact_bond_count() const;
   Index add_wall(Wall wall);
   Index add_tool(Tool tool);
+  Index add_sink(Sink sink);
   void prepare();
   TimeStepReport time_step_report() const;
   void run_steps(std::int64_t n);
@@ -101,6 +103,23 @@ class Engine {
   /// particle behind an infinite plane (setup.cpp).
   void check_start_overlaps(std::int64_t first_id) const;
   std::int64_t prepared_next_id_ = 0;  ///< the particles' next_id at the last prepare()
+  // The domain and the sinks (domain.cpp).
+  /// At a list build: moves the particles by whole periods into the periodic box, and returns
+  /// which particles leave (1: through a remove face or into a sink; counted there), or an empty
+  /// vector when none does.
+  std::vector<std::uint8_t> wrap_and_find_leaving();
+  /// prepare()'s checks of the domain and the sinks: the particles added since the last prepare()
+  /// (ids from `first_id`) inside the domain, no sink holding every particle, walls and tools that
+  /// span the periodic axes. Throws firn::Error naming the particle, wall, tool or sink.
+  void check_domain(std::int64_t first_id) const;
+  /// The largest skin whose reach (2 rmax + skin) fits 3 times across every periodic axis
+  /// (infinity without one), so that the nearest image is the only one in reach.
+  double periodic_skin_limit() const;
+  /// The periodic box for the pair and bond blocks, or nullptr without periodic axes.
+  const PeriodicBox* periodic_or_null() const { return periodic_.any() ? &periodic_ : nullptr; }
+  PeriodicBox periodic_;
+  std::vector<Sink> sinks_;
+
   /// The watchdog: throws firn::Error naming the step, the particle and the likely
   /// cause when a position or velocity is not finite, or a particle runs away at
   /// more than runaway_factor x the speed the time step was checked for (and more

@@ -51,6 +51,7 @@ void Engine::pairs_pass(bool advance_bonds, bool reset_forces, ForcePassCounts& 
                       pair_forces_.on_second.data(),
                       pair_forces_.second_slot.data() + begin,
                       config_.timestep};
+      block.periodic = periodic_or_null();
       law_->particle_pairs(block);
       touching += block.touching;
     }
@@ -69,6 +70,7 @@ void Engine::pairs_pass(bool advance_bonds, bool reset_forces, ForcePassCounts& 
                       bond_forces_.second_slot.data(),
                       bond_dt,
                       time_ + bond_dt};
+      block.periodic = periodic_or_null();
       bond_law_->bonds(block);
       broken += block.newly_broken;
       if (t == 0) counts.bond_seconds += seconds_since(tb);

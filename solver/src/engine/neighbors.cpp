@@ -28,7 +28,9 @@ double Engine::choose_skin(bool rebuilding) const {
   const double balanced =
       balanced_skin(config_.skin, p.size(), idle, largest_travel() / static_cast<double>(age));
   const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
-  const auto bounded = [&](double s) { return std::clamp(s, auto_skin_least * rmax, auto_skin_most * rmax); };
+  // Within its bounds, and short enough for the periodic axes (the limit wins over the least).
+  const double most = std::min(auto_skin_most * rmax, periodic_skin_limit());
+  const auto bounded = [&](double s) { return std::min(std::clamp(s, auto_skin_least * rmax, auto_skin_most * rmax), most); };
   if (rebuilding) return bounded(std::clamp(balanced, 0.25 * config_.skin, 2.0 * config_.skin));
   return balanced < 0.5 * config_.skin ? bounded(balanced) : 0.0;
 }
@@ -43,8 +45,12 @@ void Engine::rebuild_neighbors(double new_skin) {
   if (new_skin > 0.0) config_.skin = neighbors_.skin = new_skin;
   list_step_ = step_;
   const std::size_t hs = static_cast<std::size_t>(hist_);
-  const bool resort = config_.sort_every > 0 &&
-                      neighbors_.builds() % static_cast<std::size_t>(config_.sort_every) == 0 && p.size() > 1;
+  // The domain's work is done at list builds: between them a particle moves at most half the skin.
+  const std::vector<std::uint8_t> leaving = wrap_and_find_leaving();
+  const bool sort_due = config_.sort_every > 0 &&
+                        neighbors_.builds() % static_cast<std::size_t>(config_.sort_every) == 0 && p.size() > 1;
+  // Removing particles renumbers them as a re-sort does.
+  const bool resort = sort_due || !leaving.empty();
   const auto live_history = [hs](const std::vector<double>& history, std::size_t k) {
     const double* h = &history[k * hs];
     return std::any_of(h, h + hs, [](double v) { return v != 0.0; });
@@ -71,20 +77,33 @@ void Engine::rebuild_neighbors(double new_skin) {
 
   std::vector<Index> new_index;  // new position of each particle when re-sorted; empty: unchanged
   if (resort) {
-    const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
-    const std::vector<Index> order = NeighborList::locality_order(p, 2.0 * rmax + config_.skin);
+    const std::size_t before = p.size();
+    std::vector<Index> order;
+    if (sort_due) {
+      const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
+      order = NeighborList::locality_order(p, 2.0 * rmax + config_.skin);
+      ++stats_.sorts;
+    } else {
+      order.resize(before);
+      std::iota(order.begin(), order.end(), 0);
+    }
+    if (!leaving.empty())
+      std::erase_if(order, [&](Index i) { return leaving[static_cast<std::size_t>(i)] != 0; });
+    for (auto& wh : wall_history_) wh.resize(before * hs, 0.0);  // particles added since the last build: zero history
     p.permute(order);
-    new_index.resize(order.size());
+    new_index.assign(before, -1);  // -1: removed
     for (std::size_t k = 0; k < order.size(); ++k) new_index[static_cast<std::size_t>(order[k])] = static_cast<Index>(k);
     if (bonds_.size() > 0) bonds_.renumber(new_index);
     for (auto& wh : wall_history_) {
-      wh.resize(p.size() * hs, 0.0);  // particles added since the last build: zero history
-      std::vector<double> moved(wh.size());
+      std::vector<double> moved(order.size() * hs);
       for (std::size_t k = 0; k < order.size(); ++k)
         std::copy_n(&wh[static_cast<std::size_t>(order[k]) * hs], hs, &moved[k * hs]);
       wh.swap(moved);
     }
-    ++stats_.sorts;
+    if (!leaving.empty()) {
+      // What was counted as prepared is what is left of it (prepare() is not due again for this).
+      prepared_particles_ -= std::min(prepared_particles_, before - order.size());
+    }
   }
   neighbors_.build(p);
   pair_history_.assign(neighbors_.first.size() * hs, 0.0);

@@ -216,8 +216,9 @@ std::int64_t Engine::advance(std::int64_t most) {
   }
   if (tool_step && rebuild_at >= 0) {  // the forces of compute_forces, with the tools': no kick yet
     const auto tk = Clock::now();
-#pragma omp parallel for schedule(static) num_threads(threads_) if (n >= parallel_kick_particles)
-    for (std::size_t i = 0; i < n; ++i)
+    const std::size_t kept = p.size();  // the rebuild may have removed particles
+#pragma omp parallel for schedule(static) num_threads(threads_) if (kept >= parallel_kick_particles)
+    for (std::size_t i = 0; i < kept; ++i)
       if (!(p.flags[i] & ParticleStore::fixed)) passes::kick(p, i, half);
     stats_.integrate += seconds_since(tk);
   }

@@ -20,8 +20,11 @@ Engine::Engine(SimulationConfig config) : config_(std::move(config)) {
     throw Error("timestep must be > 0 s, got " + std::to_string(config_.timestep));
   if (!config_.gravity.allFinite()) throw Error("gravity is not finite");
   if (config_.skin < 0.0) throw Error("skin must be >= 0 m");
+  config_.domain.validate();
+  periodic_ = config_.domain.periodic_box();
   threads_ = config_.threads > 0 ? config_.threads : thread_count();
   neighbors_.threads = threads_;
+  neighbors_.periodic = periodic_;
   wall_scratch_.resize(static_cast<std::size_t>(std::max(threads_, 1)));
   queues_ = std::make_unique<PassQueues>();
 }
@@ -45,12 +48,13 @@ std::size_t Engine::add_bonds(const std::vector<Index>& group, double distance, 
   // A list with skin = distance - 2 rmin holds every pair closer than `distance`.
   NeighborList candidates;
   candidates.skin = std::max(0.0, distance - 2.0 * rmin);
+  candidates.periodic = periodic_;
   candidates.build(p);
   std::size_t made = 0;
   for (std::size_t k = 0; k < candidates.first.size(); ++k) {
     const Index i = candidates.first[k], j = candidates.second[k];
     if (!member[static_cast<std::size_t>(i)] || !member[static_cast<std::size_t>(j)]) continue;
-    const double length = (p.position[i] - p.position[j]).norm();
+    const double length = periodic_.nearest_image(p.position[i] - p.position[j]).norm();
     if (length >= distance) continue;
     bonds_.add(i, j, length, std::min(p.radius[i], p.radius[j]), parameters);
     ++made;
@@ -244,7 +248,8 @@ void Engine::prepare() {
   }
   if (config_.skin == 0.0 && p.size() > 0) {
     auto_skin_ = true;
-    config_.skin = auto_skin_start * *std::max_element(p.radius.begin(), p.radius.end());
+    config_.skin = std::min(auto_skin_start * *std::max_element(p.radius.begin(), p.radius.end()),
+                            periodic_skin_limit());
   }
   neighbors_.skin = config_.skin;
 
@@ -265,6 +270,7 @@ void Engine::prepare() {
   prepared_once_ = true;
   prepared_particles_ = p.size();
   prepared_law_ = law_.get();
+  check_domain(prepared_next_id_);  // before the build, which would remove what starts outside
   rebuild_neighbors();
   check_start_overlaps(prepared_next_id_);
   prepared_next_id_ = p.next_id;
@@ -332,7 +338,7 @@ void Engine::check_start_overlaps(std::int64_t first_id) const {
   for (std::size_t k = 0; k < neighbors_.first.size(); ++k) {
     const auto i = static_cast<std::size_t>(neighbors_.first[k]), j = static_cast<std::size_t>(neighbors_.second[k]);
     if (!is_new(i) && !is_new(j)) continue;
-    const double overlap = p.radius[i] + p.radius[j] - (p.position[i] - p.position[j]).norm();
+    const double overlap = p.radius[i] + p.radius[j] - periodic_.nearest_image(p.position[i] - p.position[j]).norm();
     const double share = overlap / std::min(p.radius[i], p.radius[j]);
     if (!(share > limit)) continue;
     note(share, [&](std::ostream& o) {

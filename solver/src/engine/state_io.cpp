@@ -124,6 +124,9 @@ void Engine::write_state(StateWriter& out) const {
   out.value<std::uint8_t>(prepared_ ? 1 : 0);
   out.value<std::uint64_t>(prepared_particles_);
   write_particles(out, particles_);
+  out.tag("sinks");
+  out.value<std::uint64_t>(sinks_.size());
+  for (const Sink& sink : sinks_) out.value<std::uint64_t>(sink.removed);
   bond_fields(out, bonds_);
   out.tag("neighbors");
   out.array(neighbors_.first);
@@ -173,6 +176,9 @@ void Engine::read_state(StateReader& in) {
   const bool was_prepared = in.value<std::uint8_t>() != 0;
   const auto prepared_particles = in.value<std::uint64_t>();
   read_particles(in, particles_);
+  in.tag("sinks");
+  expect(in.value<std::uint64_t>(), sinks_.size(), "sinks");
+  for (Sink& sink : sinks_) sink.removed = in.value<std::uint64_t>();
   bond_fields(in, bonds_);
   in.tag("neighbors");
   std::vector<Index> first, second;

@@ -2,7 +2,8 @@
 //
 //   1. first half kick and drift     v += dt/2 F/m, w += dt/2 T/I, x += dt v; F = m g, T = 0
 //   2. walls and tools move          prescribed, Lua or servo velocities at the step's start
-//   3. rebuild check                 a new neighbour list when something moved half the skin
+//   3. rebuild check                 a new neighbour list when something moved half the skin (it
+//                                    wraps a periodic domain and removes what left it)
 //   4. pair forces                   the contact law on each listed pair
 //   5. bond forces                   the bond law on each bond (brittle failure)
 //   6. wall forces                   the contact law on each touching wall candidate
@@ -90,9 +91,11 @@ void Engine::reference_step() {
   // 2. Walls and tools move.
   const bool wall_moved_far = move_walls_and_tools();
 
-  // 3. Rebuild check.
+  // 3. Rebuild check (a build wraps the particles into a periodic domain and removes those that
+  // left it or entered a sink: the count may change here).
   const bool rebuilt = particle_moved_far || wall_moved_far || !list;
   if (rebuilt) rebuild_neighbors(choose_skin(/*rebuilding=*/true));
+  const std::size_t kept = p.size();
 
   // 4. Pair forces: what a pair gives its first particle goes into that particle's force,
   // what it gives the second into the second's entry (on_second, summed in 7).
@@ -101,6 +104,7 @@ void Engine::reference_step() {
     PairBlock block{&p, neighbors_.first.data(), neighbors_.second.data(), neighbors_.first.size(),
                     pair_history_.data(), pair_in_contact_.data(), p.force.data(), p.torque.data(),
                     pair_forces_.on_second.data(), pair_forces_.second_slot.data(), dt};
+    block.periodic = periodic_or_null();
     law_->particle_pairs(block);
     counts.touching = block.touching;
   }
@@ -110,6 +114,7 @@ void Engine::reference_step() {
   if (bonded) {
     BondBlock block{&p, &bonds_, 0, bonds_.size(), p.force.data(), p.torque.data(), bond_forces_.on_second.data(),
                     bond_forces_.second_slot.data(), dt, time_ + dt};
+    block.periodic = periodic_or_null();
     bond_law_->bonds(block);
     counts.broken = block.newly_broken;
   }
@@ -122,7 +127,7 @@ void Engine::reference_step() {
   record_force_pass(counts, 0.0);
 
   // 7. Sums: each particle adds its entries in a fixed order, pairs, bonds, walls.
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < kept; ++i) {
     Vec3 f = p.force[i], t = p.torque[i];
     for (std::size_t k = pair_forces_.second_start[i]; k < pair_forces_.second_start[i + 1]; ++k) {
       f += pair_forces_.on_second[k].force;
@@ -146,7 +151,7 @@ void Engine::reference_step() {
   if (!tools_.empty()) tool_pass_in_team();
 
   // 9. Second half kick.
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < kept; ++i) {
     if (p.flags[i] & ParticleStore::fixed) continue;
     p.velocity[i] += half * p.inv_mass[i] * p.force[i];
     p.angular_velocity[i] += half * p.inv_inertia[i] * p.torque[i];

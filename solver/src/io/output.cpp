@@ -243,7 +243,8 @@ BondSeriesWriter::BondSeriesWriter(fs::path dir, std::string name)
   make_output_dir(dir_);
 }
 
-fs::path BondSeriesWriter::write(const ParticleStore& p, const BondStore& bonds, double time) {
+fs::path BondSeriesWriter::write(const ParticleStore& p, const BondStore& bonds, double time,
+                                 const PeriodicBox& periodic) {
   const std::size_t nb = bonds.size();
   const std::string file = frame_file(name_, index_.size());
   const fs::path path = dir_ / file;
@@ -258,8 +259,15 @@ fs::path BondSeriesWriter::write(const ParticleStore& p, const BondStore& bonds,
   std::vector<int> broken(nb);
   for (std::size_t b = 0; b < nb; ++b) {
     const vtkIdType ends[2] = {static_cast<vtkIdType>(2 * b), static_cast<vtkIdType>(2 * b + 1)};
-    points->SetPoint(ends[0], p.position[static_cast<std::size_t>(bonds.first[b])].data());
-    points->SetPoint(ends[1], p.position[static_cast<std::size_t>(bonds.second[b])].data());
+    const Vec3& xi = p.position[static_cast<std::size_t>(bonds.first[b])];
+    const Vec3& xj = p.position[static_cast<std::size_t>(bonds.second[b])];
+    points->SetPoint(ends[0], xi.data());
+    if (periodic.any()) {
+      const Vec3 image = xi + periodic.nearest_image(xj - xi);
+      points->SetPoint(ends[1], image.data());
+    } else {
+      points->SetPoint(ends[1], xj.data());
+    }
     lines->InsertNextCell(2, ends);
     shear[b] = bonds.shear_force[b].norm();
     bend[b] = bonds.bend_moment[b].norm();

@@ -488,9 +488,10 @@ std::vector<Vec3> deposit_spheres(const PackingRegion& region, double diameter, 
                         Deposition(PackingRegion::box(region.min, region.max), diameter, seed).run());
 }
 
-std::vector<Vec3> settle_spheres(const PackingRegion& region, double diameter, std::uint64_t seed) {
+std::vector<Vec3> settle_spheres(const PackingRegion& region, double diameter, std::uint64_t seed,
+                                 const PeriodicBox& periodic) {
   check_deposition(region, diameter);
-  if (region.kind != PackingRegion::Kind::mesh) return detail::settle_in(region, diameter, seed);
+  if (region.kind != PackingRegion::Kind::mesh) return detail::settle_in(region, diameter, seed, periodic);
   // Settled spheres sit up to a few shell gaps apart where they touch.
   return cut_to_surface(region, diameter, diameter * (1.0 + 4.0 * detail::shell_gap),
                         detail::settle_in(PackingRegion::box(region.min, region.max), diameter, seed));

@@ -194,6 +194,30 @@ class Removal {
 
 }  // namespace
 
+namespace {
+/// A periodic packing: settled, in a box that spans each periodic axis (x, y) from the period's origin.
+void check_periodic_packing(const PackingRequest& request) {
+  const PeriodicBox& box = request.periodic;
+  if (box.periodic(2))
+    throw Error("a packing cannot be periodic along z, the direction it is settled in");
+  if (request.method != PackingMethod::settling)
+    throw Error("a packing periodic across x or y is made by settling: give method = \"settling\" (the deposition "
+                "rolls spheres against walls)");
+  if (request.region.kind != PackingRegion::Kind::box)
+    throw Error("a packing periodic across x or y needs a box region spanning the period, not " +
+                request.region.describe());
+  for (int a = 0; a < 2; ++a) {
+    if (!box.periodic(a)) continue;
+    const double lo = request.region.min[a], hi = request.region.max[a], tolerance = 1e-9 * box.length[a];
+    if (std::abs(lo - box.origin[a]) > tolerance || std::abs(hi - (box.origin[a] + box.length[a])) > tolerance)
+      throw Error(std::string("the packing's region runs from ") + number_text(lo) + " to " + number_text(hi) +
+                  " m on the periodic " + "xy"[a] + " axis, whose period runs from " + number_text(box.origin[a]) +
+                  " to " + number_text(box.origin[a] + box.length[a]) + " m: across a periodic axis the region spans "
+                  "the whole period");
+  }
+}
+}  // namespace
+
 PackingResult generate_packing(const PackingRequest& request) {
   const auto positive = [](double x, const char* what, const char* unit) {
     if (!(x > 0) || !std::isfinite(x))
@@ -229,7 +253,8 @@ PackingResult generate_packing(const PackingRequest& request) {
   PackingResult result;
   result.radius = request.diameter / 2;
   const bool settled = request.method == PackingMethod::settling;
-  std::vector<Vec3> centres = settled ? settle_spheres(request.region, request.diameter, request.seed)
+  if (request.periodic.any()) check_periodic_packing(request);
+  std::vector<Vec3> centres = settled ? settle_spheres(request.region, request.diameter, request.seed, request.periodic)
                                       : deposit_spheres(request.region, request.diameter, request.seed);
   result.deposited = centres.size();
   result.deposited_density = static_cast<double>(centres.size()) * density_of;
@@ -243,7 +268,8 @@ PackingResult generate_packing(const PackingRequest& request) {
                 (settled ? "" : "settle the packing (method = \"settling\", denser), ") +
                 "or use a larger region or smaller particles");
 
-  const Graph graph = build_graph(centres.size(), pairs_within(centres, request.bond_distance * request.diameter));
+  const Graph graph =
+      build_graph(centres.size(), pairs_within(centres, request.bond_distance * request.diameter, request.periodic));
   std::vector<char> alive(centres.size(), 1);
   // The deposited graph is connected but for rare loners (a sphere on the floor that
   // nothing touched): keep the largest component, the one first deposited on a tie.
@@ -287,7 +313,53 @@ PackingResult generate_packing(const PackingRequest& request) {
   return result;
 }
 
-std::vector<std::pair<Index, Index>> pairs_within(const std::vector<Vec3>& centres, double distance) {
+namespace {
+std::vector<std::pair<Index, Index>> pairs_in_space(const std::vector<Vec3>& centres, double distance);
+}  // namespace
+
+std::vector<std::pair<Index, Index>> pairs_within(const std::vector<Vec3>& centres, double distance,
+                                                  const PeriodicBox& periodic) {
+  if (!periodic.any()) return pairs_in_space(centres, distance);
+  for (int a = 0; a < 3; ++a)
+    if (periodic.periodic(a) && periodic.length[a] < 3.0 * distance)
+      throw Error("pairs_within: a period of " + number_text(periodic.length[a]) + " m is under 3 x " +
+                  number_text(distance) + " m");
+  // The centres near a periodic face get images beyond the opposite one; the pairs among all of
+  // them, mapped back to the originals, are the pairs between nearest images.
+  std::vector<Vec3> points = centres;
+  std::vector<Index> original(centres.size());
+  std::iota(original.begin(), original.end(), 0);
+  for (int a = 0; a < 3; ++a) {
+    if (!periodic.periodic(a)) continue;
+    const double lo = periodic.origin[a], hi = lo + periodic.length[a];
+    const std::size_t so_far = points.size();  // the images of earlier axes get images too (corners)
+    for (std::size_t k = 0; k < so_far; ++k) {
+      Vec3 image = points[k];
+      if (points[k][a] < lo + distance) {
+        image[a] += periodic.length[a];
+      } else if (points[k][a] > hi - distance) {
+        image[a] -= periodic.length[a];
+      } else {
+        continue;
+      }
+      points.push_back(image);
+      original.push_back(original[k]);
+    }
+  }
+  std::vector<std::pair<Index, Index>> pairs;
+  for (const auto& [a, b] : pairs_in_space(points, distance)) {
+    Index i = original[static_cast<std::size_t>(a)], j = original[static_cast<std::size_t>(b)];
+    if (i == j) continue;
+    if (i > j) std::swap(i, j);
+    pairs.emplace_back(i, j);
+  }
+  std::sort(pairs.begin(), pairs.end());
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  return pairs;
+}
+
+namespace {
+std::vector<std::pair<Index, Index>> pairs_in_space(const std::vector<Vec3>& centres, double distance) {
   std::vector<std::pair<Index, Index>> pairs;
   if (centres.empty() || !(distance > 0)) return pairs;
   if (centres.size() > static_cast<std::size_t>(std::numeric_limits<Index>::max()))
@@ -365,5 +437,6 @@ std::vector<std::pair<Index, Index>> pairs_within(const std::vector<Vec3>& centr
   std::sort(pairs.begin(), pairs.end());
   return pairs;
 }
+}  // namespace
 
 }  // namespace firn

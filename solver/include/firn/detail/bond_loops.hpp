@@ -54,7 +54,7 @@ FIRN_KERNEL_INLINE std::size_t bond_batch(const Kernel& kernel, const Constants&
   b.shear_force = vec3_row(s.shear_force);
   b.bend_moment = vec3_row(s.bend_moment);
   ParticlePairLanes<lanes> q;
-  q.load(p, ii, jj);
+  q.load(p, ii, jj, block.periodic);
   const auto [d, vi, vj, wi, wj, ri, rj, mi, mj] = q;  // copies: values, not references into q
   const Lane dist = lane_sqrt(d.squared_norm());
   // Divided, not multiplied by 1 / dist: a bond along an axis then has an exact unit normal, and

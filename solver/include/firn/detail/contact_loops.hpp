@@ -70,7 +70,7 @@ FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
       c.history[l] = l < n ? b.history + k * hs : scratch + l * hs;
     }
     ParticlePairLanes<W> q;
-    q.load(p, ii, jj);
+    q.load(p, ii, jj, b.periodic);
     const auto& [d, vi, vj, wi, wj, ri, rj, mi, mj] = q;
     const L rsum = ri + rj;
     const L dist2 = d.squared_norm();
@@ -126,7 +126,8 @@ FIRN_KERNEL_INLINE void pair_block_loop(const Kernel& kernel, PairBlock& b) {
       ii[l] = b.first[k];
       jj[l] = b.second[k];
     }
-    const Vec3Of<W> d = gather_vec3s<W>(x, ii) - gather_vec3s<W>(x, jj);
+    Vec3Of<W> d = gather_vec3s<W>(x, ii) - gather_vec3s<W>(x, jj);
+    if (b.periodic) b.periodic->nearest_image<W>(d);
     const L rsum = gather_lanes<W>(r, ii) + gather_lanes<W>(r, jj);
     const unsigned listed_bits = (1u << listed) - 1;
     const unsigned touches = ~lane_bits(d.squared_norm() >= rsum * rsum) & listed_bits;  // NaN: touches
