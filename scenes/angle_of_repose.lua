@@ -4,11 +4,11 @@
 -- falls off stops on a catch floor at the pedestal's foot), and its angle is measured on the flank, all
 -- around the heap, as the paper did from six perspectives.
 --
--- Sieving: every 10 ms a batch of spheres appears at random, non-overlapping positions (math.random
---   seeded with `seed`; checked within the batch and against the batch before) in a horizontal disc of
---   radius sieve_radius x the pedestal radius on the axis, at the sieve height, moving down at 0.1 m/s
+-- Sieving: every 10 ms a batch of spheres appears at random, non-overlapping positions (sim:insert,
+--   seeded with `seed`; never overlapping a sphere already there) in a horizontal disc of radius
+--   sieve_radius x the pedestal radius on the axis, at the sieve height, moving down at 0.1 m/s
 --   (in 10 ms a batch falls at least 1.5 mm, more than a diameter). A batch covers `coverage` of the
---   disc's area. Batches are added by a sim:every callback, until the fidelity's count is reached.
+--   disc's area, until the fidelity's count is reached.
 --   Then the heap settles: at least the fall time of the last batch, then until the fastest sphere on
 --   the pedestal is below 5 mm/s (spheres rolling away on the floor do not count), or for the
 --   fidelity's settle time at most.
@@ -147,8 +147,7 @@ print(string.format("angle_of_repose: friction %g, rolling friction %g (%s); bat
 -- The paper's Table 1 (ice at -5 deg C); friction and rolling friction as fitted in the paper.
 local ice = firn.material { name = "ice", density = 917, young = level.young, poisson = 0.3, friction = p.friction,
                             restitution = 0.2, rolling_friction = p.rolling }
--- Skin given: the simulation starts with one batch, and the skin is not re-derived as spheres are
--- added.
+-- Skin given: the simulation starts with no spheres, and the skin is not re-derived as they are added.
 -- The fidelity's step (or --set timestep), or --set fraction of the critical one (lib/timestep.lua).
 local timestep = require "lib.timestep"
 local step = timestep({ dt = 0, fraction = p.fraction }, { dt = level.timestep })
@@ -168,39 +167,12 @@ sim:tool { mesh = "../resources/meshes/repose_cylinder.stl", scale = 0.001 * lev
            name = "pedestal" }
 sim:plane { point = {0, 0, -pedestal_height}, normal = {0, 0, 1}, material = ice, name = "floor" }
 
--- The sieve.
-math.randomseed(p.seed)
-local added, last = 0, nil  -- spheres sieved so far; the last batch {first, count}
-local last_feed = -math.huge
-local function feed(s)
-  if added >= count or s:time() < last_feed + 0.5 * interval then return end
-  last_feed = s:time()
-  local previous = {}
-  if last then
-    for n = last.first, last.first + last.count - 1 do previous[#previous + 1] = s:particle(n).position end
-  end
-  local want = math.min(batch, count - added)
-  local gap2 = (2 * radius * 1.05) ^ 2
-  local positions, tries = {}, 0
-  while #positions < want and tries < 200 * want do
-    tries = tries + 1
-    local r, phi = (sieve_disc - radius) * math.sqrt(math.random()), 2 * math.pi * math.random()
-    local x = { r * math.cos(phi), r * math.sin(phi), sieve_height + radius }
-    local free = true
-    for _, list in ipairs { positions, previous } do
-      for _, q in ipairs(list) do
-        if (x[1] - q[1]) ^ 2 + (x[2] - q[2]) ^ 2 + (x[3] - q[3]) ^ 2 < gap2 then free = false break end
-      end
-      if not free then break end
-    end
-    if free then positions[#positions + 1] = x end
-  end
-  if #positions == 0 then return end
-  last = s:particles { positions = positions, radius = radius, material = ice, velocity = {0, 0, -drop_speed} }
-  added = added + last.count
-end
-feed(sim)  -- the first batch now, so that the time step is checked against the spheres
-sim:every { interval = interval, call = feed }
+-- The sieve: built-in insertion (sim:insert) places each batch at random in a disc one sphere thick
+-- at the sieve height, never overlapping a sphere already there, every `interval` s.
+local sieve = sim:insert { name = "sieve", region = firn.cylinder { base = { 0, 0, sieve_height }, radius = sieve_disc,
+                                                                    height = 2.02 * radius },
+                           rate = batch / interval, every = interval, count = count, diameter = 2 * radius,
+                           material = ice, velocity = { 0, 0, -drop_speed }, seed = p.seed }
 
 local ts = sim:time_step()
 print(string.format("angle_of_repose: time step %g s = %.3f x critical %g s (limited by %s)", ts.chosen, ts.fraction,
@@ -222,7 +194,7 @@ local fall_time = math.sqrt(2 * (sieve_height + pedestal_height) / g)
 advance(batches * interval)
 local stepped = sim:time() > 0  -- false in firn check, which steps nothing (nor prints profiles then)
 local extra = 0  -- batches the rejection sampling could not fill completely (rare) are made up
-while stepped and added < count and extra < batches do advance(interval); extra = extra + 1 end
+while stepped and sieve:inserted() < count and extra < batches do advance(interval); extra = extra + 1 end
 advance(fall_time)
 local stop = clock + level.settle
 -- Settled: the fastest sphere on or above the pedestal (axis distance < its radius + 1 mm, above the
@@ -242,7 +214,7 @@ end
 while clock < stop and heap_speed() > settle_speed do advance(0.02) end
 local speed = heap_speed()
 if stepped then print(string.format("angle_of_repose: %d spheres sieved; stopped at t = %.3f s with the fastest on the "
-                                    .. "pedestal at %.4f m/s (%s; fastest of all %.4f m/s)", added, sim:time(), speed,
+                                    .. "pedestal at %.4f m/s (%s; fastest of all %.4f m/s)", sieve:inserted(), sim:time(), speed,
                                     speed <= settle_speed and "settled" or "the time limit", sim:max_speed())) end
 
 -- Measure.

@@ -374,3 +374,41 @@ TEST_CASE("a periodic packing that cannot be made is refused with the reason", "
   request.periodic.length[0] = 8e-3;
   CHECK_THROWS_WITH(firn::generate_packing(request), Catch::Contains("spans the whole period"));
 }
+
+TEST_CASE("a blade spanning a periodic strip pushes the spheres at the faces as those in the middle",
+          "[domain][periodic][tool]") {
+  // A layer of spheres on a floor, periodic across y (8 mm), and a blade through the whole period
+  // (and a millimetre beyond each face) pushing along x.
+  const double width = 8e-3, spacing = 1.02e-3;
+  auto cfg = config(2e-6, Vec3(0, 0, -9.81), 2);
+  cfg.sort_every = 0;
+  cfg.domain = box_domain(Vec3(40e-3, width, 20e-3), DomainFace::open, DomainFace::periodic, DomainFace::open);
+  auto sim = make_simulation("hertz_mindlin", cfg);
+  const Index mat = sim->materials().add(ice(0.3, 0.3, 0.0, 1e7));
+  sim->add_wall(plane_wall("floor", Vec3::Zero(), Vec3::UnitZ(), mat));
+  for (const auto& [x, r] : jittered_lattice(8, 7, 2, Vec3(12e-3, 0.05e-3, 0), spacing, 0.48e-3, 0.5e-3, 8))
+    sim->particles().add(x, r, 917.0, mat);
+  firn::Tool blade = make_tool("blade", box_mesh(Vec3(0, -1e-3, 0.1e-3), Vec3(2e-3, width + 1e-3, 4e-3)), mat,
+                               Vec3(9e-3, 0, 0));
+  blade.set_motion(constant_motion(Vec3(0.2, 0, 0)), 0.0);
+  sim->add_tool(std::move(blade));
+  const std::vector<Vec3> start(sim->particles().position.begin(), sim->particles().position.end());
+  sim->run_steps(25000);  // the blade travels 10 mm, into the layer
+  const firn::ParticleStore& p = sim->particles();
+  CHECK(-sim->tools()[0].force.x() > 0.0);
+  // Mean push along x of the spheres in the rows at the periodic faces and in the middle rows.
+  double at_faces = 0, middle = 0;
+  int n_faces = 0, n_middle = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double y = start[i].y(), dx = p.position[i].x() - start[i].x();
+    if (y < 1.5e-3 || y > width - 1.5e-3) at_faces += dx, ++n_faces;
+    else if (std::abs(y - 0.5 * width) < 1.5e-3) middle += dx, ++n_middle;
+    CHECK(p.position[i].x() > sim->tools()[0].pivot().x() + 2e-3 - 0.6e-3);  // none went through the blade
+  }
+  REQUIRE(n_faces > 0);
+  REQUIRE(n_middle > 0);
+  at_faces /= n_faces;
+  middle /= n_middle;
+  CHECK(middle > 1e-3);
+  CHECK(at_faces == Approx(middle).epsilon(0.3));
+}

@@ -72,6 +72,7 @@ struct WallHandle {
   Index wall;
 };
 
+/// A sink's or an insertion's handle: its simulation and its index there.
 struct SinkHandle {
   SceneSim* sim;
   Index sink;
@@ -750,6 +751,52 @@ int sink_tostring(lua_State* L) {
   return 1;
 }
 
+int sim_insert(lua_State* L) {
+  SceneSim& sim = self_sim(L);
+  Args args(L, 2, schema_of("sim:insert"));
+  Insertion insertion;
+  insertion.name = args.has("name") ? args.string("name") : "";
+  insertion.region = args.region("region");
+  insertion.diameter = args.number("diameter");
+  const int material = args.material("material");
+  insertion.material = sim.material_id(material);
+  insertion.density = sim.context.materials[static_cast<std::size_t>(material)].density;
+  if (args.has("rate") == args.has("mass_rate"))
+    throw ArgError(args.has("rate") ? "give key 'rate' (spheres/s) or key 'mass_rate' (kg/s), not both"
+                                    : "key 'rate' is missing: give the spheres per second, or mass_rate (kg/s)");
+  const double sphere_mass = insertion.density * std::numbers::pi / 6.0 * std::pow(insertion.diameter, 3);
+  insertion.rate = args.has("rate") ? args.number("rate") : args.number("mass_rate") / sphere_mass;
+  insertion.velocity = args.vec3("velocity");
+  insertion.seed = static_cast<std::uint64_t>(args.integer("seed"));
+  insertion.start = args.has("start") ? args.number("start") : sim.simulation->time();
+  if (args.has("until_time")) insertion.until_time = args.number("until_time");
+  if (args.has("count")) insertion.until_count = static_cast<std::size_t>(args.integer("count"));
+  if (args.has("every")) insertion.every = args.number("every");
+  try {
+    const Index index = sim.simulation->add_insertion(std::move(insertion));
+    new_userdata(L, insertion_metatable, SinkHandle{&sim, index});
+  } catch (const Error& e) {
+    throw ArgError(e.what());
+  }
+  return 1;
+}
+
+int insertion_inserted(lua_State* L) {
+  auto* handle = static_cast<SinkHandle*>(luaL_testudata(L, 1, insertion_metatable));
+  if (!handle) throw ArgError("call it on an insertion with a colon, insertion:inserted(); got " + describe_value(L, 1));
+  lua_pushinteger(L, static_cast<lua_Integer>(
+                         handle->sim->simulation->insertions().at(static_cast<std::size_t>(handle->sink)).inserted));
+  return 1;
+}
+
+int insertion_tostring(lua_State* L) {
+  auto* handle = static_cast<SinkHandle*>(luaL_testudata(L, 1, insertion_metatable));
+  const std::string name =
+      handle ? handle->sim->simulation->insertions().at(static_cast<std::size_t>(handle->sink)).name : "?";
+  lua_pushstring(L, ("firn insertion '" + name + "'").c_str());
+  return 1;
+}
+
 int wall_force(lua_State* L) {
   const WallHandle& handle = self_wall(L);
   push_vec3(L, handle.sim->simulation->walls().at(static_cast<std::size_t>(handle.wall)).force);
@@ -789,12 +836,15 @@ void install_bindings(lua_State* L) {
              {"sim:plane", "plane", sim_plane},
              {"sim:cylinder", "cylinder", sim_cylinder},
              {"sim:sink", "sink", sim_sink},
+             {"sim:insert", "insert", sim_insert},
              {"sim:tool", "tool", sim_tool}};
   for (const Binding& b : run_methods()) sim_methods.push_back(b);
   new_class(L, simulation_metatable, sim_methods, {"tostring", "__tostring", sim_tostring});
   new_class(L, wall_metatable, {{"wall:force", "force", wall_force}, {"wall:name", "name", wall_name}},
             {"tostring", "__tostring", wall_tostring});
   new_class(L, sink_metatable, {{"sink:removed", "removed", sink_removed}}, {"tostring", "__tostring", sink_tostring});
+  new_class(L, insertion_metatable, {{"insertion:inserted", "inserted", insertion_inserted}},
+            {"tostring", "__tostring", insertion_tostring});
   install_tool_class(L);
 
   // Materials read back their fields (ice.density) through an __index function.

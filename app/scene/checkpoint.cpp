@@ -773,7 +773,7 @@ int Checkpoints::replayed_query(lua_State* L, const char* name) {
   static constexpr std::string_view queries[] = {
       "sim:time",  "sim:step_count", "sim:particle_count", "sim:kinetic_energy", "sim:max_speed", "sim:particle",
       "wall:force", "tool:force",    "tool:torque",        "tool:position",      "tool:velocity", "tool:bounds",
-      "sink:removed", "sim:removed"};
+      "sink:removed", "sim:removed", "insertion:inserted"};
   if (mode_ != Mode::replay || loaded_->replay->at_end() || !script_outside_runs()) return -1;
   if (std::find(std::begin(queries), std::end(queries), std::string_view(name)) == std::end(queries)) return -1;
   const int results = journaled_call(name, -1);

@@ -23,6 +23,7 @@ inline constexpr const char* simulation_metatable = "firn.simulation";
 inline constexpr const char* wall_metatable = "firn.wall";
 inline constexpr const char* region_metatable = "firn.region";
 inline constexpr const char* sink_metatable = "firn.sink";
+inline constexpr const char* insertion_metatable = "firn.insertion";
 
 /// A bad argument or call; lua_function() prefixes the location and the function name.
 class ArgError : public Error {

@@ -298,6 +298,28 @@ std::vector<FunctionSchema> build_schema() {
                "a sink handle: sink:removed() counts what it took"});
   s.push_back({"sink:removed", "Particles this sink removed since the start.", {}, "integer", true});
 
+  s.push_back({"sim:insert",
+               "Inserts spheres in a region as the run goes, at a rate, never overlapping what is there (LIGGGHTS's "
+               "insert/rate/region): at events `every` s apart from `start`, each places the spheres the rate owes "
+               "by then at random places in the region (seeded: the same spheres every run, resumed or not). A "
+               "region too small for one event's spheres at a solid fraction of 0.3 is refused; one that stays full "
+               "(ten events behind) stops the run.",
+               {key("region", region, "", required, {}, "a firn.box, firn.cylinder or firn.mesh_region; every sphere lies inside it"),
+                key("rate", number, "1/s", "(give rate or mass_rate)", above(0), "spheres per second"),
+                key("mass_rate", number, "kg/s", "(give rate or mass_rate)", above(0), "mass per second"),
+                key("diameter", number, "m", required, between(0, false, 20, true), "sphere diameter"),
+                particle_material_key(), velocity_key(),
+                key("seed", integer, "-", "1", at_least(0), "random seed of the places"),
+                key("start", number, "s", "(now)", at_least(0), "time of the first event"),
+                key("until_time", number, "s", "(never)", at_least(0), "no event after this time (`until` is a Lua word)"),
+                key("count", integer, "-", "(no limit)", above(0), "spheres to insert in all"),
+                key("every", number, "s", "(a diameter at the insertion speed)", above(0),
+                    "time between events; by default the time a sphere takes to clear its own diameter at the "
+                    "velocity given, or falling from rest"),
+                key("name", string, "", "(insertion N)", {}, "name in messages")},
+               "an insertion handle: insertion:inserted() counts the spheres placed so far"});
+  s.push_back({"insertion:inserted", "Spheres this insertion placed so far.", {}, "integer", true});
+
   s.push_back({"sim:cylinder",
                "Adds a cylinder wall, a container (inside) or a post (outside).",
                {key("point", vec3, "m", required, {}, "a point on the axis (centre of a finite cylinder)"),

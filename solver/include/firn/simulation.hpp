@@ -5,6 +5,7 @@
 #include <firn/bond.hpp>
 #include <firn/contact.hpp>
 #include <firn/domain.hpp>
+#include <firn/insertion.hpp>
 #include <firn/neighbor.hpp>
 #include <firn/packing.hpp>
 #include <firn/state_stream.hpp>
@@ -109,6 +110,10 @@ class Simulation {
   /// Adds a sink; throws firn::Error for a region that is not valid.
   Index add_sink(Sink sink);
   const std::vector<Sink>& sinks() const;
+  /// Adds a built-in insertion (firn/insertion.hpp); throws firn::Error for bad fields or a region
+  /// too small for the rate.
+  Index add_insertion(Insertion insertion);
+  const std::vector<Insertion>& insertions() const;
 
   /// Adds a rigid mesh tool; its mesh is in its body frame (see Tool).
   Index add_tool(Tool tool);

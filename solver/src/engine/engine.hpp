@@ -11,6 +11,7 @@
 //   tool_contacts.cpp  the tools' contact search, history matching and forces
 //   watchdog.cpp       the state and energy watchdogs, the last good state
 //   domain.cpp         the domain and the sinks: periodic wrapping, removal, their checks
+//   insertion.cpp      built-in insertion: its events between steps and where the spheres go
 //   state_io.cpp       the checkpoint's bytes (write_state, read_state)
 #include <firn/simulation.hpp>
 
@@ -39,6 +40,7 @@ class Engine {
   Index add_wall(Wall wall);
   Index add_tool(Tool tool);
   Index add_sink(Sink sink);
+  Index add_insertion(Insertion insertion);
   void prepare();
   TimeStepReport time_step_report() const;
   void run_steps(std::int64_t n);
@@ -119,6 +121,16 @@ class Engine {
   const PeriodicBox* periodic_or_null() const { return periodic_.any() ? &periodic_ : nullptr; }
   PeriodicBox periodic_;
   std::vector<Sink> sinks_;
+
+  // Built-in insertion (insertion.cpp): events at start + k every, between steps (between_steps).
+  std::vector<Insertion> insertions_;
+  /// The step after which the insertion's next event comes (max(): none left).
+  std::int64_t next_insertion_step(const Insertion& insertion) const;
+  /// Steps from now to the next event of any insertion (at least 1; max(): none), where advance() stops.
+  std::int64_t steps_to_insertion() const;
+  /// The events due at this step: each places the spheres its rate owes (throws when far behind).
+  void insert_due();
+  void place(Insertion& insertion, std::size_t wanted);
 
   /// The watchdog: throws firn::Error naming the step, the particle and the likely
   /// cause when a position or velocity is not finite, or a particle runs away at

@@ -83,7 +83,7 @@ std::int64_t Engine::advance(std::int64_t most) {
   //
   // The region ends at a rebuild (phase 3 found one due) and at a watchdog step.
   const std::int64_t to_watchdog = energy_sample_every - step_ % energy_sample_every;
-  const std::int64_t steps = std::min(most, to_watchdog);
+  const std::int64_t steps = std::min({most, to_watchdog, steps_to_insertion()});
   const bool tool_step = !tools_.empty();
   const double second_kick = tool_step ? 0.0 : half;
   const NeighborList* list = neighbors_.built_for(p) ? &neighbors_ : nullptr;

@@ -128,17 +128,23 @@ TimeStepReport Engine::time_step_report() const {
   r.rayleigh = inf;
   r.contact = inf;
   const ParticleStore& p = particles_;
-  if (p.size() == 0) {
+  if (p.size() == 0 && insertions_.empty()) {
     r.critical = inf;
     r.limited_by = "nothing (no particles)";
     return r;
   }
-  // Smallest particle of each material in use: it has the shortest Rayleigh step and contact.
+  // Smallest particle of each material in use: it has the shortest Rayleigh step and contact. The
+  // spheres the insertions will add count too, so that a pour's step is known before its first.
   const std::size_t nmat = materials_.size();
   std::vector<double> rmin(nmat, inf);
   for (std::size_t i = 0; i < p.size(); ++i) {
     auto& m = rmin[static_cast<std::size_t>(p.material[i])];
     m = std::min(m, p.radius[i]);
+  }
+  for (const Insertion& insertion : insertions_) {
+    if (insertion.material < 0 || static_cast<std::size_t>(insertion.material) >= nmat) continue;
+    auto& m = rmin[static_cast<std::size_t>(insertion.material)];
+    m = std::min(m, 0.5 * insertion.diameter);
   }
   double speed = config_.expected_speed;
   if (speed <= 0.0) {
@@ -150,7 +156,8 @@ TimeStepReport Engine::time_step_report() const {
       lo = std::min(lo, x.dot(down));
       hi = std::max(hi, x.dot(down));
     }
-    speed = std::max(max_speed(), std::sqrt(2.0 * g * (hi - lo)));
+    speed = std::max(max_speed(), p.size() > 0 ? std::sqrt(2.0 * g * (hi - lo)) : 0.0);
+    for (const Insertion& insertion : insertions_) speed = std::max(speed, insertion.velocity.norm());
     for (const auto& w : walls_) speed = std::max(speed, w.velocity.norm());
     for (const auto& t : tools_) speed = std::max(speed, t.top_speed(time_));
     speed = std::max(speed, 0.01);
@@ -223,6 +230,8 @@ void Engine::prepare() {
     if (w.material < 0 || w.material >= nmat) throw Error("wall '" + w.name + "' has an undefined material");
   for (const auto& t : tools_)
     if (t.material < 0 || t.material >= nmat) throw Error("tool '" + t.name + "' has an undefined material");
+  for (const auto& i : insertions_)
+    if (i.material < 0 || i.material >= nmat) throw Error("insertion '" + i.name + "' has an undefined material");
   if (p.size() > 0 && !law_) throw Error("the simulation has particles but no contact law (e.g. \"hertz_mindlin\")");
   if (bonds_.size() > 0 && !bond_law_)
     throw Error("the simulation has bonds but no bond law (e.g. \"parallel_bond\")");

@@ -29,6 +29,8 @@ std::vector<Wall>& Simulation::walls() { return engine_->walls_; }
 const std::vector<Wall>& Simulation::walls() const { return engine_->walls_; }
 Index Simulation::add_sink(Sink sink) { return engine_->add_sink(std::move(sink)); }
 const std::vector<Sink>& Simulation::sinks() const { return engine_->sinks_; }
+Index Simulation::add_insertion(Insertion insertion) { return engine_->add_insertion(std::move(insertion)); }
+const std::vector<Insertion>& Simulation::insertions() const { return engine_->insertions_; }
 Index Simulation::add_tool(Tool tool) { return engine_->add_tool(std::move(tool)); }
 std::vector<Tool>& Simulation::tools() { return engine_->tools_; }
 const std::vector<Tool>& Simulation::tools() const { return engine_->tools_; }

@@ -127,6 +127,13 @@ void Engine::write_state(StateWriter& out) const {
   out.tag("sinks");
   out.value<std::uint64_t>(sinks_.size());
   for (const Sink& sink : sinks_) out.value<std::uint64_t>(sink.removed);
+  out.tag("insertions");
+  out.value<std::uint64_t>(insertions_.size());
+  for (const Insertion& insertion : insertions_) {
+    out.value<std::uint64_t>(insertion.inserted);
+    out.value(insertion.events);
+    out.value<std::uint64_t>(insertion.behind);
+  }
   bond_fields(out, bonds_);
   out.tag("neighbors");
   out.array(neighbors_.first);
@@ -179,6 +186,13 @@ void Engine::read_state(StateReader& in) {
   in.tag("sinks");
   expect(in.value<std::uint64_t>(), sinks_.size(), "sinks");
   for (Sink& sink : sinks_) sink.removed = in.value<std::uint64_t>();
+  in.tag("insertions");
+  expect(in.value<std::uint64_t>(), insertions_.size(), "insertions");
+  for (Insertion& insertion : insertions_) {
+    insertion.inserted = in.value<std::uint64_t>();
+    in.value(insertion.events);
+    insertion.behind = in.value<std::uint64_t>();
+  }
   bond_fields(in, bonds_);
   in.tag("neighbors");
   std::vector<Index> first, second;

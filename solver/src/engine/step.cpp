@@ -11,7 +11,8 @@
 //   8. tool forces                   mesh contacts, the law, forces on the particles and the tools
 //   9. second half kick              v += dt/2 F/m, w += dt/2 T/I
 //  10. end of step                   time, counters, the walls' and tools' work
-//  11. watchdogs                     finite and bounded state, energy; the skin reviewed
+//  11. watchdogs                     finite and bounded state, energy; the skin reviewed; then
+//                                    built-in insertion's events (prepared at the next step)
 //
 // reference_step() below is that list, one particle at a time on one thread: the executable
 // specification. The production step (schedule.cpp) runs the same phases fused over chunks and
@@ -62,6 +63,7 @@ void Engine::between_steps(bool rebuilt) {
     const double smaller = choose_skin(/*rebuilding=*/false);
     if (smaller > 0.0) rebuild_neighbors(smaller);  // between steps: the forces of this one stand
   }
+  if (!insertions_.empty()) insert_due();  // the particles it adds are prepared at the next step
 }
 
 void Engine::run_reference_steps(std::int64_t count) {
