@@ -34,7 +34,7 @@ set_target_properties(firn PROPERTIES BUILD_RPATH "${CMAKE_BINARY_DIR}/lib")
 install(TARGETS firn RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Kernel benchmarks (docs/benchmarks.md); measures, never asserts.
-add_executable(firn-bench bench/bench_main.cpp)
+add_executable(firn-bench bench/bench_main.cpp bench/pour.cpp)
 target_include_directories(firn-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(firn-bench PRIVATE firn::solver CLI11::CLI11)
 if(FIRN_OPENMP)
