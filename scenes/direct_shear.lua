@@ -43,11 +43,13 @@
 --             before, docs/validation.md); relaxation = 0: the bonds' relaxation time (s; sim:bond's
 --             relaxation_time; the paper's code: 2e-5 s); compression_breaks = false: sim:bond's
 --   law = hertz_mindlin | linear_spring_dashpot: the contact law
+--   diameter = 1e-3: sphere diameter (m; the same box with fewer, larger spheres: coarse-grained
+--             snow, docs/model.md)
 -- Prints: results peak_shear_stress, residual_shear_stress (kPa), friction_ratio (-), density_at_shear.
 local p = firn.params { fidelity = "smoke", snow = "low", stress = 170e3, rolling = 0.2, ratio = 0.0, seed = 1,
                         dt = 0.0, fraction = 0.0, soften = 1.0, law = "hertz_mindlin", unsafe = false,
                         packing = "auto", stiffness = 0.0, speed = 0.0, hold = 0.0, relaxation = 0.0,
-                        compression_breaks = false }
+                        compression_breaks = false, diameter = 1e-3 }
 local timestep = require "lib.timestep"
 local fidelity = require "lib.fidelity"
 
@@ -94,7 +96,7 @@ if not ok then
   if not reached then error(block, 0) end
   print(("note: %.0f kg/m3 is out of reach in this %s-fidelity box by %s; packing at %.0f kg/m3 instead"):format(
     sample.density, p.fidelity, method, 0.99 * reached))
-  block = sim:pack { region = region, diameter = 1e-3, density = 0.99 * reached, material = ice, seed = p.seed,
+  block = sim:pack { region = region, diameter = p.diameter, density = 0.99 * reached, material = ice, seed = p.seed,
                      method = method }
 end
 -- The paper's bonds (Table 1: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).

@@ -106,7 +106,7 @@ TEST_CASE("firn.snow gives the paper's snow types and its sintering power law", 
   SceneTempDir out;
   SceneRun scene("snow.lua", out.path);
   const std::string message = scene.error();
-  CHECK_THAT(message, Contains("snow.lua:12: firn.snow.rounded: unknown key 'sintering_hour'"));
+  CHECK_THAT(message, Contains("snow.lua:18: firn.snow.rounded: unknown key 'sintering_hour'"));
   CHECK_THAT(scene.printed.str(), Contains("result rounded_2min = 0.118107"));
   CHECK_THAT(scene.printed.str(), Contains("result rounded_16h = 0.298169"));
 }
