@@ -188,6 +188,7 @@ struct SceneCommand {
   std::string resume;
   bool overwrite = false;
   bool quiet = false, verbose = false;
+  bool sandbox = false;
 };
 
 CLI::App* add_scene_command(CLI::App& app, const char* name, const char* description, SceneCommand& command) {
@@ -497,6 +498,9 @@ int main(int argc, char** argv) {
   CLI::Option* quiet = run->add_flag("-q,--quiet", command.quiet,
                                      "print only the results, the scene's own lines, warnings and errors (log.txt "
                                      "still gets everything)");
+  run->add_flag("--sandbox", command.sandbox,
+                "run a scene from elsewhere restricted: no os.execute, io.popen, package.loadlib or debug, and the "
+                "scene's Lua opens files only below its own folder and the output folder (firn check always does)");
   run->add_flag("-v,--verbose", command.verbose,
                 "also print where the record and log go, and a line at each sim:run saying what it runs")
       ->excludes(quiet);
@@ -585,6 +589,7 @@ int main(int argc, char** argv) {
   options.out_dir = command.out;
   options.threads = command.threads;
   options.check_only = check->parsed();
+  options.sandbox = command.sandbox;
   options.checkpoint_minutes = command.checkpoint_minutes;
   options.resume = command.resume;
   options.interrupt = &interrupt_requested;

@@ -151,6 +151,18 @@ std::string scene_reference_markdown() {
       "usual places. Firn's scenes use `lib.fidelity` (`fidelity.choose(p, levels, overrides)`: the level "
       "`--set fidelity=...` names, with each override parameter's value where it is above 0), "
       "`lib.timestep` and `lib.compression`.\n"
+      "\n"
+      "## A scene is a program\n"
+      "\n"
+      "A scene is a Lua program with Lua's standard libraries: under `firn run` it can run commands "
+      "(`os.execute`, `io.popen`), remove files and load native code. Run a scene only if you trust it, as "
+      "you would a shell script. `firn check` runs scenes restricted: without `os.execute`, `os.exit`, "
+      "`os.remove`, `os.rename`, `os.getenv`, `os.tmpname`, `io.popen`, `package.loadlib`, C modules and the "
+      "debug library (but `debug.getinfo` and `debug.traceback`), loading text chunks only, and writing files "
+      "from Lua only below the scene's folder and the output folder. `firn run --sandbox` runs a scene from "
+      "elsewhere the same way, and its Lua reads files only below the scene's folder, the output folder "
+      "and Firn's resources. What Firn itself reads and writes for a scene (meshes, packings, the output) "
+      "is not restricted; a restricted scene that calls a refused function stops with a message naming it.\n"
       "\n";
   for (const auto& f : scene_schema()) append_function(out, f);
   out +=
@@ -171,7 +183,7 @@ std::string scene_reference_markdown() {
       "| `step` | `step` | - |\n"
       "| `kinetic_energy` | `kinetic_energy_J` | J |\n"
       "| `max_speed` | `max_speed_m_per_s` | m/s |\n"
-      "| `particles`, `contacts`, `bonds_intact`, `bonds_broken` | the same | - |\n"
+      "| `particles`, `removed`, `contacts`, `bonds_intact`, `bonds_broken` | the same | - |\n"
       "| `TOOL.fx`, `.fy`, `.fz` | `TOOL_fx_N`, ... | N |\n"
       "| `TOOL.tx`, `.ty`, `.tz` | `TOOL_tx_N_m`, ... | N m |\n"
       "| `TOOL.x`, `.y`, `.z` | `TOOL_x_m`, ... | m |\n"

@@ -1,4 +1,5 @@
 #include "scene/scene.hpp"
+#include "scene/sandbox.hpp"
 
 #include "scene/context.hpp"
 #include "scene/lua_args.hpp"
@@ -211,6 +212,22 @@ SceneContext::SceneContext(const SceneOptions& options, PluginRegistry& plugins)
   checkpoints = std::make_unique<Checkpoints>(*this);
   checkpoints->install_random(L);
   checkpoints->track_inputs(L);
+  if (options.check_only || options.sandbox) {
+    const std::filesystem::path scene_dir = std::filesystem::absolute(options.path).parent_path();
+    const std::filesystem::path out_dir = options.out_dir.empty() ? std::filesystem::path("out") / stem : options.out_dir;
+    // firn check reads what it likes and writes only where a run would; --sandbox also reads only
+    // the scene's folder, the output folder and Firn's resources.
+    SandboxFolders folders;
+    folders.write = {scene_dir, out_dir};
+    folders.read_anywhere = options.check_only && !options.sandbox;
+    std::string_view dirs = FIRN_RESOURCE_DIRS;
+    while (!dirs.empty()) {
+      const auto colon = dirs.find(':');
+      folders.read.emplace_back(std::string(dirs.substr(0, colon)));
+      dirs = colon == std::string_view::npos ? std::string_view() : dirs.substr(colon + 1);
+    }
+    sandbox_lua(L, folders, options.check_only ? "firn check" : "firn run --sandbox");
+  }
   checkpoints->note_baseline(L);
   set_return_hook(L, [](lua_State* L, const char* name, int results) {
     return SceneContext::of(L).checkpoints->binding_returned(L, name, results);

@@ -22,6 +22,9 @@ struct SceneOptions {
   std::filesystem::path out_dir;              ///< --out: replaces every output dir of the scene; empty keeps them
   int threads = 0;                            ///< 0 leaves OpenMP's default
   bool check_only = false;                    ///< sim:run reports what it would do instead of stepping
+  /// Run the scene's Lua restricted (scene/sandbox.hpp), as check_only always does: no os.execute,
+  /// io.popen, package.loadlib or debug; Lua's files only below the scene's and the output folder.
+  bool sandbox = false;
   std::ostream* out = nullptr;                ///< results and the check report; nullptr: std::cout
   std::ostream* progress = nullptr;           ///< progress lines; nullptr: std::cerr
   std::ostream* info = nullptr;               ///< the set-up's report (pack:, bond:, tool lines); nullptr: out
