@@ -127,6 +127,12 @@ local count = level.count
 local drop_speed = 0.1                       -- m/s, down, as the spheres leave the sieve
 local interval = 0.01                        -- s between batches
 local g = 9.81
+-- A heap needs grains enough across the pedestal to have a flank (docs/speed-accuracy.md, "The grain size").
+if 2 * pedestal_radius / p.diameter < 10 then
+  error(("the pedestal is %.3g grains across (%g mm of %g mm grains), fewer than 10: too few for a heap with a "
+         .. "flank; use smaller grains or a larger fidelity"):format(2 * pedestal_radius / p.diameter,
+                                                                    2e3 * pedestal_radius, 1e3 * p.diameter))
+end
 if sieve_disc < 2 * radius then
   error("the sieve disc (sieve_radius x the pedestal radius) must be at least a sphere diameter across")
 end

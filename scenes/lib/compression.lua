@@ -20,6 +20,14 @@ return function(setup)
   local density = densities[p.snow]
   if not density then error("snow must be rounded or faceted, got '" .. p.snow .. "'") end
 
+  -- Coarse grains (docs/model.md, "Coarse-grained snow"): a sample only a few grains high has the
+  -- strength of a few bonds; docs/speed-accuracy.md ("The grain size") measures it.
+  local grains_high = level.height / p.diameter
+  if grains_high < 4 then
+    print(("warning: the sample is %.3g grains high and %.3g across (fewer than 4): its strength depends on the "
+           .. "grain size (docs/speed-accuracy.md, \"The grain size\")"):format(grains_high, 2 * level.radius / p.diameter))
+  end
+
   -- The paper's Table 1.
   local ice = firn.material { name = "ice", density = 917, young = 9e9 / p.soften, poisson = 0.3, friction = 0.3,
                               restitution = 0.2, rolling_friction = p.rolling }
