@@ -63,3 +63,26 @@ write_basic_package_version_file(${CMAKE_BINARY_DIR}/firnConfigVersion.cmake COM
 install(FILES ${CMAKE_BINARY_DIR}/firnConfig.cmake ${CMAKE_BINARY_DIR}/firnConfigVersion.cmake
               cmake/FirnPlugin.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/firn)
+
+# What a package holds beside the program, the library, the plugins, the scenes and the resources
+# (app/, solver/, plugins/): the documentation, the scripts (plots, rendering, set-up) and the
+# benchmarks. The program finds its scenes, resources and scripts beside itself (BIN/../share/firn),
+# so an unpacked package runs from any root.
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY scripts/ DESTINATION ${CMAKE_INSTALL_DATADIR}/firn/scripts USE_SOURCE_PERMISSIONS)
+
+# `cpack -G DEB` in the build folder: a Debian package installing to /usr (README, "Installing").
+set(CPACK_PACKAGE_NAME firn)
+set(CPACK_PACKAGE_VENDOR "Firn developers")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "Discrete element simulation of snow and tools (bonded ice spheres)")
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_MAINTAINER "Firn developers <firn@localhost>")
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+# The run-time libraries of the Debian 12 packages it is built against (docs/toolchain: VTK is
+# ParaView's).
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "libc6, libstdc++6, libgomp1, liblua5.4-0, libassimp5, paraview")
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3-matplotlib, python3-paraview, xvfb, ffmpeg")
+include(CPack)

@@ -132,9 +132,16 @@ const char* stop_name(RootStop stop) {
   return "?";
 }
 
-/// Where scripts/plot_calibrate.py is: FIRN_SCRIPT_DIR, then the source tree.
+/// Where scripts/plot_calibrate.py is: FIRN_SCRIPT_DIR, then an installed copy beside the program
+/// (BIN/../share/firn/scripts), then the source tree.
 fs::path plot_script() {
   if (const char* env = std::getenv("FIRN_SCRIPT_DIR")) return fs::path(env) / "plot_calibrate.py";
+  std::error_code error;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", error);
+  if (!error) {
+    const fs::path installed = (exe.parent_path() / ".." / "share" / "firn" / "scripts" / "plot_calibrate.py").lexically_normal();
+    if (fs::is_regular_file(installed, error)) return installed;
+  }
   return fs::path(FIRN_SCRIPT_DIR) / "plot_calibrate.py";
 }
 

@@ -9,6 +9,7 @@
 #include <cctype>
 #include <cstdlib>
 #include <filesystem>
+#include <optional>
 #include <string_view>
 #include <iostream>
 
@@ -116,10 +117,23 @@ void interrupt_hook(lua_State* L, lua_Debug* ar) {
   lua_error(L);
 }
 
+/// DIR/../share/firn/NAME beside the running program (an installed or unpacked package, wherever its
+/// root is), when that folder exists; before the configured folders, so that a package run from
+/// another root uses its own files rather than a source tree's.
+std::optional<std::filesystem::path> installed_data_dir(const char* name) {
+  std::error_code error;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", error);
+  if (error) return std::nullopt;
+  const std::filesystem::path dir = (exe.parent_path() / ".." / "share" / "firn" / name).lexically_normal();
+  if (!std::filesystem::is_directory(dir, error)) return std::nullopt;
+  return dir;
+}
+
 /// firn.snow: the paper's snow types, a Lua file among the resources (resources/snow.lua).
 void install_snow_presets(lua_State* L) {
   std::vector<std::filesystem::path> dirs;
   if (const char* env = std::getenv("FIRN_RESOURCE_DIR")) dirs.emplace_back(env);
+  if (const auto installed = installed_data_dir("resources")) dirs.push_back(*installed);
   std::string_view list = FIRN_RESOURCE_DIRS;
   while (!list.empty()) {
     const auto colon = list.find(':');
@@ -159,6 +173,7 @@ void set_module_path(lua_State* L, const std::filesystem::path& scene) {
     path += d + "/?.lua;" + d + "/?/init.lua;";
   };
   add(scene.parent_path());
+  if (const auto installed = installed_data_dir("scenes")) add(*installed);
   std::string_view list = FIRN_SCENE_DIRS;
   while (!list.empty()) {
     const auto colon = list.find(':');
@@ -220,6 +235,7 @@ SceneContext::SceneContext(const SceneOptions& options, PluginRegistry& plugins)
     SandboxFolders folders;
     folders.write = {scene_dir, out_dir};
     folders.read_anywhere = options.check_only && !options.sandbox;
+    if (const auto installed = installed_data_dir("resources")) folders.read.push_back(*installed);
     std::string_view dirs = FIRN_RESOURCE_DIRS;
     while (!dirs.empty()) {
       const auto colon = dirs.find(':');
