@@ -60,8 +60,9 @@
 --   diameter = 1e-3: sphere diameter (m); the count (when not given) scales with (1 mm / diameter)^3, so
 --             the same volume of snow is sieved; the sieve's batches and the measuring bins follow it
 --   law = hertz_mindlin | linear_spring_dashpot: the contact law
---   rolling_model = epsd2 | epsd | cdt: the rolling resistance model (docs/model.md); epsd2 is
---             LIGGGHTS's, the paper's as far as can be told
+--   rolling_model = epsd | epsd2 | cdt: the rolling resistance model (docs/model.md): epsd, the
+--             spring of 2.25 kn mu_r^2 R*^2 every Firn scene has used; epsd2, LIGGGHTS's stiffer kt R*^2
+--             (docs/validation.md, "Code to code")
 --   unsafe = false: allow a step above 0.5 x critical (and above critical: firn.simulation's
 --             unsafe_timestep), to measure what such a step does; the watchdog still stops a blow-up
 --   sieve_radius = 0.3: radius of the sieve disc, fraction of the pedestal radius
@@ -87,7 +88,7 @@
 --   across), the pedestal's friction and the sieving rate all move the angle.
 local p = firn.params { fidelity = "smoke", friction = 0.3, rolling = 0.2, seed = 1, count = 0, scale = 0.0,
                         young = 0.0, timestep = 0.0, fraction = 0.0, diameter = 1e-3,
-                        law = "hertz_mindlin", rolling_model = "epsd2", sieve_radius = 0.3, coverage = 0.3,
+                        law = "hertz_mindlin", rolling_model = "epsd", sieve_radius = 0.3, coverage = 0.3,
                         fit_from = 0.4, fit_to = 0.9, every = 0.0, sort_every = 20, unsafe = false,
                         pedestal_friction = 0.0 }
 

@@ -185,7 +185,7 @@ local duration = travel / p.velocity
 local ice = firn.material { name = "ice", density = 917, young = 9e9, poisson = 0.3, friction = 0.3,
                             restitution = 0.2, rolling_friction = 0.2 }
 local sim = firn.simulation { timestep_fraction = 0.5, gravity = { 0, 0, -9.81 }, contact = "hertz_mindlin",
-                              contact_options = { rolling = "epsd2" }, expected_speed = 2 * p.velocity }
+                              contact_options = { rolling = "epsd" }, expected_speed = 2 * p.velocity }
 local snow = sim:pack { region = firn.box { min = { -half, -half, 0 }, max = { half, half, height } },
                         diameter = 1e-3, density = p.density, material = ice, seed = p.seed }
 -- The paper's bonds (Table 1: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).

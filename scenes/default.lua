@@ -29,7 +29,7 @@ local ice = firn.material { name = "ice", density = 917, young = 9e9, poisson = 
                             friction = 0.3, restitution = 0.2, rolling_friction = 0.2 }
 
 local sim = firn.simulation { timestep = p.dt, gravity = { 0, 0, -gravity },
-                              contact = "hertz_mindlin", contact_options = { rolling = "epsd2" } }
+                              contact = "hertz_mindlin", contact_options = { rolling = "epsd" } }
 
 -- 10 x 10 x 10 centres 1.05 mm apart, a little jittered so that the packing
 -- does not stay a column stack, starting just above the floor.

@@ -85,7 +85,7 @@ local ice = firn.material { name = "ice", density = 917, young = 9e9 / p.soften,
 local step = timestep(p, level)
 local sim = firn.simulation { timestep = step.timestep, timestep_fraction = step.timestep_fraction,
                               gravity = {0, 0, -9.81}, contact = p.law, unsafe_timestep = p.unsafe,
-                              contact_options = { rolling = "epsd2" }, expected_speed = level.speed }
+                              contact_options = { rolling = "epsd" }, expected_speed = level.speed }
 local region = firn.box { min = {-lx / 2, -ly / 2, 0}, max = {lx / 2, ly / 2, lz} }
 local ok, block = pcall(sim.pack, sim, { region = region, diameter = 1e-3, density = sample.density, material = ice,
                                          seed = p.seed, method = method })

@@ -90,7 +90,7 @@ local reach = math.sqrt(R ^ 2 - (R - h) ^ 2) * math.abs(math.sin(yaw)) + 0.5 * s
 local ice = firn.material { name = "ice", density = 917, young = 9e9, poisson = 0.3, friction = 0.3,
                             restitution = 0.2, rolling_friction = 0.2 }
 local sim = firn.simulation { timestep_fraction = 0.5, gravity = { 0, 0, -9.81 }, contact = "hertz_mindlin",
-                              contact_options = { rolling = "epsd2" }, expected_speed = 2 * p.speed }
+                              contact_options = { rolling = "epsd" }, expected_speed = 2 * p.speed }
 local x_front = -half_span - gap                     -- the layer's face toward the blade
 local x_back = -(travel + 2 * half_span + level.margin)   -- its far end, beyond the travel's end
 local y_half = reach + level.margin

@@ -94,7 +94,7 @@ local integral_time = 0.02 * s             -- s: and integrates its error with t
 local ice = firn.material { name = "ice", density = 917, young = 9e9, poisson = 0.3, friction = 0.3,
                             restitution = 0.2, rolling_friction = 0.2 }
 local sim = firn.simulation { timestep_fraction = 0.5, gravity = { 0, 0, -9.81 }, contact = "hertz_mindlin",
-                              contact_options = { rolling = "epsd2" }, expected_speed = 2 * omega * R }
+                              contact_options = { rolling = "epsd" }, expected_speed = 2 * omega * R }
 local margin = math.max(1e-3, 0.3 * half_width)   -- beside the tyre, m
 local x_min, x_max = -0.7 * R - margin, travel + 0.7 * R + margin
 local y_half = half_width + margin

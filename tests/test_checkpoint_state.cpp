@@ -157,7 +157,7 @@ std::unique_ptr<firn::Simulation> settling_scene() {
   const firn::Material m = ice(0.2, 0.5, 0.1, 1e7);
   auto cfg = config(1e-5, Vec3(0, 0, -g), 1);
   cfg.sort_every = 3;
-  auto sim = make_simulation("hertz_mindlin", cfg, {{"rolling", std::string("epsd")}});
+  auto sim = make_simulation("hertz_mindlin", cfg, {{"rolling", std::string("epsd2")}});
   const Index mat = sim->materials().add(m);
   const double spacing = 1.1e-3;
   const int nx = 6, ny = 6, nz = 10;
@@ -186,7 +186,7 @@ std::unique_ptr<firn::Simulation> bonded_scene() {
   auto cfg = config(1e-6, Vec3(0, 0, -g), 1);
   cfg.sort_every = 2;
   cfg.skin = 1e-5;
-  auto sim = make_simulation("hertz_mindlin", cfg, {{"rolling", std::string("epsd")}});
+  auto sim = make_simulation("hertz_mindlin", cfg, {{"rolling", std::string("epsd2")}});
   const Index mat = sim->materials().add(m);
   auto& p = sim->particles();
   const double s0 = 1e-3, rmin = 0.46e-3, rmax = 0.49e-3;
@@ -235,7 +235,7 @@ struct SmallScene {
 /// A few spheres on a floor wall under a plate tool, with hertz_mindlin.
 std::unique_ptr<firn::Simulation> small_scene(const SmallScene& s = {}) {
   const firn::Material m = ice(0.2, 0.5, 0.1, 1e7);
-  auto sim = make_simulation("hertz_mindlin", config(s.dt, Vec3(0, 0, -g)), {{"rolling", std::string("epsd")}});
+  auto sim = make_simulation("hertz_mindlin", config(s.dt, Vec3(0, 0, -g)), {{"rolling", std::string("epsd2")}});
   const Index mat = sim->materials().add(m);
   if (s.extra_material) sim->materials().add(ice());
   sim->add_wall(plane_wall("floor", Vec3::Zero(), Vec3::UnitZ(), mat));
@@ -282,7 +282,7 @@ TEST_CASE("a settling run resumed from write_state() at step N goes on bit for b
   auto c = settling_scene();
   c->prepare();
   restore(*c, bytes);
-  c->set_contact_law(make_law("hertz_mindlin", {{"rolling", std::string("epsd")}}));
+  c->set_contact_law(make_law("hertz_mindlin", {{"rolling", std::string("epsd2")}}));
   std::size_t control_differs = 0;
 
   const auto [step, diff] = lockstep(*a, *b, after, [&](std::int64_t k) {

@@ -6,6 +6,8 @@
 // Set FIRN_TEST_VERBOSE=1 to print the measured numbers.
 #include "physics_helpers.hpp"
 
+#include <firn/contact_models.hpp>
+
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -281,9 +283,9 @@ TEST_CASE("material pairs mix: E* from both moduli, restitution and friction as 
 TEST_CASE("an oblique, frictional collision of unequal spheres conserves momentum and angular momentum",
           "[contact][hertz][momentum]") {
   // Sphere radii 0.5 and 0.3 mm, impact parameter 0.4 mm, spins, mu = 0.5, rolling
-  // resistance (epsd), e = 0.5: tangential and rolling torques act, and the lever arms
+  // resistance (epsd2), e = 0.5: tangential and rolling torques act, and the lever arms
   // differ, so a torque given to the wrong sphere or with the wrong arm shows up in L.
-  for (const std::string model : {"none", "epsd", "cdt"}) {
+  for (const std::string model : {"none", "epsd2", "cdt"}) {
     DYNAMIC_SECTION("rolling = " << model) {
       const firn::Material m = ice(0.5, 0.5, 0.1);
       const double r1 = 0.5e-3, r2 = 0.3e-3;
@@ -594,15 +596,38 @@ TEST_CASE("rolling resistance cdt: a rolling sphere stops at v0^2 / (2 * 5/7 mu_
   CHECK(r.drift_after < 1e-3 * roll_distance);
 }
 
-TEST_CASE("rolling resistance epsd: the rolling spring goes plastic and stops the sphere", "[contact][hertz][rolling]") {
-  const Rolling r = roll("epsd", roll_mu_r, roll_v0, roll_dt, 1.5 * roll_time, 0.1 * roll_time);
-  FIRN_REPORT("rolling epsd: stopped " << r.stopped << " after " << r.distance << " m (analytic " << roll_distance
+TEST_CASE("rolling resistance epsd2: the rolling spring goes plastic and stops the sphere", "[contact][hertz][rolling]") {
+  const Rolling r = roll("epsd2", roll_mu_r, roll_v0, roll_dt, 1.5 * roll_time, 0.1 * roll_time);
+  FIRN_REPORT("rolling epsd2: stopped " << r.stopped << " after " << r.distance << " m (analytic " << roll_distance
                                        << "), " << r.time << " s (" << roll_time << "), later |v| <= " << r.v_after
                                        << ", drift " << r.drift_after);
   REQUIRE(r.stopped);
   CHECK(rel(r.distance, roll_distance) < 0.10);
   CHECK(r.v_after < 1e-3 * roll_v0);
   CHECK(r.drift_after < 1e-3 * roll_distance);
+}
+
+TEST_CASE("the rolling springs' stiffness: epsd 2.25 kn mu_r^2 R*^2, epsd2 kt R*^2, both capped at mu_r R* Fn",
+          "[contact][rolling]") {
+  // One step of a relative rotation w about y across a normal along z, from an unloaded spring: the
+  // spring torque is -kr w dt while below the cap, and the cap's mu_r R* |Fn| beyond it.
+  using L = firn::LaneOf<firn::lanes>;
+  const auto splat = [](double v) { return firn::lane_splat<firn::lanes>(v); };
+  const double kt = 3e4, kn = 2e4, mu_r = 0.2, reff = 2.5e-4, dt = 1e-7;
+  const firn::Vec3Of<firn::lanes> n{splat(0), splat(0), splat(1)}, w{splat(0), splat(2.0), splat(0)};
+  const auto spring = [&](firn::RollingModel model, double fn) {
+    firn::Vec3Of<firn::lanes> m{};
+    const firn::Vec3Of<firn::lanes> t =
+        firn::rolling_torque<firn::lanes>(model, m, n, w, dt, splat(kt), splat(kn), splat(mu_r), splat(reff), splat(fn));
+    return static_cast<double>(L(t.y)[0]);
+  };
+  const double epsd = 2.25 * kn * mu_r * mu_r * reff * reff, epsd2 = kt * reff * reff;
+  CHECK(spring(firn::RollingModel::epsd, 1.0) == Approx(-epsd * 2.0 * dt).epsilon(1e-12));
+  CHECK(spring(firn::RollingModel::epsd2, 1.0) == Approx(-epsd2 * 2.0 * dt).epsilon(1e-12));
+  // A small normal force caps them: mu_r R* Fn.
+  const double fn = 1e-12;
+  CHECK(spring(firn::RollingModel::epsd2, fn) == Approx(-mu_r * reff * fn).epsilon(1e-12));
+  CHECK(spring(firn::RollingModel::cdt, fn) == Approx(-mu_r * reff * fn).epsilon(1e-12));
 }
 
 TEST_CASE("rolling resistance none: the sphere keeps rolling", "[contact][hertz][rolling]") {

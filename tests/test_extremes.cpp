@@ -56,7 +56,7 @@ Outcome run_and_classify(firn::Simulation& sim, long steps, double energy_bound,
 /// 27 spheres dropped into a box of walls, at `fraction` of the critical step. Softened ice
 /// (E = 10 MPa) so that 20,000 steps cover the fall and the settling (0.1 s).
 std::unique_ptr<firn::Simulation> pile(const firn::Material& m, double fraction, bool unsafe = false,
-                                       const std::string& rolling = "epsd") {
+                                       const std::string& rolling = "epsd2") {
   double critical = 0;
   for (int pass = 0; pass < 2; ++pass) {
     auto cfg = config(pass == 0 ? 1e-9 : fraction * critical, Vec3(0, 0, -g));

@@ -90,7 +90,7 @@ TEST_CASE("a broken plugin file gives an error naming the file", "[plugins]") {
 
 TEST_CASE("unknown contact-law options are refused with the known ones listed", "[plugins]") {
   auto law = firn_test::registry().create("hertz_mindlin");
-  CHECK_THROWS_WITH(law->configure(firn::Options{{"roling", std::string("epsd")}}),
+  CHECK_THROWS_WITH(law->configure(firn::Options{{"roling", std::string("epsd2")}}),
                     Catch::Contains("unknown option 'roling'") && Catch::Contains("rolling"));
   CHECK_THROWS_WITH(law->configure(firn::Options{{"rolling", std::string("sticky")}}),
                     Catch::Contains("unknown rolling model 'sticky'"));

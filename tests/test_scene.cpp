@@ -129,7 +129,7 @@ TEST_CASE("firn check reports the plan, steps nothing and writes nothing", "[sce
   CHECK_THAT(report, Contains("small.lua:36: sim:run, simulation 1, run 1"));
   CHECK_THAT(report, Contains("particles: 29 (materials: ice), bonds: 0"));
   CHECK_THAT(report, Contains("walls: 2 (floor, cylinder 1), tools: 0"));
-  CHECK_THAT(report, Contains("contact law: hertz_mindlin with rolling = \"epsd2\""));
+  CHECK_THAT(report, Contains("contact law: hertz_mindlin with rolling = \"epsd\""));
   CHECK_THAT(report, Contains("time step: 1e-07 s = "));
   CHECK_THAT(report, Contains("limited by rayleigh"));
   CHECK_THAT(report, Contains("run: 0.0005 s = 5000 steps, t = 0 to 0.0005 s"));

@@ -23,7 +23,7 @@ double rel(const Vec3& a, const Vec3& b) { return (a - b).norm() / b.norm(); }
 /// A sphere sliding and spinning on a floor that is either an analytic plane or a mesh.
 std::unique_ptr<firn::Simulation> sphere_on(bool mesh_floor, firn::TriangleMesh floor, const Vec3& x0) {
   const firn::Material m = ice(0.3, 0.3, 0.1);
-  auto sim = make_simulation("hertz_mindlin", config(2e-7, Vec3(0, 0, -g)), {{"rolling", "epsd"}});
+  auto sim = make_simulation("hertz_mindlin", config(2e-7, Vec3(0, 0, -g)), {{"rolling", "epsd2"}});
   const Index mat = sim->materials().add(m);
   if (mesh_floor)
     sim->add_tool(make_tool("floor", std::move(floor), mat));
@@ -230,7 +230,7 @@ TEST_CASE("a servo plate settles on its target force on a granular bed", "[tools
 
 TEST_CASE("the impulse on a tool pushing a free bed equals the particles' momentum change", "[tools][momentum]") {
   const firn::Material m = ice(0.3, 0.5, 0.1, 1e8);
-  auto sim = make_simulation("hertz_mindlin", config(1e-6), {{"rolling", "epsd"}});
+  auto sim = make_simulation("hertz_mindlin", config(1e-6), {{"rolling", "epsd2"}});
   const Index mat = sim->materials().add(m);
   for (const auto& [x, r] : jittered_lattice(6, 6, 3, Vec3::Zero(), 2.02 * R, 0.95 * R, R, 3))
     sim->particles().add(x, r, m.density, mat);
@@ -333,7 +333,7 @@ TEST_CASE("adding particles or tools between stages keeps the contacts' history"
   // spring would let it slip (the friction force would start again from zero).
   const firn::Material m = ice(0.3, 0.5, 0.5, 1e8);
   const Vec3 gravity(2.0, 0, -g);  // tan = 0.2 < mu = mu_r = 0.5: it neither slides nor rolls
-  auto sim = make_simulation("hertz_mindlin", config(1e-6, gravity), {{"rolling", "epsd"}});
+  auto sim = make_simulation("hertz_mindlin", config(1e-6, gravity), {{"rolling", "epsd2"}});
   const Index mat = sim->materials().add(m);
   sim->add_wall(plane_wall("floor", Vec3::Zero(), Vec3::UnitZ(), mat));
   sim->particles().add(Vec3(0, 0, R), R, m.density, mat);
@@ -372,7 +372,7 @@ TEST_CASE("particles added between stages are re-sorted with the walls' contact 
   const firn::Material m = ice(0.3, 0.5, 0.5, 1e8);
   auto cfg = config(1e-6, Vec3(2.0, 0, -g));  // tan = 0.2: it sticks, held by its wall springs
   cfg.sort_every = 1;                          // re-sort at every list build
-  auto sim = make_simulation("hertz_mindlin", cfg, {{"rolling", "epsd"}});
+  auto sim = make_simulation("hertz_mindlin", cfg, {{"rolling", "epsd2"}});
   const Index mat = sim->materials().add(m);
   sim->add_wall(plane_wall("floor", Vec3::Zero(), Vec3::UnitZ(), mat));
   sim->particles().add(Vec3(0.01, 0.01, R), R, m.density, mat);

@@ -103,7 +103,7 @@ void fill_box(Simulation& sim, int n, double side, const Material& material) {
 
 std::unique_ptr<ContactLaw> hertz(PluginRegistry& registry) {
   auto law = registry.create("hertz_mindlin");
-  law->configure(Options{{"rolling", std::string("epsd2")}});
+  law->configure(Options{{"rolling", std::string("epsd")}});
   return law;
 }
 
@@ -254,7 +254,7 @@ std::string join(const std::vector<std::string>& items) {
 }
 
 // The cost of each feature a scene can switch on: the same settled packing on one
-// thread with one thing changed, as a ratio to the baseline (hertz_mindlin + epsd2,
+// thread with one thing changed, as a ratio to the baseline (hertz_mindlin + epsd,
 // mu_r = 0.2, 5 walls, no bonds, no tool, no output). A 1e-12 s step freezes the
 // packing, so every variant computes the same contacts (with the real step, no walls
 // or another law's stiffness would change the packing), bonds stay at their rest
@@ -269,7 +269,7 @@ void run_features(const Args& args, PluginRegistry& main_registry, const Particl
   enum class ToolCase { none, far, on_top };
   struct Variant {
     std::string name;
-    std::string law = "hertz_mindlin", rolling = "epsd2";
+    std::string law = "hertz_mindlin", rolling = "epsd";
     double rolling_friction = 0.2;
     bool walls = true;
     std::string bond_law{};  ///< empty: none set
@@ -281,11 +281,11 @@ void run_features(const Args& args, PluginRegistry& main_registry, const Particl
   };
   const std::int64_t every = std::max<std::int64_t>(1, args.steps / 20);  // 20 frames in the timed run
   const std::vector<Variant> variants{
-      {.name = "baseline_hertz_epsd2"},
+      {.name = "baseline_hertz_epsd"},
       {.name = "rolling_model_none", .rolling = "none"},
       {.name = "rolling_friction_zero", .rolling_friction = 0.0},
       {.name = "rolling_cdt", .rolling = "cdt"},
-      {.name = "linear_spring_dashpot_epsd2", .law = "linear_spring_dashpot"},
+      {.name = "linear_spring_dashpot_epsd", .law = "linear_spring_dashpot"},
       {.name = "no_walls", .walls = false},
       {.name = "bond_law_no_bonds", .bond_law = "parallel_bond"},
       {.name = "bonds_within_1.1d", .bond_law = "parallel_bond", .bonds = true},
@@ -464,7 +464,7 @@ ParticleStore settled_granular(const Args& args, PluginRegistry& registry, std::
   // real material at 1e-7 s would take far longer than the measurement. Then
   // stiffen it in stages (x3 each, step scaled with the Rayleigh step) so the overlaps
   // relax without blowing the packing apart.
-  std::printf("settling %d spheres of 1 mm (ice, hertz_mindlin + epsd2) in a %.0f mm box ...\n", args.particles,
+  std::printf("settling %d spheres of 1 mm (ice, hertz_mindlin + epsd) in a %.0f mm box ...\n", args.particles,
               side * 1e3);
   const auto t_settle = std::chrono::steady_clock::now();
   ParticleStore state;
@@ -511,7 +511,7 @@ ParticleStore settled_granular(const Args& args, PluginRegistry& registry, std::
   return state;
 }
 
-/// The settled packing in its box, hertz_mindlin + epsd2, at step dt (1e-12 s freezes it).
+/// The settled packing in its box, hertz_mindlin + epsd, at step dt (1e-12 s freezes it).
 std::unique_ptr<Simulation> granular_simulation(int threads, const ParticleStore& settled, const std::vector<Wall>& walls,
                                                 PluginRegistry& registry, double dt = 1e-7) {
   auto sim = std::make_unique<Simulation>(bench_config(threads, dt));

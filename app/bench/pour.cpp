@@ -44,7 +44,7 @@ std::unique_ptr<Simulation> pour(bool walled, PluginRegistry& registry) {
   ice.rolling_friction = 0.2;
   const Index mat = sim->materials().add(ice);
   auto law = registry.create("hertz_mindlin");
-  law->configure(Options{{"rolling", std::string("epsd2")}});
+  law->configure(Options{{"rolling", std::string("epsd")}});
   sim->set_contact_law(std::move(law));
   Wall plate = plane("plate", Vec3::Zero(), Vec3::UnitZ());
   plate.plane.axis_u = Vec3::UnitX();

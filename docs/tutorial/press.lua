@@ -23,7 +23,7 @@ local gap = 0.1e-3                  -- m: the plate starts this far above the bl
 local ice = firn.material { name = "ice", density = 917, young = 9e9, poisson = 0.3,
                             friction = 0.3, restitution = 0.2, rolling_friction = 0.3 }
 local sim = firn.simulation { timestep = 1e-7, gravity = { 0, 0, -9.81 }, contact = "hertz_mindlin",
-                              contact_options = { rolling = "epsd2" }, expected_speed = p.speed }
+                              contact_options = { rolling = "epsd" }, expected_speed = p.speed }
 
 -- The snow: spheres packed into the box, then bonded to their neighbours.
 local snow = sim:pack { region = firn.box { min = { -size[1] / 2, -size[2] / 2, 0 },

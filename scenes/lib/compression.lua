@@ -34,7 +34,7 @@ return function(setup)
   local step = timestep(p, level)
   local sim = firn.simulation { timestep = step.timestep, timestep_fraction = step.timestep_fraction,
                                 gravity = {0, 0, -9.81}, contact = p.law, unsafe_timestep = p.unsafe,
-                                contact_options = { rolling = "epsd2" }, expected_speed = level.speed }
+                                contact_options = { rolling = "epsd" }, expected_speed = level.speed }
   local snow = sim:pack { region = firn.cylinder { base = {0, 0, 0}, radius = level.radius, height = level.height },
                           diameter = p.diameter, density = density, material = ice, seed = p.seed }
   -- The paper's bonds (Table 1: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).

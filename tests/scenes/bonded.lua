@@ -4,7 +4,7 @@
 local ice = firn.material { density = 917, young = 9e9, poisson = 0.3, friction = 0.3, restitution = 0.2,
                             rolling_friction = 0.2 }
 local sim = firn.simulation { timestep_fraction = 0.5, gravity = {0, 0, -9.81}, contact = "hertz_mindlin",
-                              contact_options = { rolling = "epsd2" } }
+                              contact_options = { rolling = "epsd" } }
 local snow = sim:pack { region = firn.cylinder { base = {0, 0, 0}, radius = 0.005, height = 0.004 },
                         diameter = 1e-3, density = 400, material = ice, seed = 1 }
 sim:bond { particles = snow, ratio = 0.2 }

@@ -9,7 +9,7 @@ assert(ice.density == 917 and ice.name == "ice")
 
 -- sort_every = 1 re-sorts at every list build: particle numbers must not change.
 local sim = firn.simulation { timestep = p.dt, gravity = { 0, 0, -9.81 }, contact = "hertz_mindlin",
-                              contact_options = { rolling = "epsd2" }, sort_every = 1 }
+                              contact_options = { rolling = "epsd" }, sort_every = 1 }
 local r = 0.5e-3
 local lattice = sim:lattice { min = { 0, 0, r }, max = { 2e-3, 2e-3, r + (p.layers - 1) * 1e-3 },
                               spacing = 1e-3, radius = r, material = ice }

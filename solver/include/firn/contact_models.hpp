@@ -63,8 +63,9 @@ std::string rolling_model_names();
 
 /// Rolling resistance torque on i. The spring models keep the rolling spring torque m (the
 /// last step's in, this step's out; cdt leaves it alone). w: relative angular velocity wi - wj.
-/// epsd:  kr = kt R*^2 (Iwashita & Oda 1998; stiffness from the tangential stiffness)
-/// epsd2: kr = 2.25 kn mu_r^2 R*^2 (Wensrich & Katterfeld 2012, LIGGGHTS epsd2)
+/// epsd:  kr = 2.25 kn mu_r^2 R*^2 (Ai et al. 2011; LIGGGHTS epsd, here without its rolling dashpot)
+/// epsd2: kr = kt R*^2 (Iwashita & Oda 1998; LIGGGHTS epsd2: the stiffness from the tangential one)
+/// (As LIGGGHTS 3.8 computes them, checked case by case by scripts/code_to_code.sh.)
 /// Both limited to mu_r R* |Fn|. cdt: constant torque mu_r R* |Fn| against the rolling direction.
 template <int W>
 FIRN_KERNEL_INLINE Vec3Of<W> rolling_torque(RollingModel model, Vec3Of<W>& m, const Vec3Of<W>& n,
@@ -78,7 +79,7 @@ FIRN_KERNEL_INLINE Vec3Of<W> rolling_torque(RollingModel model, Vec3Of<W>& m, co
     return (speed > 0.0 ? -limit / speed : lane_splat<W>(0.0)) * wr;
   }
   turn_into_plane(m, n);
-  const L kr = model == RollingModel::epsd ? kt * reff * reff : 2.25 * kn * mu_r * mu_r * reff * reff;
+  const L kr = model == RollingModel::epsd2 ? kt * reff * reff : 2.25 * kn * mu_r * mu_r * reff * reff;
   m -= (kr * dt) * wr;
   const L mag2 = m.squared_norm();
   const LaneMaskOf<W> rolls = mag2 > limit * limit;
@@ -92,7 +93,7 @@ FIRN_KERNEL_INLINE Vec3Of<W> rolling_torque(RollingModel model, Vec3Of<W>& m, co
 template <int W>
 struct FrictionCoefficients {
   LaneOf<W> kt, gamma_t;  ///< tangential stiffness N/m and damping N s/m
-  LaneOf<W> kn;           ///< normal spring stiffness, N/m (epsd2's rolling stiffness)
+  LaneOf<W> kn;           ///< normal spring stiffness, N/m (epsd's rolling stiffness)
   LaneOf<W> mu, mu_r;     ///< Coulomb and rolling friction
 };
 
