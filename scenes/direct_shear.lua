@@ -87,7 +87,7 @@ local sim = firn.simulation { timestep = step.timestep, timestep_fraction = step
                               gravity = {0, 0, -9.81}, contact = p.law, unsafe_timestep = p.unsafe,
                               contact_options = { rolling = "epsd" }, expected_speed = level.speed }
 local region = firn.box { min = {-lx / 2, -ly / 2, 0}, max = {lx / 2, ly / 2, lz} }
-local ok, block = pcall(sim.pack, sim, { region = region, diameter = 1e-3, density = sample.density, material = ice,
+local ok, block = pcall(sim.pack, sim, { region = region, diameter = p.diameter, density = sample.density, material = ice,
                                          seed = p.seed, method = method })
 if not ok then
   -- A thin box (the high sample scaled down is 2.5 or 5 mm wide) may stay below 500 kg/m3:
