@@ -189,6 +189,7 @@ struct SceneCommand {
   bool overwrite = false;
   bool quiet = false, verbose = false;
   bool sandbox = false;
+  bool force = false;
 };
 
 CLI::App* add_scene_command(CLI::App& app, const char* name, const char* description, SceneCommand& command) {
@@ -198,6 +199,9 @@ CLI::App* add_scene_command(CLI::App& app, const char* name, const char* descrip
       ->type_name("KEY=VALUE")
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  sub->add_flag("--force", command.force,
+                "run values beyond a key's physical bounds (a radius above 10 m, ...: docs/scenes.md) with a "
+                "warning instead of refusing them");
   return sub;
 }
 
@@ -590,6 +594,7 @@ int main(int argc, char** argv) {
   options.threads = command.threads;
   options.check_only = check->parsed();
   options.sandbox = command.sandbox;
+  options.force = command.force;
   options.checkpoint_minutes = command.checkpoint_minutes;
   options.resume = command.resume;
   options.interrupt = &interrupt_requested;

@@ -116,7 +116,12 @@ set_tests_properties(cli_nan_result_expected PROPERTIES TIMEOUT 60 PASS_REGULAR_
 add_test(NAME cli_radius_out_of_bounds
          COMMAND sh -c "\"$<TARGET_FILE:firn>\" check \"${FIRN_CLI_SCENES}/nan_result.lua\" --set big=true 2>&1; echo \"status $?\"")
 set_tests_properties(cli_radius_out_of_bounds PROPERTIES TIMEOUT 60
-  PASS_REGULAR_EXPRESSION "nan_result.lua:7: sim:particles: key 'radius'[^\n]*\nstatus 1")
+  PASS_REGULAR_EXPRESSION "nan_result.lua:7: sim:particles: key 'radius' = 1e\\+200 m is beyond the physical bounds in \\(0, 10\\][^\n]*firn run --force runs it anyway\nstatus 1")
+# --force runs it with a warning; the sphere's NaN kinetic energy then fails the run at its result.
+add_test(NAME cli_radius_forced
+         COMMAND sh -c "\"$<TARGET_FILE:firn>\" run \"${FIRN_CLI_SCENES}/nan_result.lua\" --set big=true --force --overwrite --out '${FIRN_CLI_OUT}_forced' 2>&1; echo \"status $?\"")
+set_tests_properties(cli_radius_forced PROPERTIES TIMEOUT 60
+  PASS_REGULAR_EXPRESSION "firn: warning: sim:particles: key 'radius' = 1e\\+200 m is beyond the physical bounds [^\n]*run anyway \\(--force\\)\n.*status 1")
 
 # Particles added overlapping (at the start, or between runs) or behind a wall are refused,
 # naming them; start_overlap allows a larger overlap.

@@ -66,6 +66,7 @@ std::string default_text(const KeySpec& key) {
 std::string range_text(const KeySpec& key) {
   std::vector<std::string> parts;
   if (!key.range.empty()) parts.push_back(markdown_text(key.range.text()));
+  if (!key.physical.empty()) parts.push_back("physically " + markdown_text(key.physical.text()) + " (beyond: `--force`)");
   if (!key.choices.empty())
     parts.push_back(std::string(key.type == ValueType::list ? "entries one of: " : "one of: ") +
                     markdown_text(joined(key.choices, ", ")));

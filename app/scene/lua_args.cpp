@@ -1,5 +1,7 @@
 #include "scene/lua_args.hpp"
 
+#include "scene/context.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -209,6 +211,13 @@ void Args::check_value(const KeySpec& key) const {
         throw ArgError(what + " must be an integer, got " + format_number(x));
       if (!key.range.empty() && !key.range.contains(x))  // an unbounded key takes NaN when it takes non-finite values
         throw ArgError(what + " must be " + key.range.text() + ", got " + format_number(x) + unit_suffix(key));
+      if (!key.physical.empty() && !key.physical.contains(x)) {
+        SceneContext& context = SceneContext::of(L_);
+        const std::string beyond = what + " = " + format_number(x) + unit_suffix(key) + " is beyond the physical bounds " +
+                                   key.physical.text() + " (" + key.meaning + ")";
+        if (!context.options.force) throw ArgError(beyond + ": is a unit off? firn run --force runs it anyway");
+        context.warnings << "firn: warning: " << schema_.name << ": " << beyond << ", run anyway (--force)\n";
+      }
       break;
     }
     case ValueType::string: {

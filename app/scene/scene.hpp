@@ -25,6 +25,8 @@ struct SceneOptions {
   /// Run the scene's Lua restricted (scene/sandbox.hpp), as check_only always does: no os.execute,
   /// io.popen, package.loadlib or debug; Lua's files only below the scene's and the output folder.
   bool sandbox = false;
+  /// Run values beyond a key's physical bounds (KeySpec::physical) with a warning instead of refusing them.
+  bool force = false;
   std::ostream* out = nullptr;                ///< results and the check report; nullptr: std::cout
   std::ostream* progress = nullptr;           ///< progress lines; nullptr: std::cerr
   std::ostream* info = nullptr;               ///< the set-up's report (pack:, bond:, tool lines); nullptr: out

@@ -68,7 +68,15 @@ const std::string required;  // an empty default marks a required key
 
 KeySpec key(std::string name, ValueType type, std::string unit, std::string fallback, Range range,
             std::string meaning) {
-  return KeySpec{std::move(name), type, std::move(unit), std::move(fallback), range, std::move(meaning), ValueType::any, {}};
+  return KeySpec{std::move(name), type, std::move(unit), std::move(fallback), range, std::move(meaning),
+                 ValueType::any, {}, true, {}};
+}
+/// A key whose value must be in `range` and is refused beyond `physical` unless forced.
+KeySpec physical_key(std::string name, ValueType type, std::string unit, std::string fallback, Range range,
+                     Range physical, std::string meaning) {
+  KeySpec k = key(std::move(name), type, std::move(unit), std::move(fallback), range, std::move(meaning));
+  k.physical = physical;
+  return k;
 }
 KeySpec any_number_key(std::string name, std::string meaning) {
   KeySpec k = key(std::move(name), ValueType::number, "", required, {}, std::move(meaning));
@@ -78,7 +86,7 @@ KeySpec any_number_key(std::string name, std::string meaning) {
 KeySpec list_key(std::string name, ValueType element, std::string unit, std::string fallback, std::string meaning,
                  std::vector<std::string> choices = {}) {
   return KeySpec{std::move(name), list, std::move(unit), std::move(fallback), {}, std::move(meaning), element,
-                 std::move(choices)};
+                 std::move(choices), true, {}};
 }
 
 // Shared by every function that places particles.
@@ -92,7 +100,7 @@ KeySpec particle_material_key() {
   return key("material", material, "", required, {}, "a firn.material handle");
 }
 KeySpec radius_key() {
-  return key("radius", number, "m", required, between(0, false, 10, true),
+  return physical_key("radius", number, "m", required, above(0), between(0, false, 10, true),
              "sphere radius (at most 10 m: a larger one is a unit mistake)");
 }
 
@@ -112,9 +120,9 @@ std::vector<FunctionSchema> build_schema() {
   s.push_back({"firn.material",
                "A material for particles and walls (SI units).",
                {key("name", string, "", "(material N)", {}, "name in messages and the check report"),
-                key("density", number, "kg/m^3", required, between(0, false, 1e5, true),
+                physical_key("density", number, "kg/m^3", required, above(0), between(0, false, 1e5, true),
                     "density of the solid (at most 1e5 kg/m^3: osmium has 2.26e4)"),
-                key("young", number, "Pa", required, between(1, true, 1e13, true),
+                physical_key("young", number, "Pa", required, above(0), between(1, true, 1e13, true),
                     "Young's modulus (1 Pa to 1e13 Pa: diamond has 1.2e12)"),
                 key("poisson", number, "-", required, between(-1, false, 0.5, false), "Poisson's ratio"),
                 key("friction", number, "-", required, at_least(0), "Coulomb friction coefficient"),
@@ -252,7 +260,7 @@ std::vector<FunctionSchema> build_schema() {
                     "bonding distance in diameters of the group's smallest particle (the paper: 1.1)"),
                 key("ratio", number, "-", required, between(0, false, 1, true),
                     "bond radius / the smaller particle's radius (the paper: 0.05 - 0.5)"),
-                key("young", number, "Pa", "9e10", between(1, true, 1e14, true),
+                physical_key("young", number, "Pa", "9e10", above(0), between(1, true, 1e14, true),
                     "bond Young's modulus Eb: kn = Eb / L per bond, L its rest length (the paper's Table 1: "
                     "90 GPa; docs/model.md)"),
                 key("stiffness", number, "N/m^3", "(young / L)", above(0),
@@ -307,7 +315,7 @@ std::vector<FunctionSchema> build_schema() {
                {key("region", region, "", required, {}, "a firn.box, firn.cylinder or firn.mesh_region; every sphere lies inside it"),
                 key("rate", number, "1/s", "(give rate or mass_rate)", above(0), "spheres per second"),
                 key("mass_rate", number, "kg/s", "(give rate or mass_rate)", above(0), "mass per second"),
-                key("diameter", number, "m", required, between(0, false, 20, true), "sphere diameter"),
+                physical_key("diameter", number, "m", required, above(0), between(0, false, 20, true), "sphere diameter"),
                 particle_material_key(), velocity_key(),
                 key("seed", integer, "-", "1", at_least(0), "random seed of the places"),
                 key("start", number, "s", "(now)", at_least(0), "time of the first event"),

@@ -38,11 +38,14 @@ struct KeySpec {
   /// "(out/<scene file stem>)": the binding computes it. Otherwise a Lua literal
   /// of the key's type (1e-7, true, "text", {0, 0, 0}) that the getters parse.
   std::string fallback;
-  Range range;           ///< numbers and integers only
+  Range range;           ///< numbers and integers only: what the value must be
   std::string meaning;   ///< one line
   ValueType element = ValueType::any;  ///< list entries' type
   std::vector<std::string> choices;    ///< allowed strings (of the key, or of a list's string entries)
   bool finite = true;                  ///< numbers: refuse inf and NaN
+  /// Numbers: the physically sane part of `range` (a radius up to 10 m): beyond it a value is a
+  /// likely unit mistake, refused unless the run is forced (`--force`). Empty: no such bound.
+  Range physical;
 
   bool required() const { return fallback.empty(); }
   bool computed_default() const { return !fallback.empty() && fallback.front() == '('; }
