@@ -161,8 +161,8 @@ std::string scene_reference_markdown() {
       "`os.remove`, `os.rename`, `os.getenv`, `os.tmpname`, `io.popen`, `package.loadlib`, C modules and the "
       "debug library (but `debug.getinfo` and `debug.traceback`), loading text chunks only, and writing files "
       "from Lua only below the scene's folder and the output folder. `firn run --sandbox` runs a scene from "
-      "elsewhere the same way, and its Lua reads files only below the scene's folder, the output folder "
-      "and Firn's resources. What Firn itself reads and writes for a scene (meshes, packings, the output) "
+      "elsewhere the same way, and its Lua reads files only below the scene's folder and the output folder. "
+      "What Firn itself reads and writes for a scene (meshes, packings, the output) "
       "is not restricted; a restricted scene that calls a refused function stops with a message naming it.\n"
       "\n";
   for (const auto& f : scene_schema()) append_function(out, f);

@@ -231,17 +231,10 @@ SceneContext::SceneContext(const SceneOptions& options, PluginRegistry& plugins)
     const std::filesystem::path scene_dir = std::filesystem::absolute(options.path).parent_path();
     const std::filesystem::path out_dir = options.out_dir.empty() ? std::filesystem::path("out") / stem : options.out_dir;
     // firn check reads what it likes and writes only where a run would; --sandbox also reads only
-    // the scene's folder, the output folder and Firn's resources.
+    // below the scene's folder and the output folder.
     SandboxFolders folders;
     folders.write = {scene_dir, out_dir};
     folders.read_anywhere = options.check_only && !options.sandbox;
-    if (const auto installed = installed_data_dir("resources")) folders.read.push_back(*installed);
-    std::string_view dirs = FIRN_RESOURCE_DIRS;
-    while (!dirs.empty()) {
-      const auto colon = dirs.find(':');
-      folders.read.emplace_back(std::string(dirs.substr(0, colon)));
-      dirs = colon == std::string_view::npos ? std::string_view() : dirs.substr(colon + 1);
-    }
     sandbox_lua(L, folders, options.check_only ? "firn check" : "firn run --sandbox");
   }
   checkpoints->note_baseline(L);
