@@ -7,6 +7,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 using firn::Index;
@@ -122,4 +123,84 @@ TEST_CASE("an insertion region too small for the rate, or that stays full, is re
   CHECK_THROWS_WITH(sim->run_steps(20000), Catch::Contains("insertion 'tiny' is") && Catch::Contains("behind its rate"));
   insertion.rate = -1;
   CHECK_THROWS_WITH(sim->add_insertion(insertion), Catch::Contains("rate must be > 0"));
+}
+
+namespace {
+
+/// `count` spheres inserted with `sizes` into a large box without gravity (nothing moves: each
+/// event's spheres stay where they were put), all in one event.
+std::vector<double> inserted_diameters(const firn::SizeDistribution& sizes, std::size_t count) {
+  auto sim = make_simulation("hertz_mindlin", config(1e-6));
+  const Index mat = sim->materials().add(ice(0.2, 0.3, 0.0, 1e7));
+  firn::Insertion insertion;
+  insertion.name = "sizes";
+  insertion.region = firn::PackingRegion::box(Vec3::Zero(), Vec3(0.06, 0.06, 0.06));
+  insertion.sizes = sizes;
+  insertion.material = mat;
+  insertion.rate = static_cast<double>(count) / 1e-3;
+  insertion.every = 1e-3;
+  insertion.until_count = count;
+  insertion.seed = 3;
+  sim->add_insertion(insertion);
+  sim->run_steps(2);
+  std::vector<double> d;
+  for (double r : sim->particles().radius) d.push_back(2 * r);
+  return d;
+}
+
+}  // namespace
+
+TEST_CASE("inserted sizes follow mass fractions and a cut lognormal (Kolmogorov-Smirnov)", "[insertion][sizes]") {
+  SECTION("mass fractions") {
+    firn::SizeDistribution sizes;
+    sizes.kind = firn::SizeDistribution::Kind::fractions;
+    sizes.fractions = {{0.5e-3, 0.5}, {1e-3, 0.5}};  // half the mass each: 8 small spheres per large one
+    const std::vector<double> d = inserted_diameters(sizes, 900);
+    REQUIRE(d.size() == 900);
+    double small_mass = 0, mass = 0;
+    std::size_t small = 0;
+    for (double x : d) {
+      mass += x * x * x;
+      if (x < 0.75e-3) small_mass += x * x * x, ++small;
+    }
+    const double share = static_cast<double>(small) / 900.0;  // by number: 8/9
+    CHECK(std::abs(share - 8.0 / 9.0) < 4 * std::sqrt(8.0 / 81.0 / 900.0));
+    CHECK(small_mass / mass == Approx(0.5).margin(0.08));
+    CHECK(sizes.mean_volume() == Approx(firn::pi / 6 * 1e-9 / 4.5).epsilon(1e-12));  // 1 mm^3 ... / (4 + 0.5)
+  }
+  SECTION("lognormal cut to [min, max]") {
+    firn::SizeDistribution sizes;
+    sizes.kind = firn::SizeDistribution::Kind::lognormal;
+    sizes.median = 1e-3;
+    sizes.sigma = 0.3;
+    sizes.min = 0.6e-3;
+    sizes.max = 1.8e-3;
+    std::vector<double> d = inserted_diameters(sizes, 800);
+    REQUIRE(d.size() == 800);
+    std::sort(d.begin(), d.end());
+    CHECK(d.front() >= sizes.min);
+    CHECK(d.back() <= sizes.max);
+    // The cut lognormal's distribution function against the sample's: the KS statistic below its
+    // 1 % critical value 1.63 / sqrt(n).
+    const auto phi = [](double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); };
+    const auto z = [&](double x) { return (std::log(x) - std::log(sizes.median)) / sizes.sigma; };
+    const double lo = phi(z(sizes.min)), hi = phi(z(sizes.max));
+    double ks = 0.0;
+    for (std::size_t k = 0; k < d.size(); ++k) {
+      const double cdf = (phi(z(d[k])) - lo) / (hi - lo);
+      ks = std::max({ks, std::abs(cdf - static_cast<double>(k) / d.size()),
+                     std::abs(cdf - static_cast<double>(k + 1) / d.size())});
+    }
+    CHECK(ks < 1.63 / std::sqrt(static_cast<double>(d.size())));
+  }
+  SECTION("fractions that do not add up to 1 are refused") {
+    auto sim = make_simulation("hertz_mindlin", config(1e-6));
+    firn::Insertion insertion;
+    insertion.name = "bad";
+    insertion.region = firn::PackingRegion::box(Vec3::Zero(), Vec3::Constant(0.01));
+    insertion.sizes.kind = firn::SizeDistribution::Kind::fractions;
+    insertion.sizes.fractions = {{0.5e-3, 0.5}, {1e-3, 0.4}};
+    insertion.rate = 100;
+    CHECK_THROWS_WITH(sim->add_insertion(insertion), Catch::Contains("insertion 'bad': sizes: the mass fractions add up to 0.9, not 1"));
+  }
 }

@@ -757,14 +757,55 @@ int sim_insert(lua_State* L) {
   Insertion insertion;
   insertion.name = args.has("name") ? args.string("name") : "";
   insertion.region = args.region("region");
-  insertion.diameter = args.number("diameter");
+  const int given = args.has("diameter") + args.has("sizes") + args.has("lognormal");
+  if (given != 1)
+    throw ArgError(given == 0 ? "give the spheres' size: key 'diameter', 'sizes' or 'lognormal'"
+                              : "give one of keys 'diameter', 'sizes' and 'lognormal', not " + std::to_string(given));
+  if (args.has("diameter")) insertion.diameter = args.number("diameter");
+  if (args.has("sizes")) {
+    insertion.sizes.kind = SizeDistribution::Kind::fractions;
+    args.push("sizes");
+    const lua_Integer n = luaL_len(L, -1);
+    for (lua_Integer k = 1; k <= n; ++k) {
+      lua_rawgeti(L, -1, k);
+      lua_rawgeti(L, -1, 1);
+      lua_rawgeti(L, -2, 2);
+      if (!lua_istable(L, -3) || !lua_isnumber(L, -2) || !lua_isnumber(L, -1))
+        throw ArgError("key 'sizes' entry " + std::to_string(k) + " must be {diameter (m), mass fraction}");
+      insertion.sizes.fractions.emplace_back(lua_tonumber(L, -2), lua_tonumber(L, -1));
+      lua_pop(L, 3);
+    }
+    lua_pop(L, 1);
+  }
+  if (args.has("lognormal")) {
+    insertion.sizes.kind = SizeDistribution::Kind::lognormal;
+    args.push("lognormal");
+    const auto field = [&](const char* name) {
+      lua_getfield(L, -1, name);
+      if (!lua_isnumber(L, -1)) throw ArgError(std::string("key 'lognormal' needs a number '") + name + "' (m, or - for sigma)");
+      const double v = lua_tonumber(L, -1);
+      lua_pop(L, 1);
+      return v;
+    };
+    insertion.sizes.median = field("median");
+    insertion.sizes.sigma = field("sigma");
+    insertion.sizes.min = field("min");
+    insertion.sizes.max = field("max");
+    lua_pop(L, 1);
+  }
   const int material = args.material("material");
   insertion.material = sim.material_id(material);
   insertion.density = sim.context.materials[static_cast<std::size_t>(material)].density;
   if (args.has("rate") == args.has("mass_rate"))
     throw ArgError(args.has("rate") ? "give key 'rate' (spheres/s) or key 'mass_rate' (kg/s), not both"
                                     : "key 'rate' is missing: give the spheres per second, or mass_rate (kg/s)");
-  const double sphere_mass = insertion.density * std::numbers::pi / 6.0 * std::pow(insertion.diameter, 3);
+  double sphere_mass = 0.0;  // the mean, by number
+  try {
+    insertion.distribution().validate();
+    sphere_mass = insertion.density * insertion.distribution().mean_volume();
+  } catch (const Error& e) {
+    throw ArgError("insertion: " + std::string(e.what()));
+  }
   insertion.rate = args.has("rate") ? args.number("rate") : args.number("mass_rate") / sphere_mass;
   insertion.velocity = args.vec3("velocity");
   insertion.seed = static_cast<std::uint64_t>(args.integer("seed"));

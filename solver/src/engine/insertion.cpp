@@ -9,10 +9,91 @@
 
 namespace firn {
 
+void SizeDistribution::validate() const {
+  const auto positive = [](double x) { return x > 0 && std::isfinite(x); };
+  switch (kind) {
+    case Kind::single:
+      if (!positive(diameter)) throw Error("diameter must be > 0 m");
+      return;
+    case Kind::fractions: {
+      if (fractions.empty()) throw Error("sizes: no {diameter, mass fraction} given");
+      double sum = 0.0;
+      for (const auto& [d, f] : fractions) {
+        if (!positive(d)) throw Error("sizes: a diameter must be > 0 m");
+        if (!(f >= 0) || !std::isfinite(f)) throw Error("sizes: a mass fraction must be >= 0");
+        sum += f;
+      }
+      if (std::abs(sum - 1.0) > 1e-6) {
+        std::ostringstream o;
+        o << "sizes: the mass fractions add up to " << sum << ", not 1";
+        throw Error(o.str());
+      }
+      return;
+    }
+    case Kind::lognormal:
+      if (!positive(median) || !(sigma >= 0) || !std::isfinite(sigma) || !positive(min) || !positive(max) ||
+          !(min <= median && median <= max))
+        throw Error("lognormal: needs median > 0, sigma >= 0 and 0 < min <= median <= max (m)");
+      return;
+  }
+}
+
+double SizeDistribution::smallest() const {
+  if (kind == Kind::single) return diameter;
+  if (kind == Kind::lognormal) return min;
+  double d = std::numeric_limits<double>::infinity();
+  for (const auto& [di, f] : fractions)
+    if (f > 0) d = std::min(d, di);
+  return d;
+}
+
+double SizeDistribution::largest() const {
+  if (kind == Kind::single) return diameter;
+  if (kind == Kind::lognormal) return max;
+  double d = 0.0;
+  for (const auto& [di, f] : fractions)
+    if (f > 0) d = std::max(d, di);
+  return d;
+}
+
+double SizeDistribution::mean_volume() const {
+  const auto volume = [](double d) { return pi / 6.0 * d * d * d; };
+  if (kind == Kind::single) return volume(diameter);
+  if (kind == Kind::fractions) {
+    // Mass fractions f_i of spheres of volume v_i: number shares f_i / v_i; the mean volume by number
+    // is the total mass over the number, sum f_i / sum (f_i / v_i).
+    double number = 0.0;
+    for (const auto& [d, f] : fractions) number += f / volume(d);
+    return 1.0 / number;
+  }
+  // The lognormal cut to [min, max], by quadrature over ln D.
+  double weight = 0.0, sum = 0.0;
+  const double lo = std::log(min), hi = std::log(max);
+  const int n = 2000;
+  for (int k = 0; k < n; ++k) {
+    const double x = lo + (hi - lo) * (k + 0.5) / n;
+    const double p = sigma > 0 ? std::exp(-0.5 * std::pow((x - std::log(median)) / sigma, 2)) : (k == n / 2);
+    weight += p;
+    sum += p * volume(std::exp(x));
+  }
+  return sigma > 0 ? sum / weight : volume(median);
+}
+
+SizeDistribution Insertion::distribution() const {
+  if (sizes.kind != SizeDistribution::Kind::single) return sizes;
+  SizeDistribution single;
+  single.diameter = diameter;
+  return single;
+}
+
 void Insertion::validate() const {
   const auto what = [&] { return "insertion '" + name + "': "; };
   if (!(rate > 0) || !std::isfinite(rate)) throw Error(what() + "rate must be > 0 spheres/s");
-  if (!(diameter > 0) || !std::isfinite(diameter)) throw Error(what() + "diameter must be > 0 m");
+  try {
+    distribution().validate();
+  } catch (const Error& e) {
+    throw Error(what() + e.what());
+  }
   if (!(density > 0) || !std::isfinite(density)) throw Error(what() + "density must be > 0 kg/m^3");
   if (!velocity.allFinite()) throw Error(what() + "velocity is not finite");
   if (!(every >= 0) || !std::isfinite(every)) throw Error(what() + "every must be >= 0 s");
@@ -54,15 +135,17 @@ std::uint64_t event_seed(std::uint64_t seed, std::int64_t event) {
 Index Engine::add_insertion(Insertion insertion) {
   if (insertion.name.empty()) insertion.name = "insertion " + std::to_string(insertions_.size() + 1);
   insertion.validate();
+  const SizeDistribution sizes = insertion.distribution();
   if (insertion.every == 0.0) {
-    // Long enough for a sphere to clear its own diameter, at the insertion speed or falling.
-    const double speed = std::max(insertion.velocity.norm(), std::sqrt(2.0 * config_.gravity.norm() * insertion.diameter));
+    // Long enough for a sphere to clear its own diameter (the largest), at the insertion speed or falling.
+    const double largest = sizes.largest();
+    const double speed = std::max(insertion.velocity.norm(), std::sqrt(2.0 * config_.gravity.norm() * largest));
     if (!(speed > 0))
       throw Error("insertion '" + insertion.name + "': with no velocity and no gravity the spheres stay where they are "
                   "placed; give a velocity or `every`");
-    insertion.every = insertion.diameter / speed;
+    insertion.every = largest / speed;
   }
-  const double sphere = pi / 6.0 * std::pow(insertion.diameter, 3);
+  const double sphere = sizes.mean_volume();
   const double room = Insertion::most_solid_fraction * insertion.region.volume() / sphere;
   const double per_event = insertion.rate * insertion.every;
   if (per_event > room) {
@@ -104,12 +187,13 @@ void Engine::insert_due() {
 
 void Engine::place(Insertion& insertion, std::size_t wanted) {
   ParticleStore& p = particles_;
-  const double r = 0.5 * insertion.diameter;
+  const SizeDistribution sizes = insertion.distribution();
+  const double largest = 0.5 * sizes.largest();
   const auto [lo, hi] = bounds_of(insertion.region);
   // The particles that could touch a sphere in the region (nearest images on periodic axes).
-  double rmax = r;
+  double rmax = largest;
   for (double ri : p.radius) rmax = std::max(rmax, ri);
-  const Vec3 centre = 0.5 * (lo + hi), half = 0.5 * (hi - lo) + Vec3::Constant(r + rmax);
+  const Vec3 centre = 0.5 * (lo + hi), half = 0.5 * (hi - lo) + Vec3::Constant(largest + rmax);
   std::vector<std::pair<Vec3, double>> near;
   for (std::size_t i = 0; i < p.size(); ++i) {
     const Vec3 d = periodic_.nearest_image(p.position[i] - centre);
@@ -117,8 +201,10 @@ void Engine::place(Insertion& insertion, std::size_t wanted) {
   }
   const std::size_t before = near.size();
   Random random(event_seed(insertion.seed, insertion.events));
+  const auto uniform = [&] { return random.uniform(); };
   const std::size_t tries = 50 * wanted + 100;
   std::size_t placed = 0;
+  double r = 0.5 * sizes.draw(uniform);  // the next sphere's radius, kept until it is placed
   for (std::size_t t = 0; t < tries && placed < wanted; ++t) {
     Vec3 x;
     for (int a = 0; a < 3; ++a) x[a] = lo[a] + r + std::max(0.0, hi[a] - lo[a] - 2 * r) * random.uniform();
@@ -134,9 +220,10 @@ void Engine::place(Insertion& insertion, std::size_t wanted) {
     if (!free) continue;
     near.emplace_back(x, r);
     ++placed;
+    if (placed < wanted) r = 0.5 * sizes.draw(uniform);
   }
   for (std::size_t k = before; k < near.size(); ++k)
-    p.add(near[k].first, r, insertion.density, insertion.material, insertion.velocity);
+    p.add(near[k].first, near[k].second, insertion.density, insertion.material, insertion.velocity);
   insertion.inserted += placed;
   insertion.behind = wanted - placed;
   const double per_event = std::max(1.0, insertion.rate * insertion.every);

@@ -144,7 +144,7 @@ TimeStepReport Engine::time_step_report() const {
   for (const Insertion& insertion : insertions_) {
     if (insertion.material < 0 || static_cast<std::size_t>(insertion.material) >= nmat) continue;
     auto& m = rmin[static_cast<std::size_t>(insertion.material)];
-    m = std::min(m, 0.5 * insertion.diameter);
+    m = std::min(m, 0.5 * insertion.distribution().smallest());
   }
   double speed = config_.expected_speed;
   if (speed <= 0.0) {
