@@ -112,7 +112,7 @@ local lid = sim:tool { mesh = device .. "lid.obj", scale = 1e-3 * s, material = 
 print(("direct shear: %s density, block %.4g x %.4g x %.4g mm, %d spheres (%s, %.0f kg/m3), bond ratio %.3g, %s fidelity")
   :format(p.snow, lx * 1e3, ly * 1e3, lz * 1e3, block.count, method, block.density, ratio, p.fidelity))
 
-local mass = block.count * 917 * 4 / 3 * math.pi * 0.5e-3 ^ 3
+local mass = block.count * 917 * 4 / 3 * math.pi * (p.diameter / 2) ^ 3
 local lid_start = lid:position()[3]
 local frame_start = frame:position()[1]
 local function normal_stress() return lid:force()[3] / area end
