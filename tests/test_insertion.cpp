@@ -204,3 +204,22 @@ TEST_CASE("inserted sizes follow mass fractions and a cut lognormal (Kolmogorov-
     CHECK_THROWS_WITH(sim->add_insertion(insertion), Catch::Contains("insertion 'bad': sizes: the mass fractions add up to 0.9, not 1"));
   }
 }
+
+TEST_CASE("sim:bond's distance follows each pair's sizes", "[insertion][sizes][bond]") {
+  // Two pairs 1.05 contact distances apart: small spheres (0.25 mm) and large ones (1 mm). A
+  // threshold of 1.1 diameters of the smallest sphere would bond only the small pair.
+  auto sim = make_simulation("hertz_mindlin", config(1e-7));
+  const Index mat = sim->materials().add(ice());
+  auto& p = sim->particles();
+  p.add(Vec3(0, 0, 0), 0.25e-3, 917, mat);
+  p.add(Vec3(1.05 * 0.5e-3, 0, 0), 0.25e-3, 917, mat);
+  p.add(Vec3(0, 0.01, 0), 1e-3, 917, mat);
+  p.add(Vec3(1.05 * 2e-3, 0.01, 0), 1e-3, 917, mat);
+  p.add(Vec3(0, 0.02, 0), 0.25e-3, 917, mat);  // 1.2 contact distances from its neighbour: no bond
+  p.add(Vec3(1.2 * 1.25e-3, 0.02, 0), 1e-3, 917, mat);
+  firn::BondParameters bond;
+  CHECK(sim->add_bonds_within({0, 1, 2, 3, 4, 5}, 1.1, bond) == 2);
+  CHECK(sim->bonds().first[1] == 2);
+  CHECK(sim->bonds().second[1] == 3);
+  CHECK(sim->bonds().radius[1] == Approx(0.2 * 1e-3));  // ratio x the smaller radius (equal here)
+}

@@ -614,11 +614,7 @@ int sim_bond(lua_State* L) {
   const std::int64_t first = lua_tointeger(L, -2), count = lua_tointeger(L, -1);
   lua_pop(L, 3);
   std::vector<Index> members;
-  double rmin = std::numeric_limits<double>::infinity();
-  for (std::int64_t number = first; number < first + count; ++number) {
-    members.push_back(sim.particle_index(number));
-    rmin = std::min(rmin, s.particles().radius[static_cast<std::size_t>(members.back())]);
-  }
+  for (std::int64_t number = first; number < first + count; ++number) members.push_back(sim.particle_index(number));
   const std::string law = args.string("law");
   const bool compression_breaks = args.boolean("compression_breaks");
   const double relaxation_time = args.number("relaxation_time");
@@ -649,7 +645,7 @@ int sim_bond(lua_State* L) {
   p.normal_strength = args.number("strength");
   p.shear_strength = args.number("shear_strength");
   p.damping = args.number("damping");
-  const std::size_t made = members.empty() ? 0 : s.add_bonds(members, args.number("distance") * 2.0 * rmin, p);
+  const std::size_t made = members.empty() ? 0 : s.add_bonds_within(members, args.number("distance"), p);
   const std::string stiffness = p.young > 0 ? "young " + format_number(p.young) + " Pa (kn = young / L)"
                                              : "kn " + format_number(p.normal_stiffness) + " N/m^3";
   char line[240];

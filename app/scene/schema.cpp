@@ -257,7 +257,8 @@ std::vector<FunctionSchema> build_schema() {
                "strength (docs/model.md). Prints `bond: N bonds, ...`.",
                {key("particles", table, "", required, {}, "a particle group {first, count} (sim:pack, sim:lattice, ...)"),
                 key("distance", number, "-", "1.1", between(1, false, 3, true),
-                    "bonding distance in diameters of the group's smallest particle (the paper: 1.1)"),
+                    "bonding distance as a multiple of each pair's contact distance Ri + Rj (the paper: 1.1 "
+                    "diameters for its equal spheres)"),
                 key("ratio", number, "-", required, between(0, false, 1, true),
                     "bond radius / the smaller particle's radius (the paper: 0.05 - 0.5)"),
                 physical_key("young", number, "Pa", "9e10", above(0), between(1, true, 1e14, true),

@@ -99,6 +99,9 @@ class Simulation {
   /// Bonds every pair of `group` particles whose centres are closer than `distance` (m);
   /// returns the number of bonds made.
   std::size_t add_bonds(const std::vector<Index>& group, double distance, const BondParameters& parameters);
+  /// Bonds every pair of `group` particles whose centres are closer than `factor` x (Ri + Rj), the
+  /// pair's own contact distance (the paper's 1.1 diameters, for spheres of any sizes); returns the count.
+  std::size_t add_bonds_within(const std::vector<Index>& group, double factor, const BondParameters& parameters);
   const BondStore& bonds() const;
   /// Intact bonds per particle (for output).
   std::vector<int> intact_bond_count() const;

@@ -35,7 +35,9 @@ class Engine {
   // The API's operations (firn/simulation.hpp documents them).
   double timestep();
   void set_contact_law(std::unique_ptr<ContactLaw> law);
-  std::size_t add_bonds(const std::vector<Index>& group, double distance, const BondParameters& parameters);
+  /// The pairs closer than `distance` (m), or with factor > 0 closer than factor x (Ri + Rj).
+  std::size_t add_bonds(const std::vector<Index>& group, double distance, const BondParameters& parameters,
+                        double factor = 0.0);
   std::vector<int> intact_bond_count() const;
   Index add_wall(Wall wall);
   Index add_tool(Tool tool);

@@ -37,17 +37,23 @@ void Engine::set_contact_law(std::unique_ptr<ContactLaw> law) {
   law_ready_ = false;
 }
 
-std::size_t Engine::add_bonds(const std::vector<Index>& group, double distance, const BondParameters& parameters) {
+std::size_t Engine::add_bonds(const std::vector<Index>& group, double distance, const BondParameters& parameters,
+                              double factor) {
   parameters.validate();
   const ParticleStore& p = particles_;
-  if (group.empty() || !(distance > 0)) return 0;
+  const bool relative = factor > 0.0;
+  if (group.empty() || !(relative || distance > 0)) return 0;
   std::vector<char> member(p.size(), 0);
   for (Index i : group) member.at(static_cast<std::size_t>(i)) = 1;
-  double rmin = std::numeric_limits<double>::infinity();
-  for (Index i : group) rmin = std::min(rmin, p.radius[static_cast<std::size_t>(i)]);
-  // A list with skin = distance - 2 rmin holds every pair closer than `distance`.
+  double rmin = std::numeric_limits<double>::infinity(), rmax = 0.0;
+  for (Index i : group) {
+    rmin = std::min(rmin, p.radius[static_cast<std::size_t>(i)]);
+    rmax = std::max(rmax, p.radius[static_cast<std::size_t>(i)]);
+  }
+  // A list with skin = distance - 2 rmin holds every pair closer than `distance`; one with
+  // (factor - 1) 2 rmax every pair closer than factor (Ri + Rj).
   NeighborList candidates;
-  candidates.skin = std::max(0.0, distance - 2.0 * rmin);
+  candidates.skin = relative ? std::max(0.0, (factor - 1.0) * 2.0 * rmax) : std::max(0.0, distance - 2.0 * rmin);
   candidates.periodic = periodic_;
   candidates.build(p);
   std::size_t made = 0;
@@ -55,7 +61,7 @@ std::size_t Engine::add_bonds(const std::vector<Index>& group, double distance, 
     const Index i = candidates.first[k], j = candidates.second[k];
     if (!member[static_cast<std::size_t>(i)] || !member[static_cast<std::size_t>(j)]) continue;
     const double length = periodic_.nearest_image(p.position[i] - p.position[j]).norm();
-    if (length >= distance) continue;
+    if (length >= (relative ? factor * (p.radius[i] + p.radius[j]) : distance)) continue;
     bonds_.add(i, j, length, std::min(p.radius[i], p.radius[j]), parameters);
     ++made;
   }

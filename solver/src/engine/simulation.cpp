@@ -21,6 +21,10 @@ const BondLaw* Simulation::bond_law() const { return engine_->bond_law_.get(); }
 std::size_t Simulation::add_bonds(const std::vector<Index>& group, double distance, const BondParameters& parameters) {
   return engine_->add_bonds(group, distance, parameters);
 }
+std::size_t Simulation::add_bonds_within(const std::vector<Index>& group, double factor,
+                                         const BondParameters& parameters) {
+  return engine_->add_bonds(group, 0.0, parameters, factor);
+}
 const BondStore& Simulation::bonds() const { return engine_->bonds_; }
 std::vector<int> Simulation::intact_bond_count() const { return engine_->intact_bond_count(); }
 
