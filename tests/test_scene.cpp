@@ -55,7 +55,8 @@ TEST_CASE("scene schema: every key documented, literal defaults parse", "[scene]
       }
     }
   }
-  CHECK(schema_of("sim:lattice").find("radius")->range.text() == "in (0, 10]");
+  CHECK(schema_of("sim:lattice").find("radius")->range.text() == "> 0");
+  CHECK(schema_of("sim:lattice").find("radius")->physical.text() == "in (0, 10]");
   CHECK(schema_of("firn.material").find("poisson")->range.text() == "in (-1, 0.5)");
   CHECK(schema_of("firn.material").find("restitution")->range.text() == "in (0, 1]");
 }
@@ -198,7 +199,7 @@ TEST_CASE("bad scenes stop with file, line and key in the message", "[scene]") {
       {"bad_unknown_key.lua",
        {"bad_unknown_key.lua:2: firn.material: unknown key 'densty' (did you mean 'density'?)"}},
       {"bad_wrong_type.lua", {"bad_wrong_type.lua:2: firn.material: key 'young' must be a number in Pa, got a string"}},
-      {"bad_negative_radius.lua", {"bad_negative_radius.lua:6: sim:lattice: key 'radius' must be in (0, 10], got -0.001 m"}},
+      {"bad_negative_radius.lua", {"bad_negative_radius.lua:6: sim:lattice: key 'radius' must be > 0, got -0.001 m"}},
       {"bad_poisson.lua", {"bad_poisson.lua:4: firn.material: key 'poisson' must be in (-1, 0.5), got 0.7"}},
       {"bad_timestep.lua", {"bad_timestep.lua:5: firn.simulation: key 'timestep' must be > 0, got 0 s"}},
       {"bad_bond_options.lua",
