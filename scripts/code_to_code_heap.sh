@@ -14,7 +14,8 @@ command -v liggghts > /dev/null || { echo "liggghts not found: apt-get install -
 [ -x "$build/bin/firn" ] || { echo "no $build/bin/firn: build first (scripts/setup.sh)"; exit 2; }
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-primes=(15485863 15485867 32452843 32452867 49979687 49979693 67867967 67867979 86028121 86028157)
+# LIGGGHTS wants its seeds prime and above 10,000: the insertion's seed of run s is one of these.
+primes=(15485867 32452843 32452867 49979687 49979693 67867967 67867979 86028121 86028157 15485917)
 angle() { awk '/^result angle_of_repose / {print $4}' "$1"; }
 
 for ((s = 1; s <= seeds; s++)); do
@@ -48,10 +49,10 @@ fix gravi all gravity 9.81 vector 0.0 0.0 -1.0
 fix pedestal all mesh/surface file $PWD/resources/meshes/repose_cylinder.stl type 1 scale 0.0005
 fix walls all wall/gran model hertz tangential history rolling_friction epsd mesh n_meshes 1 meshes pedestal
 fix floor all wall/gran model hertz tangential history rolling_friction epsd primitive type 1 zplane -0.01
-fix pts all particletemplate/sphere ${primes[$(( (s - 1) % 10 ))]} atom_type 1 density constant 917 radius constant 0.0005
+fix pts all particletemplate/sphere 15485863 atom_type 1 density constant 917 radius constant 0.0005
 fix pdd all particledistribution/discrete 15485917 1 pts 1.0
 region sieve cylinder z 0 0 0.00375 0.02 0.02101 units box
-fix ins all insert/rate/region seed 49979693 distributiontemplate pdd nparticles 2000 particlerate 1600 &
+fix ins all insert/rate/region seed ${primes[$(( (s + 4) % 10 ))]} distributiontemplate pdd nparticles 2000 particlerate 1600 &
     insert_every 2000 overlapcheck yes all_in yes vel constant 0 0 -0.1 region sieve ntry_mc 10000
 fix integr all nve/sphere
 dump d all custom ${LIGGGHTS_STEPS:-326000} final.txt id x y z radius
