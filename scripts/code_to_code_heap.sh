@@ -15,7 +15,8 @@ command -v liggghts > /dev/null || { echo "liggghts not found: apt-get install -
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 # LIGGGHTS wants its seeds prime and above 10,000: the insertion's seed of run s is one of these.
-primes=(15485867 32452843 32452867 49979687 49979693 67867967 67867979 86028121 86028157 15485917)
+# (None may be the particle distribution's own seed, 15485917: LIGGGHTS refuses a seed used twice.)
+primes=(15485867 32452843 32452867 49979687 49979693 67867967 67867979 86028121 86028157 104729)
 angle() { awk '/^result angle_of_repose / {print $4}' "$1"; }
 
 for ((s = 1; s <= seeds; s++)); do
