@@ -55,4 +55,10 @@ void install_tool_class(lua_State* L);
 /// The sim methods that run, output, record, call back and query (run_bindings.cpp).
 std::vector<Binding> run_methods();
 
+// domain_bindings.cpp: firn.simulation's `domain` table, sim:sink and sim:insert.
+/// The `domain` table of firn.simulation (on the stack top), checked against its schema.
+Domain read_domain(lua_State* L);
+std::vector<Binding> domain_methods();
+void install_domain_classes(lua_State* L);
+
 }  // namespace firn::scene
