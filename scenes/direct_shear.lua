@@ -45,11 +45,19 @@
 --   law = hertz_mindlin | linear_spring_dashpot: the contact law
 --   diameter = 1e-3: sphere diameter (m; the same box with fewer, larger spheres: coarse-grained
 --             snow, docs/model.md)
--- Prints: results peak_shear_stress, residual_shear_stress (kPa), friction_ratio (-), density_at_shear.
+--   sample_scale = 1: a factor on the block and the device (the speeds and the hold stay): with
+--             diameter = s x 1 mm and sample_scale = s, the same block in grains, s times larger
+--             (the snow of a real-size scene measured at its own grain size, docs/applications.md)
+--   density = 0: the block's snow density (kg/m3; 0: the sample's, 300 low, 500 high)
+--   bonded = true: false leaves the block unbonded (loose grains of the same packing)
+-- Prints: results peak_shear_stress, residual_shear_stress (kPa), friction_ratio (-), density_at_shear,
+--   plane_normal_stress (kPa: the lid's stress plus the weight of the snow above the shear plane, which
+--   matters when the block is large and the stress low).
 local p = firn.params { fidelity = "smoke", snow = "low", stress = 170e3, rolling = 0.2, ratio = 0.0, seed = 1,
                         dt = 0.0, fraction = 0.0, soften = 1.0, law = "hertz_mindlin", unsafe = false,
                         packing = "auto", stiffness = 0.0, speed = 0.0, hold = 0.0, relaxation = 0.0,
-                        compression_breaks = false, diameter = 1e-3 }
+                        compression_breaks = false, diameter = 1e-3, sample_scale = 1.0,
+                        density = 0.0, bonded = true }
 local timestep = require "lib.timestep"
 local fidelity = require "lib.fidelity"
 
@@ -59,6 +67,9 @@ local samples = {
 }
 local sample = samples[p.snow]
 if not sample then error("snow must be low or high, got '" .. p.snow .. "'") end
+fidelity.positive(p, { "sample_scale" })
+if p.density < 0 then error("density must be >= 0 (0: the sample's), got " .. p.density) end
+if p.density > 0 then sample.density = p.density end
 local method = p.packing == "auto" and sample.packing or p.packing
 if method ~= "deposition" and method ~= "settling" then
   error("packing must be auto, deposition or settling, got '" .. p.packing .. "'")
@@ -73,7 +84,7 @@ local level = fidelity.choose(p, levels, { "speed", "hold" })
 local snow = firn.snow.crushed_ice { sintering_hours = sample.hours, density = sample.density,
                                      rolling_friction = p.rolling }
 local ratio = p.ratio > 0 and p.ratio or snow.bond_ratio
-local s = level.scale
+local s = level.scale * p.sample_scale
 local lx, ly, lz = sample.x * s, sample.y * s, sample.z * s
 local area = lx * ly
 -- Shear to 20 % of the block length: past the peak, while the frame still covers most of the box.
@@ -100,9 +111,9 @@ if not ok then
                      method = method }
 end
 -- The paper's bonds (Table 1: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
-sim:bond { particles = block, distance = 1.1, ratio = ratio, young = p.stiffness == 0 and 9e10 / p.soften or nil,
+if p.bonded then sim:bond { particles = block, distance = 1.1, ratio = ratio, young = p.stiffness == 0 and 9e10 / p.soften or nil,
            stiffness = p.stiffness > 0 and p.stiffness / p.soften or nil, relaxation_time = p.relaxation,
-           compression_breaks = p.compression_breaks }
+           compression_breaks = p.compression_breaks } end
 
 local device = "../resources/meshes/shear_" .. p.snow .. "_"
 local lower = sim:tool { mesh = device .. "lower.obj", scale = 1e-3 * s, material = ice, name = "lower" }
@@ -124,7 +135,7 @@ local function height() return lz - (lid_start - lid:position()[3]) end
 local phase, phase_start = "compress", 0
 local servo = { axis = {0, 0, -1}, stress = p.stress, area = area, max_speed = level.speed }
 local shear_samples = {}
-local peak, density_at_shear = 0, 0
+local peak, density_at_shear, height_at_shear = 0, 0, 0
 sim:every { interval = 2e-6, call = function()
   local t = sim:time()
   if phase == "compress" and normal_stress() >= p.stress then
@@ -132,7 +143,8 @@ sim:every { interval = 2e-6, call = function()
     lid:move { servo = servo }
   elseif phase == "hold" and t - phase_start >= level.hold then
     phase, phase_start = "shear", t
-    density_at_shear = mass / (area * height())
+    height_at_shear = height()
+    density_at_shear = mass / (area * height_at_shear)
     frame:move { velocity = {level.speed, 0, 0} }
     lid:move { servo = servo, velocity = {level.speed, 0, 0} }
   elseif phase == "shear" then
@@ -175,3 +187,7 @@ firn.result("residual_shear_stress", residual / 1e3, "kPa", "about 90 kPa at 170
 firn.result("friction_ratio", residual / (sigma_sum / math.max(n, 1)), "-", "0.53 (28 degrees)")
 firn.result("density_at_shear", density_at_shear, "kg/m3",
             p.snow == "low" and "about 600 at 300 kPa (Fig. 8)" or "hardly compressed (Fig. 8)")
+-- The shear plane is the lower box's top, at half the block's first height; above it lies the snow
+-- between it and the lid.
+firn.result("plane_normal_stress", (sigma_sum / math.max(n, 1) + density_at_shear * 9.81 * (height_at_shear - lz / 2)) / 1e3,
+            "kPa", "the lid's stress plus the weight above the shear plane")

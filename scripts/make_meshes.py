@@ -186,6 +186,10 @@ SHEAR_EXTRA, SHEAR_LID_GAP, SHEAR_LID_T = 5.0, 0.5, 2.0
 # is concentric, PLOW_T closer to the centre.
 PLOW_W, PLOW_R, PLOW_T, PLOW_SPAN_DEG, PLOW_N_ARC, PLOW_N_Y = 600.0, 400.0, 5.0, 75.0, 40, 12
 
+# Flat blade (a bulldozer or plow blade of the earth-moving references): a closed plate whose
+# working face is the plane x = 0 (facing +x), the cutting edge along y at z = 0.
+FLAT_BLADE_W, FLAT_BLADE_H, FLAT_BLADE_T = 600.0, 400.0, 10.0
+
 # Tyre, axis along y. Lug tops at the outer radius; the carcass (tread between lugs) is
 # TYRE_LUG_H lower.
 TYRE_D, TYRE_W, TYRE_TREAD_W, TYRE_SHOULDER_R, TYRE_RIM_D = 600.0, 200.0, 160.0, 20.0, 380.0
@@ -264,6 +268,12 @@ def make_plow_blade():
     for k in range(ny):
         m.quad(F[0][k], F[0][k + 1], B[0][k + 1], B[0][k], (-1.0, 0.0, 0.0))  # cutting edge face
         m.quad(F[n][k], F[n][k + 1], B[n][k + 1], B[n][k], (math.cos(span), 0.0, math.sin(span)))  # top
+    return m
+
+
+def make_flat_blade():
+    m = Mesh("flat_blade")
+    box_closed(m, (-FLAT_BLADE_T, -FLAT_BLADE_W / 2.0, 0.0), (0.0, FLAT_BLADE_W / 2.0, FLAT_BLADE_H))
     return m
 
 
@@ -516,6 +526,8 @@ def outputs():
                                 "shear moves the upper frame along +x"]))
     add(os.path.join(RES_DIR, "plow_blade.stl"),
         stl_binary_bytes(make_plow_blade(), "Firn plow_blade R400 75deg W600 t5 mm, edge x=0 z=0, moves -x; make_meshes.py"))
+    add(os.path.join(RES_DIR, "flat_blade.stl"),
+        stl_binary_bytes(make_flat_blade(), "Firn flat_blade W600 H400 t10 mm, face x=0 edge z=0, moves +x; make_meshes.py"))
     add(os.path.join(RES_DIR, "tyre.obj"),
         obj_text(make_tyre(), ["Firn tyre: outer diameter 600 mm over the lugs, width 200 mm, rim diameter 380 mm",
                                "axis along y through the origin; %d lugs %g mm high; %s" % (TYRE_LUGS, TYRE_LUG_H, mm)]))
@@ -734,6 +746,10 @@ def expectations():
         bbox=((0.0, -PLOW_W / 2, 0.0),  # x max: the back skin's top edge; z max: the working face's
               (PLOW_R * math.sin(span), PLOW_W / 2, PLOW_R - (PLOW_R - PLOW_T) * math.cos(span))),
         volume=plow_blade_volume())
+    E[os.path.join(RES_DIR, "flat_blade.stl")] = dict(
+        triangles=12, vertices=8, closed=True,
+        bbox=((-FLAT_BLADE_T, -FLAT_BLADE_W / 2, 0.0), (0.0, FLAT_BLADE_W / 2, FLAT_BLADE_H)),
+        volume=FLAT_BLADE_T * FLAT_BLADE_W * FLAT_BLADE_H)
     nt = TYRE_N * (2 * TYRE_N_TREAD + 4 * TYRE_N_SHOULDER + 4 + 2)
     if TYRE_LUGS:
         nt += TYRE_LUGS * (2 * 2 * TYRE_N_TREAD + 2 * 2 * TYRE_LUG_SEGMENTS)

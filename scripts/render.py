@@ -2,13 +2,14 @@
 
 Usage (pvpython needs an X server for rendering: run it under Xvfb):
   xvfb-run -a -s "-screen 0 1280x1024x24" pvpython scripts/render.py OUT_DIR [--color ARRAY]
-      [--frames DIR] [--size 1280x720] [--every N] [--last]
+      [--frames DIR] [--size 1280x720] [--every N] [--last] [--view oblique|side] [--zoom F]
 
 Particles (particles.pvd) are drawn as spheres of their radius coloured by --color (a point array:
 velocity, force, intact_bonds, ...; default velocity), bonds (bonds.pvd) as lines red where broken,
 tools (tool_*.pvd) as surfaces coloured by their pressure. Frames go to OUT_DIR/frames/frame_NNNN.png
 (every N-th time step; --last renders only the last one); with ffmpeg on the PATH they are joined
-into OUT_DIR/frames/movie.mp4. Prints "frames: N" and "movie: PATH" (or "movie: none (no ffmpeg)").
+into OUT_DIR/frames/movie.mp4. --view side looks along +y (the x-z plane: a periodic strip's
+section, as in scenes/blade.lua); the default is an oblique view from the front-left. Prints "frames: N" and "movie: PATH" (or "movie: none (no ffmpeg)").
 """
 import argparse
 import glob
@@ -17,7 +18,7 @@ import shutil
 import subprocess
 import sys
 
-from paraview.simple import (ColorBy, GetActiveViewOrCreate, GetAnimationScene, GetColorTransferFunction, Glyph,
+from paraview.simple import (ColorBy, GetActiveCamera, GetActiveViewOrCreate, GetAnimationScene, GetColorTransferFunction, Glyph,
                              OpenDataFile, Render, ResetCamera, SaveScreenshot, Show)
 
 
@@ -29,6 +30,8 @@ def parse(argv):
     ap.add_argument("--size", default="1280x720")
     ap.add_argument("--every", type=int, default=1)
     ap.add_argument("--last", action="store_true")
+    ap.add_argument("--view", choices=("oblique", "side"), default="oblique")
+    ap.add_argument("--zoom", type=float, default=1.0, help="closer than the fitted view by this factor")
     return ap.parse_args(argv)
 
 
@@ -86,9 +89,10 @@ def main(argv):
     os.makedirs(frames_dir, exist_ok=True)
     scene = GetAnimationScene()
     scene.UpdateAnimationUsingDataTimeSteps()
-    # An oblique view from the front-left, z up; ResetCamera keeps the direction and fits the scene.
+    # An oblique view from the front-left, or the side (along +y), z up; ResetCamera keeps the
+    # direction and fits the scene.
     view.CameraFocalPoint = [0.0, 0.0, 0.0]
-    view.CameraPosition = [-1.0, -1.6, 0.9]
+    view.CameraPosition = [-1.0, -1.6, 0.9] if a.view == "oblique" else [0.0, -1.0, 0.0]
     view.CameraViewUp = [0.0, 0.0, 1.0]
     ResetCamera(view)
     for k, t in enumerate(times):
@@ -100,6 +104,7 @@ def main(argv):
         Render(view)
         if k == 0:
             ResetCamera(view)
+            GetActiveCamera().Zoom(a.zoom)
         SaveScreenshot(os.path.join(frames_dir, "frame_%04d.png" % k), view, ImageResolution=[width, height])
     print("frames:", len(times))
     ffmpeg = shutil.which("ffmpeg")
