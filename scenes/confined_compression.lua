@@ -28,6 +28,9 @@
 --   the fidelity's; unsafe = false: allow a step above critical
 --   soften = 1: divide the ice's Young's modulus and the bonds' stiffness by this (E / 10, / 100, ...)
 --   diameter = 1e-3: sphere diameter (m; the same sample with fewer, larger spheres)
+--   sample_scale = 1: a factor on the sample's radius and height (the speed stays): with diameter =
+--     s x 1 mm and sample_scale = s, the same sample in grains, s times larger
+--   density = 0: snow density, kg/m3 (0: the snow's, 350 rounded, 400 faceted)
 --   law = hertz_mindlin | linear_spring_dashpot: the contact law
 --   To test readings of the paper's bond model (docs/validation.md), off its setup as read here:
 --   stiffness = 0: if > 0, every bond's normal stiffness per area kn (N/m^3) instead of the paper's

@@ -1,24 +1,18 @@
 #!/usr/bin/env python3
-"""Mohr-Coulomb strength of a snow from a `firn sweep` of scenes/direct_shear.lua over `stress`:
-for each run, the shear stress against the shear displacement (direct_shear.csv) smoothed over a
-window, its peak and its residual (the mean over the last 30 % of the displacement, as the scene's
-own result), both against the normal stress on the shear plane (the lid's stress plus the weight
-above the plane: the scene's plane_normal_stress); then the least-squares lines tau = c + sigma tan(phi)
-through the peaks (the intact snow: cohesion and friction angle) and through the residuals (the
-broken snow). Prints a table and the fits, writes them as CSV, and plots both against the normal stress.
+"""Mohr-Coulomb strength of a snow from `firn sweep` tables of scenes/shear_cell.lua over `stress`
+(and `seed`): the least-squares lines tau = c + sigma tan(phi) through the peaks (the intact snow:
+its cohesion and friction angle) and through the residuals (the broken snow), each against the
+normal stress it was measured at. Prints the points and the fits with their standard errors, writes
+the fits as CSV, and plots points and lines against the normal stress.
 
     python3 scripts/fit_mohr_coulomb.py SWEEP_DIR [SWEEP_DIR ...] --csv OUT.csv --plot OUT.png [--title T]
-        [--window ROWS]
 
-Each SWEEP_DIR is a sweep folder (run_NNN/direct_shear.csv and run_NNN/run.json); its runs are fitted
-together, and each folder gets its own line. Runs that did not end with exit status 0 are left out
-and named. Why smooth: at a few kPa in a box of coarse grains the lid's servo and the grains' impacts
-make the per-row stress jump by its own size; a peak of the raw rows is a spike, not the strength.
+Each SWEEP_DIR holds a sweep.csv with the columns peak_shear_stress_kPa, peak_normal_stress_kPa,
+residual_shear_stress_kPa and normal_stress_kPa (shear_cell.lua's results); each folder is fitted on
+its own and gets its own colour. Runs whose exit_status is not 0 are left out and named.
 """
 import argparse
 import csv
-import glob
-import json
 import math
 import os
 import sys
@@ -29,60 +23,21 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 
-def result(record, name):
-    for r in record["results"]:
-        if r["name"] == name:
-            return r["value"]
-    raise KeyError("%s has no result %s" % (record.get("out", "?"), name))
-
-
-def moving_mean(values, window):
-    half = window // 2
-    out = []
-    for i in range(len(values)):
-        part = values[max(0, i - half):i + half + 1]
-        out.append(sum(part) / len(part))
-    return out
-
-
-def read_run(folder, window):
-    with open(os.path.join(folder, "run.json")) as f:
-        record = json.load(f)
-    if record.get("exit_status") != 0:
-        return None
-    rows = list(csv.DictReader(open(os.path.join(folder, "direct_shear.csv"))))
-    shear = [r for r in rows if float(r["phase"]) == 2]
-    displacement = [float(r["shear_displacement_m"]) for r in shear]
-    tau = moving_mean([float(r["shear_stress_Pa"]) for r in shear], window)
-    # The weight above the shear plane: the scene's plane stress less the lid's mean over the same window.
-    residual = result(record, "residual_shear_stress") * 1e3
-    lid = residual / result(record, "friction_ratio")
-    weight = result(record, "plane_normal_stress") * 1e3 - lid
-    sigma = [float(r["normal_stress_Pa"]) + weight for r in shear]
-    end = displacement[-1]
-    late = [i for i, d in enumerate(displacement) if d >= 0.7 * end]
-    return {
-        "stress_target": record["parameters"]["stress"]["value"],
-        "sigma_mean": sum(sigma) / len(sigma),
-        "sigma_late": sum(sigma[i] for i in late) / len(late),
-        "peak": max(tau),
-        "residual": residual,
-        "weight": weight,
-    }
-
-
 def fit(points):
-    """Least squares tau = c + s sigma; with one point, through the origin."""
+    """Least squares tau = c + s sigma, with the standard errors of c and s (0 with two points)."""
     n = len(points)
-    if n == 1:
-        s, c = points[0][1] / points[0][0], 0.0
-    else:
-        mx = sum(p[0] for p in points) / n
-        my = sum(p[1] for p in points) / n
-        sxx = sum((p[0] - mx) ** 2 for p in points)
-        s = sum((p[0] - mx) * (p[1] - my) for p in points) / sxx
-        c = my - s * mx
-    return c, s
+    mx = sum(p[0] for p in points) / n
+    my = sum(p[1] for p in points) / n
+    sxx = sum((p[0] - mx) ** 2 for p in points)
+    if n < 2 or sxx == 0:
+        raise ValueError("a line needs two or more different normal stresses")
+    s = sum((p[0] - mx) * (p[1] - my) for p in points) / sxx
+    c = my - s * mx
+    if n < 3:
+        return c, s, 0.0, 0.0
+    rss = sum((p[1] - c - s * p[0]) ** 2 for p in points)
+    var = rss / (n - 2)
+    return c, s, math.sqrt(var * (1.0 / n + mx * mx / sxx)), math.sqrt(var / sxx)
 
 
 def main(argv):
@@ -90,46 +45,47 @@ def main(argv):
     ap.add_argument("sweeps", nargs="+")
     ap.add_argument("--csv", required=True)
     ap.add_argument("--plot", required=True)
-    ap.add_argument("--title", default="Mohr-Coulomb fit of Firn's direct shear")
-    ap.add_argument("--window", type=int, default=15, help="rows of the moving mean (default 15)")
+    ap.add_argument("--title", default="Mohr-Coulomb fit of Firn's shear cell")
     a = ap.parse_args(argv)
-    table, fig = [], plt.figure(figsize=(7.5, 5))
-    ax = fig.add_subplot(111)
+    table = []
+    fig, ax = plt.subplots(figsize=(7.5, 5))
     colours = ["tab:blue", "tab:orange", "tab:green", "tab:red"]
+    top = 0.0
     for k, sweep in enumerate(a.sweeps):
-        runs = []
-        for folder in sorted(glob.glob(os.path.join(sweep, "run_*"))):
-            run = read_run(folder, a.window)
-            if run is None:
-                print("left out (did not finish):", folder)
-                continue
-            runs.append(run)
-        if not runs:
+        name = os.path.basename(os.path.normpath(sweep))
+        rows = []
+        with open(os.path.join(sweep, "sweep.csv")) as f:
+            for r in csv.DictReader(f):
+                if r["exit_status"] != "0":
+                    print("left out (exit status %s): %s run %s" % (r["exit_status"], name, r["run"]))
+                    continue
+                rows.append({key: float(r[key]) * 1e3 for key in ("peak_shear_stress_kPa", "peak_normal_stress_kPa",
+                                                                  "residual_shear_stress_kPa", "normal_stress_kPa")})
+        if not rows:
             print("error: no finished run in", sweep)
             return 1
-        name = os.path.basename(os.path.normpath(sweep))
-        c_peak, s_peak = fit([(r["sigma_mean"], r["peak"]) for r in runs])
-        c_res, s_res = fit([(r["sigma_late"], r["residual"]) for r in runs])
-        for r in runs:
-            print("%-20s target %6.0f Pa  sigma %7.0f Pa  peak %7.0f Pa  residual %7.0f Pa  (weight %4.0f Pa)"
-                  % (name, r["stress_target"], r["sigma_mean"], r["peak"], r["residual"], r["weight"]))
-        for label, c, s in (("peak", c_peak, s_peak), ("residual", c_res, s_res)):
-            phi = math.degrees(math.atan(s))
-            print("%-20s %-8s cohesion %6.0f Pa, friction angle %5.1f deg (tan %.3f)" % (name, label, c, phi, s))
-            table.append({"sweep": name, "fit": label, "cohesion_Pa": c, "friction_angle_deg": phi, "runs": len(runs)})
+        peaks = [(r["peak_normal_stress_kPa"], r["peak_shear_stress_kPa"]) for r in rows]
+        residuals = [(r["normal_stress_kPa"], r["residual_shear_stress_kPa"]) for r in rows]
         colour = colours[k % len(colours)]
-        xs = [r["sigma_mean"] for r in runs]
-        top = max(xs) * 1.15
-        ax.plot(xs, [r["peak"] for r in runs], "o", color=colour, label="%s: peak (smoothed)" % name)
-        ax.plot([r["sigma_late"] for r in runs], [r["residual"] for r in runs], "s", mfc="none", color=colour,
-                label="%s: residual" % name)
-        ax.plot([0, top], [c_peak, c_peak + s_peak * top], "-", color=colour,
-                label="c = %.0f Pa, phi = %.1f deg" % (c_peak, math.degrees(math.atan(s_peak))))
-        ax.plot([0, top], [c_res, c_res + s_res * top], "--", color=colour,
-                label="residual: c = %.0f Pa, phi = %.1f deg" % (c_res, math.degrees(math.atan(s_res))))
-    ax.set_xlim(left=0)
+        top = max(top, max(p[0] for p in peaks + residuals) * 1.15)
+        for label, points, marker, style in (("peak", peaks, "o", "-"), ("residual", residuals, "s", "--")):
+            for sigma, tau in points:
+                print("%-18s %-8s sigma %7.0f Pa  tau %7.0f Pa" % (name, label, sigma, tau))
+            c, s, c_err, s_err = fit(points)
+            phi = math.degrees(math.atan(s))
+            phi_err = math.degrees(s_err / (1 + s * s))
+            print("%-18s %-8s cohesion %6.0f +- %4.0f Pa, friction angle %5.1f +- %4.1f deg (%d runs)"
+                  % (name, label, c, c_err, phi, phi_err, len(points)))
+            table.append({"sweep": name, "fit": label, "cohesion_Pa": round(c, 1), "cohesion_error_Pa": round(c_err, 1),
+                          "friction_angle_deg": round(phi, 2), "friction_angle_error_deg": round(phi_err, 2),
+                          "runs": len(points)})
+            ax.plot([p[0] for p in points], [p[1] for p in points], marker, color=colour,
+                    mfc=colour if label == "peak" else "none", label="%s, %s" % (name, label))
+            ax.plot([0, top], [c, c + s * top], style, color=colour,
+                    label="  c = %.0f Pa, phi = %.1f deg" % (c, phi))
+    ax.set_xlim(0, top)
     ax.set_ylim(bottom=0)
-    ax.set_xlabel("normal stress on the shear plane (Pa)")
+    ax.set_xlabel("normal stress on the layer's middle (Pa)")
     ax.set_ylabel("shear stress (Pa)")
     ax.set_title(a.title)
     ax.grid(alpha=0.3)

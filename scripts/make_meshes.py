@@ -190,6 +190,11 @@ PLOW_W, PLOW_R, PLOW_T, PLOW_SPAN_DEG, PLOW_N_ARC, PLOW_N_Y = 600.0, 400.0, 5.0,
 # working face is the plane x = 0 (facing +x), the cutting edge along y at z = 0.
 FLAT_BLADE_W, FLAT_BLADE_H, FLAT_BLADE_T = 600.0, 400.0, 10.0
 
+# Toothed plate of the periodic shear cell: a sawtooth along x (teeth running along y), pitch
+# TEETH_PITCH (the grain it is made for: scenes/shear_cell.lua scales it to the grain size), the
+# tips at z = 0, the valleys TEETH_H below.
+TEETH_PITCH, TEETH_H, TEETH_N, TEETH_W = 20.0, 10.0, 150, 1000.0
+
 # Tyre, axis along y. Lug tops at the outer radius; the carcass (tread between lugs) is
 # TYRE_LUG_H lower.
 TYRE_D, TYRE_W, TYRE_TREAD_W, TYRE_SHOULDER_R, TYRE_RIM_D = 600.0, 200.0, 160.0, 20.0, 380.0
@@ -274,6 +279,21 @@ def make_plow_blade():
 def make_flat_blade():
     m = Mesh("flat_blade")
     box_closed(m, (-FLAT_BLADE_T, -FLAT_BLADE_W / 2.0, 0.0), (0.0, FLAT_BLADE_W / 2.0, FLAT_BLADE_H))
+    return m
+
+
+def make_toothed_plate():
+    """Open surface, normals up: TEETH_N teeth of pitch TEETH_PITCH centred on x = 0 (a tip at x = 0)."""
+    m = Mesh("toothed_plate")
+    half = TEETH_N * TEETH_PITCH / 2.0
+    w = TEETH_W / 2.0
+    xs = [-half + TEETH_PITCH * k / 2.0 for k in range(2 * TEETH_N + 1)]
+    zs = [0.0 if k % 2 == 0 else -TEETH_H for k in range(2 * TEETH_N + 1)]
+    lo = [m.v(x, -w, z) for x, z in zip(xs, zs)]
+    hi = [m.v(x, w, z) for x, z in zip(xs, zs)]
+    for k in range(2 * TEETH_N):
+        dx, dz = xs[k + 1] - xs[k], zs[k + 1] - zs[k]
+        m.quad(lo[k], lo[k + 1], hi[k + 1], hi[k], (-dz, 0.0, dx))
     return m
 
 
@@ -528,6 +548,10 @@ def outputs():
         stl_binary_bytes(make_plow_blade(), "Firn plow_blade R400 75deg W600 t5 mm, edge x=0 z=0, moves -x; make_meshes.py"))
     add(os.path.join(RES_DIR, "flat_blade.stl"),
         stl_binary_bytes(make_flat_blade(), "Firn flat_blade W600 H400 t10 mm, face x=0 edge z=0, moves +x; make_meshes.py"))
+    add(os.path.join(RES_DIR, "toothed_plate.obj"),
+        obj_text(make_toothed_plate(), ["Firn toothed plate of the periodic shear cell: %d teeth of pitch %g, %g high, "
+                                        "along x, %g wide; tips at z = 0, normals +z; %s"
+                                        % (TEETH_N, TEETH_PITCH, TEETH_H, TEETH_W, mm)]))
     add(os.path.join(RES_DIR, "tyre.obj"),
         obj_text(make_tyre(), ["Firn tyre: outer diameter 600 mm over the lugs, width 200 mm, rim diameter 380 mm",
                                "axis along y through the origin; %d lugs %g mm high; %s" % (TYRE_LUGS, TYRE_LUG_H, mm)]))
@@ -750,6 +774,11 @@ def expectations():
         triangles=12, vertices=8, closed=True,
         bbox=((-FLAT_BLADE_T, -FLAT_BLADE_W / 2, 0.0), (0.0, FLAT_BLADE_W / 2, FLAT_BLADE_H)),
         volume=FLAT_BLADE_T * FLAT_BLADE_W * FLAT_BLADE_H)
+    half = TEETH_N * TEETH_PITCH / 2.0
+    E[os.path.join(RES_DIR, "toothed_plate.obj")] = dict(
+        triangles=4 * TEETH_N, vertices=2 * (2 * TEETH_N + 1), closed=False,
+        bbox=((-half, -TEETH_W / 2, -TEETH_H), (half, TEETH_W / 2, 0.0)),
+        area=2 * TEETH_N * math.hypot(TEETH_PITCH / 2.0, TEETH_H) * TEETH_W, boundary_edges=2 * (2 * TEETH_N) + 2)
     nt = TYRE_N * (2 * TYRE_N_TREAD + 4 * TYRE_N_SHOULDER + 4 + 2)
     if TYRE_LUGS:
         nt += TYRE_LUGS * (2 * 2 * TYRE_N_TREAD + 2 * 2 * TYRE_LUG_SEGMENTS)

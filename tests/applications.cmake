@@ -95,3 +95,22 @@ foreach(scene plow tyre custom_tool)
   set_tests_properties(scene_${scene}_bad_fidelity PROPERTIES TIMEOUT 60
                        PASS_REGULAR_EXPRESSION "fidelity must be smoke, fast or paper, got 'papr'")
 endforeach()
+
+# lib.earth_pressure (the blade's references) against Rankine, Coulomb and McKyes's own factors.
+add_test(NAME earth_pressure_references
+         COMMAND $<TARGET_FILE:firn> run ${PROJECT_SOURCE_DIR}/tests/scenes/earth_pressure.lua --overwrite
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/earth_pressure_out)
+set_tests_properties(earth_pressure_references PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "result checks_passed = 1")
+
+# The periodic shear cell (scenes/shear_cell.lua) at 6 x 4 x 6 grains, sheared by 0.3 of its height:
+# it runs, and the residual ratio of shear to normal stress lies between the ice's 0.1 and 1.5
+# (a ratio outside means the plates slip or the stresses are mixed up).
+add_test(NAME scene_shear_cell_small
+         COMMAND $<TARGET_FILE:firn> run ${FIRN_APP_SCENES}/shear_cell.lua --set length=6 --set width=4 --set height=6
+                 --set shear=0.3 --threads 1 --overwrite --out ${CMAKE_CURRENT_BINARY_DIR}/shear_cell_small)
+set_tests_properties(scene_shear_cell_small PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=passive"
+  PASS_REGULAR_EXPRESSION "result normal_stress = [1-4]\\.[0-9]+ kPa.*result residual_ratio = (0\\.[1-9]|1\\.[0-4])[0-9]* -")
+add_test(NAME scene_shear_cell_bad_length
+         COMMAND $<TARGET_FILE:firn> check ${FIRN_APP_SCENES}/shear_cell.lua --set length=6.5)
+set_tests_properties(scene_shear_cell_bad_length PROPERTIES TIMEOUT 60
+  PASS_REGULAR_EXPRESSION "parameter 'length' is an integer like its default, and '6.5' is not")

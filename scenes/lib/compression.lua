@@ -7,7 +7,8 @@ return function(setup)
   local p = firn.params { fidelity = "smoke", snow = "rounded", ratio = 0.2, rolling = 0.3, seed = 1,
                           dt = 0.0, fraction = 0.0, soften = 1.0, diameter = 1e-3, law = "hertz_mindlin",
                           unsafe = false, stiffness = 0.0, compression_breaks = false, relaxation = 0.0,
-                          every = 0.0, speed = 0.0, strain = 0.0 }
+                          every = 0.0, speed = 0.0, strain = 0.0, sample_scale = 1.0,
+                          density = 0.0 }
 
   local levels = {
     smoke = { radius = 0.004, height = 0.004, speed = 0.5, strain = 0.12, fraction = 0.5 },
@@ -19,6 +20,10 @@ return function(setup)
   local densities = { rounded = 350, faceted = 400 }
   local density = densities[p.snow]
   if not density then error("snow must be rounded or faceted, got '" .. p.snow .. "'") end
+  fidelity.positive(p, { "sample_scale" })
+  if p.density < 0 then error("density must be >= 0 (0: the snow's), got " .. p.density) end
+  if p.density > 0 then density = p.density end
+  level.radius, level.height = level.radius * p.sample_scale, level.height * p.sample_scale
 
   -- Coarse grains (docs/model.md, "Coarse-grained snow"): a sample only a few grains high has the
   -- strength of a few bonds; docs/speed-accuracy.md ("The grain size") measures it.
