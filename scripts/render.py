@@ -8,18 +8,30 @@ Particles (particles.pvd) are drawn as spheres of their radius coloured by --col
 velocity, force, intact_bonds, ...; default velocity), bonds (bonds.pvd) as lines red where broken,
 tools (tool_*.pvd) as surfaces coloured by their pressure. Frames go to OUT_DIR/frames/frame_NNNN.png
 (every N-th time step; --last renders only the last one); with ffmpeg on the PATH they are joined
-into OUT_DIR/frames/movie.mp4. --view side looks along +y (the x-z plane: a periodic strip's
+into OUT_DIR/frames/movie.mp4. The view frames the particles of the first frame (not the tools); the simulated time is
+written in the upper left, the colour bars carry units, broken bonds are a category. --view side looks along +y (the x-z plane: a periodic strip's
 section, as in scenes/blade.lua); the default is an oblique view from the front-left. Prints "frames: N" and "movie: PATH" (or "movie: none (no ffmpeg)").
 """
 import argparse
 import glob
+import math
 import os
 import shutil
 import subprocess
 import sys
 
-from paraview.simple import (ColorBy, GetActiveCamera, GetActiveViewOrCreate, GetAnimationScene, GetColorTransferFunction, Glyph,
-                             OpenDataFile, Render, ResetCamera, SaveScreenshot, Show)
+from paraview.simple import (ColorBy, GetActiveCamera, GetActiveViewOrCreate, GetAnimationScene, GetColorTransferFunction,
+                             GetScalarBar, Glyph, OpenDataFile, Render, ResetCamera, SaveScreenshot, Show, Text)
+
+# Units of the arrays Firn writes (docs/output.md), for the colour bars' titles.
+UNITS = {"velocity": "m/s", "angular_velocity": "rad/s", "force": "N", "torque": "N m", "radius": "m",
+         "pressure": "Pa", "intact_bonds": "-", "broken_bonds": "-"}
+
+
+def bar_title(view, array, magnitude):
+    bar = GetScalarBar(GetColorTransferFunction(array), view)
+    bar.Title = "%s (%s)" % ("|%s|" % array if magnitude else array, UNITS.get(array, "?"))
+    bar.ComponentTitle = ""
 
 
 def parse(argv):
@@ -45,8 +57,10 @@ def show_particles(pvd, view, color):
     glyph.GlyphMode = "All Points"
     display = Show(glyph, view)
     if color in reader.PointData.keys():
-        ColorBy(display, ("POINTS", color, "Magnitude"))
+        vector = reader.PointData[color].GetNumberOfComponents() > 1
+        ColorBy(display, ("POINTS", color, "Magnitude") if vector else ("POINTS", color))
         display.SetScalarBarVisibility(view, True)
+        bar_title(view, color, vector)
     return reader, display
 
 
@@ -54,8 +68,13 @@ def show_bonds(pvd, view):
     reader = OpenDataFile(pvd)
     display = Show(reader, view)
     ColorBy(display, ("CELLS", "broken"))
+    # A flag, not a quantity: two categories, intact grey and broken red, with a legend.
     lut = GetColorTransferFunction("broken")
-    lut.RGBPoints = [0.0, 0.3, 0.3, 0.3, 1.0, 0.9, 0.1, 0.1]  # intact grey, broken red
+    lut.InterpretValuesAsCategories = 1
+    lut.Annotations = ["0", "intact bond", "1", "broken bond"]
+    lut.IndexedColors = [0.3, 0.3, 0.3, 0.9, 0.1, 0.1]
+    display.SetScalarBarVisibility(view, True)
+    GetScalarBar(lut, view).Title = ""
     return reader, None  # fixed colours: not rescaled
 
 
@@ -64,6 +83,8 @@ def show_tool(pvd, view):
     display = Show(reader, view)
     display.Opacity = 0.6  # the snow behind a tool stays visible
     ColorBy(display, ("CELLS", "pressure"))
+    bar_title(view, "pressure", False)
+    GetScalarBar(GetColorTransferFunction("pressure"), view).WindowLocation = "Upper Left Corner"
     return reader, display
 
 
@@ -95,15 +116,34 @@ def main(argv):
     view.CameraPosition = [-1.0, -1.6, 0.9] if a.view == "oblique" else [0.0, -1.0, 0.0]
     view.CameraViewUp = [0.0, 0.0, 1.0]
     ResetCamera(view)
+    clock = Text()
+    clock_display = Show(clock, view)
+    clock_display.WindowLocation = "Upper Center"
+    clock_display.FontSize = 14
+    particles = shown[0][0] if os.path.isfile(os.path.join(out, "particles.pvd")) else None
     for k, t in enumerate(times):
         view.ViewTime = t
         scene.AnimationTime = t
+        clock.Text = "t = %.4g s" % t
         for _, display in shown:  # colours over this frame's range (the first frame is often all zero)
             if display is not None and display.ColorArrayName[1]:
                 display.RescaleTransferFunctionToDataRange(False, True)
         Render(view)
         if k == 0:
-            ResetCamera(view)
+            # Frame the particles, not the largest tool (a plate or a blade far wider than the snow).
+            bounds = particles.GetDataInformation().GetBounds() if particles is not None else None
+            if bounds and bounds[1] >= bounds[0]:
+                pad = 0.05 * max(bounds[1] - bounds[0], bounds[3] - bounds[2], bounds[5] - bounds[4])
+                view.ResetCamera(bounds[0] - pad, bounds[1] + pad, bounds[2] - pad, bounds[3] + pad,
+                                 bounds[4] - pad, bounds[5] + pad)
+                if a.view == "side":
+                    # ResetCamera fits the box's bounding sphere into the view's height; seen from
+                    # the side only its x and z extents show: zoom until the longer one fills the view.
+                    ex, ez = bounds[1] - bounds[0] + 2 * pad, bounds[5] - bounds[4] + 2 * pad
+                    diameter = math.sqrt(ex ** 2 + (bounds[3] - bounds[2] + 2 * pad) ** 2 + ez ** 2)
+                    GetActiveCamera().Zoom(0.9 * min(diameter / ez, diameter * width / height / ex))
+            else:
+                ResetCamera(view)
             GetActiveCamera().Zoom(a.zoom)
         SaveScreenshot(os.path.join(frames_dir, "frame_%04d.png" % k), view, ImageResolution=[width, height])
     print("frames:", len(times))
