@@ -2,7 +2,8 @@
 """Mohr-Coulomb strength of a snow from `firn sweep` tables of scenes/shear_cell.lua over `stress`
 (and `seed`): the least-squares lines tau = c + sigma tan(phi) through the peaks (the intact snow:
 its cohesion and friction angle) and through the residuals (the broken snow), each against the
-normal stress it was measured at. Prints the points and the fits with their standard errors, writes
+normal stress it was measured at, and the friction angle of a line through the origin (no cohesion).
+Prints the points and the fits with their standard errors, writes
 the fits as CSV, and plots points and lines against the normal stress.
 
     python3 scripts/fit_mohr_coulomb.py SWEEP_DIR [SWEEP_DIR ...] --csv OUT.csv --plot OUT.png [--title T]
@@ -76,8 +77,13 @@ def main(argv):
             phi_err = math.degrees(s_err / (1 + s * s))
             print("%-18s %-8s cohesion %6.0f +- %4.0f Pa, friction angle %5.1f +- %4.1f deg (%d runs)"
                   % (name, label, c, c_err, phi, phi_err, len(points)))
+            # The same points with no cohesion (a line through the origin): the friction angle a
+            # cohesionless reading gives.
+            s0 = sum(p[0] * p[1] for p in points) / sum(p[0] * p[0] for p in points)
+            print("%-18s %-8s with no cohesion: friction angle %5.1f deg" % (name, label, math.degrees(math.atan(s0))))
             table.append({"sweep": name, "fit": label, "cohesion_Pa": round(c, 1), "cohesion_error_Pa": round(c_err, 1),
                           "friction_angle_deg": round(phi, 2), "friction_angle_error_deg": round(phi_err, 2),
+                          "friction_angle_without_cohesion_deg": round(math.degrees(math.atan(s0)), 2),
                           "runs": len(points)})
             ax.plot([p[0] for p in points], [p[1] for p in points], marker, color=colour,
                     mfc=colour if label == "peak" else "none", label="%s, %s" % (name, label))
