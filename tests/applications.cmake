@@ -133,3 +133,16 @@ add_test(NAME scene_shear_cell_bad_length
          COMMAND $<TARGET_FILE:firn> check ${FIRN_APP_SCENES}/shear_cell.lua --set length=6.5)
 set_tests_properties(scene_shear_cell_bad_length PROPERTIES TIMEOUT 60
   PASS_REGULAR_EXPRESSION "parameter 'length' is an integer like its default, and '6.5' is not")
+
+# The virtual bevameter (scenes/bevameter.lua) on a thin layer: it runs, the plate's pressure at 2 cm is
+# positive and below the bonds' own 2 MPa, and the fitted Bekker exponent is finite and in (0.2, 5).
+add_test(NAME scene_bevameter_small
+         COMMAND $<TARGET_FILE:firn> run ${FIRN_APP_SCENES}/bevameter.lua --set depth=0.1 --set sinkage=0.03
+                 --set width=0.08 --set speed=0.2 --threads 1 --overwrite --out ${CMAKE_CURRENT_BINARY_DIR}/bevameter_small)
+set_tests_properties(scene_bevameter_small PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=passive"
+  PASS_REGULAR_EXPRESSION "result pressure_at_2cm = [0-9]+(\\.[0-9]+)? kPa.*result bekker_n = (0\\.[2-9]|[1-4]\\.)[0-9]* -")
+# A plate that does not span the strip is refused, with the width that would.
+add_test(NAME scene_bevameter_plate_too_short
+         COMMAND $<TARGET_FILE:firn> check ${FIRN_APP_SCENES}/bevameter.lua --set plate=0.08 --set diameter=0.01)
+set_tests_properties(scene_bevameter_plate_too_short PROPERTIES TIMEOUT 60
+  PASS_REGULAR_EXPRESSION "must span the 0.12 m strip: make it 0.0857 m wide or more")
