@@ -17,11 +17,20 @@
 --   blade: its face starts `gap` behind the snow; it travels `travel` along +x.
 --
 -- Parameters (--set key=value):
---   fidelity = smoke | fast: the size; the snow, the blade and the speed are the same at both
---     fast:  grains of 20 mm, 0.2 m of snow, 0.6 m of travel, a strip 6 grains (0.12 m) wide
---            (about 3,000 spheres, 200,000 steps: minutes on 2 cores)
---     smoke: grains of 20 mm, 0.1 m of snow, 0.1 m of travel, a strip 4 grains wide (seconds; the
---            test suite: it checks that the scene runs, not the physics)
+--   fidelity = smoke | fast | coarse | fine: the grain size; the snow, the blade, the speed and the
+--     geometry (0.2 m of snow, 0.6 m of travel, a 0.12 m strip) are the same at the last three
+--     (docs/applications.md, "Resolution": the draft over the second half of the travel, sintered snow)
+--     coarse: 20 mm grains, 3,500 spheres, 222,000 steps: 1.5 min on 2 threads; 1032 +- 28 N/m (3 seeds),
+--             10 % below the series' extrapolation to fine grains (1146 N/m)
+--     fast:   14 mm grains (the default: the coarsest within 10 % of the extrapolation, 6 % below),
+--             10,200 spheres, 318,000 steps: 6 min on 1 thread; 1073 N/m
+--     fine:   10 mm grains, 28,000 spheres, 445,000 steps: 19 min on 2 threads; 1087 N/m (5 % below)
+--     finer, projected (particle-steps grow as D^-4; 1.1e7 per second on 2 threads here): 5 mm about
+--             5 h, 2 mm about 8 days, 1 mm (the paper's grains) about 4 months on this machine; on a
+--             cluster at this rate per core and perfect scaling, 1 mm on 1,000 cores about 6 h
+--             (Firn has no MPI yet: issue 24)
+--     smoke:  20 mm grains, 0.1 m of snow, 0.1 m of travel, a strip 4 grains wide (seconds; the
+--             test suite: it checks that the scene runs, not the physics)
 --   snow = sintered | loose: bonded rounded snow (firn.snow.rounded, `hours` of sintering) or the same
 --          grains unbonded
 --   hours = 1: sintering time (h; bond ratio 0.3 (t / 16.7 h)^0.15: 0.197 at 1 h)
@@ -51,7 +60,13 @@ local earth = require "lib.earth_pressure"
 
 local levels = {
   smoke = { diameter = 0.02, depth = 0.1, travel = 0.1, width = 0.08 },
-  fast = { diameter = 0.02, depth = 0.2, travel = 0.6, width = 0.12 },
+  coarse = { diameter = 0.02, depth = 0.2, travel = 0.6, width = 0.12,
+             resolution = "20 mm: 10 % below the resolution series' extrapolation (docs/applications.md)" },
+  fast = { diameter = 0.014, depth = 0.2, travel = 0.6, width = 0.12,
+           resolution = "14 mm, the default: the coarsest grain within 10 % of the resolution series' "
+                        .. "extrapolation (6 % below; 20 mm: 10 %, 10 mm: 5 %; docs/applications.md)" },
+  fine = { diameter = 0.01, depth = 0.2, travel = 0.6, width = 0.12,
+           resolution = "10 mm: 5 % below the resolution series' extrapolation (docs/applications.md)" },
 }
 local level = fidelity.choose(p, levels, { "diameter", "depth", "travel", "width" })
 fidelity.positive(p, { "speed", "hours", "friction" }, { speed = "m/s", hours = "h" })
@@ -122,7 +137,8 @@ local function travelled() return blade:position()[1] - x_start end
 -- snow's cohesion from its unconfined strength (the mean stress over 2-10 % strain, 1.96 kPa, as
 -- Mohr-Coulomb's c = q_u (1 - sin phi) / (2 cos phi) = 0.57 kPa; the shear cell's own intercept is
 -- -0.2 +- 0.2 kPa, so the cohesion is the least certain input). The scaling law keeps them at other
--- grain sizes (docs/model.md); --set phi and cohesion replace them.
+-- grain sizes (docs/model.md; at 14 and 10 mm the shear cell gives 31.4 and 31.7 deg, the same within
+-- 1.5 deg); --set phi and cohesion replace them.
 local measured = { sintered = { phi = 30, cohesion = earth.cohesion_from_unconfined(1960, math.rad(30)) },
                    loose = { phi = 28, cohesion = 0 } }
 local phi = math.rad(p.phi > 0 and p.phi or measured[p.snow].phi)
@@ -152,6 +168,7 @@ local function heap_height()
   return highest
 end
 
+if level.resolution and p.diameter == 0 then print("blade: resolution: " .. level.resolution) end
 print(("blade: %s snow, %.0f kg/m3, grains %.3g m, layer %.3g m deep, strip %.3g m wide (%.1f grains), "
        .. "rake %g deg, %g m/s, %.3g m of travel"):format(p.snow, layer.density, D, depth, width, width / D, p.rake,
        p.speed, travel))

@@ -104,14 +104,14 @@ firn_application_test(scene_blade_smoke blade.lua blade ""
   "draft_per_width:10:20000|lift_per_width:-20000:0|heap_height:0.05:0.35|mckyes_layer:10:5000|mckyes_heap:10:5000|strip_width:0.079:0.081|travelled:0.0999:0.1001")
 add_test(NAME scene_blade_bad_fidelity COMMAND $<TARGET_FILE:firn> check ${FIRN_APP_SCENES}/blade.lua --set fidelity=papr)
 set_tests_properties(scene_blade_bad_fidelity PROPERTIES TIMEOUT 60
-                     PASS_REGULAR_EXPRESSION "fidelity must be smoke or fast, got 'papr'")
+                     PASS_REGULAR_EXPRESSION "fidelity must be smoke, fast, coarse or fine, got 'papr'")
 # A strip narrower than 4 grains, or a layer shallower than 5, is refused with the grain count.
 add_test(NAME scene_blade_narrow_strip
-         COMMAND $<TARGET_FILE:firn> check ${FIRN_APP_SCENES}/blade.lua --set width=0.06)
+         COMMAND $<TARGET_FILE:firn> check ${FIRN_APP_SCENES}/blade.lua --set fidelity=coarse --set width=0.06)
 set_tests_properties(scene_blade_narrow_strip PROPERTIES TIMEOUT 60
                      PASS_REGULAR_EXPRESSION "blade.lua:[0-9]+: the strip is 0.06 m wide, 3.0 grains of 0.02 m: it must be 4 grains wide or more")
 add_test(NAME scene_blade_shallow_layer
-         COMMAND $<TARGET_FILE:firn> check ${FIRN_APP_SCENES}/blade.lua --set depth=0.08)
+         COMMAND $<TARGET_FILE:firn> check ${FIRN_APP_SCENES}/blade.lua --set fidelity=coarse --set depth=0.08)
 set_tests_properties(scene_blade_shallow_layer PROPERTIES TIMEOUT 60
                      PASS_REGULAR_EXPRESSION "the snow is 0.08 m deep, 4.0 grains of 0.02 m: it must be 5 grains deep or more")
 
