@@ -11,7 +11,6 @@ parameters of snow (Wong's Table 2.3, snow (U.S.) and (Sweden)) for the same pla
 
 Each SWEEP_DIR is fitted on its own (one snow). Runs whose exit_status is not 0 are left out.
 """
-import argparse
 import csv
 import json
 import math
@@ -23,16 +22,16 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
+from fitting import arguments, least_squares_line, save
+
 # Wong, "Theory of Ground Vehicles" (3rd ed.), Table 2.3: n, k_c (kN/m^(n+1)), k_phi (kN/m^(n+2)).
 PUBLISHED = {"snow (U.S.)": (1.6, 4.37, 196.72), "snow (Sweden)": (1.44, 10.55, 66.08)}
 
 
 def line(xs, ys):
-    n = len(xs)
-    mx, my = sum(xs) / n, sum(ys) / n
-    sxx = sum((x - mx) ** 2 for x in xs)
-    slope = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx
-    return slope, my - slope * mx
+    """(slope, intercept) of the least-squares line."""
+    intercept, slope, _, _ = least_squares_line(xs, ys)
+    return slope, intercept
 
 
 def read_sweep(sweep):
@@ -59,12 +58,7 @@ def read_sweep(sweep):
 
 
 def main(argv):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("sweeps", nargs="+")
-    ap.add_argument("--csv", required=True)
-    ap.add_argument("--plot", required=True)
-    ap.add_argument("--title", default="Virtual bevameter: Firn's snow against Bekker's law")
-    a = ap.parse_args(argv)
+    a = arguments(__doc__, "Virtual bevameter: Firn's snow against Bekker's law", argv)
     table = []
     fig, axes = plt.subplots(1, len(a.sweeps), figsize=(6.5 * len(a.sweeps), 5), squeeze=False)
     for ax, sweep in zip(axes[0], a.sweeps):
@@ -108,13 +102,7 @@ def main(argv):
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7)
     fig.suptitle(a.title)
-    fig.tight_layout()
-    fig.savefig(a.plot, dpi=110)
-    with open(a.csv, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(table[0].keys()))
-        w.writeheader()
-        w.writerows(table)
-    print("wrote", a.csv, "and", a.plot)
+    save(fig, a.plot, a.csv, table, dpi=110)
     return 0
 
 

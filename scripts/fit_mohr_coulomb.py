@@ -12,7 +12,6 @@ Each SWEEP_DIR holds a sweep.csv with the columns peak_shear_stress_kPa, peak_no
 residual_shear_stress_kPa and normal_stress_kPa (shear_cell.lua's results); each folder is fitted on
 its own and gets its own colour. Runs whose exit_status is not 0 are left out and named.
 """
-import argparse
 import csv
 import math
 import os
@@ -23,31 +22,16 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
+from fitting import arguments, least_squares_line, save
+
 
 def fit(points):
-    """Least squares tau = c + s sigma, with the standard errors of c and s (0 with two points)."""
-    n = len(points)
-    mx = sum(p[0] for p in points) / n
-    my = sum(p[1] for p in points) / n
-    sxx = sum((p[0] - mx) ** 2 for p in points)
-    if n < 2 or sxx == 0:
-        raise ValueError("a line needs two or more different normal stresses")
-    s = sum((p[0] - mx) * (p[1] - my) for p in points) / sxx
-    c = my - s * mx
-    if n < 3:
-        return c, s, 0.0, 0.0
-    rss = sum((p[1] - c - s * p[0]) ** 2 for p in points)
-    var = rss / (n - 2)
-    return c, s, math.sqrt(var * (1.0 / n + mx * mx / sxx)), math.sqrt(var / sxx)
+    """Least squares tau = c + s sigma: (c, s, c's standard error, s's standard error)."""
+    return least_squares_line([p[0] for p in points], [p[1] for p in points])
 
 
 def main(argv):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("sweeps", nargs="+")
-    ap.add_argument("--csv", required=True)
-    ap.add_argument("--plot", required=True)
-    ap.add_argument("--title", default="Mohr-Coulomb fit of Firn's shear cell")
-    a = ap.parse_args(argv)
+    a = arguments(__doc__, "Mohr-Coulomb fit of Firn's shear cell", argv)
     table = []
     fig, ax = plt.subplots(figsize=(7.5, 5))
     colours = ["tab:blue", "tab:orange", "tab:green", "tab:red"]
@@ -96,13 +80,7 @@ def main(argv):
     ax.set_title(a.title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(a.plot, dpi=120)
-    with open(a.csv, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(table[0].keys()))
-        w.writeheader()
-        w.writerows(table)
-    print("wrote", a.csv, "and", a.plot)
+    save(fig, a.plot, a.csv, table)
     return 0
 
 

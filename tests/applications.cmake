@@ -146,3 +146,12 @@ add_test(NAME scene_bevameter_plate_too_short
          COMMAND $<TARGET_FILE:firn> check ${FIRN_APP_SCENES}/bevameter.lua --set plate=0.08 --set diameter=0.01)
 set_tests_properties(scene_bevameter_plate_too_short PROPERTIES TIMEOUT 60
   PASS_REGULAR_EXPRESSION "must span the 0.12 m strip: make it 0.0857 m wide or more")
+
+# The fitting scripts (scripts/fit_mohr_coulomb.py, scripts/fit_bekker.py) on synthetic sweeps with
+# known answers. Debian's python3 (with python3-matplotlib, which scripts/setup.sh installs).
+find_program(FIRN_SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(FIRN_SYSTEM_PYTHON3)
+  add_test(NAME fitting_scripts_known_answers
+           COMMAND ${FIRN_SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/fitting_check.py)
+  set_tests_properties(fitting_scripts_known_answers PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "all fits as expected")
+endif()
