@@ -6,10 +6,15 @@ lib/earth_pressure.lua), and the height of the snow heaped against the face.
 
     python3 scripts/plot_blade.py RUN_DIR [RUN_DIR ...] --plot OUT.png [--labels A,B,...] [--title T]
         [--smooth ROWS]
+    python3 scripts/plot_blade.py --against PARAM DIR [DIR ...] --plot OUT.png [--title T]
 
 Each RUN_DIR is a `firn run scenes/blade.lua --out RUN_DIR` folder (blade.csv and run.json); several
 (a resolution series, two snows) are drawn over each other, labelled by --labels or their grain size.
-The forces are the CSV's interval means, smoothed by a moving mean over --smooth rows (default 9).
+The forces are the CSV's interval means, smoothed by a moving mean over --smooth rows (default 15).
+
+--against PARAM draws the second-half means instead, against a parameter (rake, speed, depth, ...):
+each DIR is a `firn sweep` folder (its sweep.csv) or one run's folder (its run.json); the runs of one
+value (seeds) are drawn as their mean with its standard error, beside the references' means.
 """
 import argparse
 import csv
@@ -42,16 +47,74 @@ def read(folder):
     return results, column, parameters
 
 
+def results_against(param, folders):
+    """{value: [results of each run]} from sweep folders and run folders."""
+    by_value = {}
+    for folder in folders:
+        sweep = os.path.join(folder, "sweep.csv")
+        if os.path.isfile(sweep):
+            for row in csv.DictReader(open(sweep)):
+                if row["exit_status"] != "0" or param not in row:
+                    continue
+                record = json.load(open(os.path.join(folder, "run_%03d" % int(row["run"]), "run.json")))
+                by_value.setdefault(float(row[param]), []).append({r["name"]: r["value"] for r in record["results"]})
+        else:
+            with open(os.path.join(folder, "run.json")) as f:
+                record = json.load(f)
+            if record.get("exit_status") == 0:
+                value = float(record["parameters"][param]["value"])
+                by_value.setdefault(value, []).append({r["name"]: r["value"] for r in record["results"]})
+    return by_value
+
+
+def plot_against(a):
+    by_value = results_against(a.against, a.runs)
+    if not by_value:
+        raise SystemExit("error: no finished run with the parameter %s" % a.against)
+    values = sorted(by_value)
+    fig, ax = plt.subplots(figsize=(7.5, 5))
+    for key, style, label in (("draft_per_width", "o-", "Firn (mean, standard error over seeds)"),
+                              ("mckyes_layer", "s--", "McKyes, the intact layer"),
+                              ("mckyes_heap", "^:", "McKyes, the measured heap"),
+                              ("rankine_layer", "v-.", "Rankine, the intact layer")):
+        means, errors = [], []
+        for v in values:
+            xs = [r[key] for r in by_value[v]]
+            mean = sum(xs) / len(xs)
+            var = sum((x - mean) ** 2 for x in xs) / (len(xs) - 1) if len(xs) > 1 else 0.0
+            means.append(mean)
+            errors.append((var / len(xs)) ** 0.5)
+        if key == "draft_per_width":
+            ax.errorbar(values, means, yerr=errors, fmt=style, capsize=3, label=label, lw=2)
+        else:
+            ax.plot(values, means, style, label=label)
+        print("%-16s " % key + "  ".join("%g: %.0f +- %.0f" % (v, m, e) for v, m, e in zip(values, means, errors)))
+    ax.set_xlabel(a.xlabel or a.against)
+    ax.set_ylabel("draft, second half of the travel (N per m of width)")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(a.title)
+    fig.tight_layout()
+    fig.savefig(a.plot, dpi=110)
+    print("wrote", a.plot)
+    return 0
+
+
 def main(argv):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("runs", nargs="+")
     ap.add_argument("--plot", required=True)
     ap.add_argument("--labels")
     ap.add_argument("--title", default="Flat blade in snow, per metre of width")
-    ap.add_argument("--smooth", type=int, default=9)
+    ap.add_argument("--smooth", type=int, default=15)
+    ap.add_argument("--against", help="a parameter: the second-half means against it")
+    ap.add_argument("--xlabel", help="the x axis's label with --against (default: the parameter's name)")
     a = ap.parse_args(argv)
+    if a.against:
+        return plot_against(a)
     labels = a.labels.split(",") if a.labels else []
-    fig, (draft_ax, lift_ax, heap_ax) = plt.subplots(3, 1, figsize=(8, 10), sharex=True)
+    fig, (draft_ax, lift_ax, heap_ax) = plt.subplots(3, 1, figsize=(11, 10), sharex=True)
     colours = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple"]
     for k, folder in enumerate(a.runs):
         results, c, parameters = read(folder)
@@ -64,9 +127,9 @@ def main(argv):
         lift = moving_mean([f / width for f in c["blade_fz_N"]], a.smooth)
         draft_ax.plot(travel, draft, "-", color=colour, label="%s: Firn" % label)
         draft_ax.plot(travel, c["mckyes_heap_N_per_m"], ":", color=colour, lw=2,
-                      label="McKyes, the measured heap (no cohesion)")
-        draft_ax.axhline(results["mckyes_layer"], color=colour, ls="--", lw=1, label="McKyes, the intact layer")
-        draft_ax.axhline(results["rankine_layer"], color=colour, ls="-.", lw=1, label="Rankine, the intact layer")
+                      label="%s: McKyes, the measured heap" % label)
+        draft_ax.axhline(results["mckyes_layer"], color=colour, ls="--", lw=1, label="%s: McKyes, the layer" % label)
+        draft_ax.axhline(results["rankine_layer"], color=colour, ls="-.", lw=1, label="%s: Rankine, the layer" % label)
         lift_ax.plot(travel, lift, "-", color=colour, label="%s: Firn" % label)
         heap_ax.plot(travel, c["heap_height_m"], "-", color=colour, label=label)
     draft_ax.set_ylabel("draft (N per m of width)")
@@ -77,7 +140,7 @@ def main(argv):
     heap_ax.set_ylim(bottom=0)
     for ax in (draft_ax, lift_ax, heap_ax):
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="best")
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     draft_ax.set_title(a.title)
     fig.tight_layout()
     fig.savefig(a.plot, dpi=110)
