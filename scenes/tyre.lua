@@ -44,6 +44,10 @@
 --            5e6 particle-steps/s on 2 cores; even its packing takes long). It is here as the target.
 --     fast:  k = 0.1 (60 mm, 20 mm wide, 1 mm lugs), 6 mm of snow, 20 mm of travel (about 9,000
 --            spheres, 180,000 steps of 0.5 x critical: 10-15 minutes on 2 cores).
+--     real:  the full tyre (k = 1) in coarse grains of 20 mm (docs/model.md), 0.2 m of settled snow
+--            (10 grains), 0.6 m of travel, 5 grains of snow beside the tyre: about 14,000 spheres,
+--            320,000 steps (minutes); its 10 mm lugs are half a grain. Prints Bekker's rigid wheel
+--            beside the results.
 --     smoke: k = 0.03 (18 mm, 6 mm wide: shrunk so that the layer needs only a few hundred spheres;
 --            its 0.3 mm lugs are far below the grain size), 4 mm of snow, 8 mm of travel
 --            (seconds; the test suite). It checks that the scene runs, not the physics.
@@ -56,22 +60,33 @@
 --   ratio = 0.2: bond radius / particle radius (the paper: 0.05 - 0.5)
 --   seed = 1: packing seed
 --   every = 0: VTK frame interval, s (0: 20 frames over the run)
+--   diameter = 0: grain diameter, m (0: the fidelity's: 1 mm, 20 mm at real)
+--   rolling = 0.2: the ice's rolling friction (firn.snow.rounded's 0.3 for the bevameter's snow)
+--   bekker_n = 2.90, bekker_k = 56600: the snow's pressure-sinkage law p = k z^n (kN/m^2, z in m) for
+--     the Bekker reference; the defaults are scenes/bevameter.lua's fit for the sintered 20 mm snow at
+--     b = 0.2 m, the tyre's width: k = k_c / b + k_phi = 2125 / 0.2 + 45970 (docs/applications.md)
 -- Prints: result mean_traction (N), mean_load (N, next to its target), mean_sinkage (m),
+--   bekker_sinkage and bekker_compaction_resistance (Bekker's rigid wheel at the mean load; real only),
 --   mean_driving_torque (N m), mean_rolling_resistance (N), traction_coefficient and
 --   rolling_resistance_coefficient (over the mean load), omega (rad/s) and the packing's density.
 -- Writes: tyre.csv (time_s, stage: 0 sink / 1 roll, distance_m: the axle's x, traction_N, load_N,
 --   torque_y_Nm and rolling_resistance_N: means over each row's interval, sinkage_m: at the row,
 --   tyre_z_m, bonds), particles.pvd, bonds.pvd, tool_tyre.pvd.
 local p = firn.params { fidelity = "smoke", slip = 0.2, speed = 2.0, load = 0.0, density = 400.0, depth = 0.0,
-                        travel = 0.0, ratio = 0.2, seed = 1, every = 0.0 }
+                        travel = 0.0, ratio = 0.2, seed = 1, every = 0.0, diameter = 0.0, rolling = 0.2,
+                        bekker_n = 2.90, bekker_k = 56600.0 }
 
 local levels = {
   smoke = { scale = 0.03, depth = 0.004, travel = 0.008, sink = 0.001 },
   fast = { scale = 0.1, depth = 0.006, travel = 0.020, sink = 0.003 },
   paper = { scale = 1.0, depth = 0.15, travel = 1.0, sink = 0.05 },
+  -- The full tyre in coarse grains (docs/applications.md): settled snow, 5 grains beside the tyre.
+  real = { scale = 1.0, depth = 0.2, travel = 0.6, sink = 0.15, diameter = 0.02, packing = "settling" },
 }
 local fidelity = require "lib.fidelity"
-local level = fidelity.choose(p, levels, { "depth", "travel" })
+local terra = require "lib.terramechanics"
+local level = fidelity.choose(p, levels, { "depth", "travel", "diameter" })
+local grain = level.diameter or 1e-3
 if p.density < 250 or p.density > 570 then
   error("density must be within 250 - 570 kg/m3 (sintered snow), got " .. p.density)
 end
@@ -92,14 +107,14 @@ local integral_time = 0.02 * s             -- s: and integrates its error with t
 
 -- The paper's Table 1 (ice) and Table 2 (bonds).
 local ice = firn.material { name = "ice", density = 917, young = 9e9, poisson = 0.3, friction = 0.3,
-                            restitution = 0.2, rolling_friction = 0.2 }
+                            restitution = 0.2, rolling_friction = p.rolling }
 local sim = firn.simulation { timestep_fraction = 0.5, gravity = { 0, 0, -9.81 }, contact = "hertz_mindlin",
                               contact_options = { rolling = "epsd" }, expected_speed = 2 * omega * R }
-local margin = math.max(1e-3, 0.3 * half_width)   -- beside the tyre, m
+local margin = math.max(1e-3, 0.3 * half_width, level.diameter and 5 * grain or 0)   -- beside the tyre, m
 local x_min, x_max = -0.7 * R - margin, travel + 0.7 * R + margin
 local y_half = half_width + margin
 local snow = sim:pack { region = firn.box { min = { x_min, -y_half, 0 }, max = { x_max, y_half, depth } },
-                        diameter = 1e-3, density = p.density, material = ice, seed = p.seed }
+                        diameter = grain, density = p.density, material = ice, seed = p.seed, method = level.packing }
 -- The paper's bonds (Table 1: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
 sim:bond { particles = snow, distance = 1.1, ratio = p.ratio }
 sim:plane { point = { 0, 0, 0 }, normal = { 0, 0, 1 }, material = ice, name = "floor" }
@@ -194,3 +209,18 @@ firn.result("rolling_resistance_coefficient", over(resistance, f[3]), "-",
             "(T / R - Fx) / Fz; tyres on snow: roughly 0.02 (packed) to 0.3 (deep, soft)")
 firn.result("omega", omega, "rad/s", string.format("v / (R (1 - slip)), R = %.4g m", R))
 firn.result("density", snow.density, "kg/m3", tostring(p.density))
+-- Bekker's rigid wheel (lib/terramechanics.lua) on the bevameter's law of this snow, for the tyre's
+-- width and radius over the lugs and the measured load; at real size only (the law was measured
+-- with 0.1-0.2 m plates, it does not carry to the scaled-down tyres).
+if p.fidelity == "real" and f[3] > 0 then
+  local ok, wheel = pcall(terra.rigid_wheel, { load = f[3], radius = R, width = 2 * half_width,
+                                                k = p.bekker_k * 1e3, n = p.bekker_n })
+  if ok then
+    firn.result("bekker_sinkage", wheel.sinkage, "m", ("Bekker's rigid wheel, p = %.4g z^%.3g kN/m^2"):format(
+      p.bekker_k, p.bekker_n))
+    firn.result("bekker_compaction_resistance", wheel.compaction_resistance, "N",
+                "b k z0^(n+1) / (n+1): the motion resistance of compaction alone")
+  else
+    print("tyre: Bekker's wheel: " .. tostring(wheel))
+  end
+end

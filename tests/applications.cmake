@@ -89,12 +89,26 @@ firn_application_test(scene_custom_tool_sideways_smoke custom_tool.lua tool
   "peak_force:0.05:200|mean_force:0.01:200")
 
 # Unknown fidelities are refused with a clear message (firn check: nothing is stepped).
-foreach(scene plow tyre custom_tool)
+foreach(scene plow custom_tool)
   add_test(NAME scene_${scene}_bad_fidelity
            COMMAND $<TARGET_FILE:firn> check ${FIRN_APP_SCENES}/${scene}.lua --set fidelity=papr)
   set_tests_properties(scene_${scene}_bad_fidelity PROPERTIES TIMEOUT 60
                        PASS_REGULAR_EXPRESSION "fidelity must be smoke, fast or paper, got 'papr'")
 endforeach()
+
+add_test(NAME scene_tyre_bad_fidelity COMMAND $<TARGET_FILE:firn> check ${FIRN_APP_SCENES}/tyre.lua --set fidelity=papr)
+set_tests_properties(scene_tyre_bad_fidelity PROPERTIES TIMEOUT 60
+                     PASS_REGULAR_EXPRESSION "fidelity must be smoke, fast, paper or real, got 'papr'")
+# The full tyre in coarse grains sets up (firn check: packed, bonded, nothing stepped).
+add_test(NAME scene_tyre_real_sets_up COMMAND $<TARGET_FILE:firn> check ${FIRN_APP_SCENES}/tyre.lua --set fidelity=real)
+set_tests_properties(scene_tyre_real_sets_up PROPERTIES TIMEOUT 300
+                     PASS_REGULAR_EXPRESSION "check: ok, 1 simulation")
+
+# Bekker's rigid wheel (lib/terramechanics.lua, the real tyre's reference) against closed forms.
+add_test(NAME terramechanics_references
+         COMMAND $<TARGET_FILE:firn> run ${PROJECT_SOURCE_DIR}/tests/scenes/terramechanics.lua --overwrite
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/terramechanics_out)
+set_tests_properties(terramechanics_references PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "result checks_passed = 1")
 
 # The blade in a periodic strip (scenes/blade.lua) at smoke size: 20 mm grains, 0.1 m of snow,
 # 0.1 m of travel. Bounds: the references for this snow lie at a few hundred N/m; the draft must be
