@@ -168,3 +168,26 @@ TEST_CASE("bond ratio 0.05 and 0.5 at the paper's stiffness, and a tool at 10 m/
           Outcome::finite);
   }
 }
+
+TEST_CASE("a sphere behind a finite wall went around its edge: no contact; behind an infinite one: pushed out",
+          "[walls][extremes]") {
+  firn::Wall wall;
+  wall.plane.point = Vec3(0, 0, 0.1);
+  wall.plane.normal = Vec3(0, 1, 0);  // the snow is on +y
+  const double r = 0.01;
+  // Infinite: a centre 2 mm behind the plane overlaps by r + 2 mm and is pushed back to +y.
+  auto behind = wall.hit(Vec3(0, -0.002, 0.05), r);
+  REQUIRE(behind);
+  CHECK(behind->overlap == Approx(0.012));
+  CHECK(behind->normal.y() == Approx(1.0));
+  // A rectangle 0.2 m high (z from 0 to 0.2): in front, within its extent, it touches as the plane does.
+  wall.plane.axis_u = Vec3(1, 0, 0);
+  wall.plane.half_u = 0.5;
+  wall.plane.half_v = 0.1;
+  auto front = wall.hit(Vec3(0, 0.004, 0.05), r);
+  REQUIRE(front);
+  CHECK(front->overlap == Approx(0.006));
+  // Behind it (a grain that spilled over its top and fell back below the top edge): no contact.
+  CHECK_FALSE(wall.hit(Vec3(0, -0.002, 0.199), r));
+  CHECK_FALSE(wall.hit(Vec3(0, -1e-9, 0.05), r));
+}

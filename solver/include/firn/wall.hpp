@@ -51,6 +51,11 @@ inline std::optional<WallGeometryHit> Wall::hit(const Vec3& x, double r) const {
     const double h = (x - plane.point).dot(plane.normal);
     if (h >= r || h <= -r) return std::nullopt;  // behind the plane counts as no contact
     if (plane.half_u > 0.0) {
+      // A rectangle meets spheres on its front only: a centre behind it came around an edge (a grain
+      // spilling over a wall as high as the layer), and read as an overlap deeper than the radius it
+      // would be thrown back at hundreds of m/s. An infinite plane is a half-space: there a centre
+      // behind it is a deep overlap to push out.
+      if (h <= 0.0) return std::nullopt;
       const Vec3 d = x - plane.point;
       const Vec3 v_axis = plane.normal.cross(plane.axis_u);
       if (std::abs(d.dot(plane.axis_u)) > plane.half_u || std::abs(d.dot(v_axis)) > plane.half_v) return std::nullopt;
