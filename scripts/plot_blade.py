@@ -15,6 +15,8 @@ The forces are the CSV's interval means, smoothed by a moving mean over --smooth
 --against PARAM draws the second-half means instead, against a parameter (rake, speed, depth, ...):
 each DIR is a `firn sweep` folder (its sweep.csv) or one run's folder (its run.json); the runs of one
 value (seeds) are drawn as their mean with its standard error, beside the references' means.
+--results "a,b;c,d" draws other results (a scene's, e.g. scenes/tyre.lua's sinkage beside Bekker's) in
+panels, one a group, with --ylabels "A;C".
 """
 import argparse
 import csv
@@ -67,34 +69,45 @@ def results_against(param, folders):
     return by_value
 
 
+BLADE_RESULTS = [("draft_per_width", "Firn (mean, standard error over seeds)"),
+                 ("mckyes_layer", "McKyes, the intact layer"), ("mckyes_heap", "McKyes, the measured heap"),
+                 ("rankine_layer", "Rankine, the intact layer")]
+
+
 def plot_against(a):
     by_value = results_against(a.against, a.runs)
     if not by_value:
         raise SystemExit("error: no finished run with the parameter %s" % a.against)
     values = sorted(by_value)
-    fig, ax = plt.subplots(figsize=(7.5, 5))
-    for key, style, label in (("draft_per_width", "o-", "Firn (mean, standard error over seeds)"),
-                              ("mckyes_layer", "s--", "McKyes, the intact layer"),
-                              ("mckyes_heap", "^:", "McKyes, the measured heap"),
-                              ("rankine_layer", "v-.", "Rankine, the intact layer")):
-        means, errors = [], []
-        for v in values:
-            xs = [r[key] for r in by_value[v]]
-            mean = sum(xs) / len(xs)
-            var = sum((x - mean) ** 2 for x in xs) / (len(xs) - 1) if len(xs) > 1 else 0.0
-            means.append(mean)
-            errors.append((var / len(xs)) ** 0.5)
-        if key == "draft_per_width":
-            ax.errorbar(values, means, yerr=errors, fmt=style, capsize=3, label=label, lw=2)
-        else:
-            ax.plot(values, means, style, label=label)
-        print("%-16s " % key + "  ".join("%g: %.0f +- %.0f" % (v, m, e) for v, m, e in zip(values, means, errors)))
-    ax.set_xlabel(a.xlabel or a.against)
-    ax.set_ylabel("draft, second half of the travel (N per m of width)")
-    ax.set_ylim(bottom=0)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(a.title)
+    # Panels: the blade's draft and references by default, or --results "a,b;c,d" (one panel a group,
+    # the first result of each drawn with its error bars).
+    groups = [[(name, name) for name in g.split(",")] for g in a.results.split(";")] if a.results else [BLADE_RESULTS]
+    labels = a.ylabels.split(";") if a.ylabels else ["draft, second half of the travel (N per m of width)"]
+    fig, axes = plt.subplots(len(groups), 1, figsize=(7.5, 4.2 * len(groups)), squeeze=False, sharex=True)
+    styles = ["o-", "s--", "^:", "v-."]
+    for k, (ax, group) in enumerate(zip(axes[:, 0], groups)):
+        for j, (key, label) in enumerate(group):
+            means, errors = [], []
+            for v in values:
+                xs = [r[key] for r in by_value[v] if key in r]
+                if not xs:
+                    raise SystemExit("error: no result %s at %s = %g" % (key, a.against, v))
+                mean = sum(xs) / len(xs)
+                var = sum((x - mean) ** 2 for x in xs) / (len(xs) - 1) if len(xs) > 1 else 0.0
+                means.append(mean)
+                errors.append((var / len(xs)) ** 0.5)
+            if j == 0:
+                ax.errorbar(values, means, yerr=errors, fmt=styles[0], capsize=3, label=label, lw=2)
+            else:
+                ax.plot(values, means, styles[j % len(styles)], label=label)
+            print("%-28s " % key + "  ".join("%g: %.4g +- %.2g" % (v, m, e) for v, m, e in zip(values, means, errors)))
+        ax.set_ylabel(labels[k] if k < len(labels) else "")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[-1, 0].set_xlabel(a.xlabel or a.against)
+    axes[0, 0].set_title(a.title)
+    if not a.results:
+        axes[0, 0].set_ylim(bottom=0)
     fig.tight_layout()
     fig.savefig(a.plot, dpi=110)
     print("wrote", a.plot)
@@ -110,6 +123,8 @@ def main(argv):
     ap.add_argument("--smooth", type=int, default=15)
     ap.add_argument("--against", help="a parameter: the second-half means against it")
     ap.add_argument("--xlabel", help="the x axis's label with --against (default: the parameter's name)")
+    ap.add_argument("--results", help='with --against: "a,b;c,d", result names a panel each group (default: the blade\'s)')
+    ap.add_argument("--ylabels", help="with --results: the panels' y labels, separated by ;")
     a = ap.parse_args(argv)
     if a.against:
         return plot_against(a)
