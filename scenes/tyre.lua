@@ -132,12 +132,15 @@ end
 local z_touch = depth + R                  -- axle height at which the lug tip meets the surface
 local tyre
 -- The load servo of the rolling, a PI controller on the filtered load (see the header).
-local servo = { t = nil, load = 0, integral = 0 }
+local servo = { t = nil, load = 0, integral = 0, step = nil }
 local function clamp(x) return math.max(-max_speed, math.min(max_speed, x)) end
 local function roll_velocity(t)
   local fz = tyre:force()[3]
   local dt = servo.t and t - servo.t or math.huge
-  if dt > 1e-6 then                          -- the first call (or one for the time step estimate)
+  -- A gap of more than a few steps since the last call is the first call (or one for the time step
+  -- estimate): start the filter there. (In time steps, not seconds: 20 mm grains step at 1.35e-6 s.)
+  servo.step = servo.step or sim:time_step().chosen
+  if dt > 3 * servo.step then
     servo.load, servo.integral = fz, 0
   elseif dt > 0 then
     servo.load = servo.load + (fz - servo.load) * math.min(1, dt / filter_time)
