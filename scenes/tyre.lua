@@ -81,7 +81,7 @@ local levels = {
   fast = { scale = 0.1, depth = 0.006, travel = 0.020, sink = 0.003 },
   paper = { scale = 1.0, depth = 0.15, travel = 1.0, sink = 0.05 },
   -- The full tyre in coarse grains (docs/applications.md): settled snow, 5 grains beside the tyre.
-  real = { scale = 1.0, depth = 0.2, travel = 0.6, sink = 0.15, diameter = 0.02, packing = "settling" },
+  real = { scale = 1.0, depth = 0.2, travel = 0.6, sink = 0.15, diameter = 0.02, packing = "settling", walls = 2 },
 }
 local fidelity = require "lib.fidelity"
 local terra = require "lib.terramechanics"
@@ -119,12 +119,17 @@ local snow = sim:pack { region = firn.box { min = { x_min, -y_half, 0 }, max = {
 sim:bond { particles = snow, distance = 1.1, ratio = p.ratio }
 sim:plane { point = { 0, 0, 0 }, normal = { 0, 0, 1 }, material = ice, name = "floor" }
 local length, centre = x_max - x_min, (x_min + x_max) / 2
+-- The walls stand as high as the layer, so that loose snow spills over them; at real size twice as
+-- high: a 20 mm grain sliding along a wall's top edge crosses in and out of the rectangle, and each
+-- return reads its approach as an overlap at once (a rectangle's edges are not contact features; the
+-- real tyre blew up so at t = 0.37 s).
+local wall_half = depth / 2 * (level.walls or 1)
 for _, side in ipairs { -1, 1 } do
-  sim:plane { name = side < 0 and "end x-" or "end x+", point = { side < 0 and x_min or x_max, 0, depth / 2 },
-              normal = { -side, 0, 0 }, axis_u = { 0, 1, 0 }, half_u = y_half, half_v = depth / 2,
+  sim:plane { name = side < 0 and "end x-" or "end x+", point = { side < 0 and x_min or x_max, 0, wall_half },
+              normal = { -side, 0, 0 }, axis_u = { 0, 1, 0 }, half_u = y_half, half_v = wall_half,
               material = ice }
-  sim:plane { name = side < 0 and "side y-" or "side y+", point = { centre, side * y_half, depth / 2 },
-              normal = { 0, -side, 0 }, axis_u = { 1, 0, 0 }, half_u = length / 2, half_v = depth / 2,
+  sim:plane { name = side < 0 and "side y-" or "side y+", point = { centre, side * y_half, wall_half },
+              normal = { 0, -side, 0 }, axis_u = { 1, 0, 0 }, half_u = length / 2, half_v = wall_half,
               material = ice }
 end
 
