@@ -104,12 +104,6 @@ add_test(NAME scene_tyre_real_sets_up COMMAND $<TARGET_FILE:firn> check ${FIRN_A
 set_tests_properties(scene_tyre_real_sets_up PROPERTIES TIMEOUT 300
                      PASS_REGULAR_EXPRESSION "check: ok, 1 simulation")
 
-# Bekker's rigid wheel (lib/terramechanics.lua, the real tyre's reference) against closed forms.
-add_test(NAME terramechanics_references
-         COMMAND $<TARGET_FILE:firn> run ${PROJECT_SOURCE_DIR}/tests/scenes/terramechanics.lua --overwrite
-                 --out ${CMAKE_CURRENT_BINARY_DIR}/terramechanics_out)
-set_tests_properties(terramechanics_references PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "result checks_passed = 1")
-
 # The blade in a periodic strip (scenes/blade.lua) at smoke size: 20 mm grains, 0.1 m of snow,
 # 0.1 m of travel. Bounds: the references for this snow lie at a few hundred N/m; the draft must be
 # positive, below what crushing the whole cut section at the bonds' 2 MPa would cost, and the snow
@@ -129,11 +123,15 @@ add_test(NAME scene_blade_shallow_layer
 set_tests_properties(scene_blade_shallow_layer PROPERTIES TIMEOUT 60
                      PASS_REGULAR_EXPRESSION "the snow is 0.08 m deep, 4.0 grains of 0.02 m: it must be 5 grains deep or more")
 
-# lib.earth_pressure (the blade's references) against Rankine, Coulomb and McKyes's own factors.
-add_test(NAME earth_pressure_references
-         COMMAND $<TARGET_FILE:firn> run ${PROJECT_SOURCE_DIR}/tests/scenes/earth_pressure.lua --overwrite
-                 --out ${CMAKE_CURRENT_BINARY_DIR}/earth_pressure_out)
-set_tests_properties(earth_pressure_references PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "result checks_passed = 1")
+# The references' libraries against closed forms, each test scene an error at the first miss:
+# lib.earth_pressure (the blade's: Rankine, Coulomb and McKyes's own factors) and lib.terramechanics
+# (the real tyre's: Bekker's rigid wheel against the exact n = 1 integral and the parabola limit).
+foreach(lib earth_pressure terramechanics)
+  add_test(NAME ${lib}_references
+           COMMAND $<TARGET_FILE:firn> run ${PROJECT_SOURCE_DIR}/tests/scenes/${lib}.lua --overwrite
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/${lib}_out)
+  set_tests_properties(${lib}_references PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "result checks_passed = 1")
+endforeach()
 
 # The periodic shear cell (scenes/shear_cell.lua) at 6 x 4 x 6 grains, sheared by 0.3 of its height:
 # it runs, and the residual ratio of shear to normal stress lies between the ice's 0.1 and 1.5
