@@ -46,8 +46,11 @@
 --            spheres, 180,000 steps of 0.5 x critical: 10-15 minutes on 2 cores).
 --     real:  the full tyre (k = 1) in coarse grains of 20 mm (docs/model.md), 0.2 m of settled snow
 --            (10 grains), 0.6 m of travel, 5 grains of snow beside the tyre: about 14,000 spheres,
---            320,000 steps (minutes); its 10 mm lugs are half a grain. Prints Bekker's rigid wheel
---            beside the results.
+--            333,000 steps: 5.7 min on one thread; its 10 mm lugs are half a grain. Prints Bekker's
+--            rigid wheel beside the results. Finer grains (--set diameter), projected as D^-4 at the
+--            measured 1e7 particle-steps/s a thread: 14 mm about 24 min, 10 mm 1.5 h, 5 mm a day,
+--            2 mm 40 days, 1 mm 1.7 years; on 1,000 cores at that rate with perfect scaling, 1 mm in
+--            about 15 h (Firn has no MPI yet: issue 24). Its resolution series is not measured yet.
 --     smoke: k = 0.03 (18 mm, 6 mm wide: shrunk so that the layer needs only a few hundred spheres;
 --            its 0.3 mm lugs are far below the grain size), 4 mm of snow, 8 mm of travel
 --            (seconds; the test suite). It checks that the scene runs, not the physics.
