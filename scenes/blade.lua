@@ -57,6 +57,7 @@ local p = firn.params { fidelity = "fast", snow = "sintered", hours = 1.0, densi
                         cohesion = -1.0, seed = 1, every = 0.0 }
 local fidelity = require "lib.fidelity"
 local earth = require "lib.earth_pressure"
+local packing = require "lib.packing"
 
 local levels = {
   smoke = { diameter = 0.02, depth = 0.1, travel = 0.1, width = 0.08 },
@@ -104,17 +105,11 @@ local sim = firn.simulation {
   timestep_fraction = 0.5, gravity = { 0, 0, -9.81 }, contact = "hertz_mindlin",
   contact_options = { rolling = "epsd" }, expected_speed = 2 * p.speed,
   domain = { min = { -1, -width / 2, -1 }, max = { x_end + 2, width / 2, 3 }, y = "periodic" } }
-local ok, layer = pcall(sim.pack, sim, {
+-- The default density may be out of the strip's reach: then its densest (a density asked for stands).
+local layer = packing.pack_or_densest(sim, {
   region = firn.box { min = { 0, -width / 2, 0 }, max = { x_end, width / 2, depth } }, diameter = D,
-  density = density, material = ice, seed = p.seed, method = "settling" })
-if not ok then
-  local reached = tonumber(tostring(layer):match("above the ([%d.]+) kg/m3 the [a-z]+ reached"))
-  if not reached or p.density > 0 then error(layer, 0) end
-  print(("note: %.0f kg/m3 is out of reach in this strip; packing at %.0f kg/m3 instead"):format(density, 0.99 * reached))
-  density = 0.99 * reached
-  layer = sim:pack { region = firn.box { min = { 0, -width / 2, 0 }, max = { x_end, width / 2, depth } }, diameter = D,
-                     density = density, material = ice, seed = p.seed, method = "settling" }
-end
+  density = density, material = ice, seed = p.seed, method = "settling" }, p.density == 0 and "in this strip" or nil)
+if layer.target_density ~= density then density = layer.target_density end   -- packed at its densest
 if sintered then
   -- The paper's bonds (Table 1: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
   sim:bond { particles = layer, distance = 1.1, ratio = snow.bond_ratio }
@@ -173,9 +168,12 @@ print(("blade: %s snow, %.0f kg/m3, grains %.3g m, layer %.3g m deep, strip %.3g
        .. "rake %g deg, %g m/s, %.3g m of travel"):format(p.snow, layer.density, D, depth, width, width / D, p.rake,
        p.speed, travel))
 sim:output { every = p.every > 0 and p.every or duration / 20 }
+-- The heap's height is measured once a row (a pass over every sphere) and its wedge taken from it.
+local row_heap = 0
+local function record_heap() row_heap = heap_height(); return row_heap end
 sim:record { every = duration / 200,
-             columns = { "time", { "travel", travelled, "m" }, { "heap_height", heap_height, "m" },
-                         { "mckyes_heap", function() return wedge(math.max(heap_height(), 1e-6), 0).draft end, "N/m" },
+             columns = { "time", { "travel", travelled, "m" }, { "heap_height", record_heap, "m" },
+                         { "mckyes_heap", function() return wedge(math.max(row_heap, 1e-6), 0).draft end, "N/m" },
                          "blade.fx", "blade.fz", "bonds_intact", "bonds_broken" } }
 
 -- First half: the heap builds; second half: averaged (and the heap's height sampled).

@@ -60,6 +60,7 @@ local p = firn.params { fidelity = "smoke", snow = "low", stress = 170e3, rollin
                         density = 0.0, bonded = true }
 local timestep = require "lib.timestep"
 local fidelity = require "lib.fidelity"
+local packing = require "lib.packing"
 
 local samples = {
   low = { x = 0.030, y = 0.030, z = 0.027, density = 300, hours = 25, packing = "deposition" },
@@ -98,18 +99,11 @@ local sim = firn.simulation { timestep = step.timestep, timestep_fraction = step
                               gravity = {0, 0, -9.81}, contact = p.law, unsafe_timestep = p.unsafe,
                               contact_options = { rolling = "epsd" }, expected_speed = level.speed }
 local region = firn.box { min = {-lx / 2, -ly / 2, 0}, max = {lx / 2, ly / 2, lz} }
-local ok, block = pcall(sim.pack, sim, { region = region, diameter = p.diameter, density = sample.density, material = ice,
-                                         seed = p.seed, method = method })
-if not ok then
-  -- A thin box (the high sample scaled down is 2.5 or 5 mm wide) may stay below 500 kg/m3:
-  -- take what it reaches, and say so.
-  local reached = tonumber(tostring(block):match("above the ([%d.]+) kg/m3 the [a-z]+ reached"))
-  if not reached then error(block, 0) end
-  print(("note: %.0f kg/m3 is out of reach in this %s-fidelity box by %s; packing at %.0f kg/m3 instead"):format(
-    sample.density, p.fidelity, method, 0.99 * reached))
-  block = sim:pack { region = region, diameter = p.diameter, density = 0.99 * reached, material = ice, seed = p.seed,
-                     method = method }
-end
+-- A thin box (the high sample scaled down is 2.5 or 5 mm wide) may stay below 500 kg/m3: take what
+-- it reaches, and say so.
+local block = packing.pack_or_densest(sim, { region = region, diameter = p.diameter, density = sample.density,
+                                             material = ice, seed = p.seed, method = method },
+                                      ("in this %s-fidelity box by %s"):format(p.fidelity, method))
 -- The paper's bonds (Table 1: Eb = 90 GPa, 2 MPa strengths: sim:bond's defaults).
 if p.bonded then sim:bond { particles = block, distance = 1.1, ratio = ratio, young = p.stiffness == 0 and 9e10 / p.soften or nil,
            stiffness = p.stiffness > 0 and p.stiffness / p.soften or nil, relaxation_time = p.relaxation,
