@@ -20,7 +20,9 @@ struct ParticleStore {
   std::vector<std::uint32_t> flags;  ///< bit set of ParticleFlag
   std::int64_t next_id = 0;          ///< id the next added particle gets
 
-  enum ParticleFlag : std::uint32_t { fixed = 1u };  ///< fixed: not integrated
+  /// fixed: not integrated. ghost: a copy of a particle another rank of a distributed run owns
+  /// (also fixed: its state comes from its owner).
+  enum ParticleFlag : std::uint32_t { fixed = 1u, ghost = 2u };
 
   std::size_t size() const { return radius.size(); }
 

@@ -3,6 +3,7 @@
 // and advances it with velocity Verlet. It knows nothing of scenes or files:
 // callers step it and read it.
 #include <firn/bond.hpp>
+#include <firn/communicator.hpp>
 #include <firn/contact.hpp>
 #include <firn/domain.hpp>
 #include <firn/insertion.hpp>
@@ -45,6 +46,9 @@ struct SimulationConfig {
   /// (the default): unbounded. Particles that leave through a remove face are deleted at the next
   /// list build (within half the skin of the face).
   Domain domain;
+  /// The ranks of a distributed run (firn/communicator.hpp), or nullptr: one process. Each rank
+  /// then holds the particles it owns and ghosts of its neighbours' (flagged ghost).
+  std::shared_ptr<Communicator> communicator;
 };
 
 /// A region that removes every particle whose centre enters it (at the next list build).

@@ -13,10 +13,13 @@
 //   domain.cpp         the domain and the sinks: periodic wrapping, removal, their checks
 //   insertion.cpp      built-in insertion: its events between steps and where the spheres go
 //   state_io.cpp       the checkpoint's bytes (write_state, read_state)
+//   distributed.cpp    a run over MPI ranks: the build that moves particles, the halo phase
 #include <firn/simulation.hpp>
 
+#include <chrono>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace firn {
@@ -24,6 +27,8 @@ namespace firn {
 class ChunkQueue;  // chunk_queue.hpp
 
 namespace detail {
+
+struct Distributed;  // distributed.hpp
 
 class Engine {
  public:
@@ -155,6 +160,9 @@ class Engine {
   static void mirrored_fields(Stream& s, Sim& sim);  // state_io.cpp
   /// A new neighbour list (and the wall and tool candidates) with skin new_skin (m; 0 keeps it).
   void rebuild_neighbors(double new_skin = 0.0);
+  /// The end of every list build: the wall and tool candidates, the force entries' index, the
+  /// counters (new_index: each old particle's new index after a re-sort, or empty).
+  void finish_list_build(const std::vector<Index>& new_index, std::chrono::steady_clock::time_point t0);
   /// The automatic skin (config skin 0), from how far the particles, walls and tools have moved
   /// since the last build (balanced_skin). rebuilding: the skin of the list about to be built,
   /// between a quarter and twice the present one. Otherwise (a list that has lasted a while is
@@ -184,6 +192,39 @@ class Engine {
   void compute_tool_contacts();
   void tool_pass_in_team();
   void find_tool_candidates(const std::vector<Index>& new_index);
+
+  // A run over several ranks (distributed.cpp; nullptr: one process).
+  std::unique_ptr<Distributed> dist_;
+  /// Whether the particles have been split over the ranks (the first list build does it).
+  bool partitioned() const;
+  /// Whether local particle i is a ghost (another rank owns it).
+  bool is_ghost(std::size_t i) const;
+  /// Throws firn::Error for what a distributed run cannot do yet (tools, periodic axes, sinks,
+  /// insertion, particles added after the split).
+  void check_distributable() const;
+  /// At a list build: every rank sends its particles to their owners and as ghosts, with their
+  /// contact history and bonds, and orders what it receives (distributed.hpp).
+  void distribute(bool sort_due);
+  /// A list build of a distributed run: distribute(), the list without pairs of two ghosts, and
+  /// the carried history put back.
+  void rebuild_distributed(bool sort_due);
+  /// The halo phase: the ghosts' positions and velocities from their owners.
+  void exchange_halo();
+  /// The halo phase, and whether a particle on any rank moved far enough for a new list.
+  bool halo_phase(bool moved_far);
+  /// The walls' reaction forces summed over the ranks.
+  void reduce_wall_forces();
+  struct CarriedHistory {
+    std::int64_t first_id;  ///< the pair's first particle where the history was computed
+    std::size_t at;         ///< its values in carried_values_
+  };
+  std::unordered_map<std::uint64_t, CarriedHistory> carried_history_;
+  std::vector<double> carried_values_;
+  /// What the automatic skin weighs, over every rank.
+  struct SkinInputs {
+    double particles = 0, listed = 0, touching = 0, travel = 0, rmax = 0;
+  };
+  SkinInputs skin_inputs() const;
 
   SimulationConfig config_;
   ParticleStore particles_;

@@ -1,5 +1,6 @@
 // The force pass: pair, bond and wall forces by chunks of particles as first, then each
 // particle's sum of its entries (as second particle, against walls) in a fixed order.
+#include "distributed.hpp"
 #include "internal.hpp"
 
 #include "../particle_passes.hpp"
@@ -129,6 +130,7 @@ void Engine::finish_force_pass(const ForcePassCounts& counts, double seconds) {
   if (law_ && !candidate_particle_.empty())
     for (std::size_t c = 0; c + 1 < chunk_start_.size(); ++c)  // chunks in turn: sums that do not depend on the threads
       for (std::size_t w = 0; w < nwalls; ++w) walls_[w].force -= chunk_wall_force_[c * nwalls + w];
+  reduce_wall_forces();
   record_force_pass(counts, seconds);
 }
 

@@ -1,5 +1,6 @@
 // List builds: the neighbour list, the wall and tool candidates, the contact history carried
 // over, the per-particle index of the force entries, and the automatic skin.
+#include "distributed.hpp"
 #include "internal.hpp"
 
 #include <algorithm>
@@ -22,12 +23,14 @@ double Engine::largest_travel() const {
 double Engine::choose_skin(bool rebuilding) const {
   const ParticleStore& p = particles_;
   const std::int64_t age = step_ - list_step_;
-  if (!auto_skin_ || age <= 0 || p.size() == 0) return 0.0;
-  const std::size_t listed = neighbors_.first.size();
-  const std::size_t idle = listed - std::min(stats_.pairs_touching, listed);
-  const double balanced =
-      balanced_skin(config_.skin, p.size(), idle, largest_travel() / static_cast<double>(age));
-  const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
+  if (!auto_skin_ || age <= 0 || (p.size() == 0 && !partitioned())) return 0.0;
+  // (Over every rank: each takes the same decision.)
+  const SkinInputs in = skin_inputs();
+  if (in.particles == 0) return 0.0;
+  const auto idle = static_cast<std::size_t>(in.listed - std::min(in.touching, in.listed));
+  const double balanced = balanced_skin(config_.skin, static_cast<std::size_t>(in.particles), idle,
+                                        in.travel / static_cast<double>(age));
+  const double rmax = in.rmax;
   // Within its bounds, and short enough for the periodic axes (the limit wins over the least).
   const double most = std::min(auto_skin_most * rmax, periodic_skin_limit());
   const auto bounded = [&](double s) { return std::min(std::clamp(s, auto_skin_least * rmax, auto_skin_most * rmax), most); };
@@ -45,6 +48,12 @@ void Engine::rebuild_neighbors(double new_skin) {
   if (new_skin > 0.0) config_.skin = neighbors_.skin = new_skin;
   list_step_ = step_;
   const std::size_t hs = static_cast<std::size_t>(hist_);
+  std::vector<Index> new_index;  // new position of each particle when re-sorted; empty: unchanged
+  if (dist_) {
+    rebuild_distributed(config_.sort_every > 0 && neighbors_.builds() % static_cast<std::size_t>(config_.sort_every) == 0);
+    finish_list_build(new_index, t0);
+    return;
+  }
   // The domain's work is done at list builds: between them a particle moves at most half the skin.
   const std::vector<std::uint8_t> leaving = wrap_and_find_leaving();
   const bool sort_due = config_.sort_every > 0 &&
@@ -75,7 +84,6 @@ void Engine::rebuild_neighbors(double new_skin) {
   old_first.swap(neighbors_.first);
   old_second.swap(neighbors_.second);
 
-  std::vector<Index> new_index;  // new position of each particle when re-sorted; empty: unchanged
   if (resort) {
     const std::size_t before = p.size();
     std::vector<Index> order;
@@ -133,12 +141,18 @@ void Engine::rebuild_neighbors(double new_skin) {
         carry(k, old_k, false);
     }
   }
+  finish_list_build(new_index, t0);
+}
+
+void Engine::finish_list_build(const std::vector<Index>& new_index, Clock::time_point t0) {
+  const ParticleStore& p = particles_;
+  const std::size_t hs = static_cast<std::size_t>(hist_);
   for (auto& wh : wall_history_) wh.resize(p.size() * hs, 0.0);  // particles may have been added
   candidate_wall_.clear();
   candidate_particle_.clear();
   for (std::size_t w = 0; w < walls_.size(); ++w) {
     for (std::size_t i = 0; i < p.size(); ++i)
-      if (walls_[w].hit(p.position[i], p.radius[i] + config_.skin)) {
+      if (!is_ghost(i) && walls_[w].hit(p.position[i], p.radius[i] + config_.skin)) {  // a ghost's is its owner's
         candidate_wall_.push_back(static_cast<Index>(w));
         candidate_particle_.push_back(static_cast<Index>(i));
       }

@@ -1,5 +1,6 @@
 // The production step's schedule over the threads: the particles cut into chunks of about equal
 // work, the passes' queues, and advance(), which runs several steps in one parallel region.
+#include "distributed.hpp"
 #include "internal.hpp"
 
 #include "../particle_passes.hpp"
@@ -73,7 +74,8 @@ std::int64_t Engine::advance(std::int64_t most) {
   // a chunk's data are at hand, several steps in one parallel region (| is a barrier, -> a chunk's
   // wait for its writers' stamps):
   //
-  //   before the region   2 walls and tools move; 1 the first half kick and drift (drift pass)
+  //   before the region   2 walls and tools move; 1 the first half kick and drift (drift pass);
+  //                       distributed: | 1b the halo (thread 0) |, and one step a region
   //   without tools       | 3 trigger | 4-6 pairs, bonds, walls (pairs_pass) -> 7 sums, 9 second
   //                       half kick, 1 the next step's first half kick and drift (sums_pass)
   //   with tools          | 3 | 4-6 | 7 (sums_pass) then 8 (tool_pass_in_team, its own barriers) |
@@ -83,7 +85,8 @@ std::int64_t Engine::advance(std::int64_t most) {
   //
   // The region ends at a rebuild (phase 3 found one due) and at a watchdog step.
   const std::int64_t to_watchdog = energy_sample_every - step_ % energy_sample_every;
-  const std::int64_t steps = std::min({most, to_watchdog, steps_to_insertion()});
+  // A distributed run exchanges its halo after each drift: one step a region.
+  const std::int64_t steps = dist_ ? 1 : std::min({most, to_watchdog, steps_to_insertion()});
   const bool tool_step = !tools_.empty();
   const double second_kick = tool_step ? 0.0 : half;
   const NeighborList* list = neighbors_.built_for(p) ? &neighbors_ : nullptr;
@@ -149,6 +152,17 @@ std::int64_t Engine::advance(std::int64_t most) {
         stats_.integrate += seconds_between(particles_since, forces_since);
       }
       if (failure) break;
+      if (dist_) {  // 1b, the halo phase (MPI from the thread that started it), and the ranks' decision
+        if (t == 0) {
+          try {
+            moved[s % 3] = halo_phase(moved[s % 3] != 0);
+          } catch (...) {
+            failure = std::current_exception();
+          }
+        }
+        barrier.wait(team);
+        if (failure) break;
+      }
       if (wall_moved_far || moved[s % 3] || !list) {
         if (t == 0) rebuild_at = s;
         break;

@@ -1,4 +1,5 @@
 // Setting a simulation up: its laws, bonds, walls and tools, prepare()'s checks, and the time step.
+#include "distributed.hpp"
 #include "internal.hpp"
 
 #include <algorithm>
@@ -22,6 +23,12 @@ Engine::Engine(SimulationConfig config) : config_(std::move(config)) {
   if (config_.skin < 0.0) throw Error("skin must be >= 0 m");
   config_.domain.validate();
   periodic_ = config_.domain.periodic_box();
+  if (config_.communicator) {
+    dist_ = std::make_unique<Distributed>();
+    dist_->comm = config_.communicator;
+    dist_->rank = dist_->comm->rank();
+    dist_->ranks = dist_->comm->size();
+  }
   threads_ = config_.threads > 0 ? config_.threads : thread_count();
   neighbors_.threads = threads_;
   neighbors_.periodic = periodic_;
@@ -241,6 +248,7 @@ void Engine::prepare() {
   if (p.size() > 0 && !law_) throw Error("the simulation has particles but no contact law (e.g. \"hertz_mindlin\")");
   if (bonds_.size() > 0 && !bond_law_)
     throw Error("the simulation has bonds but no bond law (e.g. \"parallel_bond\")");
+  check_distributable();
   if (law_) law_->prepare(materials_);
   law_ready_ = law_ != nullptr;
   timestep();
@@ -315,14 +323,17 @@ double Engine::kinetic_energy() const {
   const ParticleStore& p = particles_;
   double e = 0.0;
   for (std::size_t i = 0; i < p.size(); ++i)
-    e += 0.5 * p.mass[i] * p.velocity[i].squaredNorm() +
-         0.5 * p.angular_velocity[i].squaredNorm() / p.inv_inertia[i];
+    if (!is_ghost(i))
+      e += 0.5 * p.mass[i] * p.velocity[i].squaredNorm() +
+           0.5 * p.angular_velocity[i].squaredNorm() / p.inv_inertia[i];
+  if (partitioned()) dist_->comm->sum(&e, 1);
   return e;
 }
 
 double Engine::max_speed() const {
   double v2 = 0.0;
-  for (const auto& v : particles_.velocity) v2 = std::max(v2, v.squaredNorm());
+  for (const auto& v : particles_.velocity) v2 = std::max(v2, v.squaredNorm());  // (ghosts' are their owners')
+  if (partitioned()) dist_->comm->max(&v2, 1);
   return std::sqrt(v2);
 }
 

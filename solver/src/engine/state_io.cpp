@@ -106,6 +106,7 @@ void Engine::mirrored_fields(Stream& s, Sim& sim) {
 
 
 void Engine::write_state(StateWriter& out) const {
+  if (dist_) throw Error("a checkpoint of a simulation over MPI ranks is not written yet: run it as one process to checkpoint it");
   out.tag("simulation");
   out.value<std::uint64_t>(materials_.size());
   out.value<std::uint64_t>(walls_.size());
@@ -154,6 +155,7 @@ void Engine::write_state(StateWriter& out) const {
 }
 
 void Engine::read_state(StateReader& in) {
+  if (dist_) throw Error("a checkpoint cannot be read into a simulation over MPI ranks yet: resume it as one process");
   in.tag("simulation");
   auto expect = [&](std::uint64_t saved, std::size_t here, const char* what) {
     if (saved != here)

@@ -1,6 +1,7 @@
 // One step of velocity Verlet as named phases, in the order the physics runs:
 //
 //   1. first half kick and drift     v += dt/2 F/m, w += dt/2 T/I, x += dt v; F = m g, T = 0
+//  1b. halo (over MPI ranks only)    the ghosts' positions and velocities from their owners
 //   2. walls and tools move          prescribed, Lua or servo velocities at the step's start
 //   3. rebuild check                 a new neighbour list when something moved half the skin (it
 //                                    wraps a periodic domain and removes what left it)
@@ -19,6 +20,7 @@
 // threads (1 with 9 of the step before, 4-7 per chunk) and gives the same particles bit for bit
 // (tests/test_reference_step.cpp); only the walls' reaction forces are summed in another order
 // (by chunk there, in one sum here), which changes them at rounding level.
+#include "distributed.hpp"
 #include "internal.hpp"
 
 namespace firn::detail {
@@ -90,6 +92,10 @@ void Engine::reference_step() {
     if (list) particle_moved_far |= list->moved_too_far(i, p.position[i]);
   }
 
+  // 1b. The halo (a distributed run): the ghosts' state from their owners; the ranks agree on a
+  // new list.
+  if (dist_) particle_moved_far = halo_phase(particle_moved_far);
+
   // 2. Walls and tools move.
   const bool wall_moved_far = move_walls_and_tools();
 
@@ -126,6 +132,7 @@ void Engine::reference_step() {
   std::vector<Vec3> on_walls(walls_.size(), Vec3::Zero());
   if (walled) counts.wall_touching = wall_contacts_of(0, candidate_particle_.size(), wall_scratch_[0], on_walls.data());
   for (std::size_t w = 0; w < walls_.size(); ++w) walls_[w].force = -on_walls[w];
+  reduce_wall_forces();
   record_force_pass(counts, 0.0);
 
   // 7. Sums: each particle adds its entries in a fixed order, pairs, bonds, walls.

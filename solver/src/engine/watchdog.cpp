@@ -1,5 +1,6 @@
 // The watchdogs: a state that is not finite or runs away, and an energy that grows unpaid for;
 // the last good state, for the caller to write after a blow-up.
+#include "distributed.hpp"
 #include "internal.hpp"
 
 #include <algorithm>
@@ -66,12 +67,16 @@ void Engine::check_energy() {
   const ParticleStore& p = particles_;
   block_kinetic_ = std::max(block_kinetic_, kinetic_energy());
   if (++block_samples_ < energy_block) return;
-  double gravity = 0.0, mass = 0.0;
+  double sums[3] = {0.0, 0.0, 0.0};  // gravity's potential, mass, particles
   for (std::size_t i = 0; i < p.size(); ++i) {
-    gravity -= p.mass[i] * config_.gravity.dot(p.position[i]);
-    mass += p.mass[i];
+    if (is_ghost(i)) continue;
+    sums[0] -= p.mass[i] * config_.gravity.dot(p.position[i]);
+    sums[1] += p.mass[i];
+    sums[2] += 1.0;
   }
-  energy_blocks_.push_back(EnergyBlock{block_kinetic_, gravity, work_in_, p.size()});
+  if (partitioned()) dist_->comm->sum(sums, 3);  // every rank takes the same decision
+  const double gravity = sums[0], mass = sums[1];
+  energy_blocks_.push_back(EnergyBlock{block_kinetic_, gravity, work_in_, static_cast<std::uint64_t>(sums[2])});
   if (energy_blocks_.size() > 3) energy_blocks_.erase(energy_blocks_.begin());
   block_kinetic_ = 0.0;
   block_samples_ = 0;

@@ -1,0 +1,529 @@
+// A distributed run (distributed.hpp): the list build that moves particles between ranks and
+// sends the ghosts, the halo phase of each step, and the sums over the ranks that the watchdogs,
+// the skin and the walls need.
+#include "distributed.hpp"
+#include "internal.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <unordered_map>
+
+namespace firn::detail {
+
+namespace {
+
+/// Appends plain values to a byte buffer, and reads them back in the same order.
+struct Bytes {
+  std::vector<char>& out;
+  template <class T>
+  void put(const T& v) {
+    const std::size_t at = out.size();
+    out.resize(at + sizeof(T));
+    std::memcpy(out.data() + at, &v, sizeof(T));
+  }
+  void put(const Vec3& v) {
+    put(v.x());
+    put(v.y());
+    put(v.z());
+  }
+  void put(const double* v, std::size_t n) {
+    const std::size_t at = out.size();
+    out.resize(at + n * sizeof(double));
+    if (n > 0) std::memcpy(out.data() + at, v, n * sizeof(double));
+  }
+};
+struct Reader {
+  const std::vector<char>& in;
+  std::size_t at = 0;
+  template <class T>
+  T get() {
+    T v;
+    std::memcpy(&v, in.data() + at, sizeof(T));
+    at += sizeof(T);
+    return v;
+  }
+  Vec3 vec() {
+    const double x = get<double>(), y = get<double>(), z = get<double>();
+    return Vec3(x, y, z);
+  }
+  void get(double* v, std::size_t n) {
+    if (n > 0) std::memcpy(v, in.data() + at, n * sizeof(double));
+    at += n * sizeof(double);
+  }
+  bool done() const { return at >= in.size(); }
+};
+
+/// The cell's Morton number (21 bits an axis): cells near in space get near numbers.
+std::uint64_t morton(std::uint64_t x, std::uint64_t y, std::uint64_t z) {
+  const auto spread = [](std::uint64_t v) {
+    v &= 0x1fffff;
+    v = (v | v << 32) & 0x1f00000000ffffULL;
+    v = (v | v << 16) & 0x1f0000ff0000ffULL;
+    v = (v | v << 8) & 0x100f00f00f00f00fULL;
+    v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+    v = (v | v << 2) & 0x1249249249249249ULL;
+    return v;
+  };
+  return spread(x) | spread(y) << 1 | spread(z) << 2;
+}
+
+/// A bond's fields, in the order they travel.
+void put_bond(Bytes& b, const BondStore& s, std::size_t k) {
+  for (double v : {s.radius[k], s.rest_length[k], s.kn[k], s.ks[k], s.normal_strength[k], s.shear_strength[k],
+                   s.damping[k], s.normal_force[k], s.twist_moment[k], s.stress_ratio[k], s.break_time[k]})
+    b.put(v);
+  b.put(s.shear_force[k]);
+  b.put(s.bend_moment[k]);
+  b.put(s.broken[k]);
+}
+void get_bond(Reader& r, BondStore& s) {
+  s.radius.push_back(r.get<double>());
+  s.rest_length.push_back(r.get<double>());
+  s.kn.push_back(r.get<double>());
+  s.ks.push_back(r.get<double>());
+  s.normal_strength.push_back(r.get<double>());
+  s.shear_strength.push_back(r.get<double>());
+  s.damping.push_back(r.get<double>());
+  s.normal_force.push_back(r.get<double>());
+  s.twist_moment.push_back(r.get<double>());
+  s.stress_ratio.push_back(r.get<double>());
+  s.break_time.push_back(r.get<double>());
+  s.shear_force.push_back(r.vec());
+  s.bend_moment.push_back(r.vec());
+  s.broken.push_back(r.get<std::uint8_t>());
+}
+
+}  // namespace
+
+bool Engine::partitioned() const { return dist_ && dist_->partitioned; }
+
+bool Engine::is_ghost(std::size_t i) const { return dist_ && dist_->ghost(i); }
+
+void Engine::check_distributable() const {
+  if (!dist_) return;
+  const auto refuse = [](const std::string& what) {
+    throw Error(what + " is not distributed over MPI ranks yet: run this simulation as one process (without mpirun)");
+  };
+  if (!tools_.empty()) refuse("a tool (" + tools_.front().name + ")");
+  if (periodic_.any()) refuse("a periodic domain");
+  if (!sinks_.empty()) refuse("a sink (" + sinks_.front().name + ")");
+  if (!insertions_.empty()) refuse("built-in insertion (" + insertions_.front().name + ")");
+  if (dist_->partitioned && particles_.size() != prepared_particles_)
+    refuse("adding particles after the run has been split over the ranks");
+}
+
+void Engine::distribute(bool sort_due) {
+  ParticleStore& p = particles_;
+  Distributed& d = *dist_;
+  Communicator& comm = *d.comm;
+  const std::size_t n = p.size(), hs = static_cast<std::size_t>(hist_), nw = walls_.size();
+  // Before the first build every rank holds every particle (the scene made them on each); each
+  // then sends a share of them, as if it owned it.
+  const auto mine = [&](std::size_t i) {
+    return d.partitioned ? d.owner[i] == d.rank : static_cast<int>(i % static_cast<std::size_t>(d.ranks)) == d.rank;
+  };
+  if (d.key.size() != n) d.key.resize(n, 0);
+
+  // The reach of the ghosts, and the grid of the keys, from all the ranks' particles.
+  double extent[8] = {0.0, 0.0, -std::numeric_limits<double>::infinity(), 0, 0, 0, 0, 0};
+  for (int a = 0; a < 6; ++a) extent[2 + a] = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!mine(i)) continue;
+    extent[0] = std::max(extent[0], p.radius[i]);
+    for (int a = 0; a < 3; ++a) {
+      extent[2 + a] = std::max(extent[2 + a], -p.position[i][a]);
+      extent[5 + a] = std::max(extent[5 + a], p.position[i][a]);
+    }
+  }
+  for (std::size_t b = 0; b < bonds_.size(); ++b)
+    if (!bonds_.broken[b] && mine(static_cast<std::size_t>(bonds_.first[b])))
+      extent[1] = std::max(extent[1], (p.position[static_cast<std::size_t>(bonds_.first[b])] -
+                                       p.position[static_cast<std::size_t>(bonds_.second[b])]).norm());
+  comm.max(extent, 8);
+  const double rmax = extent[0];
+  d.halo = std::max(2.0 * rmax, extent[1]) + config_.skin;
+  if (sort_due) {
+    const Vec3 lo(-extent[2], -extent[3], -extent[4]);
+    const double cell = 2.0 * rmax + config_.skin;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!mine(i)) continue;
+      std::uint64_t c[3];
+      for (int a = 0; a < 3; ++a) {
+        const double k = (p.position[i][a] - lo[a]) / cell;
+        c[a] = k >= 0.0 && k < 2097151.0 ? static_cast<std::uint64_t>(k) : (k >= 2097151.0 ? 2097151 : 0);
+      }
+      d.key[i] = morton(c[0], c[1], c[2]);
+    }
+  }
+  // Cuts balanced by work (the particle and its pairs and bonds as first), at the first build and
+  // at each re-sort.
+  if (!d.partitioned || sort_due) {
+    const bool indexed = pair_forces_.first_start.size() == n + 1 && bond_forces_.first_start.size() == n + 1;
+    std::vector<Vec3> points;
+    std::vector<double> weights;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!mine(i)) continue;
+      points.push_back(p.position[i]);
+      weights.push_back(1.0 + (indexed ? static_cast<double>(pair_forces_.first_start[i + 1] - pair_forces_.first_start[i] +
+                                                             bond_forces_.first_start[i + 1] - bond_forces_.first_start[i])
+                                       : 0.0));
+    }
+    d.partition = bisect(comm, points, weights);
+  }
+
+  // The contacts with history and the bonds, each anchored at its particle of lower id.
+  const auto live = [&](std::size_t k) {
+    const double* h = &pair_history_[k * hs];
+    return hs > 0 && std::any_of(h, h + hs, [](double v) { return v != 0.0; });
+  };
+  const auto anchor_of = [&](Index a, Index b) { return p.id[static_cast<std::size_t>(a)] < p.id[static_cast<std::size_t>(b)] ? a : b; };
+  std::vector<std::size_t> pair_start(n + 1, 0), bond_start(n + 1, 0);
+  std::vector<std::size_t> pairs_at, bonds_at;
+  const bool history_ok = pair_history_.size() == neighbors_.first.size() * hs && hs > 0;
+  {
+    std::vector<std::size_t> live_pairs;
+    if (history_ok)
+      for (std::size_t k = 0; k < neighbors_.first.size(); ++k)
+        if (live(k)) live_pairs.push_back(k);
+    for (std::size_t k : live_pairs) ++pair_start[static_cast<std::size_t>(anchor_of(neighbors_.first[k], neighbors_.second[k])) + 1];
+    for (std::size_t b = 0; b < bonds_.size(); ++b) ++bond_start[static_cast<std::size_t>(anchor_of(bonds_.first[b], bonds_.second[b])) + 1];
+    std::partial_sum(pair_start.begin(), pair_start.end(), pair_start.begin());
+    std::partial_sum(bond_start.begin(), bond_start.end(), bond_start.begin());
+    pairs_at.resize(pair_start[n]);
+    bonds_at.resize(bond_start[n]);
+    std::vector<std::size_t> fill(pair_start.begin(), pair_start.end() - 1);
+    for (std::size_t k : live_pairs) pairs_at[fill[static_cast<std::size_t>(anchor_of(neighbors_.first[k], neighbors_.second[k]))]++] = k;
+    fill.assign(bond_start.begin(), bond_start.end() - 1);
+    for (std::size_t b = 0; b < bonds_.size(); ++b) bonds_at[fill[static_cast<std::size_t>(anchor_of(bonds_.first[b], bonds_.second[b]))]++] = b;
+  }
+
+  // Each particle this rank sends goes to its owner and to every rank within the halo of it.
+  const double halo2 = d.halo * d.halo;
+  std::vector<std::vector<char>> out(static_cast<std::size_t>(d.ranks));
+  std::vector<int> dests;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!mine(i)) continue;
+    const int owner = d.partition.owner(p.position[i]);
+    dests.assign(1, owner);
+    for (int q = 0; q < d.ranks; ++q)
+      if (q != owner && d.partition.distance2(q, p.position[i]) < halo2) dests.push_back(q);
+    for (int q : dests) {
+      Bytes b{out[static_cast<std::size_t>(q)]};
+      b.put(static_cast<std::int32_t>(owner));
+      b.put(static_cast<std::int32_t>(dests.size()));
+      for (int r : dests) b.put(static_cast<std::int32_t>(r));
+      b.put(p.id[i]);
+      b.put(d.key[i]);
+      b.put(p.position[i]);
+      b.put(p.velocity[i]);
+      b.put(p.angular_velocity[i]);
+      b.put(p.force[i]);
+      b.put(p.torque[i]);
+      b.put(p.radius[i]);
+      b.put(p.mass[i]);
+      b.put(p.inv_mass[i]);
+      b.put(p.inv_inertia[i]);
+      b.put(static_cast<std::int64_t>(p.material[i]));
+      b.put(p.flags[i]);  // an owned particle's own flags
+      for (std::size_t w = 0; w < nw; ++w) b.put(wall_history_[w].data() + i * hs, hs);
+      b.put(static_cast<std::int32_t>(pair_start[i + 1] - pair_start[i]));
+      for (std::size_t s = pair_start[i]; s < pair_start[i + 1]; ++s) {
+        const std::size_t k = pairs_at[s];
+        const bool first = static_cast<std::size_t>(neighbors_.first[k]) == i;
+        b.put(p.id[static_cast<std::size_t>(first ? neighbors_.second[k] : neighbors_.first[k])]);
+        b.put(static_cast<std::uint8_t>(first));
+        b.put(&pair_history_[k * hs], hs);
+      }
+      b.put(static_cast<std::int32_t>(bond_start[i + 1] - bond_start[i]));
+      for (std::size_t s = bond_start[i]; s < bond_start[i + 1]; ++s) {
+        const std::size_t k = bonds_at[s];
+        const bool first = static_cast<std::size_t>(bonds_.first[k]) == i;
+        b.put(p.id[static_cast<std::size_t>(first ? bonds_.second[k] : bonds_.first[k])]);
+        b.put(static_cast<std::uint8_t>(first));
+        put_bond(b, bonds_, k);
+      }
+    }
+  }
+  const std::vector<std::vector<char>> in = comm.exchange(out);
+
+  // What this rank now holds, in the order of the records; then ordered by (key, id).
+  ParticleStore q;
+  q.next_id = p.next_id;
+  std::vector<int> owner;
+  std::vector<std::uint64_t> key;
+  std::vector<std::vector<int>> ghost_ranks;
+  std::vector<std::vector<double>> walls(nw);
+  struct Carried {
+    std::int64_t anchor, other;
+    bool anchor_first;
+    std::size_t at;  // history or bond slot
+  };
+  std::vector<Carried> histories, bond_links;
+  std::vector<double> history_values;
+  BondStore received;
+  for (const auto& buffer : in) {
+    Reader r{buffer};
+    while (!r.done()) {
+      const int own = r.get<std::int32_t>();
+      const int count = r.get<std::int32_t>();
+      std::vector<int> ranks_of(static_cast<std::size_t>(count));
+      for (int& x : ranks_of) x = r.get<std::int32_t>();
+      owner.push_back(own);
+      if (own == d.rank) ranks_of.erase(ranks_of.begin());  // the ranks that hold it as a ghost
+      else ranks_of.clear();
+      ghost_ranks.push_back(std::move(ranks_of));
+      q.id.push_back(r.get<std::int64_t>());
+      key.push_back(r.get<std::uint64_t>());
+      q.position.push_back(r.vec());
+      q.velocity.push_back(r.vec());
+      q.angular_velocity.push_back(r.vec());
+      q.force.push_back(r.vec());
+      q.torque.push_back(r.vec());
+      q.radius.push_back(r.get<double>());
+      q.mass.push_back(r.get<double>());
+      q.inv_mass.push_back(r.get<double>());
+      q.inv_inertia.push_back(r.get<double>());
+      q.material.push_back(static_cast<Index>(r.get<std::int64_t>()));
+      std::uint32_t flags = r.get<std::uint32_t>();
+      if (own != d.rank) flags |= ParticleStore::fixed | ParticleStore::ghost;
+      q.flags.push_back(flags);
+      for (std::size_t w = 0; w < nw; ++w) {
+        walls[w].resize(walls[w].size() + hs);
+        r.get(walls[w].data() + walls[w].size() - hs, hs);
+      }
+      const std::int64_t me = q.id.back();
+      const int pairs = r.get<std::int32_t>();
+      for (int k = 0; k < pairs; ++k) {
+        const std::int64_t other = r.get<std::int64_t>();
+        const bool first = r.get<std::uint8_t>() != 0;
+        histories.push_back(Carried{me, other, first, history_values.size()});
+        history_values.resize(history_values.size() + hs);
+        r.get(history_values.data() + history_values.size() - hs, hs);
+      }
+      const int bonds = r.get<std::int32_t>();
+      for (int k = 0; k < bonds; ++k) {
+        const std::int64_t other = r.get<std::int64_t>();
+        const bool first = r.get<std::uint8_t>() != 0;
+        bond_links.push_back(Carried{me, other, first, received.radius.size()});
+        get_bond(r, received);
+      }
+    }
+  }
+  const std::size_t m = q.id.size();
+  std::vector<Index> order(m);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](Index a, Index b) {
+    const auto ua = static_cast<std::size_t>(a), ub = static_cast<std::size_t>(b);
+    return key[ua] != key[ub] ? key[ua] < key[ub] : q.id[ua] < q.id[ub];
+  });
+  q.permute(order);
+  d.owner.resize(m);
+  d.key.resize(m);
+  std::vector<std::vector<int>> ghosts_of(m);
+  for (std::size_t k = 0; k < m; ++k) {
+    const auto from = static_cast<std::size_t>(order[k]);
+    d.owner[k] = owner[from];
+    d.key[k] = key[from];
+    ghosts_of[k] = std::move(ghost_ranks[from]);
+  }
+  for (std::size_t w = 0; w < nw; ++w) {
+    wall_history_[w].assign(m * hs, 0.0);
+    for (std::size_t k = 0; k < m; ++k)
+      std::copy_n(&walls[w][static_cast<std::size_t>(order[k]) * hs], hs, &wall_history_[w][k * hs]);
+  }
+  std::unordered_map<std::int64_t, Index> local;
+  local.reserve(2 * m);
+  for (std::size_t k = 0; k < m; ++k) local.emplace(q.id[k], static_cast<Index>(k));
+  p = std::move(q);
+
+  // Bonds whose two particles are both here, in the sender's orientation; renumber() then puts
+  // them first < second (a re-sort may have turned a pair) and in order.
+  BondStore bonds;
+  std::vector<std::size_t> taken;
+  for (const Carried& c : bond_links) {
+    const auto other = local.find(c.other);
+    if (other == local.end()) continue;
+    const Index a = local.at(c.anchor), o = other->second;
+    bonds.first.push_back(c.anchor_first ? a : o);
+    bonds.second.push_back(c.anchor_first ? o : a);
+    taken.push_back(c.at);
+  }
+  for (std::size_t k : taken) {
+    bonds.radius.push_back(received.radius[k]);
+    bonds.rest_length.push_back(received.rest_length[k]);
+    bonds.kn.push_back(received.kn[k]);
+    bonds.ks.push_back(received.ks[k]);
+    bonds.normal_strength.push_back(received.normal_strength[k]);
+    bonds.shear_strength.push_back(received.shear_strength[k]);
+    bonds.damping.push_back(received.damping[k]);
+    bonds.normal_force.push_back(received.normal_force[k]);
+    bonds.twist_moment.push_back(received.twist_moment[k]);
+    bonds.stress_ratio.push_back(received.stress_ratio[k]);
+    bonds.break_time.push_back(received.break_time[k]);
+    bonds.shear_force.push_back(received.shear_force[k]);
+    bonds.bend_moment.push_back(received.bend_moment[k]);
+    bonds.broken.push_back(received.broken[k]);
+  }
+  std::vector<Index> same(m);
+  std::iota(same.begin(), same.end(), 0);
+  bonds.renumber(same);
+  bonds_ = std::move(bonds);
+
+  // The carried contact history, by pair identity, for the list about to be built.
+  carried_history_.clear();
+  carried_values_.swap(history_values);
+  for (const Carried& c : histories)
+    if (local.count(c.other))
+      carried_history_.emplace(pair_key(c.anchor, c.other), CarriedHistory{c.anchor_first ? c.anchor : c.other, c.at});
+
+  // The halo's lists, in local order on both sides.
+  d.owned = 0;
+  std::vector<std::vector<std::size_t>> send(static_cast<std::size_t>(d.ranks)), recv(static_cast<std::size_t>(d.ranks));
+  for (std::size_t k = 0; k < m; ++k) {
+    if (d.owner[k] == d.rank) {
+      ++d.owned;
+      for (int r : ghosts_of[k]) send[static_cast<std::size_t>(r)].push_back(k);
+    } else {
+      recv[static_cast<std::size_t>(d.owner[k])].push_back(k);
+    }
+  }
+  d.send_to.clear();
+  d.recv_from.clear();
+  d.send_list.clear();
+  d.recv_list.clear();
+  for (int r = 0; r < d.ranks; ++r) {
+    if (!send[static_cast<std::size_t>(r)].empty()) {
+      d.send_to.push_back(r);
+      d.send_list.push_back(std::move(send[static_cast<std::size_t>(r)]));
+    }
+    if (!recv[static_cast<std::size_t>(r)].empty()) {
+      d.recv_from.push_back(r);
+      d.recv_list.push_back(std::move(recv[static_cast<std::size_t>(r)]));
+    }
+  }
+  d.send_buffer.resize(d.send_list.size());
+  for (std::size_t k = 0; k < d.send_list.size(); ++k) d.send_buffer[k].resize(9 * d.send_list[k].size());
+  d.recv_buffer.resize(d.recv_list.size());
+  for (std::size_t k = 0; k < d.recv_list.size(); ++k) d.recv_buffer[k].resize(9 * d.recv_list[k].size());
+  d.partitioned = true;
+  // The particles now held are the prepared ones (prepare() is not due again for this).
+  prepared_particles_ = m;
+}
+
+void Engine::rebuild_distributed(bool sort_due) {
+  if (sort_due) ++stats_.sorts;
+  distribute(sort_due);
+  ParticleStore& p = particles_;
+  const std::size_t hs = static_cast<std::size_t>(hist_);
+  neighbors_.build(p);
+  // Pairs of two ghosts give forces to no particle of this rank.
+  {
+    std::size_t kept = 0;
+    for (std::size_t k = 0; k < neighbors_.first.size(); ++k) {
+      if (is_ghost(static_cast<std::size_t>(neighbors_.first[k])) && is_ghost(static_cast<std::size_t>(neighbors_.second[k])))
+        continue;
+      neighbors_.first[kept] = neighbors_.first[k];
+      neighbors_.second[kept] = neighbors_.second[k];
+      ++kept;
+    }
+    neighbors_.first.resize(kept);
+    neighbors_.second.resize(kept);
+  }
+  pair_history_.assign(neighbors_.first.size() * hs, 0.0);
+  pair_in_contact_.assign(neighbors_.first.size(), 0);
+  if (hs > 0 && !carried_history_.empty())
+    for (std::size_t k = 0; k < neighbors_.first.size(); ++k) {
+      const std::int64_t a = p.id[static_cast<std::size_t>(neighbors_.first[k])];
+      const auto it = carried_history_.find(pair_key(a, p.id[static_cast<std::size_t>(neighbors_.second[k])]));
+      if (it == carried_history_.end()) continue;
+      double* h = &pair_history_[k * hs];
+      std::copy_n(&carried_values_[it->second.at], hs, h);
+      if (it->second.first_id != a) law_->reverse_history(h);
+      pair_in_contact_[k] = 1;
+    }
+  carried_history_.clear();
+  carried_values_.clear();
+}
+
+void Engine::exchange_halo() {
+  Distributed& d = *dist_;
+  ParticleStore& p = particles_;
+  for (std::size_t k = 0; k < d.send_list.size(); ++k) {
+    double* b = d.send_buffer[k].data();
+    for (std::size_t i : d.send_list[k]) {
+      for (int a = 0; a < 3; ++a) b[a] = p.position[i][a];
+      for (int a = 0; a < 3; ++a) b[3 + a] = p.velocity[i][a];
+      for (int a = 0; a < 3; ++a) b[6 + a] = p.angular_velocity[i][a];
+      b += 9;
+    }
+  }
+  d.comm->exchange_with(d.send_to, d.send_buffer, d.recv_from, d.recv_buffer);
+  for (std::size_t k = 0; k < d.recv_list.size(); ++k) {
+    const double* b = d.recv_buffer[k].data();
+    for (std::size_t i : d.recv_list[k]) {
+      p.position[i] = Vec3(b[0], b[1], b[2]);
+      p.velocity[i] = Vec3(b[3], b[4], b[5]);
+      p.angular_velocity[i] = Vec3(b[6], b[7], b[8]);
+      b += 9;
+    }
+  }
+}
+
+bool Engine::halo_phase(bool moved_far) {
+  exchange_halo();
+  return dist_->comm->any(moved_far);
+}
+
+void Engine::reduce_wall_forces() {
+  if (!partitioned() || walls_.empty()) return;
+  std::vector<double> f(3 * walls_.size());
+  for (std::size_t w = 0; w < walls_.size(); ++w)
+    for (int a = 0; a < 3; ++a) f[3 * w + static_cast<std::size_t>(a)] = walls_[w].force[a];
+  dist_->comm->sum(f.data(), static_cast<int>(f.size()));
+  for (std::size_t w = 0; w < walls_.size(); ++w)
+    walls_[w].force = Vec3(f[3 * w], f[3 * w + 1], f[3 * w + 2]);
+}
+
+Engine::SkinInputs Engine::skin_inputs() const {
+  const ParticleStore& p = particles_;
+  SkinInputs in;
+  if (!partitioned()) {
+    in.particles = static_cast<double>(p.size());
+    in.listed = static_cast<double>(neighbors_.first.size());
+    in.touching = static_cast<double>(std::min(stats_.pairs_touching, neighbors_.first.size()));
+    in.travel = largest_travel();
+    in.rmax = p.size() > 0 ? *std::max_element(p.radius.begin(), p.radius.end()) : 0.0;
+    return in;
+  }
+  // Over the ranks: each pair counted by the owner of its first particle, and touching counted
+  // from the positions (every rank count then counts the same).
+  double counts[3] = {0.0, 0.0, 0.0};
+  for (std::size_t i = 0; i < p.size(); ++i) counts[0] += !is_ghost(i);
+  for (std::size_t k = 0; k < neighbors_.first.size(); ++k) {
+    const auto i = static_cast<std::size_t>(neighbors_.first[k]), j = static_cast<std::size_t>(neighbors_.second[k]);
+    if (is_ghost(i)) continue;
+    counts[1] += 1.0;
+    const double reach = p.radius[i] + p.radius[j];
+    counts[2] += (p.position[j] - p.position[i]).squaredNorm() < reach * reach;
+  }
+  dist_->comm->sum(counts, 3);
+  const std::vector<Vec3>& built_at = neighbors_.built_at();
+  double far[2] = {0.0, 0.0};
+  for (std::size_t i = 0; i < std::min(p.size(), built_at.size()); ++i) {
+    if (is_ghost(i)) continue;
+    far[0] = std::max(far[0], (p.position[i] - built_at[i]).squaredNorm());
+    far[1] = std::max(far[1], p.radius[i]);
+  }
+  dist_->comm->max(far, 2);
+  in.particles = counts[0];
+  in.listed = counts[1];
+  in.touching = counts[2];
+  in.travel = std::sqrt(far[0]);
+  for (double travel : wall_travel_) in.travel = std::max(in.travel, travel);
+  in.rmax = far[1];
+  return in;
+}
+
+}  // namespace firn::detail

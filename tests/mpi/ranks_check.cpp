@@ -1,0 +1,177 @@
+// A distributed run's particles, gathered and written for comparison between rank counts
+// (ranks_same.cmake runs it at 1, 2 and 4 ranks and requires the same bytes).
+//
+//   firn_mpi_check CASE STEPS OUT [THREADS]
+//     CASE   settling: 600 spheres dropped into a box (re-sorts, the automatic skin, walls);
+//            crushed: 216 bonded spheres crushed by a lid at 5 m/s (bonds break)
+//     OUT    rank 0 writes every particle (by id) and every bond, as bytes, and prints the
+//            walls' forces and the run's counters
+#include "../bond_helpers.hpp"
+#include "../physics_helpers.hpp"
+
+#include <firn/communicator.hpp>
+
+#include <mpi.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <random>
+
+using namespace firn_test;
+
+namespace {
+
+std::unique_ptr<firn::Simulation> settling(firn::SimulationConfig cfg) {
+  const firn::Material m = ice(0.2, 0.3, 0.0, 1e7);
+  cfg.timestep = 1e-5;
+  auto sim = make_simulation("hertz_mindlin", cfg);
+  const Index mat = sim->materials().add(m);
+  const double spacing = 1.1e-3;
+  add_box(*sim, Vec3::Zero(), spacing * Vec3(10, 6, 12), mat);
+  for (const auto& [x, r] : jittered_lattice(10, 6, 10, Vec3::Zero(), spacing, 0.4e-3, 0.5e-3, 11))
+    sim->particles().add(x, r, m.density, mat);
+  return sim;
+}
+
+std::unique_ptr<firn::Simulation> crushed(firn::SimulationConfig cfg) {
+  cfg.timestep = 2e-7;
+  cfg.sort_every = 5;
+  auto sim = make_simulation("hertz_mindlin", cfg);
+  const firn::Material m = ice();
+  const Index mat = sim->materials().add(m);
+  auto& p = sim->particles();
+  const double rmin = 0.46e-3, rmax = 0.49e-3;
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  for (const auto& [x, r] : jittered_lattice(6, 6, 6, Vec3(-3e-3, -3e-3, -3e-3), 1e-3, rmin, rmax, 17))
+    p.add(x, r, m.density, mat, 0.002 * Vec3(gauss(rng), gauss(rng), gauss(rng)));
+  double low = 1.0, high = -1.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    low = std::min(low, p.position[i].z() - p.radius[i]);
+    high = std::max(high, p.position[i].z() + p.radius[i]);
+  }
+  sim->add_wall(plane_wall("floor", Vec3(0, 0, low), Vec3(0, 0, 1), mat));
+  firn::Wall lid = plane_wall("lid", Vec3(0, 0, high), Vec3(0, 0, -1), mat);
+  lid.velocity = Vec3(0, 0, -5.0);
+  sim->add_wall(std::move(lid));
+  std::vector<Index> all(p.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<Index>(i);
+  firn::BondParameters bp;
+  bp.radius_ratio = 0.3;
+  bp.normal_strength = bp.shear_strength = 2e6;
+  sim->set_bond_law(make_bond_law());
+  sim->add_bonds(all, 1.1 * (rmin + rmax), bp);
+  return sim;
+}
+
+template <class T>
+void put(std::vector<char>& out, const T& v) {
+  const std::size_t at = out.size();
+  out.resize(at + sizeof(T));
+  std::memcpy(out.data() + at, &v, sizeof(T));
+}
+
+/// Every rank's bytes on rank 0, in rank order.
+std::vector<char> gather(const std::vector<char>& mine, int rank, int ranks) {
+  int size = static_cast<int>(mine.size());
+  std::vector<int> sizes(static_cast<std::size_t>(ranks)), at(static_cast<std::size_t>(ranks), 0);
+  MPI_Gather(&size, 1, MPI_INT, sizes.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+  std::vector<char> all;
+  if (rank == 0) {
+    for (int q = 1; q < ranks; ++q) at[static_cast<std::size_t>(q)] = at[static_cast<std::size_t>(q - 1)] + sizes[static_cast<std::size_t>(q - 1)];
+    all.resize(static_cast<std::size_t>(at.back() + sizes.back()));
+  }
+  MPI_Gatherv(mine.data(), size, MPI_BYTE, all.data(), sizes.data(), at.data(), MPI_BYTE, 0, MPI_COMM_WORLD);
+  return all;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  auto comm = firn::mpi_world(&argc, &argv);
+  const int rank = comm->rank(), ranks = comm->size();
+  if (argc < 4) {
+    if (rank == 0) std::cerr << "usage: firn_mpi_check settling|crushed STEPS OUT [THREADS]\n";
+    return 2;
+  }
+  const std::string which = argv[1];
+  const long steps = std::stol(argv[2]);
+  firn::SimulationConfig cfg = config(1e-5, Vec3(0, 0, -9.81), argc > 4 ? std::atoi(argv[4]) : 1);
+  cfg.communicator = comm;
+  try {
+    auto sim = which == "settling" ? settling(cfg) : crushed(cfg);
+    sim->run_steps(steps);
+    const firn::ParticleStore& p = sim->particles();
+    // Each rank's own particles: id, then the state; and the bonds whose first particle it owns.
+    struct Row {
+      std::int64_t id;
+      double v[15];
+    };
+    std::vector<char> mine;
+    std::size_t owned = 0, ghosts = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.flags[i] & firn::ParticleStore::ghost) {
+        ++ghosts;
+        continue;
+      }
+      ++owned;
+      Row row{p.id[i], {}};
+      const firn::Vec3* fields[5] = {&p.position[i], &p.velocity[i], &p.angular_velocity[i], &p.force[i], &p.torque[i]};
+      for (int f = 0; f < 5; ++f)
+        for (int a = 0; a < 3; ++a) row.v[3 * f + a] = (*fields[f])[a];
+      put(mine, row);
+    }
+    std::vector<char> bonds;
+    const firn::BondStore& b = sim->bonds();
+    std::size_t broken = 0;
+    for (std::size_t k = 0; k < b.size(); ++k) {
+      const auto i = static_cast<std::size_t>(b.first[k]), j = static_cast<std::size_t>(b.second[k]);
+      if (p.flags[i] & firn::ParticleStore::ghost) continue;
+      broken += b.broken[k];
+      put(bonds, p.id[i]);
+      put(bonds, p.id[j]);
+      put(bonds, b.normal_force[k]);
+      put(bonds, b.shear_force[k].x());
+      put(bonds, b.shear_force[k].y());
+      put(bonds, b.shear_force[k].z());
+      put(bonds, b.broken[k]);
+    }
+    std::cerr << "rank " << rank << " of " << ranks << ": " << owned << " own, " << ghosts << " ghosts, "
+              << sim->stats().rebuilds << " builds, " << sim->stats().sorts << " re-sorts, skin "
+              << sim->config().skin << " m\n";
+    const std::vector<char> all = gather(mine, rank, ranks), all_bonds = gather(bonds, rank, ranks);
+    std::uint64_t counts[2] = {owned, broken};
+    comm->sum(counts, 2);
+    if (rank == 0) {
+      std::vector<Row> rows(all.size() / sizeof(Row));
+      std::memcpy(rows.data(), all.data(), all.size());
+      std::sort(rows.begin(), rows.end(), [](const Row& a, const Row& c) { return a.id < c.id; });
+      constexpr std::size_t bond_bytes = 2 * sizeof(std::int64_t) + 4 * sizeof(double) + 1;
+      std::vector<std::vector<char>> bond_rows;
+      for (std::size_t at = 0; at + bond_bytes <= all_bonds.size(); at += bond_bytes)
+        bond_rows.emplace_back(all_bonds.begin() + static_cast<std::ptrdiff_t>(at), all_bonds.begin() + static_cast<std::ptrdiff_t>(at + bond_bytes));
+      std::sort(bond_rows.begin(), bond_rows.end(), [](const auto& a, const auto& c) {
+        std::int64_t a0, a1, c0, c1;
+        std::memcpy(&a0, a.data(), 8), std::memcpy(&a1, a.data() + 8, 8), std::memcpy(&c0, c.data(), 8), std::memcpy(&c1, c.data() + 8, 8);
+        return std::min(a0, a1) != std::min(c0, c1) ? std::min(a0, a1) < std::min(c0, c1) : std::max(a0, a1) < std::max(c0, c1);
+      });
+      std::ofstream out(argv[3], std::ios::binary);
+      out.write(reinterpret_cast<const char*>(rows.data()), static_cast<std::streamsize>(rows.size() * sizeof(Row)));
+      for (const auto& r : bond_rows) out.write(r.data(), static_cast<std::streamsize>(r.size()));
+      std::cout << which << " at " << ranks << " ranks after " << steps << " steps: " << counts[0] << " particles, "
+                << bond_rows.size() << " bonds (" << counts[1] << " broken), kinetic energy " << sim->kinetic_energy()
+                << " J";
+      for (const auto& w : sim->walls()) std::cout << ", wall " << w.name << " force z " << w.force.z() << " N";
+      std::cout << std::endl;
+    } else {
+      sim->kinetic_energy();  // (a sum over the ranks: every rank takes part)
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "rank " << rank << ": " << e.what() << std::endl;
+    comm->abort(1);
+  }
+  return 0;
+}

@@ -1,0 +1,36 @@
+# Runs firn_mpi_check CASE at each rank count of RANKS and requires the same bytes as the first;
+# then one step more at the first count, which must differ (the comparison sees a difference).
+#   cmake -DCHECK=... -DMPIEXEC=... -DCASE=settling -DSTEPS=3000 -DRANKS="1;2;4" -DTHREADS=1 -DWORK=dir -P ranks_same.cmake
+set(ENV{OMPI_ALLOW_RUN_AS_ROOT} 1)
+set(ENV{OMPI_ALLOW_RUN_AS_ROOT_CONFIRM} 1)
+set(ENV{OMP_WAIT_POLICY} passive)
+file(MAKE_DIRECTORY ${WORK})
+function(run_at ranks steps out)
+  execute_process(COMMAND ${MPIEXEC} --oversubscribe -np ${ranks} ${CHECK} ${CASE} ${steps} ${out} ${THREADS}
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE stdout ERROR_VARIABLE stderr TIMEOUT 600)
+  message(STATUS "${ranks} ranks: ${stdout}")
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "FAIL: ${CASE} at ${ranks} ranks exited ${rc}:\n${stdout}\n${stderr}")
+  endif()
+endfunction()
+list(GET RANKS 0 first)
+run_at(${first} ${STEPS} ${WORK}/${CASE}_${first}.bin)
+foreach(ranks ${RANKS})
+  if(ranks EQUAL first)
+    continue()
+  endif()
+  run_at(${ranks} ${STEPS} ${WORK}/${CASE}_${ranks}.bin)
+  execute_process(COMMAND ${CMAKE_COMMAND} -E compare_files ${WORK}/${CASE}_${first}.bin ${WORK}/${CASE}_${ranks}.bin
+                  RESULT_VARIABLE differ)
+  if(differ)
+    message(FATAL_ERROR "FAIL: ${CASE} at ${ranks} ranks differs from ${first} rank(s)")
+  endif()
+endforeach()
+math(EXPR more "${STEPS} + 1")
+run_at(${first} ${more} ${WORK}/${CASE}_more.bin)
+execute_process(COMMAND ${CMAKE_COMMAND} -E compare_files ${WORK}/${CASE}_${first}.bin ${WORK}/${CASE}_more.bin
+                RESULT_VARIABLE differ)
+if(NOT differ)
+  message(FATAL_ERROR "FAIL: one step more gives the same bytes: the comparison sees nothing")
+endif()
+message(STATUS "${CASE}: the same particles and bonds bit for bit at ${RANKS} ranks")
