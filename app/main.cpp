@@ -7,6 +7,7 @@
 #include "scene/schema.hpp"  // closest_match
 #include "scene/scene.hpp"
 #include "calibrate.hpp"
+#include "ranks.hpp"
 #include "run_folder.hpp"
 #include "run_record.hpp"
 #include "sweep.hpp"
@@ -362,6 +363,11 @@ int check_scene(const firn::scene::SceneOptions& options, firn::PluginRegistry& 
 /// (run.json) and log (log.txt) in the folder (docs/output.md).
 int run_scene_recorded(firn::scene::SceneOptions options, firn::PluginRegistry& registry, bool overwrite, bool quiet,
                        std::vector<std::string> argv) {
+  // Over MPI ranks the others wait for rank 0's go-ahead: every return before the run tells them.
+  const auto stop_ranks = [&](int status) {
+    if (options.communicator) firn::app::share_go_ahead(*options.communicator, status);
+    return status;
+  };
   // The run's folder holds its record, log and checkpoint: --out, or out/<scene name>.
   const fs::path dir = options.out_dir.empty() ? fs::path("out") / options.path.stem() : options.out_dir;
   // Before the scene's set-up (a packing can take minutes): a folder that cannot be written.
@@ -371,14 +377,14 @@ int run_scene_recorded(firn::scene::SceneOptions options, firn::PluginRegistry& 
   if (error) {
     std::cerr << "firn: " << named << ": cannot create the folder: " << error.message() << " (nothing was run)"
               << std::endl;
-    return exit_scene_failed;
+    return stop_ranks(exit_scene_failed);
   }
   try {
     firn::io::write_file_atomically(dir / ".firn_write_test", "");
     fs::remove(dir / ".firn_write_test", error);
   } catch (const std::exception& e) {
     std::cerr << "firn: " << named << ": cannot write there: " << e.what() << " (nothing was run)" << std::endl;
-    return exit_scene_failed;
+    return stop_ranks(exit_scene_failed);
   }
   // One run at a time in a folder; then its files are another run's only if it left them.
   std::optional<firn::app::FolderLock> lock;
@@ -387,10 +393,10 @@ int run_scene_recorded(firn::scene::SceneOptions options, firn::PluginRegistry& 
     if (options.resume.empty()) firn::app::prepare_run_folder(dir, overwrite);
   } catch (const firn::app::FolderRefused& e) {
     std::cerr << "firn: " << e.what() << " (nothing was run)" << std::endl;
-    return exit_bad_usage;
+    return stop_ranks(exit_bad_usage);
   } catch (const std::exception& e) {
     std::cerr << "firn: " << e.what() << " (nothing was run)" << std::endl;
-    return exit_scene_failed;
+    return stop_ranks(exit_scene_failed);
   }
 
   std::optional<firn::app::OutputLog> log;
@@ -407,13 +413,14 @@ int run_scene_recorded(firn::scene::SceneOptions options, firn::PluginRegistry& 
     record.emplace(start);
   } catch (const std::exception& e) {
     std::cerr << "firn: " << e.what() << " (nothing was run)" << std::endl;
-    return exit_scene_failed;
+    return stop_ranks(exit_scene_failed);
   }
   if (quiet) options.progress = options.info = &log->log_only();
   if (options.verbose)
     std::cerr << "firn: " << firn::build_info().version << ", " << start.threads << " thread"
               << (start.threads == 1 ? "" : "s") << "; the record is " << (dir / firn::app::run_record_name).string()
               << ", the log " << (dir / firn::app::run_log_name).string() << std::endl;
+  if (options.communicator) firn::app::share_go_ahead(*options.communicator, 0);
 
   firn::scene::SceneOutcome outcome;
   options.live = &outcome;
@@ -451,32 +458,29 @@ int run_scene_recorded(firn::scene::SceneOptions options, firn::PluginRegistry& 
     if (status == 0) status = exit_scene_failed;
   }
   if (!stdout_written() && status == 0) status = exit_scene_failed;
+  // Over MPI ranks a failed run ends the others too (they may be waiting for this rank).
+  if (status != 0 && options.communicator && options.communicator->size() > 1) options.communicator->abort(status);
   return status;
 }
 
 }  // namespace
 
-/// The number of ranks of the MPI job this process was started in by mpirun or srun (1: none).
-/// Open MPI, MPICH and the PMI of srun tell a process through its environment (not SLURM_NTASKS:
-/// a batch script that starts firn once has it too).
-long mpi_job_size() {
-  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "MV2_COMM_WORLD_SIZE"}) {
-    if (const char* value = std::getenv(name)) {
-      const long n = std::strtol(value, nullptr, 10);
-      if (n > 1) return n;
-    }
-  }
-  return 1;
-}
-
 int main(int argc, char** argv) {
-  // This build runs one process: under mpirun -np N it would run the same scene N times over,
-  // every copy writing the same folder. Refuse before anything runs.
-  if (const long ranks = mpi_job_size(); ranks > 1) {
+  // A build without MPI runs one process: under mpirun -np N it would run the same scene N times
+  // over, every copy writing the same folder. Refuse before anything runs.
+  if (const int ranks = firn::launcher_job_size(); ranks > 1 && !firn::built_with_mpi()) {
     std::cerr << "firn: started as one of " << ranks << " MPI processes (mpirun, srun), but this build of firn has "
               << "no MPI: the " << ranks << " copies would each run the whole scene into the same folder. Run it "
               << "without mpirun (one process, --threads for the cores), or with -np 1 (nothing was run)" << std::endl;
     return exit_bad_usage;
+  }
+  // With MPI, mpirun's processes are the ranks of one run (firn run only).
+  std::shared_ptr<firn::Communicator> ranks;
+  try {
+    ranks = firn::app::start_ranks(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "firn: " << e.what() << std::endl;
+    return exit_scene_failed;
   }
   firn::app::prefer_passive_openmp_wait(argv);
   CLI::App app{"Firn: discrete element simulation of snow and tools.", "firn"};
@@ -553,6 +557,12 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : exit_bad_usage;
   }
 
+  if (ranks && ranks->size() > 1 && !run->parsed()) {
+    if (ranks->rank() == 0)
+      std::cerr << "firn: only `firn run` is split over MPI ranks; start `firn " << argv[1]
+                << "` without mpirun (one process, --threads for the cores); nothing was run" << std::endl;
+    return exit_bad_usage;
+  }
   if (doc->parsed()) {
     std::cout << firn::scene::scene_reference_markdown() << std::flush;
     if (!std::cout) {
@@ -599,9 +609,25 @@ int main(int argc, char** argv) {
   options.resume = command.resume;
   options.interrupt = &interrupt_requested;
   if (options.check_only) return check_scene(options, registry);
-  std::signal(SIGINT, on_interrupt);
-  std::signal(SIGTERM, on_interrupt);
   options.verbose = command.verbose;
+  if (ranks) {
+    // Over MPI ranks: no checkpoints yet, so Ctrl-C and SIGTERM end the job as mpirun ends it.
+    if (!options.resume.empty()) {
+      if (ranks->rank() == 0)
+        std::cerr << "firn: --resume: a run over MPI ranks writes no checkpoint yet, so none can be resumed; "
+                     "resume it as one process (without mpirun)" << std::endl;
+      return exit_bad_usage;
+    }
+    options.communicator = ranks;
+    options.checkpoint_minutes = 0.0;
+    if (ranks->rank() != 0) return firn::app::run_scene_on_other_rank(options, registry);
+    std::cerr << "firn: " << ranks->size() << " MPI rank" << (ranks->size() == 1 ? "" : "s") << " x "
+              << (options.threads > 0 ? options.threads : firn::build_info().max_threads)
+              << " thread(s); no checkpoints over MPI yet" << std::endl;
+  } else {
+    std::signal(SIGINT, on_interrupt);
+    std::signal(SIGTERM, on_interrupt);
+  }
   return run_scene_recorded(options, registry, command.overwrite, command.quiet,
                             std::vector<std::string>(argv, argv + argc));
 }

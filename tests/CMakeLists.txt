@@ -51,22 +51,3 @@ file(GLOB FIRN_TEST_CMAKE CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
 foreach(f ${FIRN_TEST_CMAKE})
   include(${f})
 endforeach()
-
-# A distributed run against itself at 1, 2 and 4 ranks (an MPI build only): the same bytes.
-if(FIRN_HAVE_MPI)
-  add_executable(firn_mpi_check mpi/ranks_check.cpp)
-  target_link_libraries(firn_mpi_check PRIVATE firn::solver MPI::MPI_CXX)
-  target_compile_definitions(firn_mpi_check PRIVATE FIRN_TEST_PLUGIN_DIR="${FIRN_PLUGIN_BUILD_DIR}")
-  add_dependencies(firn_mpi_check ${FIRN_PLUGIN_TARGETS})
-  foreach(spec "settling;3000;1" "crushed;350;1" "settling;1500;2")
-    list(GET spec 0 case)
-    list(GET spec 1 steps)
-    list(GET spec 2 threads)
-    add_test(NAME mpi_ranks_same_${case}_threads${threads}
-             COMMAND ${CMAKE_COMMAND} -DCHECK=$<TARGET_FILE:firn_mpi_check> -DMPIEXEC=${MPIEXEC_EXECUTABLE}
-                     -DCASE=${case} -DSTEPS=${steps} "-DRANKS=1;2;4" -DTHREADS=${threads}
-                     -DWORK=${CMAKE_CURRENT_BINARY_DIR}/mpi_${case}_${threads}
-                     -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi/ranks_same.cmake)
-    set_tests_properties(mpi_ranks_same_${case}_threads${threads} PROPERTIES LABELS mpi RUN_SERIAL TRUE)
-  endforeach()
-endif()

@@ -96,10 +96,12 @@ firn_bench_cli_test(help 0 "--help" "Usage: firn-bench .*--no-side-by-side")
 # A build without MPI started by mpirun -np 2 (or srun with 2 tasks) refuses instead of running
 # two copies of the scene into one folder; -np 1 runs as usual, and so does a batch script that
 # starts it once (SLURM_NTASKS is set there too).
-add_test(NAME cli_refuses_mpi_ranks
-         COMMAND sh -c "OMPI_COMM_WORLD_SIZE=2 \"$<TARGET_FILE:firn>\" run \"${FIRN_CLI_SCENES}/small.lua\" --out '${FIRN_CLI_OUT}_mpi' 2>&1; echo \"status $?\"; test ! -e '${FIRN_CLI_OUT}_mpi/run.json' && echo 'nothing written'")
-set_tests_properties(cli_refuses_mpi_ranks PROPERTIES TIMEOUT 60
-  PASS_REGULAR_EXPRESSION "started as one of 2 MPI processes[^\n]*no MPI[^\n]*\nstatus 2\nnothing written")
+if(NOT FIRN_HAVE_MPI)  # (an MPI build runs the ranks: tests/ranks.cmake)
+  add_test(NAME cli_refuses_mpi_ranks
+           COMMAND sh -c "OMPI_COMM_WORLD_SIZE=2 \"$<TARGET_FILE:firn>\" run \"${FIRN_CLI_SCENES}/small.lua\" --out '${FIRN_CLI_OUT}_mpi' 2>&1; echo \"status $?\"; test ! -e '${FIRN_CLI_OUT}_mpi/run.json' && echo 'nothing written'")
+  set_tests_properties(cli_refuses_mpi_ranks PROPERTIES TIMEOUT 60
+    PASS_REGULAR_EXPRESSION "started as one of 2 MPI processes[^\n]*no MPI[^\n]*\nstatus 2\nnothing written")
+endif()
 add_test(NAME cli_one_mpi_rank_runs
          COMMAND sh -c "OMPI_COMM_WORLD_SIZE=1 SLURM_NTASKS=4 \"$<TARGET_FILE:firn>\" check \"${FIRN_CLI_SCENES}/small.lua\"")
 set_tests_properties(cli_one_mpi_rank_runs PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "check: ok")

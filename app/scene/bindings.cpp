@@ -325,6 +325,7 @@ int firn_simulation(lua_State* L) {
   config.max_start_overlap = args.number("start_overlap");
   config.sort_every = static_cast<int>(args.integer("sort_every"));
   config.threads = context.options.threads;
+  config.communicator = context.options.communicator;
   if (args.has("domain")) {
     args.push("domain");
     config.domain = read_domain(L);

@@ -187,7 +187,7 @@ int sim_step_count(lua_State* L) {
   return 1;
 }
 int sim_particle_count(lua_State* L) {
-  lua_pushinteger(L, static_cast<lua_Integer>(self_sim(L).simulation->particles().size()));
+  lua_pushinteger(L, static_cast<lua_Integer>(self_sim(L).simulation->particle_count()));
   return 1;
 }
 int sim_removed(lua_State* L) {
@@ -206,7 +206,19 @@ int sim_max_speed(lua_State* L) {
 int sim_particle(lua_State* L) {
   SceneSim& sim = self_sim(L);
   Args args(L, 2, schema_of("sim:particle"));
-  const Index i = sim.particle_index(args.integer("number"));
+  const std::int64_t number = args.integer("number");
+  if (sim.simulation->ranks() > 1 || sim.context.options.communicator) {
+    // Split over ranks: the owner's values, on every rank.
+    Simulation::ParticleView v;
+    const std::int64_t last = sim.simulation->particles().next_id;
+    if (number < 1 || number > last)
+      throw ArgError("there is no particle " + std::to_string(number) + " (particles are 1 to " + std::to_string(last) + ")");
+    if (!sim.simulation->find_particle(number - 1, v))
+      throw ArgError("particle " + std::to_string(number) + " no longer exists (removed)");
+    push_particle(L, {v.position, v.velocity, v.angular_velocity, v.radius});
+    return 1;
+  }
+  const Index i = sim.particle_index(number);
   const ParticleStore& p = sim.simulation->particles();
   const auto k = static_cast<std::size_t>(i);
   push_particle(L, {p.position[k], p.velocity[k], p.angular_velocity[k], p.radius[k]});

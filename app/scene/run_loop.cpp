@@ -130,13 +130,12 @@ double column_value(SceneSim& sim, const Record& record, RecordColumn& column) {
     case Source::time: return s.time();
     case Source::step: return static_cast<double>(s.step_count());
     case Source::kinetic_energy: return s.kinetic_energy();
-    case Source::bonds_intact: return static_cast<double>(s.bonds().intact());
-    case Source::bonds_broken: return static_cast<double>(s.bonds().size() - s.bonds().intact());
+    case Source::bonds_intact: return static_cast<double>(s.intact_bonds());
+    case Source::bonds_broken: return static_cast<double>(s.bond_count() - s.intact_bonds());
     case Source::max_speed: return s.max_speed();
-    case Source::particles: return static_cast<double>(s.particles().size());
+    case Source::particles: return static_cast<double>(s.particle_count());
     case Source::removed: return static_cast<double>(s.stats().removed);
-    case Source::contacts:
-      return static_cast<double>(s.stats().pairs_touching + s.stats().wall_touching + s.stats().tool_touching);
+    case Source::contacts: return static_cast<double>(s.contact_count());
     case Source::tool: {
       const Tool& tool = s.tools().at(static_cast<std::size_t>(column.tool));
       if (column.quantity == 'x') return tool.pivot()[column.component];
@@ -169,7 +168,8 @@ double column_value(SceneSim& sim, const Record& record, RecordColumn& column) {
 void append_row(SceneSim& sim, Record& record) {
   std::vector<double> row;
   row.reserve(record.columns.size());
-  for (auto& column : record.columns) row.push_back(column_value(sim, record, column));
+  for (auto& column : record.columns) row.push_back(column_value(sim, record, column));  // (on every rank)
+  if (sim.simulation->rank() != 0) return;  // rank 0 writes the records
   if (!record.table) {
     std::vector<std::string> names;
     for (const auto& column : record.columns) names.push_back(column.name);
@@ -198,8 +198,16 @@ void fire_due_events(SceneSim& sim) {
   if (sim.output && sim.output->schedule.due(now)) {
     ParticleOutput& output = *sim.output;
     output.schedule.fired(now);
-    if (!output.writer) output.writer = std::make_unique<io::ParticleSeriesWriter>(prepared_output_dir(sim), "particles", output.fields);
-    if (s.bonds().size() > 0) {
+    if (!output.writer) {
+      output.writer = std::make_unique<io::ParticleSeriesWriter>(prepared_output_dir(sim), "particles", output.fields);
+      output.writer->set_piece(s.rank(), s.ranks());
+    }
+    if (sim.context.options.communicator) {
+      // Split over ranks: each writes its own particles; bond frames are not written yet.
+      std::vector<int> intact;
+      const ParticleStore mine = s.owned_particles(s.bonds().size() > 0 ? &intact : nullptr);
+      output.writer->write(mine, now, s.bonds().size() > 0 ? &intact : nullptr);
+    } else if (s.bonds().size() > 0) {
       const std::vector<int> intact = s.intact_bond_count();
       output.writer->write(s.particles(), now, &intact);
       if (!output.bond_writer) output.bond_writer = std::make_unique<io::BondSeriesWriter>(prepared_output_dir(sim), "bonds");
@@ -378,7 +386,7 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
   context.outcome.timestep_fraction = std::max(context.outcome.timestep_fraction, s.time_step_report().fraction());
   if (sim.runs == 1 && !resumed) {
     const TimeStepReport ts = s.time_step_report();
-    context.progress << "firn: " << s.particles().size() << " particles, " << s.bonds().size() << " bonds; time step "
+    context.progress << "firn: " << s.particle_count() << " particles, " << s.bond_count() << " bonds; time step "
                      << format_quantity(ts.chosen) << " s = " << format_quantity(ts.fraction()) << " x critical "
                      << format_quantity(ts.critical) << " s (limited by " << ts.limited_by << ")\n";
     if (s.config().domain.bounded()) context.progress << "firn: domain " << s.config().domain.describe() << "\n";
@@ -389,7 +397,7 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
     context.progress << "firn: sim:run at " << where << ": simulation " << sim.number << ", run " << sim.runs << ", "
                      << left << " steps of " << format_quantity(dt) << " s, t = " << format_quantity(s.time())
                      << " to " << format_quantity(s.time() + static_cast<double>(left) * dt) << " s, "
-                     << s.particles().size() << " particles" << std::endl;
+                     << s.particle_count() << " particles" << std::endl;
   ProgressLine progress(context.progress, left, s.time() + static_cast<double>(left) * dt);
   // Chunks of about 0.2 s of wall time keep the progress line and the clock checks cheap.
   std::int64_t chunk = 1;

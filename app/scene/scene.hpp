@@ -1,6 +1,7 @@
 #pragma once
 // The scene layer: runs a Lua 5.4 scene script that builds and steps a
 // firn::Simulation through the `firn` table (see schema.cpp for every function).
+#include <firn/communicator.hpp>
 #include <firn/plugin.hpp>
 #include <firn/types.hpp>
 
@@ -9,6 +10,7 @@
 #include <filesystem>
 #include <iosfwd>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -36,6 +38,9 @@ struct SceneOptions {
   std::filesystem::path resume;               ///< a checkpoint (file, or the folder holding checkpoint.firn) to continue
   const std::atomic<bool>* interrupt = nullptr;  ///< when it turns true (SIGINT): write a checkpoint and stop
   SceneOutcome* live = nullptr;  ///< when set, filled as the scene runs: a failed run's record keeps what it reached
+  /// mpirun: the ranks every firn.simulation is split over (nullptr: one process). The script runs
+  /// on every rank; only rank 0 writes the records and the .pvd, each rank its piece of a frame.
+  std::shared_ptr<Communicator> communicator;
 };
 
 /// One `firn.result(name, value, unit, paper)` of the scene.

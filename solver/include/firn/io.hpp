@@ -52,15 +52,20 @@ class ParticleSeriesWriter {
   /// With `intact_bonds` (one count per particle) an "intact_bonds" array is added.
   std::filesystem::path write(const ParticleStore& particles, double time,
                               const std::vector<int>* intact_bonds = nullptr);
-  std::size_t frames() const { return index_.size(); }
+  std::size_t frames() const { return ranks_ > 1 ? pieces_written_ : index_.size(); }
   PvdIndex& index() { return index_; }
   const std::filesystem::path& dir() const { return dir_; }
+  /// A distributed run: each rank writes its own particles as NAME_000001_rK.vtp, and rank 0
+  /// also NAME_000001.pvtp, which gathers the pieces into one dataset, and the .pvd of those.
+  void set_piece(int rank, int ranks);
 
  private:
   std::filesystem::path dir_;
   std::string name_;
   ParticleFields fields_;
   PvdIndex index_;
+  int rank_ = 0, ranks_ = 1;
+  std::size_t pieces_written_ = 0;
 };
 
 /// Writes bonds as lines, DIR/NAME_000000.vtp, ... and DIR/NAME.pvd, with cell arrays

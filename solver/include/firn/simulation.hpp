@@ -156,6 +156,24 @@ class Simulation {
   /// History of the pair k of neighbors() (history_size() doubles).
   const double* pair_history(std::size_t k) const;
 
+  // A distributed run (config().communicator): particles() holds this rank's own particles
+  // and ghosts. The counts and look-ups below are over every rank, the same on each, and every
+  // rank must call them at the same point of its script; for one process they are local.
+  int rank() const;   ///< 0 for one process
+  int ranks() const;  ///< 1 for one process
+  std::size_t particle_count() const;     ///< particles (ghosts not counted)
+  std::size_t contact_count() const;      ///< touching pairs (counted from the positions over ranks), walls, tools
+  std::size_t intact_bonds() const;
+  std::size_t bond_count() const;
+  struct ParticleView {
+    Vec3 position, velocity, angular_velocity;
+    double radius;
+  };
+  /// Particle `id` from the rank that owns it; false when no rank holds it (removed).
+  bool find_particle(std::int64_t id, ParticleView& out) const;
+  /// This rank's own particles (no ghosts), and with `intact` each one's intact bonds.
+  ParticleStore owned_particles(std::vector<int>* intact = nullptr) const;
+
   /// The whole evolving state (particles, contact and bond history, neighbour and
   /// candidate lists, walls, tools, counters) for a checkpoint: read_state() of it
   /// continues the run bit for bit.

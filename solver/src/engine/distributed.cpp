@@ -1,6 +1,7 @@
 // A distributed run (distributed.hpp): the list build that moves particles between ranks and
 // sends the ghosts, the halo phase of each step, and the sums over the ranks that the watchdogs,
 // the skin and the walls need.
+#include "../parallel/exact_sum.hpp"
 #include "distributed.hpp"
 #include "internal.hpp"
 
@@ -478,12 +479,88 @@ bool Engine::halo_phase(bool moved_far) {
 
 void Engine::reduce_wall_forces() {
   if (!partitioned() || walls_.empty()) return;
+  // From each contact's result (the owners' only: ghosts have no wall candidates), in sums that
+  // do not depend on their order: the same bits at any rank count, so servos steer alike.
   std::vector<double> f(3 * walls_.size());
-  for (std::size_t w = 0; w < walls_.size(); ++w)
-    for (int a = 0; a < 3; ++a) f[3 * w + static_cast<std::size_t>(a)] = walls_[w].force[a];
-  dist_->comm->sum(f.data(), static_cast<int>(f.size()));
+  exact_sums(*dist_->comm, f.size(), [&](auto add) {
+    for (std::size_t s = 0; s < candidate_result_.size(); ++s) {
+      const std::size_t w = static_cast<std::size_t>(candidate_wall_[candidate_of_slot_[s]]);
+      for (int a = 0; a < 3; ++a) add(3 * w + static_cast<std::size_t>(a), -candidate_result_[s].force[a]);
+    }
+  }, f.data());
   for (std::size_t w = 0; w < walls_.size(); ++w)
     walls_[w].force = Vec3(f[3 * w], f[3 * w + 1], f[3 * w + 2]);
+}
+
+int Engine::dist_rank() const { return dist_ ? dist_->rank : 0; }
+int Engine::dist_ranks() const { return dist_ ? dist_->ranks : 1; }
+
+std::size_t Engine::count_over_ranks(Count what) const {
+  const ParticleStore& p = particles_;
+  if (!partitioned()) {
+    switch (what) {
+      case Count::particles: return p.size();
+      case Count::contacts: return stats_.pairs_touching + stats_.wall_touching + stats_.tool_touching;
+      case Count::intact_bonds: return bonds_.intact();
+      case Count::bonds: return bonds_.size();
+    }
+  }
+  std::uint64_t n = 0;
+  switch (what) {
+    case Count::particles: n = dist_->owned; break;
+    case Count::contacts:
+      // Each pair by the owner of its first particle; the wall candidates are the owners' only.
+      for (std::size_t k = 0; k < neighbors_.first.size(); ++k) {
+        const auto i = static_cast<std::size_t>(neighbors_.first[k]), j = static_cast<std::size_t>(neighbors_.second[k]);
+        const double reach = p.radius[i] + p.radius[j];
+        n += !is_ghost(i) && (p.position[j] - p.position[i]).squaredNorm() < reach * reach;
+      }
+      n += stats_.wall_touching + stats_.tool_touching;
+      break;
+    case Count::intact_bonds:
+    case Count::bonds:
+      for (std::size_t b = 0; b < bonds_.size(); ++b)
+        n += !is_ghost(static_cast<std::size_t>(bonds_.first[b])) && (what == Count::bonds || !bonds_.broken[b]);
+      break;
+  }
+  dist_->comm->sum(&n, 1);
+  return static_cast<std::size_t>(n);
+}
+
+bool Engine::find_particle(std::int64_t id, Simulation::ParticleView& out) const {
+  const ParticleStore& p = particles_;
+  double v[11] = {};  // found, position, velocity, angular velocity, radius
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.id[i] == id && !is_ghost(i)) {
+      v[0] = 1.0;
+      for (int a = 0; a < 3; ++a) v[1 + a] = p.position[i][a], v[4 + a] = p.velocity[i][a], v[7 + a] = p.angular_velocity[i][a];
+      v[10] = p.radius[i];
+      break;
+    }
+  if (partitioned()) dist_->comm->sum(v, 11);  // only the owner's are not zero
+  if (v[0] == 0.0) return false;
+  out = Simulation::ParticleView{Vec3(v[1], v[2], v[3]), Vec3(v[4], v[5], v[6]), Vec3(v[7], v[8], v[9]), v[10]};
+  return true;
+}
+
+ParticleStore Engine::owned_particles(std::vector<int>* intact) const {
+  const ParticleStore& p = particles_;
+  std::vector<int> counts;
+  if (intact) counts = intact_bond_count();
+  if (!partitioned()) {
+    if (intact) *intact = std::move(counts);
+    return p;
+  }
+  std::vector<Index> mine;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!is_ghost(i)) mine.push_back(static_cast<Index>(i));
+  ParticleStore out = p;
+  out.permute(mine);
+  if (intact) {
+    intact->clear();
+    for (Index i : mine) intact->push_back(counts[static_cast<std::size_t>(i)]);
+  }
+  return out;
 }
 
 Engine::SkinInputs Engine::skin_inputs() const {

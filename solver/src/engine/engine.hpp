@@ -220,6 +220,13 @@ class Engine {
   };
   std::unordered_map<std::uint64_t, CarriedHistory> carried_history_;
   std::vector<double> carried_values_;
+  // The API's counts and look-ups over the ranks (distributed.cpp).
+  int dist_rank() const;
+  int dist_ranks() const;
+  enum class Count { particles, contacts, intact_bonds, bonds };
+  std::size_t count_over_ranks(Count what) const;
+  bool find_particle(std::int64_t id, Simulation::ParticleView& out) const;
+  ParticleStore owned_particles(std::vector<int>* intact) const;
   /// What the automatic skin weighs, over every rank.
   struct SkinInputs {
     double particles = 0, listed = 0, touching = 0, travel = 0, rmax = 0;

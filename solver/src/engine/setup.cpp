@@ -1,4 +1,5 @@
 // Setting a simulation up: its laws, bonds, walls and tools, prepare()'s checks, and the time step.
+#include "../parallel/exact_sum.hpp"
 #include "distributed.hpp"
 #include "internal.hpp"
 
@@ -321,12 +322,18 @@ void Engine::build_tool_indexes() {
 
 double Engine::kinetic_energy() const {
   const ParticleStore& p = particles_;
+  const auto term = [&](std::size_t i) {
+    return 0.5 * p.mass[i] * p.velocity[i].squaredNorm() + 0.5 * p.angular_velocity[i].squaredNorm() / p.inv_inertia[i];
+  };
   double e = 0.0;
-  for (std::size_t i = 0; i < p.size(); ++i)
-    if (!is_ghost(i))
-      e += 0.5 * p.mass[i] * p.velocity[i].squaredNorm() +
-           0.5 * p.angular_velocity[i].squaredNorm() / p.inv_inertia[i];
-  if (partitioned()) dist_->comm->sum(&e, 1);
+  if (partitioned()) {  // the same bits at any rank count
+    exact_sums(*dist_->comm, 1, [&](auto add) {
+      for (std::size_t i = 0; i < p.size(); ++i)
+        if (!is_ghost(i)) add(0, term(i));
+    }, &e);
+    return e;
+  }
+  for (std::size_t i = 0; i < p.size(); ++i) e += term(i);
   return e;
 }
 

@@ -59,6 +59,15 @@ std::int64_t Simulation::last_good_step() const { return engine_->last_good_step
 double Simulation::last_good_time() const { return engine_->last_good_time_; }
 const double* Simulation::pair_history(std::size_t k) const { return engine_->pair_history(k); }
 
+int Simulation::rank() const { return engine_->dist_rank(); }
+int Simulation::ranks() const { return engine_->dist_ranks(); }
+std::size_t Simulation::particle_count() const { return engine_->count_over_ranks(detail::Engine::Count::particles); }
+std::size_t Simulation::contact_count() const { return engine_->count_over_ranks(detail::Engine::Count::contacts); }
+std::size_t Simulation::intact_bonds() const { return engine_->count_over_ranks(detail::Engine::Count::intact_bonds); }
+std::size_t Simulation::bond_count() const { return engine_->count_over_ranks(detail::Engine::Count::bonds); }
+bool Simulation::find_particle(std::int64_t id, ParticleView& out) const { return engine_->find_particle(id, out); }
+ParticleStore Simulation::owned_particles(std::vector<int>* intact) const { return engine_->owned_particles(intact); }
+
 void Simulation::write_state(StateWriter& out) const { engine_->write_state(out); }
 void Simulation::read_state(StateReader& in) { engine_->read_state(in); }
 

@@ -1,5 +1,6 @@
 // The watchdogs: a state that is not finite or runs away, and an energy that grows unpaid for;
 // the last good state, for the caller to write after a blow-up.
+#include "../parallel/exact_sum.hpp"
 #include "distributed.hpp"
 #include "internal.hpp"
 
@@ -68,13 +69,18 @@ void Engine::check_energy() {
   block_kinetic_ = std::max(block_kinetic_, kinetic_energy());
   if (++block_samples_ < energy_block) return;
   double sums[3] = {0.0, 0.0, 0.0};  // gravity's potential, mass, particles
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    if (is_ghost(i)) continue;
-    sums[0] -= p.mass[i] * config_.gravity.dot(p.position[i]);
-    sums[1] += p.mass[i];
-    sums[2] += 1.0;
+  if (partitioned()) {  // every rank takes the same decision, at any rank count
+    exact_sums(*dist_->comm, 3, [&](auto add) {
+      for (std::size_t i = 0; i < p.size(); ++i)
+        if (!is_ghost(i)) add(0, -p.mass[i] * config_.gravity.dot(p.position[i])), add(1, p.mass[i]), add(2, 1.0);
+    }, sums);
+  } else {
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      sums[0] -= p.mass[i] * config_.gravity.dot(p.position[i]);
+      sums[1] += p.mass[i];
+      sums[2] += 1.0;
+    }
   }
-  if (partitioned()) dist_->comm->sum(sums, 3);  // every rank takes the same decision
   const double gravity = sums[0], mass = sums[1];
   energy_blocks_.push_back(EnergyBlock{block_kinetic_, gravity, work_in_, static_cast<std::uint64_t>(sums[2])});
   if (energy_blocks_.size() > 3) energy_blocks_.erase(energy_blocks_.begin());

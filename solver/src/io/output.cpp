@@ -1,6 +1,8 @@
 // Output files: atomic text writes, the .pvd index, .vtp particle frames and CSV tables.
 #include <firn/io.hpp>
 
+#include <tuple>
+
 #include <vtkCellArray.h>
 #include <vtkCellData.h>
 #include <vtkDoubleArray.h>
@@ -182,6 +184,12 @@ std::string frame_file(const std::string& name, std::size_t frame) {
   return name + suffix;
 }
 
+std::string piece_file(const std::string& name, std::size_t frame, int rank) {
+  char suffix[48];
+  std::snprintf(suffix, sizeof suffix, "_%06zu_r%d.vtp", frame, rank);
+  return name + suffix;
+}
+
 void make_output_dir(const fs::path& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
@@ -202,7 +210,8 @@ fs::path ParticleSeriesWriter::write(const ParticleStore& p, double time, const 
       (fields_.material && p.material.size() != n))
     throw Error("ParticleSeriesWriter: particle arrays have inconsistent sizes");
 
-  const std::string file = frame_file(name_, index_.size());
+  const std::size_t frame = frames();
+  const std::string file = ranks_ > 1 ? piece_file(name_, frame, rank_) : frame_file(name_, frame);
   const fs::path path = dir_ / file;
 
   vtkNew<vtkPoints> points;
@@ -232,8 +241,41 @@ fs::path ParticleSeriesWriter::write(const ParticleStore& p, double time, const 
   }
 
   write_polydata(pd, path, "particle frame");
+  if (ranks_ > 1) {
+    ++pieces_written_;
+    if (rank_ != 0) return path;
+    // The frame as one dataset: the arrays every piece has, and the pieces.
+    std::vector<std::tuple<std::string, std::string, int>> arrays{{"id", "Int64", 1}, {"radius", "Float64", 1}};
+    if (fields_.velocity) arrays.emplace_back("velocity", "Float64", 3);
+    if (fields_.angular_velocity) arrays.emplace_back("angular_velocity", "Float64", 3);
+    if (fields_.force) arrays.emplace_back("force", "Float64", 3);
+    if (fields_.material) arrays.emplace_back("material", "Int32", 1);
+    if (intact_bonds) arrays.emplace_back("intact_bonds", "Int32", 1);
+    std::string xml =
+        "<?xml version=\"1.0\"?>\n"
+        "<VTKFile type=\"PPolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
+        "  <PPolyData GhostLevel=\"0\">\n    <PPointData>\n";
+    for (const auto& [array, type, components] : arrays)
+      xml += "      <PDataArray type=\"" + type + "\" Name=\"" + array + "\" NumberOfComponents=\"" +
+             std::to_string(components) + "\"/>\n";
+    xml += "    </PPointData>\n    <PPoints>\n"
+           "      <PDataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"/>\n    </PPoints>\n";
+    for (int q = 0; q < ranks_; ++q) xml += "    <Piece Source=\"" + xml_escape(piece_file(name_, frame, q)) + "\"/>\n";
+    xml += "  </PPolyData>\n</VTKFile>\n";
+    char suffix[32];
+    std::snprintf(suffix, sizeof suffix, "_%06zu.pvtp", frame);
+    const std::string summary = name_ + suffix;
+    write_file_atomically(dir_ / summary, xml);
+    index_.add(time, summary);
+    return dir_ / summary;
+  }
   index_.add(time, file);
   return path;
+}
+
+void ParticleSeriesWriter::set_piece(int rank, int ranks) {
+  rank_ = rank;
+  ranks_ = ranks;
 }
 
 // ---------------------------------------------------------------------------

@@ -1,0 +1,18 @@
+# What a distributed run refuses, with its message and status, and without hanging.
+set(ENV{OMPI_ALLOW_RUN_AS_ROOT} 1)
+set(ENV{OMPI_ALLOW_RUN_AS_ROOT_CONFIRM} 1)
+set(ENV{OMP_WAIT_POLICY} passive)
+function(expect name status pattern)
+  execute_process(COMMAND ${MPIEXEC} --oversubscribe -np 2 ${ARGN}
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err TIMEOUT 200)
+  if(NOT rc STREQUAL "${status}" OR NOT "${out}${err}" MATCHES "${pattern}")
+    message(FATAL_ERROR "FAIL: ${name}: exit ${rc} (expected ${status}), output:\n${out}\n${err}")
+  endif()
+  message(STATUS "${name}: exit ${rc}: ${err}")
+endfunction()
+expect("check under mpirun" 2 "only `firn run` is split over MPI ranks" ${FIRN} check ${SCENES}/default.lua)
+expect("resume under mpirun" 2 "a run over MPI ranks writes no checkpoint yet"
+       ${FIRN} run ${SCENES}/default.lua --out ${WORK}/resume --resume ${WORK}/resume)
+# A tool: the solver refuses at the first step on every rank; the job ends with status 1.
+expect("a tool" 1 "a tool \\(.*\\) is not distributed over MPI ranks yet"
+       ${FIRN} run ${SCENES}/tyre.lua --set fidelity=smoke --threads 1 --out ${WORK}/tool --overwrite)

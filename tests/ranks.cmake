@@ -1,0 +1,37 @@
+# Distributed runs (an MPI build only): the solver's particles and bonds at 1, 2 and 4 ranks
+# (tests/mpi/ranks_check.cpp), `firn run` of the default scene at 1 and 3 ranks, ParaView reading
+# the pieces as one dataset, and the refusals. Included after paraview.cmake (its function).
+if(NOT FIRN_HAVE_MPI)
+  return()
+endif()
+add_executable(firn_mpi_check ${CMAKE_CURRENT_SOURCE_DIR}/mpi/ranks_check.cpp)
+target_link_libraries(firn_mpi_check PRIVATE firn::solver MPI::MPI_CXX)
+target_compile_definitions(firn_mpi_check PRIVATE FIRN_TEST_PLUGIN_DIR="${FIRN_PLUGIN_BUILD_DIR}")
+add_dependencies(firn_mpi_check ${FIRN_PLUGIN_TARGETS})
+foreach(spec "settling;3000;1" "crushed;350;1" "settling;1500;2")
+  list(GET spec 0 case)
+  list(GET spec 1 steps)
+  list(GET spec 2 threads)
+  add_test(NAME mpi_ranks_same_${case}_threads${threads}
+           COMMAND ${CMAKE_COMMAND} -DCHECK=$<TARGET_FILE:firn_mpi_check> -DMPIEXEC=${MPIEXEC_EXECUTABLE}
+                   -DCASE=${case} -DSTEPS=${steps} "-DRANKS=1;2;4" -DTHREADS=${threads}
+                   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/mpi_${case}_${threads}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi/ranks_same.cmake)
+  set_tests_properties(mpi_ranks_same_${case}_threads${threads} PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 600)
+endforeach()
+
+set(FIRN_MPI_DEFAULT_OUT ${CMAKE_CURRENT_BINARY_DIR}/mpi_default)
+add_test(NAME mpi_run_default_same
+         COMMAND ${CMAKE_COMMAND} -DFIRN=$<TARGET_FILE:firn> -DMPIEXEC=${MPIEXEC_EXECUTABLE}
+                 -DSCENE=${PROJECT_SOURCE_DIR}/scenes/default.lua -DWORK=${FIRN_MPI_DEFAULT_OUT}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run_same.cmake)
+set_tests_properties(mpi_run_default_same PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 600
+                     FIXTURES_SETUP firn_mpi_default_out)
+firn_paraview_check(paraview_reads_mpi_pieces firn_mpi_default_out ${FIRN_MPI_DEFAULT_OUT}/ranks3/particles.pvd 1000
+                    id,radius,velocity,angular_velocity,force)
+
+add_test(NAME mpi_refusals
+         COMMAND ${CMAKE_COMMAND} -DFIRN=$<TARGET_FILE:firn> -DMPIEXEC=${MPIEXEC_EXECUTABLE}
+                 -DSCENES=${PROJECT_SOURCE_DIR}/scenes -DWORK=${CMAKE_CURRENT_BINARY_DIR}/mpi_refusals
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi/refusals.cmake)
+set_tests_properties(mpi_refusals PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 300)
