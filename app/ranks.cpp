@@ -20,12 +20,6 @@ class NullBuffer : public std::streambuf {
 
 }  // namespace
 
-bool started_by_mpi_launcher() {
-  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "MV2_COMM_WORLD_SIZE"})
-    if (std::getenv(name)) return true;
-  return false;
-}
-
 std::shared_ptr<Communicator> start_ranks(int& argc, char**& argv) {
   if (!built_with_mpi() || !started_by_mpi_launcher()) return nullptr;
   return mpi_world(&argc, &argv);

@@ -9,8 +9,6 @@
 
 namespace firn::app {
 
-/// Whether mpirun or srun started this process (their variables are in the environment).
-bool started_by_mpi_launcher();
 /// The ranks when a launcher started this process in a build with MPI (MPI is started here,
 /// before the command line is parsed); nullptr otherwise.
 std::shared_ptr<Communicator> start_ranks(int& argc, char**& argv);

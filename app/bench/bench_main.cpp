@@ -8,6 +8,7 @@
 // Usage: firn-bench [granular|bonded|tools|all|features] [--steps N] [--particles N] [--threads 1,2] [--no-side-by-side] [--repeat N] [--relax N] [--plugins DIR] [--cache DIR]
 #include <CLI/CLI.hpp>
 
+#include <firn/communicator.hpp>
 #include <firn/build_info.hpp>
 #include <firn/io.hpp>
 #include <firn/packing.hpp>
@@ -49,6 +50,8 @@ struct Args {
   int repeat = 1;            ///< granular: rounds of every thread count in turn; the summary gives medians
   std::filesystem::path plugins;
   std::filesystem::path cache;  ///< settled packings are kept here between runs
+  double bonded_scale = 1.0;    ///< bonded: the sample's size, x (about 10,500 spheres x scale^3)
+  std::shared_ptr<Communicator> ranks;  ///< under mpirun (an MPI build): bonded runs over the ranks
 };
 
 Material ice() {
@@ -785,7 +788,7 @@ int run_tools(const Args& args, PluginRegistry& registry) {
 int run_bonded(const Args& args, PluginRegistry& registry) {
   const auto t_pack = std::chrono::steady_clock::now();
   PackingRequest request;
-  request.region = PackingRegion::cylinder(Vec3::Zero(), 0.02, 0.01);
+  request.region = PackingRegion::cylinder(Vec3::Zero(), 0.02 * args.bonded_scale, 0.01 * args.bonded_scale);
   request.diameter = 1e-3;
   request.target_density = 400;
   request.seed = 1;
@@ -793,8 +796,11 @@ int run_bonded(const Args& args, PluginRegistry& registry) {
   std::printf("packed %zu spheres at %.1f kg/m^3 in %.1f s\n", packing.centres.size(), packing.achieved_density,
               seconds(t_pack));
   std::ostringstream summary;
+  const int ranks = args.ranks ? args.ranks->size() : 1;
   for (int threads : args.threads) {
-    Simulation sim(bench_config(threads));
+    SimulationConfig cfg = bench_config(threads);
+    cfg.communicator = args.ranks;  // every rank builds the whole sample; the first step splits it
+    Simulation sim(cfg);
     const Index mat = sim.materials().add(ice());
     std::vector<Index> all;
     for (const Vec3& x : packing.centres) all.push_back(sim.particles().add(x, packing.radius, 917, mat));
@@ -804,7 +810,7 @@ int run_bonded(const Args& args, PluginRegistry& registry) {
     bond.normal_strength = bond.shear_strength = 2e6;
     sim.add_bonds(all, 1.1e-3, bond);
     sim.add_wall(plane("floor", Vec3::Zero(), Vec3::UnitZ()));
-    Wall plate = plane("plate", Vec3(0, 0, 0.01), -Vec3::UnitZ());
+    Wall plate = plane("plate", Vec3(0, 0, 0.01 * args.bonded_scale), -Vec3::UnitZ());
     plate.velocity = Vec3(0, 0, -0.01);
     sim.add_wall(plate);
     sim.set_contact_law(hertz(registry));
@@ -815,15 +821,19 @@ int run_bonded(const Args& args, PluginRegistry& registry) {
     sim.run_steps(args.steps);
     const double wall = seconds(t0);
     const StepStats& st = sim.stats();
-    const double n = static_cast<double>(sim.particles().size());
+    const double n = static_cast<double>(sim.particle_count());  // (over the ranks)
+    const std::size_t bonds = sim.bond_count(), intact = sim.intact_bonds();
+    const double local = static_cast<double>(sim.particles().size() - st.ghosts);
     const double rate = n * static_cast<double>(args.steps) / wall;
-    std::printf("threads=%d: %.3f s for %lld steps, %.3g particle-steps/s; %zu bonds (%zu broken), bond pass %.0f%% "
-                "of the time, pairs listed %.2f/particle, touching %.2f/particle\n",
-                threads, wall, static_cast<long long>(args.steps), rate, sim.bonds().size(), st.bonds_broken,
-                100.0 * (st.bonds - before.bonds) / wall, static_cast<double>(st.pairs_listed) / n,
-                static_cast<double>(st.pairs_touching) / n);
-    summary << "bench bonded threads=" << threads << " particles=" << sim.particles().size()
-            << " bonds=" << sim.bonds().size() << " steps=" << args.steps << " particle_steps_per_s=" << rate << "\n";
+    const double halo = (st.halo - before.halo) / wall;
+    std::printf("ranks=%d threads=%d: %.3f s for %lld steps, %.3g particle-steps/s; %zu bonds (%zu broken), bond pass "
+                "%.0f%% of the time, halo %.1f%% (rank 0: %.0f own, %zu ghosts), pairs listed %.2f/particle, "
+                "touching %.2f/particle\n",
+                ranks, threads, wall, static_cast<long long>(args.steps), rate, bonds, bonds - intact,
+                100.0 * (st.bonds - before.bonds) / wall, 100.0 * halo, local, st.ghosts,
+                static_cast<double>(st.pairs_listed) / local, static_cast<double>(st.pairs_touching) / local);
+    summary << "bench bonded ranks=" << ranks << " threads=" << threads << " particles=" << n << " bonds=" << bonds
+            << " steps=" << args.steps << " particle_steps_per_s=" << rate << " halo_share=" << halo << "\n";
   }
   std::fputs(summary.str().c_str(), stdout);
   return 0;
@@ -832,6 +842,12 @@ int run_bonded(const Args& args, PluginRegistry& registry) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Under mpirun (an MPI build) the bonded benchmark runs over the ranks; rank 0 prints.
+  std::shared_ptr<Communicator> ranks;
+  if (built_with_mpi() && started_by_mpi_launcher()) {
+    ranks = mpi_world(&argc, &argv);
+    if (ranks->rank() != 0 && !std::freopen("/dev/null", "w", stdout)) return 1;
+  }
   firn::app::prefer_passive_openmp_wait(argv);
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress shows even when piped to a file
   Args args;
@@ -856,6 +872,9 @@ int main(int argc, char** argv) {
   app.add_flag("!--no-side-by-side", args.side_by_side, "granular: do not time one-thread runs side by side too");
   app.add_option("--repeat", args.repeat, "granular: rounds of every thread count; the summary gives medians")
       ->check(CLI::Range(1, 1000));
+  app.add_option("--bonded-scale", args.bonded_scale,
+                 "bonded: the sample's size as a multiple of 40 x 10 mm (spheres grow as its cube; 4.6: a million)")
+      ->check(CLI::Range(0.1, 100.0));
   app.add_option("--plugins", args.plugins, "the plugin folder (default: beside the program)")->type_name("DIR");
   app.add_option("--cache", args.cache, "where settled packings are kept between runs")->type_name("DIR");
   app.set_version_flag("--version", build_info().version);
@@ -864,6 +883,12 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
+  }
+  args.ranks = ranks;
+  if (ranks && args.which != "bonded") {
+    std::fprintf(stderr, "firn-bench: only the bonded benchmark runs over MPI ranks; start %s without mpirun\n",
+                 args.which.c_str());
+    return 2;
   }
   const BuildInfo info = build_info();
   std::printf("firn-bench %s, %s, OpenMP %s, up to %d threads, lane loops %s\n", info.version.c_str(),

@@ -4,6 +4,8 @@
 //   firn_mpi_check CASE STEPS OUT [THREADS]
 //     CASE   settling: 600 spheres dropped into a box (re-sorts, the automatic skin, walls);
 //            crushed: 216 bonded spheres crushed by a lid at 5 m/s (bonds break)
+//            drift: 400 spheres flying at 1 m/s along x, farther than the cloud is long: the cuts
+//            must follow them (exit 3 when a rank owns more than 1.2 x its share at the end)
 //     OUT    rank 0 writes every particle (by id) and every bond, as bytes, and prints the
 //            walls' forces and the run's counters
 #include "../bond_helpers.hpp"
@@ -67,6 +69,20 @@ std::unique_ptr<firn::Simulation> crushed(firn::SimulationConfig cfg) {
   return sim;
 }
 
+std::unique_ptr<firn::Simulation> drift(firn::SimulationConfig cfg) {
+  cfg.timestep = 1e-5;
+  cfg.gravity = Vec3::Zero();
+  cfg.sort_every = 5;
+  auto sim = make_simulation("hertz_mindlin", cfg);
+  const firn::Material m = ice(0.2, 0.3, 0.0, 1e7);
+  const Index mat = sim->materials().add(m);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-0.1, 0.1);
+  for (const auto& [x, r] : jittered_lattice(8, 5, 10, Vec3::Zero(), 1.5e-3, 0.45e-3, 0.5e-3, 23))
+    sim->particles().add(x, r, m.density, mat, Vec3(1.0 + u(rng), u(rng), u(rng)));
+  return sim;
+}
+
 template <class T>
 void put(std::vector<char>& out, const T& v) {
   const std::size_t at = out.size();
@@ -102,7 +118,7 @@ int main(int argc, char** argv) {
   firn::SimulationConfig cfg = config(1e-5, Vec3(0, 0, -9.81), argc > 4 ? std::atoi(argv[4]) : 1);
   cfg.communicator = comm;
   try {
-    auto sim = which == "settling" ? settling(cfg) : crushed(cfg);
+    auto sim = which == "settling" ? settling(cfg) : which == "drift" ? drift(cfg) : crushed(cfg);
     sim->run_steps(steps);
     const firn::ParticleStore& p = sim->particles();
     // Each rank's own particles: id, then the state; and the bonds whose first particle it owns.
@@ -145,6 +161,11 @@ int main(int argc, char** argv) {
     const std::vector<char> all = gather(mine, rank, ranks), all_bonds = gather(bonds, rank, ranks);
     std::uint64_t counts[2] = {owned, broken};
     comm->sum(counts, 2);
+    std::vector<double> shares(static_cast<std::size_t>(ranks), 0.0);
+    shares[static_cast<std::size_t>(rank)] = static_cast<double>(owned);
+    comm->sum(shares.data(), ranks);
+    const double most = *std::max_element(shares.begin(), shares.end());
+    const double balance = most / (static_cast<double>(counts[0]) / ranks);
     if (rank == 0) {
       std::vector<Row> rows(all.size() / sizeof(Row));
       std::memcpy(rows.data(), all.data(), all.size());
@@ -165,7 +186,8 @@ int main(int argc, char** argv) {
                 << bond_rows.size() << " bonds (" << counts[1] << " broken), kinetic energy " << sim->kinetic_energy()
                 << " J";
       for (const auto& w : sim->walls()) std::cout << ", wall " << w.name << " force z " << w.force.z() << " N";
-      std::cout << std::endl;
+      std::cout << "; most owned by one rank " << most << " = " << balance << " x its share" << std::endl;
+      if (which == "drift" && balance > 1.2) return 3;
     } else {
       sim->kinetic_energy();  // (a sum over the ranks: every rank takes part)
     }

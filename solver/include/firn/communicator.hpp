@@ -45,5 +45,7 @@ bool built_with_mpi();
 std::shared_ptr<Communicator> mpi_world(int* argc = nullptr, char*** argv = nullptr);
 /// The job size the launcher (mpirun, srun) gives this process in its environment, 1 without one.
 int launcher_job_size();
+/// Whether a launcher started this process (its variables are in the environment, even for -np 1).
+bool started_by_mpi_launcher();
 
 }  // namespace firn

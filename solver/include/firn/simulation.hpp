@@ -67,6 +67,8 @@ struct StepStats {
   double bonds = 0;            ///< seconds in the bond pass (inside `pairs`' parallel region)
   std::size_t bonds_broken = 0;  ///< bonds broken since the start
   std::size_t removed = 0;       ///< particles removed since the start (remove faces and sinks)
+  double halo = 0;               ///< seconds in the halo phase and the ranks' rebuild vote (a distributed run)
+  std::size_t ghosts = 0;        ///< ghost particles at the last list build (a distributed run)
 };
 
 /// The watchdog stopped a run that blew up (see Simulation::check_state).

@@ -56,18 +56,20 @@ struct Reader {
   bool done() const { return at >= in.size(); }
 };
 
-/// The cell's Morton number (21 bits an axis): cells near in space get near numbers.
-std::uint64_t morton(std::uint64_t x, std::uint64_t y, std::uint64_t z) {
-  const auto spread = [](std::uint64_t v) {
-    v &= 0x1fffff;
-    v = (v | v << 32) & 0x1f00000000ffffULL;
-    v = (v | v << 16) & 0x1f0000ff0000ffULL;
-    v = (v | v << 8) & 0x100f00f00f00f00fULL;
-    v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
-    v = (v | v << 2) & 0x1249249249249249ULL;
-    return v;
+/// A cell's place in the order: its slab across the longest axis first (so that a pair's two
+/// particles are never far apart in the order: the threads' chunks then wait only for their
+/// neighbours'), then the Morton number of its place in the slab (21 bits each).
+std::uint64_t cell_key(std::uint64_t slab, std::uint64_t u, std::uint64_t v) {
+  const auto spread = [](std::uint64_t a) {  // 21 bits into every other bit
+    a &= 0x1fffff;
+    a = (a | a << 16) & 0x0000ffff0000ffffULL;
+    a = (a | a << 8) & 0x00ff00ff00ff00ffULL;
+    a = (a | a << 4) & 0x0f0f0f0f0f0f0f0fULL;
+    a = (a | a << 2) & 0x3333333333333333ULL;
+    a = (a | a << 1) & 0x5555555555555555ULL;
+    return a;
   };
-  return spread(x) | spread(y) << 1 | spread(z) << 2;
+  return (slab & 0x1fffff) << 42 | spread(u) | spread(v) << 1;
 }
 
 /// A bond's fields, in the order they travel.
@@ -146,8 +148,11 @@ void Engine::distribute(bool sort_due) {
   const double rmax = extent[0];
   d.halo = std::max(2.0 * rmax, extent[1]) + config_.skin;
   if (sort_due) {
-    const Vec3 lo(-extent[2], -extent[3], -extent[4]);
+    const Vec3 lo(-extent[2], -extent[3], -extent[4]), hi(extent[5], extent[6], extent[7]);
     const double cell = 2.0 * rmax + config_.skin;
+    int axis = 0;
+    for (int a = 1; a < 3; ++a)
+      if (hi[a] - lo[a] > hi[axis] - lo[axis]) axis = a;
     for (std::size_t i = 0; i < n; ++i) {
       if (!mine(i)) continue;
       std::uint64_t c[3];
@@ -155,7 +160,7 @@ void Engine::distribute(bool sort_due) {
         const double k = (p.position[i][a] - lo[a]) / cell;
         c[a] = k >= 0.0 && k < 2097151.0 ? static_cast<std::uint64_t>(k) : (k >= 2097151.0 ? 2097151 : 0);
       }
-      d.key[i] = morton(c[0], c[1], c[2]);
+      d.key[i] = cell_key(c[axis], c[(axis + 1) % 3], c[(axis + 2) % 3]);
     }
   }
   // Cuts balanced by work (the particle and its pairs and bonds as first), at the first build and
@@ -409,6 +414,7 @@ void Engine::distribute(bool sort_due) {
   d.recv_buffer.resize(d.recv_list.size());
   for (std::size_t k = 0; k < d.recv_list.size(); ++k) d.recv_buffer[k].resize(9 * d.recv_list[k].size());
   d.partitioned = true;
+  stats_.ghosts = m - d.owned;
   // The particles now held are the prepared ones (prepare() is not due again for this).
   prepared_particles_ = m;
 }
@@ -473,8 +479,11 @@ void Engine::exchange_halo() {
 }
 
 bool Engine::halo_phase(bool moved_far) {
+  const auto t0 = Clock::now();
   exchange_halo();
-  return dist_->comm->any(moved_far);
+  const bool any = dist_->comm->any(moved_far);
+  stats_.halo += seconds_since(t0);
+  return any;
 }
 
 void Engine::reduce_wall_forces() {

@@ -8,7 +8,8 @@
 // drift (the halo phase). At a list build the owners send their particles anew (migration and
 // ghosts at once), with the contact history and the bonds anchored at them (at the pair's
 // particle of lower id), and every rank orders what it holds by (key, id): the key is the
-// particle's cell in one grid over all the particles at the last re-sort. Every rank's order is
+// particle's cell in one grid over all the particles at the last re-sort (its slab across the
+// longest axis, then Morton order within the slab, as the locality re-sort). Every rank's order is
 // then the order of one process restricted to what it holds, so a particle's pairs and bonds,
 // and the sums of its forces, come in the same order at any rank count: the same bits.
 #include "../parallel/partition.hpp"

@@ -11,15 +11,25 @@
 
 namespace firn {
 
+namespace {
+// Open MPI, MPICH, PMIx and MVAPICH name the job's size (not SLURM_NTASKS: a batch script that
+// starts one process has it too).
+constexpr const char* job_size_variables[] = {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "MV2_COMM_WORLD_SIZE"};
+}  // namespace
+
 int launcher_job_size() {
-  // Open MPI, MPICH, PMIx and MVAPICH name the job's size (not SLURM_NTASKS: a batch script that
-  // starts one process has it too).
-  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "MV2_COMM_WORLD_SIZE"})
+  for (const char* name : job_size_variables)
     if (const char* v = std::getenv(name)) {
       const int n = std::atoi(v);
       if (n > 0) return n;
     }
   return 1;
+}
+
+bool started_by_mpi_launcher() {
+  for (const char* name : job_size_variables)
+    if (std::getenv(name)) return true;
+  return false;
 }
 
 #ifdef FIRN_WITH_MPI
