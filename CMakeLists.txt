@@ -42,6 +42,8 @@ if(FIRN_MPI)
   else()
     message(STATUS "Firn: no MPI (libopenmpi-dev): this build runs one process")
   endif()
+else()
+  message(STATUS "Firn: FIRN_MPI=OFF: this build runs one process")
 endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
