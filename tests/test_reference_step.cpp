@@ -5,6 +5,7 @@
 // agree to rounding.
 #include "bond_helpers.hpp"
 #include "physics_helpers.hpp"
+#include "sample_scenes.hpp"
 #include "scattering_spheres.hpp"
 
 #include <catch2/catch.hpp>
@@ -42,50 +43,9 @@ double wall_force_difference(const firn::Simulation& a, const firn::Simulation& 
   return scale > 0.0 ? most / scale : most;
 }
 
-/// 600 ice spheres dropped from a jittered lattice into a box, re-sorted every 20 list builds
-/// and with the automatic skin: they fall, hit the floor and pile up.
-std::unique_ptr<firn::Simulation> settling(int threads) {
-  const firn::Material m = ice(0.2, 0.3, 0.0, 1e7);
-  auto sim = make_simulation("hertz_mindlin", config(1e-5, Vec3(0, 0, -9.81), threads));
-  const Index mat = sim->materials().add(m);
-  const double spacing = 1.1e-3;
-  add_box(*sim, Vec3::Zero(), spacing * Vec3(10, 6, 12), mat);
-  for (const auto& [x, r] : jittered_lattice(10, 6, 10, Vec3::Zero(), spacing, 0.4e-3, 0.5e-3, 11))
-    sim->particles().add(x, r, m.density, mat);
-  return sim;
-}
-
-/// 6 x 6 x 6 bonded spheres between a floor and a lid that comes down at 5 m/s: the bonds near
-/// the lid break as the run goes, and in 400 steps most of them.
+std::unique_ptr<firn::Simulation> settling(int threads) { return settling_box(config(1e-5, Vec3(0, 0, -9.81), threads)); }
 std::unique_ptr<firn::Simulation> crushed_sample(int threads) {
-  auto cfg = config(2e-7, Vec3(0, 0, -9.81), threads);
-  cfg.sort_every = 5;
-  auto sim = make_simulation("hertz_mindlin", cfg);
-  const firn::Material m = ice();
-  const Index mat = sim->materials().add(m);
-  auto& p = sim->particles();
-  const double rmin = 0.46e-3, rmax = 0.49e-3;
-  std::mt19937_64 rng(3);
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  for (const auto& [x, r] : jittered_lattice(6, 6, 6, Vec3(-3e-3, -3e-3, -3e-3), 1e-3, rmin, rmax, 17))
-    p.add(x, r, m.density, mat, 0.002 * Vec3(gauss(rng), gauss(rng), gauss(rng)));
-  double low = 1.0, high = -1.0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    low = std::min(low, p.position[i].z() - p.radius[i]);
-    high = std::max(high, p.position[i].z() + p.radius[i]);
-  }
-  sim->add_wall(plane_wall("floor", Vec3(0, 0, low), Vec3(0, 0, 1), mat));
-  firn::Wall lid = plane_wall("lid", Vec3(0, 0, high), Vec3(0, 0, -1), mat);
-  lid.velocity = Vec3(0, 0, -5.0);
-  sim->add_wall(std::move(lid));
-  std::vector<Index> all(p.size());
-  for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<Index>(i);
-  firn::BondParameters bp;
-  bp.radius_ratio = 0.3;
-  bp.normal_strength = bp.shear_strength = 2e6;
-  sim->set_bond_law(make_bond_law());
-  sim->add_bonds(all, 1.1 * (rmin + rmax), bp);
-  return sim;
+  return firn_test::crushed_sample(config(2e-7, Vec3(0, 0, -9.81), threads));
 }
 
 /// Runs `production` with the production step and `reference` with the reference step, in blocks,
