@@ -16,9 +16,12 @@ using firn::Vec3;
 /// at most, over a floor under gravity, in a box: they collide with each other and the walls
 /// while most listed pairs stay apart. No re-sorts, so list builds do not renumber them. With
 /// `plate`, a meshed plate comes down on them at 0.3 m/s, turning slowly.
-inline std::unique_ptr<firn::Simulation> scattering_spheres(double skin, int threads, bool plate = false) {
+/// `ranks`: over MPI ranks (tests/mpi/ranks_check.cpp).
+inline std::unique_ptr<firn::Simulation> scattering_spheres(double skin, int threads, bool plate = false,
+                                                            std::shared_ptr<firn::Communicator> ranks = nullptr) {
   auto cfg = config(1e-6, Vec3(0, 0, -9.81), threads);
   cfg.skin = skin;
+  cfg.communicator = std::move(ranks);
   cfg.sort_every = 0;
   auto sim = make_simulation("hertz_mindlin", cfg, {{"rolling", std::string("epsd2")}});
   const Index mat = sim->materials().add(ice(0.5, 0.3, 0.1, 1e7));

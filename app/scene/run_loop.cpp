@@ -217,7 +217,12 @@ void fire_due_events(SceneSim& sim) {
     }
     auto& tools = sim.simulation->tools();
     output.tool_writers.resize(tools.size());
+    sim.simulation->sum_tool_triangle_forces();  // (over the ranks; every rank)
     for (std::size_t t = 0; t < tools.size(); ++t) {
+      if (s.rank() != 0) {  // rank 0 writes the tools
+        tools[t].reset_triangle_forces();
+        continue;
+      }
       if (!output.tool_writers[t])
         output.tool_writers[t] = std::make_unique<io::ToolSeriesWriter>(prepared_output_dir(sim), tools[t].name);
       output.tool_writers[t]->write(tools[t], now);
@@ -399,12 +404,15 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
                      << " to " << format_quantity(s.time() + static_cast<double>(left) * dt) << " s, "
                      << s.particle_count() << " particles" << std::endl;
   ProgressLine progress(context.progress, left, s.time() + static_cast<double>(left) * dt);
-  // Chunks of about 0.2 s of wall time keep the progress line and the clock checks cheap.
+  // Chunks of about 0.2 s of wall time keep the progress line and the clock checks cheap. (Over MPI
+  // ranks the chunks differ from rank to rank: nothing in the loop but the steps waits for the
+  // others, and the particles of the rate are counted once, here, over the ranks.)
+  const std::size_t all_particles = context.options.communicator ? s.particle_count() : 0;
   std::int64_t chunk = 1;
   while (s.step_count() < span.last_step) {
     const std::int64_t n = std::min({span.last_step - s.step_count(), chunk, steps_to_next_event(sim)});
     const Clock::time_point started = Clock::now();
-    const std::size_t particles = s.particles().size();
+    const std::size_t particles = context.options.communicator ? all_particles : s.particles().size();
     try {
       s.run_steps(n);
     } catch (const BlowUp& e) {

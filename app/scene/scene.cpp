@@ -18,8 +18,11 @@ namespace firn::scene {
 // ------------------------------------------------------------------ SceneSim
 
 void SceneSim::prepare() {
-  const SetUp now{simulation->particles().size(), simulation->materials().size(), simulation->walls().size(),
-                  simulation->tools().size()};
+  // Over MPI ranks a rank's count changes as particles move between ranks; the ids issued are the
+  // same on every rank and grow only when the scene adds particles (every rank decides alike).
+  const std::size_t particles = context.options.communicator ? static_cast<std::size_t>(simulation->particles().next_id)
+                                                             : simulation->particles().size();
+  const SetUp now{particles, simulation->materials().size(), simulation->walls().size(), simulation->tools().size()};
   if (prepared_for_ == now) return;
   simulation->prepare();
   prepared_for_ = now;

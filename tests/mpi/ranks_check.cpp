@@ -4,6 +4,7 @@
 //   firn_mpi_check CASE STEPS OUT [THREADS]
 //     CASE   settling: 600 spheres dropped into a box (re-sorts, the automatic skin, walls);
 //            crushed: 216 bonded spheres crushed by a lid at 5 m/s (bonds break)
+//            plate: 512 spheres under a meshed plate coming down and turning (a tool)
 //            drift: 400 spheres flying at 1 m/s along x, farther than the cloud is long: the cuts
 //            must follow them (exit 3 when a rank owns more than 1.2 x its share at the end)
 //     OUT    rank 0 writes every particle (by id) and every bond, as bytes, and prints the
@@ -11,6 +12,7 @@
 #include "../bond_helpers.hpp"
 #include "../physics_helpers.hpp"
 #include "../sample_scenes.hpp"
+#include "../scattering_spheres.hpp"
 
 #include <firn/communicator.hpp>
 
@@ -76,7 +78,10 @@ int main(int argc, char** argv) {
   firn::SimulationConfig cfg = config(1e-5, Vec3(0, 0, -9.81), argc > 4 ? std::atoi(argv[4]) : 1);
   cfg.communicator = comm;
   try {
-    auto sim = which == "settling" ? settling_box(cfg) : which == "drift" ? drift(cfg) : crushed_sample(cfg);
+    auto sim = which == "settling" ? settling_box(cfg)
+               : which == "drift"  ? drift(cfg)
+               : which == "plate"  ? scattering_spheres(0.0, cfg.threads, true, comm)
+                                   : crushed_sample(cfg);
     sim->run_steps(steps);
     const firn::ParticleStore& p = sim->particles();
     // Each rank's own particles: id, then the state; and the bonds whose first particle it owns.
@@ -144,6 +149,7 @@ int main(int argc, char** argv) {
                 << bond_rows.size() << " bonds (" << counts[1] << " broken), kinetic energy " << sim->kinetic_energy()
                 << " J";
       for (const auto& w : sim->walls()) std::cout << ", wall " << w.name << " force z " << w.force.z() << " N";
+      for (const auto& t : sim->tools()) std::cout << ", tool " << t.name << " force z " << t.force.z() << " N";
       std::cout << "; most owned by one rank " << most << " = " << balance << " x its share" << std::endl;
       if (which == "drift" && balance > 1.2) return 3;
     } else {

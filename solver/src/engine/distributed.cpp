@@ -109,7 +109,6 @@ void Engine::check_distributable() const {
   const auto refuse = [](const std::string& what) {
     throw Error(what + " is not distributed over MPI ranks yet: run this simulation as one process (without mpirun)");
   };
-  if (!tools_.empty()) refuse("a tool (" + tools_.front().name + ")");
   if (periodic_.any()) refuse("a periodic domain");
   if (!sinks_.empty()) refuse("a sink (" + sinks_.front().name + ")");
   if (!insertions_.empty()) refuse("built-in insertion (" + insertions_.front().name + ")");
@@ -205,6 +204,15 @@ void Engine::distribute(bool sort_due) {
     for (std::size_t b = 0; b < bonds_.size(); ++b) bonds_at[fill[static_cast<std::size_t>(anchor_of(bonds_.first[b], bonds_.second[b]))]++] = b;
   }
 
+  // Each particle's contacts with each tool (its owner's only: ghosts have none).
+  std::vector<std::vector<std::int64_t>> tool_slot(tools_.size());
+  for (std::size_t k = 0; k < tools_.size(); ++k) {
+    tool_slot[k].assign(n, -1);
+    const ToolCandidates& tc = tool_candidates_[k];
+    for (std::size_t c = 0; c < tc.particle.size() && c < tc.state.size(); ++c)
+      tool_slot[k][static_cast<std::size_t>(tc.particle[c])] = static_cast<std::int64_t>(c);
+  }
+
   // Each particle this rank sends goes to its owner and to every rank within the halo of it.
   const double halo2 = d.halo * d.halo;
   std::vector<std::vector<char>> out(static_cast<std::size_t>(d.ranks));
@@ -250,9 +258,20 @@ void Engine::distribute(bool sort_due) {
         b.put(static_cast<std::uint8_t>(first));
         put_bond(b, bonds_, k);
       }
+      for (std::size_t k = 0; k < tools_.size(); ++k) {  // to the owner only
+        const std::int64_t c = q == owner ? tool_slot[k][i] : -1;
+        const ToolContactState* st = c >= 0 ? &tool_candidates_[k].state[static_cast<std::size_t>(c)] : nullptr;
+        const std::size_t contacts = st ? st->contacts.size() : 0;
+        b.put(static_cast<std::int32_t>(contacts));
+        for (std::size_t m = 0; m < contacts; ++m) {
+          b.put(st->contacts[m]);
+          b.put(st->history.data() + m * hs, hs);
+        }
+      }
     }
   }
   const std::vector<std::vector<char>> in = comm.exchange(out);
+  carried_tool_state_.assign(tools_.size(), {});
 
   // What this rank now holds, in the order of the records; then ordered by (key, id).
   ParticleStore q;
@@ -314,6 +333,17 @@ void Engine::distribute(bool sort_due) {
         const bool first = r.get<std::uint8_t>() != 0;
         bond_links.push_back(Carried{me, other, first, received.radius.size()});
         get_bond(r, received);
+      }
+      for (std::size_t k = 0; k < tools_.size(); ++k) {
+        const int contacts = r.get<std::int32_t>();
+        if (contacts == 0) continue;
+        ToolContactState& st = carried_tool_state_[k][me];
+        st.contacts.resize(static_cast<std::size_t>(contacts));
+        st.history.resize(static_cast<std::size_t>(contacts) * hs);
+        for (int m = 0; m < contacts; ++m) {
+          st.contacts[static_cast<std::size_t>(m)] = r.get<MeshContact>();
+          r.get(st.history.data() + static_cast<std::size_t>(m) * hs, hs);
+        }
       }
     }
   }
@@ -486,6 +516,20 @@ bool Engine::halo_phase(bool moved_far) {
   return any;
 }
 
+void Engine::sum_tool_triangle_forces() {
+  if (!partitioned()) return;
+  for (Tool& tool : tools_) {
+    if (!tool.track_triangle_forces) continue;
+    std::vector<Vec3>& f = tool.triangle_force_sum;
+    std::vector<double> sums(3 * f.size());
+    exact_sums(*dist_->comm, sums.size(), [&](auto add) {
+      for (std::size_t t = 0; t < f.size(); ++t)
+        for (int a = 0; a < 3; ++a) add(3 * t + static_cast<std::size_t>(a), f[t][a]);
+    }, sums.data());
+    for (std::size_t t = 0; t < f.size(); ++t) f[t] = Vec3(sums[3 * t], sums[3 * t + 1], sums[3 * t + 2]);
+  }
+}
+
 void Engine::reduce_wall_forces() {
   if (!partitioned() || walls_.empty()) return;
   // From each contact's result (the owners' only: ghosts have no wall candidates), in sums that
@@ -526,10 +570,10 @@ std::size_t Engine::count_over_ranks(Count what) const {
       }
       n += stats_.wall_touching + stats_.tool_touching;
       break;
+    case Count::bonds: return bonds_made_;
     case Count::intact_bonds:
-    case Count::bonds:
       for (std::size_t b = 0; b < bonds_.size(); ++b)
-        n += !is_ghost(static_cast<std::size_t>(bonds_.first[b])) && (what == Count::bonds || !bonds_.broken[b]);
+        n += !is_ghost(static_cast<std::size_t>(bonds_.first[b])) && !bonds_.broken[b];
       break;
   }
   dist_->comm->sum(&n, 1);
@@ -608,6 +652,7 @@ Engine::SkinInputs Engine::skin_inputs() const {
   in.touching = counts[2];
   in.travel = std::sqrt(far[0]);
   for (double travel : wall_travel_) in.travel = std::max(in.travel, travel);
+  for (const ToolCandidates& tc : tool_candidates_) in.travel = std::max(in.travel, tc.travel);
   in.rmax = far[1];
   return in;
 }

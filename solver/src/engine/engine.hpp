@@ -219,7 +219,17 @@ class Engine {
     std::size_t at;         ///< its values in carried_values_
   };
   std::unordered_map<std::uint64_t, CarriedHistory> carried_history_;
+  struct ToolTerm {
+    std::size_t tool;
+    Vec3 force, torque;
+  };
+  std::vector<ToolTerm> tool_terms_;
+  /// The tools' per-triangle force sums over the ranks (every rank calls it before a tool frame).
+  void sum_tool_triangle_forces();
   std::vector<double> carried_values_;
+  /// Bonds made since the start (the same on every rank: made before the split). A rank drops a
+  /// broken bond whose particles have gone to different ranks, so the total is counted here.
+  std::size_t bonds_made_ = 0;
   // The API's counts and look-ups over the ranks (distributed.cpp).
   int dist_rank() const;
   int dist_ranks() const;
@@ -288,6 +298,8 @@ class Engine {
   };
   std::vector<Tool> tools_;
   std::vector<ToolCandidates> tool_candidates_;
+  /// Per tool, the contact state each particle brought along at the last distribute(), by id.
+  std::vector<std::unordered_map<std::int64_t, ToolContactState>> carried_tool_state_;
   std::vector<WallContact> tool_contacts_;
   std::vector<ContactResult> tool_results_;
   StepStats stats_;

@@ -48,6 +48,9 @@ void Engine::set_contact_law(std::unique_ptr<ContactLaw> law) {
 std::size_t Engine::add_bonds(const std::vector<Index>& group, double distance, const BondParameters& parameters,
                               double factor) {
   parameters.validate();
+  if (partitioned())
+    throw Error("bonds added after the run has been split over MPI ranks are not distributed yet: add them before "
+                "the first step");
   const ParticleStore& p = particles_;
   const bool relative = factor > 0.0;
   if (group.empty() || !(relative || distance > 0)) return 0;
@@ -78,6 +81,7 @@ std::size_t Engine::add_bonds(const std::vector<Index>& group, double distance, 
   std::iota(identity.begin(), identity.end(), 0);
   bonds_.renumber(identity);
   prepared_ = false;
+  bonds_made_ += made;
   return made;
 }
 
@@ -170,7 +174,11 @@ TimeStepReport Engine::time_step_report() const {
       lo = std::min(lo, x.dot(down));
       hi = std::max(hi, x.dot(down));
     }
-    speed = std::max(max_speed(), p.size() > 0 ? std::sqrt(2.0 * g * (hi - lo)) : 0.0);
+    // This rank's particles only: a report must not wait for the other ranks (a failing rank
+    // writes one alone); the step itself is chosen once, before the particles are split.
+    double v2 = 0.0;
+    for (const auto& v : p.velocity) v2 = std::max(v2, v.squaredNorm());
+    speed = std::max(std::sqrt(v2), p.size() > 0 ? std::sqrt(2.0 * g * (hi - lo)) : 0.0);
     for (const Insertion& insertion : insertions_) speed = std::max(speed, insertion.velocity.norm());
     for (const auto& w : walls_) speed = std::max(speed, w.velocity.norm());
     for (const auto& t : tools_) speed = std::max(speed, t.top_speed(time_));

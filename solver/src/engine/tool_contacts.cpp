@@ -1,5 +1,7 @@
 // The tools: candidates at list builds, each step's contact search and history matching, the
 // law on the contacts, their forces on the particles and the tools' reactions.
+#include "../parallel/exact_sum.hpp"
+#include "distributed.hpp"
 #include "internal.hpp"
 
 #include <span>
@@ -15,7 +17,7 @@ void Engine::find_tool_candidates(const std::vector<Index>& new_index) {
     ToolCandidates& old = tool_candidates_[t];
     // Where each particle's contact state was, in the new particle order.
     std::vector<std::int64_t> slot(n, -1);
-    for (std::size_t c = 0; c < old.particle.size(); ++c) {
+    for (std::size_t c = 0; c < old.particle.size() && !dist_; ++c) {  // (distributed: carried by id)
       if (old.state[c].contacts.empty()) continue;
       auto i = static_cast<std::size_t>(old.particle[c]);
       if (!new_index.empty()) i = static_cast<std::size_t>(new_index[i]);
@@ -30,6 +32,7 @@ void Engine::find_tool_candidates(const std::vector<Index>& new_index) {
     const Vec3 centre = tool.to_world(centre_body);
     std::vector<Index> near;
     for (std::size_t i = 0; i < n; ++i) {
+      if (is_ghost(i)) continue;  // its owner's contacts
       const double reach = p.radius[i] + config_.skin;
       if ((p.position[i] - centre).squaredNorm() > (half_diagonal + reach) * (half_diagonal + reach)) continue;
       near.clear();
@@ -41,10 +44,15 @@ void Engine::find_tool_candidates(const std::vector<Index>& new_index) {
       fresh.start.push_back(fresh.triangle.size());
       fresh.state.emplace_back();
       if (slot[i] >= 0) fresh.state.back() = std::move(old.state[static_cast<std::size_t>(slot[i])]);
+      if (dist_ && t < carried_tool_state_.size()) {
+        const auto it = carried_tool_state_[t].find(p.id[i]);
+        if (it != carried_tool_state_[t].end()) fresh.state.back() = std::move(it->second);
+      }
     }
     listed += fresh.triangle.size();
     tool_candidates_[t] = std::move(fresh);
   }
+  carried_tool_state_.clear();
   stats_.tool_candidates = listed;
 }
 
@@ -155,6 +163,7 @@ void Engine::tool_pass_in_team() {
     }
     // Walk the contacts again in gather order to find each one's triangle.
     std::size_t q = 0;
+    tool_terms_.clear();  // a distributed run's: (tool, force, torque) of each contact, summed over the ranks
     for (std::size_t k = 0; k < tools_.size(); ++k) {
       Tool& tool = tools_[k];
       const ToolCandidates& tc = tool_candidates_[k];
@@ -173,8 +182,27 @@ void Engine::tool_pass_in_team() {
           const Vec3 point = p.position[i] - lever * wc.normal;
           tool.force -= res.force;
           tool.torque -= (point - pivot).cross(res.force) + rolling;
+          if (partitioned()) {
+            const Vec3 torque = (point - pivot).cross(res.force) + rolling;
+            tool_terms_.push_back(ToolTerm{k, -res.force, -torque});
+          }
           if (tool.track_triangle_forces) tool.triangle_force_sum[static_cast<std::size_t>(mc.triangle)] -= res.force;
         }
+      }
+    }
+    if (partitioned()) {
+      // Exact sums (parallel/exact_sum.hpp): the same bits at any rank count, so a servo steers alike.
+      std::vector<double> sums(6 * tools_.size());
+      exact_sums(*dist_->comm, sums.size(), [&](auto add) {
+        for (const ToolTerm& term : tool_terms_)
+          for (int a = 0; a < 3; ++a) {
+            add(6 * term.tool + static_cast<std::size_t>(a), term.force[a]);
+            add(6 * term.tool + 3 + static_cast<std::size_t>(a), term.torque[a]);
+          }
+      }, sums.data());
+      for (std::size_t k = 0; k < tools_.size(); ++k) {
+        tools_[k].force = Vec3(sums[6 * k], sums[6 * k + 1], sums[6 * k + 2]);
+        tools_[k].torque = Vec3(sums[6 * k + 3], sums[6 * k + 4], sums[6 * k + 5]);
       }
     }
     for (auto& tool : tools_) {
