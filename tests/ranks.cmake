@@ -8,7 +8,7 @@ add_executable(firn_mpi_check ${CMAKE_CURRENT_SOURCE_DIR}/mpi/ranks_check.cpp)
 target_link_libraries(firn_mpi_check PRIVATE firn::solver MPI::MPI_CXX)
 target_compile_definitions(firn_mpi_check PRIVATE FIRN_TEST_PLUGIN_DIR="${FIRN_PLUGIN_BUILD_DIR}")
 add_dependencies(firn_mpi_check ${FIRN_PLUGIN_TARGETS})
-foreach(spec "settling;3000;1" "crushed;350;1" "settling;1500;2" "drift;2000;1")
+foreach(spec "settling;3000;1" "crushed;350;1" "settling;1500;2" "drift;2000;1" "plate;800;1")
   list(GET spec 0 case)
   list(GET spec 1 steps)
   list(GET spec 2 threads)
@@ -23,10 +23,16 @@ endforeach()
 set(FIRN_MPI_DEFAULT_OUT ${CMAKE_CURRENT_BINARY_DIR}/mpi_default)
 add_test(NAME mpi_run_default_same
          COMMAND ${CMAKE_COMMAND} -DFIRN=$<TARGET_FILE:firn> -DMPIEXEC=${MPIEXEC_EXECUTABLE}
-                 -DSCENE=${PROJECT_SOURCE_DIR}/scenes/default.lua -DWORK=${FIRN_MPI_DEFAULT_OUT}
-                 -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run_same.cmake)
+                 -DSCENE=${PROJECT_SOURCE_DIR}/scenes/default.lua -DSETS=time=4e-3 -DRESULT=floor_force_over_weight
+                 -DWORK=${FIRN_MPI_DEFAULT_OUT} -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run_same.cmake)
 set_tests_properties(mpi_run_default_same PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 600
                      FIXTURES_SETUP firn_mpi_default_out)
+# A tool under a load servo on bonded snow: the smoke tyre (its CSV, tool frames and results).
+add_test(NAME mpi_run_tyre_same
+         COMMAND ${CMAKE_COMMAND} -DFIRN=$<TARGET_FILE:firn> -DMPIEXEC=${MPIEXEC_EXECUTABLE}
+                 -DSCENE=${PROJECT_SOURCE_DIR}/scenes/tyre.lua -DSETS=fidelity=smoke -DRESULT=mean_load
+                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/mpi_tyre -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run_same.cmake)
+set_tests_properties(mpi_run_tyre_same PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 600)
 firn_paraview_check(paraview_reads_mpi_pieces firn_mpi_default_out ${FIRN_MPI_DEFAULT_OUT}/ranks3/particles.pvd 1000
                     id,radius,velocity,angular_velocity,force)
 

@@ -13,6 +13,6 @@ endfunction()
 expect("check under mpirun" 2 "only `firn run` is split over MPI ranks" ${FIRN} check ${SCENES}/default.lua)
 expect("resume under mpirun" 2 "a run over MPI ranks writes no checkpoint yet"
        ${FIRN} run ${SCENES}/default.lua --out ${WORK}/resume --resume ${WORK}/resume)
-# A tool: the solver refuses at the first step on every rank; the job ends with status 1.
-expect("a tool" 1 "a tool \\(.*\\) is not distributed over MPI ranks yet"
-       ${FIRN} run ${SCENES}/tyre.lua --set fidelity=smoke --threads 1 --out ${WORK}/tool --overwrite)
+# A periodic domain: the solver refuses at the first step on every rank; the job ends with status 1.
+expect("a periodic domain" 1 "a periodic domain is not distributed over MPI ranks yet"
+       ${FIRN} run ${SCENES}/blade.lua --set fidelity=smoke --threads 1 --out ${WORK}/periodic --overwrite)

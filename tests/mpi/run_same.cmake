@@ -1,10 +1,12 @@
-# `firn run SCENE` at 1 and 3 ranks: the same CSV bytes and result lines, one piece a rank in
-# each frame, and a .pvd of .pvtp frames.
+# `firn run SCENE --set SETS` at 1 and 3 ranks: the same CSV bytes and result lines, one piece a
+# rank in each frame, and a .pvd of .pvtp frames. RESULT: a result the scene prints. (The tool
+# frames' per-triangle forces are each rank's sums over the steps, added over the ranks: they
+# agree to rounding, not bit for bit; docs/model.md.)
 set(ENV{OMPI_ALLOW_RUN_AS_ROOT} 1)
 set(ENV{OMPI_ALLOW_RUN_AS_ROOT_CONFIRM} 1)
 set(ENV{OMP_WAIT_POLICY} passive)
 foreach(ranks 1 3)
-  execute_process(COMMAND ${MPIEXEC} --oversubscribe -np ${ranks} ${FIRN} run ${SCENE} --set time=4e-3 --threads 1
+  execute_process(COMMAND ${MPIEXEC} --oversubscribe -np ${ranks} ${FIRN} run ${SCENE} --set ${SETS} --threads 1
                           --out ${WORK}/ranks${ranks} --overwrite
                   RESULT_VARIABLE rc OUTPUT_VARIABLE out_${ranks} ERROR_VARIABLE err TIMEOUT 500)
   if(NOT rc EQUAL 0)
@@ -15,7 +17,7 @@ endforeach()
 if(NOT out_1 STREQUAL out_3)
   message(FATAL_ERROR "FAIL: the results differ:\n1 rank: ${out_1}\n3 ranks: ${out_3}")
 endif()
-if(NOT out_1 MATCHES "result floor_force_over_weight = ")
+if(NOT out_1 MATCHES "result ${RESULT} = ")
   message(FATAL_ERROR "FAIL: no result line: ${out_1}")
 endif()
 file(GLOB csv RELATIVE ${WORK}/ranks1 ${WORK}/ranks1/*.csv)
