@@ -44,6 +44,8 @@ int run_scene_on_other_rank(scene::SceneOptions options, PluginRegistry& plugins
   if (go != 0) return go;  // rank 0 said why
   try {
     scene::run_scene(options, plugins);
+  } catch (const scene::BadUsage&) {
+    return 2;  // the command line's fault: rank 0 says it, and ends the job with status 2
   } catch (const std::exception& e) {
     std::cerr << "firn: rank " << ranks.rank() << " of " << ranks.size() << ": " << e.what() << std::endl;
     ranks.abort(1);  // the other ranks may be waiting for this one

@@ -33,6 +33,18 @@ add_test(NAME mpi_run_tyre_same
                  -DSCENE=${PROJECT_SOURCE_DIR}/scenes/tyre.lua -DSETS=fidelity=smoke -DRESULT=mean_load
                  -DWORK=${CMAKE_CURRENT_BINARY_DIR}/mpi_tyre -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run_same.cmake)
 set_tests_properties(mpi_run_tyre_same PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 600)
+# A periodic strip with a mesh tool: the smoke blade.
+add_test(NAME mpi_run_blade_same
+         COMMAND ${CMAKE_COMMAND} -DFIRN=$<TARGET_FILE:firn> -DMPIEXEC=${MPIEXEC_EXECUTABLE}
+                 -DSCENE=${PROJECT_SOURCE_DIR}/scenes/blade.lua -DSETS=fidelity=smoke -DRESULT=draft_per_width
+                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/mpi_blade -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run_same.cmake)
+set_tests_properties(mpi_run_blade_same PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 600)
+# A periodic strip of bonded spheres drained through a remove face and into a sink.
+add_test(NAME mpi_run_domain_same
+         COMMAND ${CMAKE_COMMAND} -DFIRN=$<TARGET_FILE:firn> -DMPIEXEC=${MPIEXEC_EXECUTABLE}
+                 -DSCENE=${CMAKE_CURRENT_SOURCE_DIR}/scenes/domain.lua -DSETS=case=strip -DRESULT=removed_by_pit
+                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/mpi_domain -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run_same.cmake)
+set_tests_properties(mpi_run_domain_same PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 600)
 firn_paraview_check(paraview_reads_mpi_pieces firn_mpi_default_out ${FIRN_MPI_DEFAULT_OUT}/ranks3/particles.pvd 1000
                     id,radius,velocity,angular_velocity,force)
 

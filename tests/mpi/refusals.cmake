@@ -13,6 +13,9 @@ endfunction()
 expect("check under mpirun" 2 "only `firn run` is split over MPI ranks" ${FIRN} check ${SCENES}/default.lua)
 expect("resume under mpirun" 2 "a run over MPI ranks writes no checkpoint yet"
        ${FIRN} run ${SCENES}/default.lua --out ${WORK}/resume --resume ${WORK}/resume)
-# A periodic domain: the solver refuses at the first step on every rank; the job ends with status 1.
-expect("a periodic domain" 1 "a periodic domain is not distributed over MPI ranks yet"
-       ${FIRN} run ${SCENES}/blade.lua --set fidelity=smoke --threads 1 --out ${WORK}/periodic --overwrite)
+# Built-in insertion: the solver refuses on every rank; the job ends with status 1.
+expect("built-in insertion" 1 "built-in insertion \\(sieve\\) is not distributed over MPI ranks yet"
+       ${FIRN} run ${SCENES}/angle_of_repose.lua --set fidelity=smoke --threads 1 --out ${WORK}/insert --overwrite)
+# A --set no firn.params declares: bad usage, status 2, said once by rank 0.
+expect("an undeclared --set" 2 "no firn.params call declares 'nonsense'"
+       ${FIRN} run ${SCENES}/default.lua --set nonsense=1 --threads 1 --out ${WORK}/badset --overwrite)

@@ -109,21 +109,21 @@ void Engine::check_distributable() const {
   const auto refuse = [](const std::string& what) {
     throw Error(what + " is not distributed over MPI ranks yet: run this simulation as one process (without mpirun)");
   };
-  if (periodic_.any()) refuse("a periodic domain");
-  if (!sinks_.empty()) refuse("a sink (" + sinks_.front().name + ")");
   if (!insertions_.empty()) refuse("built-in insertion (" + insertions_.front().name + ")");
   if (dist_->partitioned && particles_.size() != prepared_particles_)
     refuse("adding particles after the run has been split over the ranks");
 }
 
-void Engine::distribute(bool sort_due) {
+void Engine::distribute(bool sort_due, const std::vector<std::uint8_t>& leaving) {
   ParticleStore& p = particles_;
   Distributed& d = *dist_;
   Communicator& comm = *d.comm;
   const std::size_t n = p.size(), hs = static_cast<std::size_t>(hist_), nw = walls_.size();
   // Before the first build every rank holds every particle (the scene made them on each); each
   // then sends a share of them, as if it owned it.
+  // (A particle that leaves through a remove face or into a sink is not sent: it is gone.)
   const auto mine = [&](std::size_t i) {
+    if (!leaving.empty() && leaving[i]) return false;
     return d.partitioned ? d.owner[i] == d.rank : static_cast<int>(i % static_cast<std::size_t>(d.ranks)) == d.rank;
   };
   if (d.key.size() != n) d.key.resize(n, 0);
@@ -141,8 +141,8 @@ void Engine::distribute(bool sort_due) {
   }
   for (std::size_t b = 0; b < bonds_.size(); ++b)
     if (!bonds_.broken[b] && mine(static_cast<std::size_t>(bonds_.first[b])))
-      extent[1] = std::max(extent[1], (p.position[static_cast<std::size_t>(bonds_.first[b])] -
-                                       p.position[static_cast<std::size_t>(bonds_.second[b])]).norm());
+      extent[1] = std::max(extent[1], periodic_.nearest_image(p.position[static_cast<std::size_t>(bonds_.first[b])] -
+                                                              p.position[static_cast<std::size_t>(bonds_.second[b])]).norm());
   comm.max(extent, 8);
   const double rmax = extent[0];
   d.halo = std::max(2.0 * rmax, extent[1]) + config_.skin;
@@ -222,7 +222,7 @@ void Engine::distribute(bool sort_due) {
     const int owner = d.partition.owner(p.position[i]);
     dests.assign(1, owner);
     for (int q = 0; q < d.ranks; ++q)
-      if (q != owner && d.partition.distance2(q, p.position[i]) < halo2) dests.push_back(q);
+      if (q != owner && d.partition.distance2(q, p.position[i], periodic_or_null()) < halo2) dests.push_back(q);
     for (int q : dests) {
       Bytes b{out[static_cast<std::size_t>(q)]};
       b.put(static_cast<std::int32_t>(owner));
@@ -451,7 +451,9 @@ void Engine::distribute(bool sort_due) {
 
 void Engine::rebuild_distributed(bool sort_due) {
   if (sort_due) ++stats_.sorts;
-  distribute(sort_due);
+  // Wrapped into the periodic box, and what leaves counted over the ranks (domain.cpp).
+  const std::vector<std::uint8_t> leaving = wrap_and_find_leaving();
+  distribute(sort_due, leaving);
   ParticleStore& p = particles_;
   const std::size_t hs = static_cast<std::size_t>(hist_);
   neighbors_.build(p);

@@ -1,5 +1,6 @@
 // The domain and the sinks: periodic wrapping and removal at list builds, and prepare()'s checks
 // of the particles, walls, tools and sinks against them.
+#include "distributed.hpp"
 #include "internal.hpp"
 
 #include <algorithm>
@@ -45,19 +46,26 @@ std::vector<std::uint8_t> Engine::wrap_and_find_leaving() {
   if (!removes && sinks_.empty()) return {};
   std::vector<std::uint8_t> leaving;
   std::size_t count = 0;
+  // A distributed run: each rank its own particles (a ghost is its owner's to remove), and the
+  // counts summed over the ranks below, so every rank reports the same.
+  std::vector<std::uint64_t> removed(sinks_.size() + 1, 0);  // per sink, then all
   for (std::size_t i = 0; i < n; ++i) {
+    if (is_ghost(i)) continue;
     bool gone = removes && domain.removes(p.position[i]);
     for (std::size_t s = 0; s < sinks_.size() && !gone; ++s)
       if (sinks_[s].region.contains_sphere(p.position[i], 0.0)) {
         gone = true;
-        ++sinks_[s].removed;
+        ++removed[s];
       }
     if (!gone) continue;
     if (leaving.empty()) leaving.assign(n, 0);
     leaving[i] = 1;
     ++count;
   }
-  stats_.removed += count;
+  removed.back() = count;
+  if (partitioned()) dist_->comm->sum(removed.data(), static_cast<int>(removed.size()));
+  for (std::size_t s = 0; s < sinks_.size(); ++s) sinks_[s].removed += removed[s];
+  stats_.removed += removed.back();
   return leaving;
 }
 

@@ -199,12 +199,12 @@ class Engine {
   bool partitioned() const;
   /// Whether local particle i is a ghost (another rank owns it).
   bool is_ghost(std::size_t i) const;
-  /// Throws firn::Error for what a distributed run cannot do yet (tools, periodic axes, sinks,
-  /// insertion, particles added after the split).
+  /// Throws firn::Error for what a distributed run cannot do yet (built-in insertion, particles
+  /// added after the split).
   void check_distributable() const;
-  /// At a list build: every rank sends its particles to their owners and as ghosts, with their
-  /// contact history and bonds, and orders what it receives (distributed.hpp).
-  void distribute(bool sort_due);
+  /// At a list build: every rank sends its particles (but those `leaving`) to their owners and as
+  /// ghosts, with their contact history and bonds, and orders what it receives (distributed.hpp).
+  void distribute(bool sort_due, const std::vector<std::uint8_t>& leaving);
   /// A list build of a distributed run: distribute(), the list without pairs of two ghosts, and
   /// the carried history put back.
   void rebuild_distributed(bool sort_due);

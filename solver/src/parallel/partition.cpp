@@ -18,10 +18,15 @@ int Partition::owner(const Vec3& x) const {
   return nodes[static_cast<std::size_t>(node)].rank;
 }
 
-double Partition::distance2(int q, const Vec3& x) const {
+double Partition::distance2(int q, const Vec3& x, const PeriodicBox* periodic) const {
+  const Vec3& l = lo[static_cast<std::size_t>(q)];
+  const Vec3& h = hi[static_cast<std::size_t>(q)];
   double d2 = 0.0;
   for (int a = 0; a < 3; ++a) {
-    const double d = std::max({0.0, lo[static_cast<std::size_t>(q)][a] - x[a], x[a] - hi[static_cast<std::size_t>(q)][a]});
+    const auto gap = [&](double c) { return std::max({0.0, l[a] - c, c - h[a]}); };
+    double d = gap(x[a]);
+    if (periodic && periodic->periodic(a))
+      d = std::min({d, gap(x[a] - periodic->length[a]), gap(x[a] + periodic->length[a])});
     d2 += d * d;
   }
   return d2;

@@ -4,6 +4,7 @@
 // ranks on that side. Every rank computes the same cuts (from sums over all ranks), so every rank
 // knows every rank's box.
 #include <firn/communicator.hpp>
+#include <firn/domain.hpp>
 #include <firn/types.hpp>
 
 #include <vector>
@@ -22,8 +23,9 @@ struct Partition {
 
   /// The rank whose box holds x.
   int owner(const Vec3& x) const;
-  /// The squared distance from x to rank q's box (0 inside it).
-  double distance2(int q, const Vec3& x) const;
+  /// The squared distance from x to rank q's box (0 inside it); across a periodic axis of
+  /// `periodic` (nullptr: none) to the nearest image of x.
+  double distance2(int q, const Vec3& x, const PeriodicBox* periodic = nullptr) const;
 };
 
 /// Cuts space over comm's ranks for the points (this rank's share) with their weights.
