@@ -360,6 +360,17 @@ int firn_simulation(lua_State* L) {
 
 // --------------------------------------------------------------- firn.result
 
+int firn_rank(lua_State* L) {
+  const auto& ranks = SceneContext::of(L).options.communicator;
+  lua_pushinteger(L, ranks ? ranks->rank() : 0);
+  return 1;
+}
+int firn_ranks(lua_State* L) {
+  const auto& ranks = SceneContext::of(L).options.communicator;
+  lua_pushinteger(L, ranks ? ranks->size() : 1);
+  return 1;
+}
+
 int firn_result(lua_State* L) {
   SceneContext& context = SceneContext::of(L);
   Args args(L, 1, schema_of("firn.result"));
@@ -750,7 +761,9 @@ void install_bindings(lua_State* L) {
                     {"firn.cylinder", "cylinder", firn_cylinder},
                     {"firn.mesh_region", "mesh_region", firn_mesh_region},
                     {"firn.simulation", "simulation", firn_simulation},
-                    {"firn.result", "result", firn_result}});
+                    {"firn.result", "result", firn_result},
+                    {"firn.rank", "rank", firn_rank},
+                    {"firn.ranks", "ranks", firn_ranks}});
   lua_setglobal(L, "firn");
 }
 

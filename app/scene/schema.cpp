@@ -210,6 +210,12 @@ std::vector<FunctionSchema> build_schema() {
                     "result ends the run with exit status 1")},
                "", true});
 
+  s.push_back({"firn.rank",
+               "This process's rank in a run over MPI ranks (0 without mpirun). The script runs on every rank; "
+               "a scene that writes a file of its own writes it where firn.rank() == 0 (docs/cluster.md).",
+               {}, "integer", true});
+  s.push_back({"firn.ranks", "The number of MPI ranks the run is split over (1 without mpirun).", {}, "integer", true});
+
   s.push_back({"sim:particles",
                "Adds particles at explicit positions.",
                {list_key("positions", vec3, "m", required, "sphere centres {{x, y, z}, ...}"), radius_key(),

@@ -1,4 +1,5 @@
-# What a distributed run refuses, with its message and status, and without hanging.
+# What a distributed run refuses, with its message and status, and without hanging; and
+# firn.rank() / firn.ranks() (tests/scenes/ranks.lua).
 set(ENV{OMPI_ALLOW_RUN_AS_ROOT} 1)
 set(ENV{OMPI_ALLOW_RUN_AS_ROOT_CONFIRM} 1)
 set(ENV{OMP_WAIT_POLICY} passive)
@@ -19,3 +20,5 @@ expect("built-in insertion" 1 "built-in insertion \\(sieve\\) is not distributed
 # A --set no firn.params declares: bad usage, status 2, said once by rank 0.
 expect("an undeclared --set" 2 "no firn.params call declares 'nonsense'"
        ${FIRN} run ${SCENES}/default.lua --set nonsense=1 --threads 1 --out ${WORK}/badset --overwrite)
+expect("firn.ranks()" 0 "result ranks = 2 -\nresult rank = 0 -"
+       ${FIRN} run ${SCENES}/../tests/scenes/ranks.lua --threads 1 --out ${WORK}/ranks --overwrite)
