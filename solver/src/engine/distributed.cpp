@@ -102,7 +102,6 @@ void get_bond(Reader& r, BondStore& s) {
 
 bool Engine::partitioned() const { return dist_ && dist_->partitioned; }
 
-bool Engine::is_ghost(std::size_t i) const { return dist_ && dist_->ghost(i); }
 
 void Engine::check_distributable() const {
   if (!dist_) return;

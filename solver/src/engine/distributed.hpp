@@ -35,7 +35,6 @@ struct Distributed {
   std::vector<int> send_to, recv_from;
   std::vector<std::vector<std::size_t>> send_list, recv_list;
   std::vector<std::vector<double>> send_buffer, recv_buffer;
-  bool ghost(std::size_t i) const { return partitioned && owner[i] != rank; }
 };
 
 }  // namespace firn::detail

@@ -197,8 +197,9 @@ class Engine {
   std::unique_ptr<Distributed> dist_;
   /// Whether the particles have been split over the ranks (the first list build does it).
   bool partitioned() const;
-  /// Whether local particle i is a ghost (another rank owns it).
-  bool is_ghost(std::size_t i) const;
+  /// Whether local particle i is a ghost (another rank owns it; distributed.hpp). Inline: the list
+  /// builds ask it of every particle and wall.
+  bool is_ghost(std::size_t i) const { return (particles_.flags[i] & ParticleStore::ghost) != 0; }
   /// Throws firn::Error for what a distributed run cannot do yet (built-in insertion, particles
   /// added after the split).
   void check_distributable() const;
