@@ -123,6 +123,8 @@ std::filesystem::path prepared_output_dir(SceneSim& sim) {
 
 namespace {
 
+constexpr std::size_t few_particles_a_rank = 2000;
+
 double column_value(SceneSim& sim, const Record& record, RecordColumn& column) {
   const Simulation& s = *sim.simulation;
   using Source = RecordColumn::Source;
@@ -395,6 +397,14 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
                      << format_quantity(ts.chosen) << " s = " << format_quantity(ts.fraction()) << " x critical "
                      << format_quantity(ts.critical) << " s (limited by " << ts.limited_by << ")\n";
     if (s.config().domain.bounded()) context.progress << "firn: domain " << s.config().domain.describe() << "\n";
+    // Too many ranks for the particles: a rank of n particles has about 7 n^(2/3) ghosts of 1 mm
+    // snow (docs/cluster.md's model), as many as its own particles near 2,000.
+    const std::size_t per_rank = s.particle_count() / static_cast<std::size_t>(s.ranks());
+    if (s.ranks() > 1 && per_rank < few_particles_a_rank)
+      context.warnings << "firn: warning: " << s.particle_count() << " particles over " << s.ranks()
+                       << " MPI ranks is " << per_rank << " a rank: below about " << few_particles_a_rank
+                       << " a rank each rank holds about as many ghosts as particles, and the exchange "
+                          "costs more than the ranks save; run fewer ranks (docs/cluster.md)\n";
   }
   if (!resumed) fire_due_events(sim);  // a resumed run's events at its start had fired
   const std::int64_t left = span.last_step - s.step_count();

@@ -20,5 +20,7 @@ expect("built-in insertion" 1 "built-in insertion \\(sieve\\) is not distributed
 # A --set no firn.params declares: bad usage, status 2, said once by rank 0.
 expect("an undeclared --set" 2 "no firn.params call declares 'nonsense'"
        ${FIRN} run ${SCENES}/default.lua --set nonsense=1 --threads 1 --out ${WORK}/badset --overwrite)
+expect("too many ranks" 0 "firn: warning: 2 particles over 2 MPI ranks is 1 a rank: below about 2000 a rank"
+       ${FIRN} run ${SCENES}/../tests/scenes/ranks.lua --threads 1 --out ${WORK}/few --overwrite)
 expect("firn.ranks()" 0 "result ranks = 2 -\nresult rank = 0 -"
        ${FIRN} run ${SCENES}/../tests/scenes/ranks.lua --threads 1 --out ${WORK}/ranks --overwrite)
