@@ -28,7 +28,8 @@
 --     finer, projected (particle-steps grow as D^-4; 1.1e7 per second on 2 threads here): 5 mm about
 --             5 h, 2 mm about 8 days, 1 mm (the paper's grains) about 4 months on this machine; on a
 --             cluster at this rate per core and perfect scaling, 1 mm on 1,000 cores about 6 h
---             (Firn has no MPI yet: issue 24)
+--             (mpirun splits it over ranks: docs/cluster.md, whose model gives about 0.85 of
+--             perfect at 1e5 spheres a rank on InfiniBand; not measured on a cluster)
 --     smoke:  20 mm grains, 0.1 m of snow, 0.1 m of travel, a strip 4 grains wide (seconds; the
 --             test suite: it checks that the scene runs, not the physics)
 --   snow = sintered | loose: bonded rounded snow (firn.snow.rounded, `hours` of sintering) or the same

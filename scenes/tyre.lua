@@ -50,7 +50,8 @@
 --            rigid wheel beside the results. Finer grains (--set diameter), projected as D^-4 at the
 --            measured 1e7 particle-steps/s a thread: 14 mm about 24 min, 10 mm 1.5 h, 5 mm a day,
 --            2 mm 40 days, 1 mm 1.7 years; on 1,000 cores at that rate with perfect scaling, 1 mm in
---            about 15 h (Firn has no MPI yet: issue 24). Its resolution series is not measured yet.
+--            about 15 h (mpirun splits it over ranks: docs/cluster.md). At 14 mm the load servo does
+--            not hold its 2000 N (docs/applications.md): the resolution series waits for its retuning.
 --     smoke: k = 0.03 (18 mm, 6 mm wide: shrunk so that the layer needs only a few hundred spheres;
 --            its 0.3 mm lugs are far below the grain size), 4 mm of snow, 8 mm of travel
 --            (seconds; the test suite). It checks that the scene runs, not the physics.
