@@ -33,6 +33,18 @@ add_test(NAME mpi_run_tyre_same
                  -DSCENE=${PROJECT_SOURCE_DIR}/scenes/tyre.lua -DSETS=fidelity=smoke -DRESULT=mean_load
                  -DWORK=${CMAKE_CURRENT_BINARY_DIR}/mpi_tyre -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run_same.cmake)
 set_tests_properties(mpi_run_tyre_same PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 600)
+# The paper's unconfined compression, briefly: bonded snow, a plate; its bond frames in pieces,
+# which ParaView reads as one network (357 bonds, 714 points).
+set(FIRN_MPI_UNCONFINED_OUT ${CMAKE_CURRENT_BINARY_DIR}/mpi_unconfined)
+add_test(NAME mpi_run_unconfined_same
+         COMMAND ${CMAKE_COMMAND} -DFIRN=$<TARGET_FILE:firn> -DMPIEXEC=${MPIEXEC_EXECUTABLE}
+                 -DSCENE=${PROJECT_SOURCE_DIR}/scenes/unconfined_compression.lua -DSETS=strain=0.002
+                 -DRESULT=compressive_strength -DWORK=${FIRN_MPI_UNCONFINED_OUT}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run_same.cmake)
+set_tests_properties(mpi_run_unconfined_same PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 600
+                     FIXTURES_SETUP firn_mpi_unconfined_out)
+firn_paraview_check(paraview_reads_mpi_bond_pieces firn_mpi_unconfined_out ${FIRN_MPI_UNCONFINED_OUT}/ranks3/bonds.pvd 714
+                    broken,break_time,stress_ratio,normal_force,shear_force)
 # A periodic strip with a mesh tool: the smoke blade.
 add_test(NAME mpi_run_blade_same
          COMMAND ${CMAKE_COMMAND} -DFIRN=$<TARGET_FILE:firn> -DMPIEXEC=${MPIEXEC_EXECUTABLE}

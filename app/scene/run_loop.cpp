@@ -205,10 +205,18 @@ void fire_due_events(SceneSim& sim) {
       output.writer->set_piece(s.rank(), s.ranks());
     }
     if (sim.context.options.communicator) {
-      // Split over ranks: each writes its own particles; bond frames are not written yet.
+      // Split over ranks: each writes its own particles, and the bonds whose first particle it owns.
+      const bool bonded = s.bond_count() > 0;  // (over the ranks: every rank writes its piece of the frame)
       std::vector<int> intact;
-      const ParticleStore mine = s.owned_particles(s.bonds().size() > 0 ? &intact : nullptr);
-      output.writer->write(mine, now, s.bonds().size() > 0 ? &intact : nullptr);
+      const ParticleStore mine = s.owned_particles(bonded ? &intact : nullptr);
+      output.writer->write(mine, now, bonded ? &intact : nullptr);
+      if (bonded) {
+        if (!output.bond_writer) {
+          output.bond_writer = std::make_unique<io::BondSeriesWriter>(prepared_output_dir(sim), "bonds");
+          output.bond_writer->set_piece(s.rank(), s.ranks());
+        }
+        output.bond_writer->write(s.particles(), s.owned_bonds(), now, s.config().domain.periodic_box());
+      }
     } else if (s.bonds().size() > 0) {
       const std::vector<int> intact = s.intact_bond_count();
       output.writer->write(s.particles(), now, &intact);

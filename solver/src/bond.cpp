@@ -80,6 +80,10 @@ void BondStore::renumber(const std::vector<Index>& new_index_of_old) {
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return first[a] != first[b] ? first[a] < first[b] : second[a] < second[b];
   });
+  keep(order);
+}
+
+void BondStore::keep(const std::vector<std::size_t>& order) {
   reorder(first, order);
   reorder(second, order);
   reorder(radius, order);

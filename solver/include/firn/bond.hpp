@@ -49,6 +49,8 @@ struct BondStore {
   /// first < second and the bonds ordered by first (the solver's threads rely on it). A bond
   /// of a particle whose new index is negative (removed) is removed with it.
   void renumber(const std::vector<Index>& new_index_of_old);
+  /// Keeps bonds order[0], order[1], ... (in that order) and drops the others.
+  void keep(const std::vector<std::size_t>& order);
 };
 
 /// A slice [begin, end) of the bond store, sorted by first particle: all the bonds of the

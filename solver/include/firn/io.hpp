@@ -78,13 +78,17 @@ class BondSeriesWriter {
   BondSeriesWriter(std::filesystem::path dir, std::string name = "bonds");
   std::filesystem::path write(const ParticleStore& particles, const BondStore& bonds, double time,
                               const PeriodicBox& periodic = {});
-  std::size_t frames() const { return index_.size(); }
+  std::size_t frames() const { return ranks_ > 1 ? pieces_written_ : index_.size(); }
   PvdIndex& index() { return index_; }
+  /// A distributed run: as ParticleSeriesWriter::set_piece (each rank the bonds it writes).
+  void set_piece(int rank, int ranks);
 
  private:
   std::filesystem::path dir_;
   std::string name_;
   PvdIndex index_;
+  int rank_ = 0, ranks_ = 1;
+  std::size_t pieces_written_ = 0;
 };
 
 /// Writes a tool as a surface in its place at each frame, DIR/tool_NAME_000000.vtp, ...

@@ -175,6 +175,9 @@ class Simulation {
   bool find_particle(std::int64_t id, ParticleView& out) const;
   /// This rank's own particles (no ghosts), and with `intact` each one's intact bonds.
   ParticleStore owned_particles(std::vector<int>* intact = nullptr) const;
+  /// The bonds whose first particle this rank owns (their indices are particles()', ghosts
+  /// included): each bond on one rank.
+  BondStore owned_bonds() const;
   /// The tools' per-triangle force sums (Tool::triangle_force_sum) over the ranks, before a tool
   /// frame is written (each rank sums its own particles' contacts).
   void sum_tool_triangle_forces();

@@ -375,32 +375,22 @@ void Engine::distribute(bool sort_due, const std::vector<std::uint8_t>& leaving)
 
   // Bonds whose two particles are both here, in the sender's orientation; renumber() then puts
   // them first < second (a re-sort may have turned a pair) and in order.
-  BondStore bonds;
+  std::vector<Index> first, second;
   std::vector<std::size_t> taken;
   for (const Carried& c : bond_links) {
     const auto other = local.find(c.other);
     if (other == local.end()) continue;
     const Index a = local.at(c.anchor), o = other->second;
-    bonds.first.push_back(c.anchor_first ? a : o);
-    bonds.second.push_back(c.anchor_first ? o : a);
+    first.push_back(c.anchor_first ? a : o);
+    second.push_back(c.anchor_first ? o : a);
     taken.push_back(c.at);
   }
-  for (std::size_t k : taken) {
-    bonds.radius.push_back(received.radius[k]);
-    bonds.rest_length.push_back(received.rest_length[k]);
-    bonds.kn.push_back(received.kn[k]);
-    bonds.ks.push_back(received.ks[k]);
-    bonds.normal_strength.push_back(received.normal_strength[k]);
-    bonds.shear_strength.push_back(received.shear_strength[k]);
-    bonds.damping.push_back(received.damping[k]);
-    bonds.normal_force.push_back(received.normal_force[k]);
-    bonds.twist_moment.push_back(received.twist_moment[k]);
-    bonds.stress_ratio.push_back(received.stress_ratio[k]);
-    bonds.break_time.push_back(received.break_time[k]);
-    bonds.shear_force.push_back(received.shear_force[k]);
-    bonds.bend_moment.push_back(received.bend_moment[k]);
-    bonds.broken.push_back(received.broken[k]);
-  }
+  BondStore& bonds = received;  // (its particles are set after keep(), which reorders them too)
+  bonds.first.assign(bonds.radius.size(), 0);
+  bonds.second.assign(bonds.radius.size(), 0);
+  bonds.keep(taken);
+  bonds.first = std::move(first);
+  bonds.second = std::move(second);
   std::vector<Index> same(m);
   std::iota(same.begin(), same.end(), 0);
   bonds.renumber(same);
@@ -595,6 +585,16 @@ bool Engine::find_particle(std::int64_t id, Simulation::ParticleView& out) const
   if (v[0] == 0.0) return false;
   out = Simulation::ParticleView{Vec3(v[1], v[2], v[3]), Vec3(v[4], v[5], v[6]), Vec3(v[7], v[8], v[9]), v[10]};
   return true;
+}
+
+BondStore Engine::owned_bonds() const {
+  BondStore out = bonds_;
+  if (!partitioned()) return out;
+  std::vector<std::size_t> mine;
+  for (std::size_t b = 0; b < bonds_.size(); ++b)
+    if (!is_ghost(static_cast<std::size_t>(bonds_.first[b]))) mine.push_back(b);
+  out.keep(mine);
+  return out;
 }
 
 ParticleStore Engine::owned_particles(std::vector<int>* intact) const {

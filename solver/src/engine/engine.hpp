@@ -238,6 +238,7 @@ class Engine {
   std::size_t count_over_ranks(Count what) const;
   bool find_particle(std::int64_t id, Simulation::ParticleView& out) const;
   ParticleStore owned_particles(std::vector<int>* intact) const;
+  BondStore owned_bonds() const;
   /// What the automatic skin weighs, over every rank.
   struct SkinInputs {
     double particles = 0, listed = 0, touching = 0, travel = 0, rmax = 0;

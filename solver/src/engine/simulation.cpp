@@ -67,6 +67,7 @@ std::size_t Simulation::intact_bonds() const { return engine_->count_over_ranks(
 std::size_t Simulation::bond_count() const { return engine_->count_over_ranks(detail::Engine::Count::bonds); }
 bool Simulation::find_particle(std::int64_t id, ParticleView& out) const { return engine_->find_particle(id, out); }
 ParticleStore Simulation::owned_particles(std::vector<int>* intact) const { return engine_->owned_particles(intact); }
+BondStore Simulation::owned_bonds() const { return engine_->owned_bonds(); }
 void Simulation::sum_tool_triangle_forces() { engine_->sum_tool_triangle_forces(); }
 
 void Simulation::write_state(StateWriter& out) const { engine_->write_state(out); }

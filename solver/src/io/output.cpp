@@ -190,6 +190,30 @@ std::string piece_file(const std::string& name, std::size_t frame, int rank) {
   return name + suffix;
 }
 
+/// A distributed frame as one dataset (NAME_000001.pvtp): the arrays every piece has (name, VTK
+/// type, components; of the points or the cells) and the pieces, one a rank. Returns its name.
+using ArrayList = std::vector<std::tuple<std::string, std::string, int>>;
+std::string write_pieces_summary(const fs::path& dir, const std::string& name, std::size_t frame, int ranks,
+                                 const ArrayList& arrays, bool cell_data) {
+  const std::string data = cell_data ? "PCellData" : "PPointData";
+  std::string xml =
+      "<?xml version=\"1.0\"?>\n"
+      "<VTKFile type=\"PPolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
+      "  <PPolyData GhostLevel=\"0\">\n    <" + data + ">\n";
+  for (const auto& [array, type, components] : arrays)
+    xml += "      <PDataArray type=\"" + type + "\" Name=\"" + array + "\" NumberOfComponents=\"" +
+           std::to_string(components) + "\"/>\n";
+  xml += "    </" + data + ">\n    <PPoints>\n"
+         "      <PDataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"/>\n    </PPoints>\n";
+  for (int q = 0; q < ranks; ++q) xml += "    <Piece Source=\"" + xml_escape(piece_file(name, frame, q)) + "\"/>\n";
+  xml += "  </PPolyData>\n</VTKFile>\n";
+  char suffix[32];
+  std::snprintf(suffix, sizeof suffix, "_%06zu.pvtp", frame);
+  const std::string summary = name + suffix;
+  write_file_atomically(dir / summary, xml);
+  return summary;
+}
+
 void make_output_dir(const fs::path& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
@@ -244,28 +268,13 @@ fs::path ParticleSeriesWriter::write(const ParticleStore& p, double time, const 
   if (ranks_ > 1) {
     ++pieces_written_;
     if (rank_ != 0) return path;
-    // The frame as one dataset: the arrays every piece has, and the pieces.
-    std::vector<std::tuple<std::string, std::string, int>> arrays{{"id", "Int64", 1}, {"radius", "Float64", 1}};
+    ArrayList arrays{{"id", "Int64", 1}, {"radius", "Float64", 1}};
     if (fields_.velocity) arrays.emplace_back("velocity", "Float64", 3);
     if (fields_.angular_velocity) arrays.emplace_back("angular_velocity", "Float64", 3);
     if (fields_.force) arrays.emplace_back("force", "Float64", 3);
     if (fields_.material) arrays.emplace_back("material", "Int32", 1);
     if (intact_bonds) arrays.emplace_back("intact_bonds", "Int32", 1);
-    std::string xml =
-        "<?xml version=\"1.0\"?>\n"
-        "<VTKFile type=\"PPolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
-        "  <PPolyData GhostLevel=\"0\">\n    <PPointData>\n";
-    for (const auto& [array, type, components] : arrays)
-      xml += "      <PDataArray type=\"" + type + "\" Name=\"" + array + "\" NumberOfComponents=\"" +
-             std::to_string(components) + "\"/>\n";
-    xml += "    </PPointData>\n    <PPoints>\n"
-           "      <PDataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"/>\n    </PPoints>\n";
-    for (int q = 0; q < ranks_; ++q) xml += "    <Piece Source=\"" + xml_escape(piece_file(name_, frame, q)) + "\"/>\n";
-    xml += "  </PPolyData>\n</VTKFile>\n";
-    char suffix[32];
-    std::snprintf(suffix, sizeof suffix, "_%06zu.pvtp", frame);
-    const std::string summary = name_ + suffix;
-    write_file_atomically(dir_ / summary, xml);
+    const std::string summary = write_pieces_summary(dir_, name_, frame, ranks_, arrays, /*cell_data=*/false);
     index_.add(time, summary);
     return dir_ / summary;
   }
@@ -288,7 +297,8 @@ BondSeriesWriter::BondSeriesWriter(fs::path dir, std::string name)
 fs::path BondSeriesWriter::write(const ParticleStore& p, const BondStore& bonds, double time,
                                  const PeriodicBox& periodic) {
   const std::size_t nb = bonds.size();
-  const std::string file = frame_file(name_, index_.size());
+  const std::size_t frame = frames();
+  const std::string file = ranks_ > 1 ? piece_file(name_, frame, rank_) : frame_file(name_, frame);
   const fs::path path = dir_ / file;
   // Each bond is a line between its particles' centres, with its own two points,
   // so broken bonds stay where they broke in the picture as the particles move on.
@@ -328,8 +338,23 @@ fs::path BondSeriesWriter::write(const ParticleStore& p, const BondStore& bonds,
   cd->AddArray(scalar_array<vtkDoubleArray>("bend_moment", bend));
   cd->AddArray(scalar_array<vtkDoubleArray>("radius", bonds.radius));
   write_polydata(pd, path, "bond frame");
+  if (ranks_ > 1) {
+    ++pieces_written_;
+    if (rank_ != 0) return path;
+    const ArrayList arrays{{"broken", "Int32", 1},         {"break_time", "Float64", 1}, {"stress_ratio", "Float64", 1},
+                           {"normal_force", "Float64", 1}, {"shear_force", "Float64", 1}, {"twist_moment", "Float64", 1},
+                           {"bend_moment", "Float64", 1},  {"radius", "Float64", 1}};
+    const std::string summary = write_pieces_summary(dir_, name_, frame, ranks_, arrays, /*cell_data=*/true);
+    index_.add(time, summary);
+    return dir_ / summary;
+  }
   index_.add(time, file);
   return path;
+}
+
+void BondSeriesWriter::set_piece(int rank, int ranks) {
+  rank_ = rank;
+  ranks_ = ranks;
 }
 
 // ---------------------------------------------------------------------------
