@@ -150,15 +150,18 @@ local layer_reference = wedge(depth, cohesion)
 -- The snow heaped against the face: the highest grain top within two grains in front of it.
 local normal = { math.sin(alpha), math.cos(alpha) }        -- the face's normal in the x-z plane
 local top = blade_length * math.sin(alpha)
+-- One query for the grains in a box about that band (over MPI ranks one exchange, not one per grain).
 local function heap_height()
   local edge = blade:position()[1]
+  local s = math.sin(alpha)  -- >= 0.5: the rake is 30 to 90 deg
+  local near = sim:particles_in { region = firn.box { min = { edge - (top + D) / s - D, -width, -D },
+                                                      max = { edge + 3 * D / s + D, width, top + D } } }
   local highest = 0
-  for i = 1, sim:particle_count() do
-    local q = sim:particle(i)
-    local x, z = q.position[1], q.position[3]
+  for k = 1, near.count do
+    local x, z, r = near.x[k], near.z[k], near.radius[k]
     local ahead = (x - edge) * normal[1] + z * normal[2]
-    if ahead > -q.radius and ahead < 2 * D + q.radius and z < top and z + q.radius > highest then
-      highest = z + q.radius
+    if ahead > -r and ahead < 2 * D + r and z < top and z + r > highest then
+      highest = z + r
     end
   end
   return highest

@@ -225,6 +225,34 @@ int sim_particle(lua_State* L) {
   return 1;
 }
 
+int sim_particles_in(lua_State* L) {
+  SceneSim& sim = self_sim(L);
+  Args args(L, 2, schema_of("sim:particles_in"));
+  const PackingRegion region = args.region("region");
+  const std::vector<Simulation::ParticleRow> rows = sim.simulation->particles_in(region);
+  const auto n = static_cast<int>(rows.size());
+  lua_createtable(L, 0, 9);
+  lua_pushinteger(L, n);
+  lua_setfield(L, -2, "count");
+  const auto column = [&](const char* name, auto value) {
+    lua_createtable(L, n, 0);
+    for (int k = 0; k < n; ++k) {
+      value(rows[static_cast<std::size_t>(k)]);
+      lua_rawseti(L, -2, k + 1);
+    }
+    lua_setfield(L, -2, name);
+  };
+  column("number", [&](const auto& r) { lua_pushinteger(L, static_cast<lua_Integer>(r.id + 1)); });
+  column("x", [&](const auto& r) { lua_pushnumber(L, r.view.position.x()); });
+  column("y", [&](const auto& r) { lua_pushnumber(L, r.view.position.y()); });
+  column("z", [&](const auto& r) { lua_pushnumber(L, r.view.position.z()); });
+  column("radius", [&](const auto& r) { lua_pushnumber(L, r.view.radius); });
+  column("vx", [&](const auto& r) { lua_pushnumber(L, r.view.velocity.x()); });
+  column("vy", [&](const auto& r) { lua_pushnumber(L, r.view.velocity.y()); });
+  column("vz", [&](const auto& r) { lua_pushnumber(L, r.view.velocity.z()); });
+  return 1;
+}
+
 int sim_time_step(lua_State* L) {
   SceneSim& sim = self_sim(L);
   sim.prepare();  // the contact limit needs the prepared law
@@ -254,6 +282,7 @@ std::vector<Binding> run_methods() {
           {"sim:kinetic_energy", "kinetic_energy", sim_kinetic_energy},
           {"sim:max_speed", "max_speed", sim_max_speed},
           {"sim:particle", "particle", sim_particle},
+          {"sim:particles_in", "particles_in", sim_particles_in},
           {"sim:time_step", "time_step", sim_time_step}};
 }
 

@@ -468,6 +468,12 @@ std::vector<FunctionSchema> build_schema() {
                "State of one particle, numbered from 1 in the order of creation.",
                {key("number", integer, "-", required, at_least(1), "particle number")},
                "{position = {x, y, z}, velocity = {..}, angular_velocity = {..}, radius = r}", true});
+  s.push_back({"sim:particles_in",
+               "The particles whose centre is inside a region, in the order of creation: one query for all of "
+               "them (over MPI ranks one exchange, where sim:particle is one per particle).",
+               {key("region", region, "", required, {}, "a firn.box, firn.cylinder or firn.mesh_region")},
+               "{count = n, number = {..}, x = {..}, y = {..}, z = {..}, radius = {..}, vx = {..}, vy = {..}, "
+               "vz = {..}} (m, m/s; arrays 1 to n)"});
   s.push_back({"sim:time_step",
                "The time step and its limits.",
                {},

@@ -173,6 +173,13 @@ class Simulation {
   };
   /// Particle `id` from the rank that owns it; false when no rank holds it (removed).
   bool find_particle(std::int64_t id, ParticleView& out) const;
+  /// Every particle whose centre is in `region`, from every rank, ordered by id: one exchange
+  /// for all of them (a scene's measurement over many particles; not one find_particle each).
+  struct ParticleRow {
+    std::int64_t id;
+    ParticleView view;
+  };
+  std::vector<ParticleRow> particles_in(const PackingRegion& region) const;
   /// This rank's own particles (no ghosts), and with `intact` each one's intact bonds.
   ParticleStore owned_particles(std::vector<int>* intact = nullptr) const;
   /// The bonds whose first particle this rank owns (their indices are particles()', ghosts

@@ -597,6 +597,42 @@ BondStore Engine::owned_bonds() const {
   return out;
 }
 
+std::vector<Simulation::ParticleRow> Engine::particles_in(const PackingRegion& region) const {
+  const ParticleStore& p = particles_;
+  std::vector<Simulation::ParticleRow> rows;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!is_ghost(i) && region.contains_sphere(p.position[i], 0.0))
+      rows.push_back({p.id[i], {p.position[i], p.velocity[i], p.angular_velocity[i], p.radius[i]}});
+  if (partitioned()) {  // every rank's rows to every rank
+    std::vector<char> mine;
+    Bytes b{mine};
+    for (const auto& row : rows) {
+      b.put(row.id);
+      b.put(row.view.position);
+      b.put(row.view.velocity);
+      b.put(row.view.angular_velocity);
+      b.put(row.view.radius);
+    }
+    const std::vector<std::vector<char>> all =
+        dist_->comm->exchange(std::vector<std::vector<char>>(static_cast<std::size_t>(dist_->ranks), mine));
+    rows.clear();
+    for (const auto& bytes : all) {
+      Reader r{bytes};
+      while (!r.done()) {
+        Simulation::ParticleRow row;
+        row.id = r.get<std::int64_t>();
+        row.view.position = r.vec();
+        row.view.velocity = r.vec();
+        row.view.angular_velocity = r.vec();
+        row.view.radius = r.get<double>();
+        rows.push_back(row);
+      }
+    }
+  }
+  std::sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
+  return rows;
+}
+
 ParticleStore Engine::owned_particles(std::vector<int>* intact) const {
   const ParticleStore& p = particles_;
   std::vector<int> counts;

@@ -237,6 +237,7 @@ class Engine {
   enum class Count { particles, contacts, intact_bonds, bonds };
   std::size_t count_over_ranks(Count what) const;
   bool find_particle(std::int64_t id, Simulation::ParticleView& out) const;
+  std::vector<Simulation::ParticleRow> particles_in(const PackingRegion& region) const;
   ParticleStore owned_particles(std::vector<int>* intact) const;
   BondStore owned_bonds() const;
   /// What the automatic skin weighs, over every rank.

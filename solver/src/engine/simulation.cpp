@@ -66,6 +66,9 @@ std::size_t Simulation::contact_count() const { return engine_->count_over_ranks
 std::size_t Simulation::intact_bonds() const { return engine_->count_over_ranks(detail::Engine::Count::intact_bonds); }
 std::size_t Simulation::bond_count() const { return engine_->count_over_ranks(detail::Engine::Count::bonds); }
 bool Simulation::find_particle(std::int64_t id, ParticleView& out) const { return engine_->find_particle(id, out); }
+std::vector<Simulation::ParticleRow> Simulation::particles_in(const PackingRegion& region) const {
+  return engine_->particles_in(region);
+}
 ParticleStore Simulation::owned_particles(std::vector<int>* intact) const { return engine_->owned_particles(intact); }
 BondStore Simulation::owned_bonds() const { return engine_->owned_bonds(); }
 void Simulation::sum_tool_triangle_forces() { engine_->sum_tool_triangle_forces(); }
