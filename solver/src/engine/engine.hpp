@@ -13,7 +13,8 @@
 //   domain.cpp         the domain and the sinks: periodic wrapping, removal, their checks
 //   insertion.cpp      built-in insertion: its events between steps and where the spheres go
 //   state_io.cpp       the checkpoint's bytes (write_state, read_state)
-//   distributed.cpp    a run over MPI ranks: the build that moves particles, the halo phase
+//   distributed.cpp    a run over MPI ranks: the list build that moves particles between them
+//   ranks.cpp          the halo phase, and the sums and queries over the ranks
 #include <firn/simulation.hpp>
 
 #include <chrono>
