@@ -1,6 +1,7 @@
 #pragma once
-// A distributed run's share of the engine (distributed.cpp): which rank owns each local particle,
-// the order every rank keeps its particles in, and the halo's send and receive lists.
+// A distributed run's share of the engine (distributed.cpp, ranks.cpp): which rank owns each
+// local particle, the order every rank keeps its particles in, and the halo's send and receive
+// lists.
 //
 // Each rank holds the particles it owns and ghosts: copies of the particles other ranks own
 // within reach (2 rmax or the longest bond, plus the skin) of its box. Ghosts are not integrated

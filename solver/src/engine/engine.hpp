@@ -232,7 +232,7 @@ class Engine {
   /// Bonds made since the start (the same on every rank: made before the split). A rank drops a
   /// broken bond whose particles have gone to different ranks, so the total is counted here.
   std::size_t bonds_made_ = 0;
-  // The API's counts and look-ups over the ranks (distributed.cpp).
+  // The API's counts and look-ups over the ranks (ranks.cpp).
   int dist_rank() const;
   int dist_ranks() const;
   enum class Count { particles, contacts, intact_bonds, bonds };
