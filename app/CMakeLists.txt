@@ -24,7 +24,7 @@ add_custom_target(firn_commit BYPRODUCTS ${FIRN_COMMIT_HEADER}
 add_dependencies(firn_scene firn_commit)
 target_include_directories(firn_scene PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_definitions(firn_scene PRIVATE FIRN_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
-  FIRN_BUILD_OPTIONS="FIRN_OPENMP=${FIRN_OPENMP} FIRN_NATIVE=${FIRN_NATIVE}")
+  FIRN_BUILD_OPTIONS="FIRN_OPENMP=${FIRN_OPENMP} FIRN_NATIVE=${FIRN_NATIVE} FIRN_MPI=${FIRN_HAVE_MPI}")
 
 add_executable(firn main.cpp sweep.cpp child_runs.cpp calibrate.cpp ranks.cpp)
 target_link_libraries(firn PRIVATE firn_scene CLI11::CLI11)

@@ -92,7 +92,8 @@ void print_info(firn::PluginRegistry& registry) {
   const firn::BuildInfo b = firn::build_info();
   std::cout << "firn " << b.version << "\n"
             << "build: OpenMP " << (b.openmp ? "on (" + std::to_string(b.max_threads) + " threads)" : "off")
-            << ", " << b.compiler << ", lane loops " << b.lane_loops << "\n"
+            << ", " << b.compiler << ", lane loops " << b.lane_loops << ", MPI "
+            << (firn::built_with_mpi() ? "on (mpirun splits firn run)" : "off") << "\n"
             << "plugin search directories, in order (FIRN_PLUGIN_PATH first):\n";
   for (const auto& dir : registry.search_dirs()) {
     std::error_code error;
