@@ -142,24 +142,23 @@ void Engine::distribute(bool sort_due, const std::vector<std::uint8_t>& leaving)
     return hs > 0 && std::any_of(h, h + hs, [](double v) { return v != 0.0; });
   };
   const auto anchor_of = [&](Index a, Index b) { return p.id[static_cast<std::size_t>(a)] < p.id[static_cast<std::size_t>(b)] ? a : b; };
-  std::vector<std::size_t> pair_start(n + 1, 0), bond_start(n + 1, 0);
-  std::vector<std::size_t> pairs_at, bonds_at;
-  const bool history_ok = pair_history_.size() == neighbors_.first.size() * hs && hs > 0;
+  // By anchor (group_by_particle): particle i's are pairs_at[pair_start[i] .. pair_start[i + 1]).
+  std::vector<std::size_t> pair_start, bond_start, pairs_at, bonds_at;
   {
-    std::vector<std::size_t> live_pairs;
-    if (history_ok)
+    std::vector<std::size_t> live_pairs, slot;
+    if (pair_history_.size() == neighbors_.first.size() * hs && hs > 0)
       for (std::size_t k = 0; k < neighbors_.first.size(); ++k)
         if (live(k)) live_pairs.push_back(k);
-    for (std::size_t k : live_pairs) ++pair_start[static_cast<std::size_t>(anchor_of(neighbors_.first[k], neighbors_.second[k])) + 1];
-    for (std::size_t b = 0; b < bonds_.size(); ++b) ++bond_start[static_cast<std::size_t>(anchor_of(bonds_.first[b], bonds_.second[b])) + 1];
-    std::partial_sum(pair_start.begin(), pair_start.end(), pair_start.begin());
-    std::partial_sum(bond_start.begin(), bond_start.end(), bond_start.begin());
-    pairs_at.resize(pair_start[n]);
-    bonds_at.resize(bond_start[n]);
-    std::vector<std::size_t> fill(pair_start.begin(), pair_start.end() - 1);
-    for (std::size_t k : live_pairs) pairs_at[fill[static_cast<std::size_t>(anchor_of(neighbors_.first[k], neighbors_.second[k]))]++] = k;
-    fill.assign(bond_start.begin(), bond_start.end() - 1);
-    for (std::size_t b = 0; b < bonds_.size(); ++b) bonds_at[fill[static_cast<std::size_t>(anchor_of(bonds_.first[b], bonds_.second[b]))]++] = b;
+    std::vector<Index> anchor;
+    for (std::size_t k : live_pairs) anchor.push_back(anchor_of(neighbors_.first[k], neighbors_.second[k]));
+    group_by_particle(n, anchor, pair_start, &slot);
+    pairs_at.resize(live_pairs.size());
+    for (std::size_t j = 0; j < live_pairs.size(); ++j) pairs_at[slot[j]] = live_pairs[j];
+    anchor.clear();
+    for (std::size_t b = 0; b < bonds_.size(); ++b) anchor.push_back(anchor_of(bonds_.first[b], bonds_.second[b]));
+    group_by_particle(n, anchor, bond_start, &slot);
+    bonds_at.resize(bonds_.size());
+    for (std::size_t b = 0; b < bonds_.size(); ++b) bonds_at[slot[b]] = b;
   }
 
   // Each particle's contacts with each tool (its owner's only: ghosts have none).
@@ -183,6 +182,12 @@ void Engine::distribute(bool sort_due, const std::vector<std::uint8_t>& leaving)
       if (q != owner && d.partition.distance2(q, p.position[i], periodic_or_null()) < halo2) dests.push_back(q);
     for (int q : dests) {
       Bytes b{out[static_cast<std::size_t>(q)]};
+      // A contact's or bond's other particle (by id) and whether i is its first.
+      const auto put_partner = [&](const std::vector<Index>& first, const std::vector<Index>& second, std::size_t k) {
+        const bool is_first = static_cast<std::size_t>(first[k]) == i;
+        b.put(p.id[static_cast<std::size_t>(is_first ? second[k] : first[k])]);
+        b.put(static_cast<std::uint8_t>(is_first));
+      };
       b.put(static_cast<std::int32_t>(owner));
       b.put(static_cast<std::int32_t>(dests.size()));
       for (int r : dests) b.put(static_cast<std::int32_t>(r));
@@ -202,19 +207,13 @@ void Engine::distribute(bool sort_due, const std::vector<std::uint8_t>& leaving)
       for (std::size_t w = 0; w < nw; ++w) b.put(wall_history_[w].data() + i * hs, hs);
       b.put(static_cast<std::int32_t>(pair_start[i + 1] - pair_start[i]));
       for (std::size_t s = pair_start[i]; s < pair_start[i + 1]; ++s) {
-        const std::size_t k = pairs_at[s];
-        const bool first = static_cast<std::size_t>(neighbors_.first[k]) == i;
-        b.put(p.id[static_cast<std::size_t>(first ? neighbors_.second[k] : neighbors_.first[k])]);
-        b.put(static_cast<std::uint8_t>(first));
-        b.put(&pair_history_[k * hs], hs);
+        put_partner(neighbors_.first, neighbors_.second, pairs_at[s]);
+        b.put(&pair_history_[pairs_at[s] * hs], hs);
       }
       b.put(static_cast<std::int32_t>(bond_start[i + 1] - bond_start[i]));
       for (std::size_t s = bond_start[i]; s < bond_start[i + 1]; ++s) {
-        const std::size_t k = bonds_at[s];
-        const bool first = static_cast<std::size_t>(bonds_.first[k]) == i;
-        b.put(p.id[static_cast<std::size_t>(first ? bonds_.second[k] : bonds_.first[k])]);
-        b.put(static_cast<std::uint8_t>(first));
-        put_bond(b, bonds_, k);
+        put_partner(bonds_.first, bonds_.second, bonds_at[s]);
+        put_bond(b, bonds_, bonds_at[s]);
       }
       for (std::size_t k = 0; k < tools_.size(); ++k) {  // to the owner only
         const std::int64_t c = q == owner ? tool_slot[k][i] : -1;
@@ -222,7 +221,12 @@ void Engine::distribute(bool sort_due, const std::vector<std::uint8_t>& leaving)
         const std::size_t contacts = st ? st->contacts.size() : 0;
         b.put(static_cast<std::int32_t>(contacts));
         for (std::size_t m = 0; m < contacts; ++m) {
-          b.put(st->contacts[m]);
+          const MeshContact& mc = st->contacts[m];
+          b.put(static_cast<std::int64_t>(mc.triangle));
+          b.put(mc.feature);
+          b.put(mc.point);
+          b.put(mc.normal);
+          b.put(mc.overlap);
           b.put(st->history.data() + m * hs, hs);
         }
       }
@@ -299,7 +303,12 @@ void Engine::distribute(bool sort_due, const std::vector<std::uint8_t>& leaving)
         st.contacts.resize(static_cast<std::size_t>(contacts));
         st.history.resize(static_cast<std::size_t>(contacts) * hs);
         for (int m = 0; m < contacts; ++m) {
-          st.contacts[static_cast<std::size_t>(m)] = r.get<MeshContact>();
+          MeshContact& mc = st.contacts[static_cast<std::size_t>(m)];
+          mc.triangle = static_cast<Index>(r.get<std::int64_t>());
+          mc.feature = r.get<std::int64_t>();
+          mc.point = r.vec();
+          mc.normal = r.vec();
+          mc.overlap = r.get<double>();
           r.get(st.history.data() + static_cast<std::size_t>(m) * hs, hs);
         }
       }

@@ -56,6 +56,8 @@ class Engine {
   const double* pair_history(std::size_t k) const;
   double kinetic_energy() const;
   double max_speed() const;
+  /// The fastest of the particles this rank holds (max_speed() is over the ranks), m/s.
+  double local_max_speed() const;
   void write_state(StateWriter& out) const;
   void read_state(StateReader& in);
 
@@ -246,6 +248,11 @@ class Engine {
     double particles = 0, listed = 0, touching = 0, travel = 0, rmax = 0;
   };
   SkinInputs skin_inputs() const;
+  /// This rank's listed pairs whose first particle it owns, and how many of them touch.
+  struct OwnedPairs {
+    std::size_t listed = 0, touching = 0;
+  };
+  OwnedPairs owned_pairs() const;
 
   SimulationConfig config_;
   ParticleStore particles_;

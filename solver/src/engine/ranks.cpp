@@ -87,14 +87,8 @@ std::size_t Engine::count_over_ranks(Count what) const {
   std::uint64_t n = 0;
   switch (what) {
     case Count::particles: n = dist_->owned; break;
-    case Count::contacts:
-      // Each pair by the owner of its first particle; the wall candidates are the owners' only.
-      for (std::size_t k = 0; k < neighbors_.first.size(); ++k) {
-        const auto i = static_cast<std::size_t>(neighbors_.first[k]), j = static_cast<std::size_t>(neighbors_.second[k]);
-        const double reach = p.radius[i] + p.radius[j];
-        n += !is_ghost(i) && (p.position[j] - p.position[i]).squaredNorm() < reach * reach;
-      }
-      n += stats_.wall_touching + stats_.tool_touching;
+    case Count::contacts:  // (the wall and tool candidates are the owners' only)
+      n = owned_pairs().touching + stats_.wall_touching + stats_.tool_touching;
       break;
     case Count::bonds: return bonds_made_;
     case Count::intact_bonds:
@@ -188,6 +182,21 @@ ParticleStore Engine::owned_particles(std::vector<int>* intact) const {
   return out;
 }
 
+Engine::OwnedPairs Engine::owned_pairs() const {
+  // Each pair by the owner of its first particle, and touching counted from the positions (every
+  // rank count then counts the same).
+  const ParticleStore& p = particles_;
+  OwnedPairs out;
+  for (std::size_t k = 0; k < neighbors_.first.size(); ++k) {
+    const auto i = static_cast<std::size_t>(neighbors_.first[k]), j = static_cast<std::size_t>(neighbors_.second[k]);
+    if (is_ghost(i)) continue;
+    ++out.listed;
+    const double reach = p.radius[i] + p.radius[j];
+    out.touching += (p.position[j] - p.position[i]).squaredNorm() < reach * reach;
+  }
+  return out;
+}
+
 Engine::SkinInputs Engine::skin_inputs() const {
   const ParticleStore& p = particles_;
   SkinInputs in;
@@ -199,32 +208,18 @@ Engine::SkinInputs Engine::skin_inputs() const {
     in.rmax = p.size() > 0 ? *std::max_element(p.radius.begin(), p.radius.end()) : 0.0;
     return in;
   }
-  // Over the ranks: each pair counted by the owner of its first particle, and touching counted
-  // from the positions (every rank count then counts the same).
-  double counts[3] = {0.0, 0.0, 0.0};
-  for (std::size_t i = 0; i < p.size(); ++i) counts[0] += !is_ghost(i);
-  for (std::size_t k = 0; k < neighbors_.first.size(); ++k) {
-    const auto i = static_cast<std::size_t>(neighbors_.first[k]), j = static_cast<std::size_t>(neighbors_.second[k]);
-    if (is_ghost(i)) continue;
-    counts[1] += 1.0;
-    const double reach = p.radius[i] + p.radius[j];
-    counts[2] += (p.position[j] - p.position[i]).squaredNorm() < reach * reach;
-  }
+  // Over the ranks. A ghost moved as far as its owner's particle and has its radius, so the
+  // largest over what each rank holds is the largest over all.
+  const OwnedPairs pairs = owned_pairs();
+  double counts[3] = {static_cast<double>(dist_->owned), static_cast<double>(pairs.listed),
+                      static_cast<double>(pairs.touching)};
   dist_->comm->sum(counts, 3);
-  const std::vector<Vec3>& built_at = neighbors_.built_at();
-  double far[2] = {0.0, 0.0};
-  for (std::size_t i = 0; i < std::min(p.size(), built_at.size()); ++i) {
-    if (is_ghost(i)) continue;
-    far[0] = std::max(far[0], (p.position[i] - built_at[i]).squaredNorm());
-    far[1] = std::max(far[1], p.radius[i]);
-  }
+  double far[2] = {largest_travel(), p.size() > 0 ? *std::max_element(p.radius.begin(), p.radius.end()) : 0.0};
   dist_->comm->max(far, 2);
   in.particles = counts[0];
   in.listed = counts[1];
   in.touching = counts[2];
-  in.travel = std::sqrt(far[0]);
-  for (double travel : wall_travel_) in.travel = std::max(in.travel, travel);
-  for (const ToolCandidates& tc : tool_candidates_) in.travel = std::max(in.travel, tc.travel);
+  in.travel = far[0];
   in.rmax = far[1];
   return in;
 }

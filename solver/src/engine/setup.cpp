@@ -176,9 +176,7 @@ TimeStepReport Engine::time_step_report() const {
     }
     // This rank's particles only: a report must not wait for the other ranks (a failing rank
     // writes one alone); the step itself is chosen once, before the particles are split.
-    double v2 = 0.0;
-    for (const auto& v : p.velocity) v2 = std::max(v2, v.squaredNorm());
-    speed = std::max(std::sqrt(v2), p.size() > 0 ? std::sqrt(2.0 * g * (hi - lo)) : 0.0);
+    speed = std::max(local_max_speed(), p.size() > 0 ? std::sqrt(2.0 * g * (hi - lo)) : 0.0);
     for (const Insertion& insertion : insertions_) speed = std::max(speed, insertion.velocity.norm());
     for (const auto& w : walls_) speed = std::max(speed, w.velocity.norm());
     for (const auto& t : tools_) speed = std::max(speed, t.top_speed(time_));
@@ -345,11 +343,16 @@ double Engine::kinetic_energy() const {
   return e;
 }
 
-double Engine::max_speed() const {
+double Engine::local_max_speed() const {
   double v2 = 0.0;
   for (const auto& v : particles_.velocity) v2 = std::max(v2, v.squaredNorm());  // (ghosts' are their owners')
-  if (partitioned()) dist_->comm->max(&v2, 1);
   return std::sqrt(v2);
+}
+
+double Engine::max_speed() const {
+  double v = local_max_speed();
+  if (partitioned()) dist_->comm->max(&v, 1);
+  return v;
 }
 
 void Engine::check_start_overlaps(std::int64_t first_id) const {

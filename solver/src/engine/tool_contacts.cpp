@@ -180,12 +180,10 @@ void Engine::tool_pass_in_team() {
           const double lever = p.radius[i] - wc.overlap;
           const Vec3 rolling = res.rolling_torque + lever * wc.normal.cross(res.force);
           const Vec3 point = p.position[i] - lever * wc.normal;
+          const Vec3 torque = (point - pivot).cross(res.force) + rolling;
           tool.force -= res.force;
-          tool.torque -= (point - pivot).cross(res.force) + rolling;
-          if (partitioned()) {
-            const Vec3 torque = (point - pivot).cross(res.force) + rolling;
-            tool_terms_.push_back(ToolTerm{k, -res.force, -torque});
-          }
+          tool.torque -= torque;
+          if (partitioned()) tool_terms_.push_back(ToolTerm{k, -res.force, -torque});
           if (tool.track_triangle_forces) tool.triangle_force_sum[static_cast<std::size_t>(mc.triangle)] -= res.force;
         }
       }
