@@ -118,6 +118,8 @@ struct SceneSim {
   Index material_id(int scene_material);
   /// Index in the particle store of particle `number` (1-based, creation order).
   Index particle_index(std::int64_t number);
+  /// Throws ArgError when no particle was ever given `number` (1 to the count made).
+  void check_particle_number(std::int64_t number) const;
   std::filesystem::path output_dir() const;
   /// The simulated time events are scheduled from: the real time, or the planned one in check mode.
   double now() const;

@@ -210,9 +210,7 @@ int sim_particle(lua_State* L) {
   if (sim.simulation->ranks() > 1 || sim.context.options.communicator) {
     // Split over ranks: the owner's values, on every rank.
     Simulation::ParticleView v;
-    const std::int64_t last = sim.simulation->particles().next_id;
-    if (number < 1 || number > last)
-      throw ArgError("there is no particle " + std::to_string(number) + " (particles are 1 to " + std::to_string(last) + ")");
+    sim.check_particle_number(number);
     if (!sim.simulation->find_particle(number - 1, v))
       throw ArgError("particle " + std::to_string(number) + " no longer exists (removed)");
     push_particle(L, {v.position, v.velocity, v.angular_velocity, v.radius});

@@ -204,26 +204,22 @@ void fire_due_events(SceneSim& sim) {
       output.writer = std::make_unique<io::ParticleSeriesWriter>(prepared_output_dir(sim), "particles", output.fields);
       output.writer->set_piece(s.rank(), s.ranks());
     }
-    if (sim.context.options.communicator) {
-      // Split over ranks: each writes its own particles, and the bonds whose first particle it owns.
-      const bool bonded = s.bond_count() > 0;  // (over the ranks: every rank writes its piece of the frame)
-      std::vector<int> intact;
-      const ParticleStore mine = s.owned_particles(bonded ? &intact : nullptr);
-      output.writer->write(mine, now, bonded ? &intact : nullptr);
-      if (bonded) {
-        if (!output.bond_writer) {
-          output.bond_writer = std::make_unique<io::BondSeriesWriter>(prepared_output_dir(sim), "bonds");
-          output.bond_writer->set_piece(s.rank(), s.ranks());
-        }
-        output.bond_writer->write(s.particles(), s.owned_bonds(), now, s.config().domain.periodic_box());
+    // Split over ranks, each rank writes its own particles and the bonds whose first particle it
+    // owns (bond_count is the same on every rank: each writes its piece of every frame).
+    const bool split = sim.context.options.communicator != nullptr;
+    const bool bonded = s.bond_count() > 0;
+    std::vector<int> intact;
+    ParticleStore mine;
+    if (split) mine = s.owned_particles(bonded ? &intact : nullptr);
+    else if (bonded) intact = s.intact_bond_count();
+    output.writer->write(split ? mine : s.particles(), now, bonded ? &intact : nullptr);
+    if (bonded) {
+      if (!output.bond_writer) {
+        output.bond_writer = std::make_unique<io::BondSeriesWriter>(prepared_output_dir(sim), "bonds");
+        output.bond_writer->set_piece(s.rank(), s.ranks());
       }
-    } else if (s.bonds().size() > 0) {
-      const std::vector<int> intact = s.intact_bond_count();
-      output.writer->write(s.particles(), now, &intact);
-      if (!output.bond_writer) output.bond_writer = std::make_unique<io::BondSeriesWriter>(prepared_output_dir(sim), "bonds");
-      output.bond_writer->write(s.particles(), s.bonds(), now, s.config().domain.periodic_box());
-    } else {
-      output.writer->write(s.particles(), now);
+      const BondStore own = split ? s.owned_bonds() : BondStore{};
+      output.bond_writer->write(s.particles(), split ? own : s.bonds(), now, s.config().domain.periodic_box());
     }
     auto& tools = sim.simulation->tools();
     output.tool_writers.resize(tools.size());

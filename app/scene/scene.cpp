@@ -35,11 +35,15 @@ Index SceneSim::material_id(int scene_material) {
   return material_ids[k];
 }
 
+void SceneSim::check_particle_number(std::int64_t number) const {
+  const std::int64_t last = simulation->particles().next_id;
+  if (number < 1 || number > last)
+    throw ArgError("there is no particle " + std::to_string(number) + " (particles are 1 to " + std::to_string(last) + ")");
+}
+
 Index SceneSim::particle_index(std::int64_t number) {
   const ParticleStore& p = simulation->particles();
-  if (number < 1 || number > p.next_id)
-    throw ArgError("there is no particle " + std::to_string(number) + " (particles are 1 to " +
-                   std::to_string(p.next_id) + ")");
+  check_particle_number(number);
   const std::int64_t id = number - 1;
   const auto k = static_cast<std::size_t>(id);
   // The solver re-sorts particles for locality; ids stay, indices change.
