@@ -5,13 +5,7 @@
 local earth = require "lib.earth_pressure"
 local rad = math.rad
 
-local function check(name, got, want, tolerance)
-  local difference = math.abs(got - want) / math.max(math.abs(want), 1e-300)
-  print(("check %s: %.12g, want %.12g, relative difference %.3g"):format(name, got, want, difference))
-  if not (difference <= tolerance) then
-    error(("%s: got %.12g, want %.12g (relative difference %.3g > %.3g)"):format(name, got, want, difference, tolerance))
-  end
-end
+local check = require "lib.check"
 
 local gamma, d = 3924.0, 0.2
 for _, phi_deg in ipairs { 20, 30, 40 } do

@@ -2,13 +2,7 @@
 -- for n = 0.5, 1 and 2 at small sinkage, Bekker's closed form there for n = 1, the compaction
 -- resistance, and the refusal of a wheel that sinks to its axle. Any miss is an error (exit 1).
 local terra = require "lib.terramechanics"
-local function check(name, got, want, tolerance)
-  local difference = math.abs(got - want) / math.abs(want)
-  print(("check %s: %.9g, want %.9g, relative difference %.3g"):format(name, got, want, difference))
-  if not (difference <= tolerance) then
-    error(("%s: got %.9g, want %.9g (relative difference %.3g > %.3g)"):format(name, got, want, difference, tolerance))
-  end
-end
+local check = require "lib.check"
 local r, b = 0.3, 0.2
 -- n = 1: W = b k R^2 (theta0 / 2 - sin(2 theta0) / 4).
 local k1, z = 2e5, 0.05
