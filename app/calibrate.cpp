@@ -72,6 +72,11 @@ struct Point {
   double sigma = 0.0;  ///< se with the print resolution: what the root finder gets
 };
 
+/// How a run's record names its scene: the absolute, normalised path.
+std::string scene_key(const fs::path& scene) { return fs::weakly_canonical(fs::absolute(scene)).lexically_normal().string(); }
+/// A scene recorded by a relative path that does not resolve from here: its file name only.
+std::string moved_scene_key(const fs::path& scene) { return "(moved) " + scene.filename().string(); }
+
 /// A finished run found in the folder.
 struct Record {
   int number = 0;
@@ -102,6 +107,13 @@ std::map<std::vector<std::string>, Record> read_records(const fs::path& dir, std
     }
     if (key.empty() || record.exit_status < 0) continue;
     taken.insert(record.number);
+    if (key.size() > 1) {
+      // The scene as an absolute path, so that a calibration resumed from another folder finds
+      // its runs; a scene recorded relative to a folder not known here (an older record) is
+      // matched by its file name.
+      const fs::path scene = key[1];
+      key[1] = scene.is_absolute() || fs::exists(scene) ? scene_key(scene) : moved_scene_key(scene);
+    }
     const auto found = records.find(key);
     // The same run twice (copied folders): the passed one, then the lower number.
     if (found == records.end() || (found->second.exit_status != 0 && record.exit_status == 0) ||
@@ -344,10 +356,15 @@ int run_calibrate(const CalibrateOptions& o, std::ostream& out) {
         run.point = p.number;
         run.x_text = p.x_text;
         run.seed = seed;
-        run.key = {"run", o.scene.string(), "--set", o.param + "=" + p.x_text};
+        run.key = {"run", scene_key(o.scene), "--set", o.param + "=" + p.x_text};
         if (seed > 0) run.key.insert(run.key.end(), {"--set", o.seed_param + "=" + std::to_string(seed)});
         run.key.insert(run.key.end(), fixed_args.begin(), fixed_args.end());
-        const auto record = records.find(run.key);
+        auto record = records.find(run.key);
+        if (record == records.end()) {
+          auto by_name = run.key;
+          by_name[1] = moved_scene_key(o.scene);
+          record = records.find(by_name);
+        }
         if (record != records.end() && record->second.exit_status == 0) {
           run.number = record->second.number;
           run.dir = dir / run_dir_name(run.number, run.number);

@@ -90,6 +90,16 @@ case $case in
       expect "\(2 new, $((runs - 2)) reused"
       [ "$(grep -c ' done in ' <<<"$out")" = 2 ] || fail "not 2 runs ran again"
       [ "$(field value)" = "$value" ] || fail "found $(field value), not $value"
+      # Resumed from another folder with the scene by another path, and with a record that names
+      # its scene relative to a folder unknown here (as older records did): every run reused.
+      sed -i "s|^arg $scene\$|arg elsewhere/calibrate_analytic.lua|" run_001/calibrate_run.txt
+      grep -qx "arg elsewhere/calibrate_analytic.lua" run_001/calibrate_run.txt || fail "run_001's record names no scene"
+      here=$PWD
+      cd "$src/tests" || exit 1
+      calibrate 0 scenes/calibrate_analytic.lua "${args[@]:1:15}" --out "$here"
+      cd "$here" || exit 1
+      expect "\(0 new, $runs reused from an earlier calibration\)"
+      [ "$(field value)" = "$value" ] || fail "resumed from elsewhere, found $(field value), not $value"
       # Another target in the same folder reuses the runs it shares (the ends at least).
       calibrate 0 "$scene" --param x --range 0,4 --target value=30 --set noise=0.5 --seeds 8 --jobs 2 --threads 1 \
         --no-plot --out .
