@@ -44,12 +44,16 @@ namespace {
 
 constexpr int exit_scene_failed = 1;
 constexpr int exit_bad_usage = 2;
-constexpr int exit_interrupted = 130;  // as a shell reports a process stopped by SIGINT
-constexpr int exit_terminated = 143;   // by SIGTERM
+// An interrupted run exits as a shell reports a process stopped by its signal: 128 + the signal
+// (SIGINT 130, SIGTERM 143, SIGUSR1 138).
+int exit_status_of(int signal) { return 128 + (signal > 0 ? signal : SIGINT); }
+const char* signal_prefix(int signal) {
+  return signal == SIGTERM ? "SIGTERM: " : signal == SIGUSR1 ? "SIGUSR1: " : "";
+}
 
-// SIGINT or SIGTERM (what batch systems send at a time limit) asks the run to write a
-// checkpoint and stop, and stops the scene's Lua code (an endless loop); a second one
-// stops at once.
+// SIGINT, SIGTERM (what batch systems send at a time limit) or SIGUSR1 (which mpirun passes on
+// to every rank; SIGINT and SIGTERM it turns into a kill) asks the run to write a checkpoint and
+// stop, and stops the scene's Lua code (an endless loop); a second one stops at once.
 std::atomic<bool> interrupt_requested{false};
 std::atomic<int> interrupt_signal{0};
 extern "C" void on_interrupt(int signal) {
@@ -430,10 +434,10 @@ int run_scene_recorded(firn::scene::SceneOptions options, firn::PluginRegistry& 
   try {
     firn::scene::run_scene(options, registry);
   } catch (const firn::scene::Interrupted& e) {
-    const bool term = interrupt_signal.load() == SIGTERM;
-    std::cerr << "firn: " << (term ? "SIGTERM: " : "") << e.what() << std::endl;
-    status = term ? exit_terminated : exit_interrupted, state = "interrupted";
-    reason = (term ? "SIGTERM: " : "") + std::string(e.what());
+    const int signal = interrupt_signal.load();
+    std::cerr << "firn: " << signal_prefix(signal) << e.what() << std::endl;
+    status = exit_status_of(signal), state = "interrupted";
+    reason = signal_prefix(signal) + std::string(e.what());
   } catch (const firn::scene::BadUsage& e) {
     std::cerr << "firn: " << e.what() << std::endl;
     status = exit_bad_usage, state = "bad_usage", reason = e.what();
@@ -459,8 +463,10 @@ int run_scene_recorded(firn::scene::SceneOptions options, firn::PluginRegistry& 
     if (status == 0) status = exit_scene_failed;
   }
   if (!stdout_written() && status == 0) status = exit_scene_failed;
-  // Over MPI ranks a failed run ends the others too (they may be waiting for this rank).
-  if (status != 0 && options.communicator && options.communicator->size() > 1) options.communicator->abort(status);
+  // Over MPI ranks a failed run ends the others too (they may be waiting for this rank); an
+  // interrupted one stopped on every rank at the same step.
+  if (status != 0 && state != "interrupted" && options.communicator && options.communicator->size() > 1)
+    options.communicator->abort(status);
   return status;
 }
 
@@ -609,25 +615,16 @@ int main(int argc, char** argv) {
   options.checkpoint_minutes = command.checkpoint_minutes;
   options.resume = command.resume;
   options.interrupt = &interrupt_requested;
+  options.interrupt_signal = &interrupt_signal;
   if (options.check_only) return check_scene(options, registry);
+  for (int signal : {SIGINT, SIGTERM, SIGUSR1}) std::signal(signal, on_interrupt);
   options.verbose = command.verbose;
   if (ranks) {
-    // Over MPI ranks: no checkpoints yet, so Ctrl-C and SIGTERM end the job as mpirun ends it.
-    if (!options.resume.empty()) {
-      if (ranks->rank() == 0)
-        std::cerr << "firn: --resume: a run over MPI ranks writes no checkpoint yet, so none can be resumed; "
-                     "resume it as one process (without mpirun)" << std::endl;
-      return exit_bad_usage;
-    }
     options.communicator = ranks;
-    options.checkpoint_minutes = 0.0;
-    if (ranks->rank() != 0) return firn::app::run_scene_on_other_rank(options, registry);
+    if (ranks->rank() != 0) return firn::app::run_scene_on_other_rank(options, registry, exit_status_of);
     std::cerr << "firn: " << ranks->size() << " MPI rank" << (ranks->size() == 1 ? "" : "s") << " x "
               << (options.threads > 0 ? options.threads : firn::build_info().max_threads)
-              << " thread(s); no checkpoints over MPI yet" << std::endl;
-  } else {
-    std::signal(SIGINT, on_interrupt);
-    std::signal(SIGTERM, on_interrupt);
+              << " thread(s); SIGUSR1 to mpirun (or SIGTERM to the ranks) checkpoints and stops" << std::endl;
   }
   return run_scene_recorded(options, registry, command.overwrite, command.quiet,
                             std::vector<std::string>(argv, argv + argc));

@@ -33,7 +33,7 @@ int share_go_ahead(Communicator& ranks, int status) {
   return status;
 }
 
-int run_scene_on_other_rank(scene::SceneOptions options, PluginRegistry& plugins) {
+int run_scene_on_other_rank(scene::SceneOptions options, PluginRegistry& plugins, int (*exit_status)(int signal)) {
   static NullBuffer nowhere;
   static std::ostream silent(&nowhere);
   // Lua's print and firn.result: rank 0's only.
@@ -46,6 +46,8 @@ int run_scene_on_other_rank(scene::SceneOptions options, PluginRegistry& plugins
     scene::run_scene(options, plugins);
   } catch (const scene::BadUsage&) {
     return 2;  // the command line's fault: rank 0 says it, and ends the job with status 2
+  } catch (const scene::Interrupted&) {
+    return exit_status(options.interrupt_signal ? options.interrupt_signal->load() : 0);  // rank 0 says where
   } catch (const std::exception& e) {
     std::cerr << "firn: rank " << ranks.rank() << " of " << ranks.size() << ": " << e.what() << std::endl;
     ranks.abort(1);  // the other ranks may be waiting for this one

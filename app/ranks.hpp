@@ -17,6 +17,8 @@ std::shared_ptr<Communicator> start_ranks(int& argc, char**& argv);
 int share_go_ahead(Communicator& ranks, int status);
 /// A rank other than 0: no output of its own but its pieces of the particle frames; waits for
 /// rank 0's go-ahead, runs the scene, and on failure ends the whole job with its message.
-int run_scene_on_other_rank(scene::SceneOptions options, PluginRegistry& plugins);
+/// An interrupt (every rank stopped at the same step, their checkpoint written) returns
+/// exit_status(the signal).
+int run_scene_on_other_rank(scene::SceneOptions options, PluginRegistry& plugins, int (*exit_status)(int signal));
 
 }  // namespace firn::app

@@ -65,3 +65,25 @@ add_test(NAME mpi_refusals
                  -DSCENES=${PROJECT_SOURCE_DIR}/scenes -DWORK=${CMAKE_CURRENT_BINARY_DIR}/mpi_refusals
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi/refusals.cmake)
 set_tests_properties(mpi_refusals PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 300)
+
+# Checkpoints over ranks (a manifest and a file a rank): a run stopped by SIGUSR1 to mpirun (which
+# passes it on; exit 138), or killed outright with every rank, and resumed on as many ranks gives
+# every file and result of the uninterrupted run, byte for byte; another rank count, or one
+# process, is refused (tests/scripts/resume_check.sh).
+foreach(spec "usr1_direct_shear;direct_shear.lua;USR1;2;3" "kill_tyre;tyre.lua;KILL;3;2")
+  list(GET spec 0 name)
+  list(GET spec 1 scene)
+  list(GET spec 2 signal)
+  list(GET spec 3 ranks)
+  list(GET spec 4 other)
+  set(sets)
+  if(scene STREQUAL "tyre.lua")
+    set(sets --set travel=0.003)
+  endif()
+  add_test(NAME mpi_checkpoint_${name}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/resume_check.sh $<TARGET_FILE:firn> ${PROJECT_SOURCE_DIR}/scenes
+                   ${scene} ${CMAKE_CURRENT_BINARY_DIR}/mpi_checkpoint_${name} ${signal} ${sets})
+  set_tests_properties(mpi_checkpoint_${name} PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 600
+                       PASS_REGULAR_EXPRESSION "^ok: |\nok: " FAIL_REGULAR_EXPRESSION "FAIL:"
+                       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_WAIT_POLICY=passive;FIRN_LAUNCH=${MPIEXEC_EXECUTABLE} --oversubscribe -np ${ranks};FIRN_LAUNCH_OTHER=${MPIEXEC_EXECUTABLE} --oversubscribe -np ${other}")
+endforeach()

@@ -3,6 +3,7 @@
 #include "scene/checkpoint.hpp"
 
 #include "scene/binding_util.hpp"
+#include "scene/checkpoint_ranks.hpp"
 
 #include <firn/io.hpp>
 
@@ -19,7 +20,8 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* file_name = "checkpoint.firn";
-constexpr std::uint32_t format_version = 3;  // 2: sections with checksums, input files; 3: sinks, removals
+constexpr std::uint32_t format_version = 4;  // 2: sections with checksums, input files; 3: sinks, removals;
+                                             // 4: each rank's share over MPI ranks
 // particle_entry: a sim:particle call, its result as 10 numbers (81 bytes, not the 294 of a
 // generic entry): a script that reads every sphere between runs grows the journal by that.
 enum Entry : std::uint8_t { call_entry = 1, run_end_entry = 2, particle_entry = 3 };
@@ -307,20 +309,26 @@ io::PvdIndex::Frames read_frames(StateReader& in) {
   return frames;
 }
 
+// A series: its index, and the frames written (over MPI ranks a rank other than 0 writes pieces
+// without an index).
 template <class Writer>
 void write_series(StateWriter& out, const std::unique_ptr<Writer>& writer) {
   out.value<std::uint8_t>(writer ? 1 : 0);
-  if (writer) write_frames(out, writer->index().frames());
+  if (!writer) return;
+  write_frames(out, writer->index().frames());
+  out.value<std::uint64_t>(writer->frames());
 }
 
+/// make(frames written) makes the writer.
 template <class Writer, class Make>
 void read_series(StateReader& in, std::unique_ptr<Writer>& writer, Make make) {
   if (!in.value<std::uint8_t>()) {
     writer.reset();
     return;
   }
-  writer = make();
-  writer->index().replace(read_frames(in));
+  auto frames = read_frames(in);
+  writer = make(static_cast<std::size_t>(in.value<std::uint64_t>()));
+  writer->index().replace(std::move(frames));
 }
 
 void write_scene_sim(StateWriter& out, const SceneSim& sim) {
@@ -387,13 +395,23 @@ void read_scene_sim(StateReader& in, SceneSim& sim) {
     ParticleOutput& output = *sim.output;
     output.schedule.set_next(in.value<std::int64_t>());
     const fs::path dir = prepared_output_dir(sim);
-    read_series(in, output.writer, [&] { return std::make_unique<io::ParticleSeriesWriter>(dir, "particles", output.fields); });
-    read_series(in, output.bond_writer, [&] { return std::make_unique<io::BondSeriesWriter>(dir, "bonds"); });
+    // Over MPI ranks each rank writes its piece of a frame (run_loop.cpp), rank 0 the .pvd.
+    const int rank = sim.simulation->rank(), ranks = sim.simulation->ranks();
+    read_series(in, output.writer, [&](std::size_t frames) {
+      auto writer = std::make_unique<io::ParticleSeriesWriter>(dir, "particles", output.fields);
+      writer->set_piece(rank, ranks, frames);
+      return writer;
+    });
+    read_series(in, output.bond_writer, [&](std::size_t frames) {
+      auto writer = std::make_unique<io::BondSeriesWriter>(dir, "bonds");
+      writer->set_piece(rank, ranks, frames);
+      return writer;
+    });
     output.tool_writers.resize(in.value<std::uint64_t>());
     const auto& tools = sim.simulation->tools();
     if (output.tool_writers.size() > tools.size()) in.fail("more tool series than tools");
     for (std::size_t t = 0; t < output.tool_writers.size(); ++t)
-      read_series(in, output.tool_writers[t], [&] { return std::make_unique<io::ToolSeriesWriter>(dir, tools[t].name); });
+      read_series(in, output.tool_writers[t], [&](std::size_t) { return std::make_unique<io::ToolSeriesWriter>(dir, tools[t].name); });
   }
   in.array(sim.tool_marks);
 }
@@ -863,18 +881,24 @@ void Checkpoints::write(SceneSim& sim, RunSpan span, const std::string& where) {
   const fs::path path = file();
   std::error_code error;
   fs::create_directories(path.parent_path(), error);
-  try {
-    io::write_file_atomically(path, out.bytes());
-  } catch (const std::exception& e) {
-    throw Error(std::string("checkpoint not written, the run stops (the last checkpoint, if any, is kept): ") +
-                e.what());
+  Communicator* ranks = context_.options.communicator.get();
+  if (ranks) {
+    rank_slot_ = write_rank_checkpoint(*ranks, path, rank_slot_, sim.simulation->step_count(), out.bytes());
+  } else {
+    try {
+      io::write_file_atomically(path, out.bytes());
+    } catch (const std::exception& e) {
+      throw Error(std::string("checkpoint not written, the run stops (the last checkpoint, if any, is kept): ") +
+                  e.what());
+    }
   }
   const auto now = std::chrono::steady_clock::now();
-  char line[160];
-  std::snprintf(line, sizeof line, "firn: checkpoint at step %lld: %s, %.3g MB (journal %.3g MB), %.2g s\n",
+  char line[240];
+  std::snprintf(line, sizeof line, "firn: checkpoint at step %lld: %s%s, %.3g MB%s (journal %.3g MB), %.2g s\n",
                 static_cast<long long>(sim.simulation->step_count()), path.string().c_str(),
-                static_cast<double>(out.bytes().size()) / 1e6, static_cast<double>(journal_.bytes().size()) / 1e6,
-                std::chrono::duration<double>(now - started).count());
+                ranks ? (" and the files of " + std::to_string(ranks->size()) + " ranks in " + rank_files_folder).c_str() : "",
+                static_cast<double>(out.bytes().size()) / 1e6, ranks ? " on rank 0" : "",
+                static_cast<double>(journal_.bytes().size()) / 1e6, std::chrono::duration<double>(now - started).count());
   context_.progress << line << std::flush;
   last_written_ = now;
   wrote_ = true;
@@ -887,7 +911,17 @@ void Checkpoints::start_resume(const fs::path& given) {
   auto loaded = std::make_unique<Loaded>();
   loaded->file = path;
   loaded->bytes = read_whole_file(path);
-  loaded->rest = std::make_unique<StateReader>(loaded->bytes, path.string());
+  Communicator* ranks = context_.options.communicator.get();
+  if (is_manifest(loaded->bytes)) {  // over MPI ranks: this rank's file
+    RankCheckpoint mine = read_rank_checkpoint(ranks, path, loaded->bytes);
+    loaded->bytes = std::move(mine.bytes);
+    loaded->file = mine.file;
+    rank_slot_ = mine.slot;
+  } else if (ranks) {
+    throw SceneError("cannot resume: " + path.string() + " is the checkpoint of a run as one process (without "
+                     "mpirun): resume it without mpirun");
+  }
+  loaded->rest = std::make_unique<StateReader>(loaded->bytes, loaded->file.string());
   StateReader& in = *loaded->rest;
   in.tag("firn checkpoint");
   if (const auto version = in.value<std::uint32_t>(); version != format_version)
@@ -997,10 +1031,22 @@ RunSpan Checkpoints::resume_run(SceneSim& sim, const std::string& where) {
 
 void Checkpoints::between_chunks(SceneSim& sim, RunSpan span, const std::string& where) {
   if (mode_ != Mode::record) return;
-  const bool interrupted = context_.options.interrupt && context_.options.interrupt->load();
+  bool interrupted = context_.options.interrupt && context_.options.interrupt->load();
   const double minutes = context_.options.checkpoint_minutes;
   const double since = std::chrono::duration<double>(std::chrono::steady_clock::now() - last_written_).count();
-  if (interrupted || (minutes > 0 && since >= 60.0 * minutes)) write(sim, span, where);
+  bool due = minutes > 0 && since >= 60.0 * minutes;
+  if (Communicator* ranks = context_.options.communicator.get()) {
+    // Every rank writes and stops at the same step: on an interrupt that any rank got (its
+    // signal for the exit status), and at the interval by rank 0's clock.
+    std::atomic<int>* signal = context_.options.interrupt_signal;
+    double agreed[3] = {interrupted ? 1.0 : 0.0, ranks->rank() == 0 && due ? 1.0 : 0.0,
+                        signal ? static_cast<double>(signal->load()) : 0.0};
+    ranks->max(agreed, 3);
+    interrupted = agreed[0] > 0.0;
+    due = agreed[1] > 0.0;
+    if (interrupted && signal && signal->load() == 0) signal->store(static_cast<int>(agreed[2]));
+  }
+  if (interrupted || due) write(sim, span, where);
   if (!interrupted) return;
   std::string command = "firn run " + context_.options.path.string();
   for (const auto& [key, value] : context_.options.sets) command += " --set " + key + "=" + value;
@@ -1074,7 +1120,9 @@ void Checkpoints::scene_finished() {
   if (mode_ == Mode::off) return;
   std::error_code error;
   const bool resumed_this = !resumed_from_.empty() && fs::equivalent(resumed_from_, file(), error);
-  if (wrote_ || resumed_this) fs::remove(file(), error);
+  if (!wrote_ && !resumed_this) return;
+  if (Communicator* ranks = context_.options.communicator.get()) remove_rank_checkpoint(*ranks, file());
+  else fs::remove(file(), error);
 }
 
 }  // namespace firn::scene

@@ -110,6 +110,7 @@ class Checkpoints {
   std::vector<std::pair<std::string, std::uint64_t>> inputs_;  ///< files the scene read, their hashes
   bool wrote_ = false;               ///< this run wrote file() at least once
   std::filesystem::path resumed_from_;  ///< the checkpoint file this run resumed
+  int rank_slot_ = -1;              ///< over MPI ranks: the slot of the last checkpoint (checkpoint_ranks.hpp)
   std::int64_t runs_started_ = 0;   ///< sim:run calls so far, of all simulations
   std::uint64_t state_[4];          ///< math.random's generator (xoshiro256**)
   friend int checkpoint_random(lua_State* L);

@@ -419,8 +419,8 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
                      << s.particle_count() << " particles" << std::endl;
   ProgressLine progress(context.progress, left, s.time() + static_cast<double>(left) * dt);
   // Chunks of about 0.2 s of wall time keep the progress line and the clock checks cheap. (Over MPI
-  // ranks the chunks differ from rank to rank: nothing in the loop but the steps waits for the
-  // others, and the particles of the rate are counted once, here, over the ranks.)
+  // ranks every rank steps the chunks rank 0 chose, so that they meet between chunks to agree on
+  // checkpoints and interrupts; the particles of the rate are counted once, here, over the ranks.)
   const std::size_t all_particles = context.options.communicator ? s.particle_count() : 0;
   std::int64_t chunk = 1;
   while (s.step_count() < span.last_step) {
@@ -440,6 +440,11 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
     progress.add_chunk(n, particles);
     const double wanted = elapsed > 0 ? 0.2 * static_cast<double>(n) / elapsed : 2.0 * static_cast<double>(chunk);
     chunk = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::min(wanted, 2.0 * static_cast<double>(chunk) + 1)));
+    if (Communicator* ranks = context.options.communicator.get()) {
+      double chosen = ranks->rank() == 0 ? static_cast<double>(chunk) : 0.0;
+      ranks->max(&chosen, 1);
+      chunk = static_cast<std::int64_t>(chosen);
+    }
     fire_due_events(sim);
     progress.update(s.time(), s.bonds().size() > 0 ? s.bonds().intact() : 0, s.bonds().size(), s.stats().removed);
     if (s.step_count() < span.last_step) checkpoints.between_chunks(sim, span, where);

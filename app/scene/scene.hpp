@@ -37,6 +37,8 @@ struct SceneOptions {
   double checkpoint_minutes = 10.0;           ///< wall-clock minutes between checkpoints inside sim:run; 0: none
   std::filesystem::path resume;               ///< a checkpoint (file, or the folder holding checkpoint.firn) to continue
   const std::atomic<bool>* interrupt = nullptr;  ///< when it turns true (SIGINT): write a checkpoint and stop
+  /// The signal that interrupted (0: none); over MPI ranks set on the ranks that did not get it.
+  std::atomic<int>* interrupt_signal = nullptr;
   SceneOutcome* live = nullptr;  ///< when set, filled as the scene runs: a failed run's record keeps what it reached
   /// mpirun: the ranks every firn.simulation is split over (nullptr: one process). The script runs
   /// on every rank; only rank 0 writes the records and the .pvd, each rank its piece of a frame.

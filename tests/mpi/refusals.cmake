@@ -12,8 +12,16 @@ function(expect name status pattern)
   message(STATUS "${name}: exit ${rc}: ${err}")
 endfunction()
 expect("check under mpirun" 2 "only `firn run` is split over MPI ranks" ${FIRN} check ${SCENES}/default.lua)
-expect("resume under mpirun" 2 "a run over MPI ranks writes no checkpoint yet"
-       ${FIRN} run ${SCENES}/default.lua --out ${WORK}/resume --resume ${WORK}/resume)
+# A rank that fails ends the job with its message (no hang), and the checkpoint written before
+# stays: a manifest and both ranks' files.
+file(REMOVE_RECURSE ${WORK}/failing)
+expect("a failing rank" 1 "firn: rank 1 of 2: .*rank 1 fails on purpose"
+       ${FIRN} run ${SCENES}/../tests/scenes/failing_rank.lua --threads 1 --out ${WORK}/failing --checkpoint-every 1e-6)
+foreach(f checkpoint.firn checkpoint_ranks/a_r0000.firn checkpoint_ranks/a_r0001.firn)
+  if(NOT EXISTS ${WORK}/failing/${f})
+    message(FATAL_ERROR "FAIL: the failed job did not keep ${f}")
+  endif()
+endforeach()
 # Built-in insertion: the solver refuses on every rank; the job ends with status 1.
 expect("built-in insertion" 1 "built-in insertion \\(sieve\\) is not distributed over MPI ranks yet"
        ${FIRN} run ${SCENES}/angle_of_repose.lua --set fidelity=smoke --threads 1 --out ${WORK}/insert --overwrite)

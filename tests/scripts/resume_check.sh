@@ -8,11 +8,19 @@
 # writes a checkpoint, says how to continue and exits with 130), TERM (the same, 143), or DISK (full disk:
 # a checkpoint that cannot be written stops the run with status 1 and a message, and
 # a resumed run whose output cannot be written stops and keeps the checkpoint).
+#
+# FIRN_LAUNCH, when set, starts every run under it (for example "mpirun -np 2": a run over MPI
+# ranks, whose checkpoint is a manifest and a file a rank); SIGNAL may then be USR1, which mpirun
+# passes on to the ranks (exit status 138), and KILL kills the launcher's whole process group.
 set -u
 firn=$1 scene_dir=$2 scene=$3 work=$4 signal=$5
 shift 5
 sets=("$@")
 stem=${scene%.lua}
+read -r -a launch <<<"${FIRN_LAUNCH:-}"
+group=()  # under a launcher: its own process group, so that KILL and STOP reach every rank
+[ ${#launch[@]} -gt 0 ] && group=(setsid)
+target() { if [ ${#launch[@]} -gt 0 ]; then echo "-$pid"; else echo "$pid"; fi; }
 fail() { echo "FAIL: $*"; exit 1; }
 rm -rf "$work" && mkdir -p "$work" || fail "cannot make $work"
 cd "$scene_dir" || fail "no $scene_dir"
@@ -20,7 +28,7 @@ cd "$scene_dir" || fail "no $scene_dir"
 # Starts a run with checkpoints every 0.06 s in the background; waits until a checkpoint exists.
 start_checkpointed_run() {
   local out=$1 log=$2
-  "$firn" run "$scene" "${sets[@]}" --threads 1 --out "$out" --checkpoint-every 0.001 >"$log" 2>&1 &
+  "${group[@]}" "${launch[@]}" "$firn" run "$scene" "${sets[@]}" --threads 1 --out "$out" --checkpoint-every 0.001 >"$log" 2>&1 &
   pid=$!
   for _ in $(seq 1 600); do
     [ -s "$out/checkpoint.firn" ] && return 0
@@ -62,7 +70,7 @@ if [ "$signal" = DISK ]; then
   exit 0
 fi
 
-"$firn" run "$scene" "${sets[@]}" --threads 1 --out "$work/whole" >"$work/whole.log" 2>&1 ||
+"${launch[@]}" "$firn" run "$scene" "${sets[@]}" --threads 1 --out "$work/whole" >"$work/whole.log" 2>&1 ||
   fail "the uninterrupted run failed: $(tail -3 "$work/whole.log")"
 # Killed once a checkpoint past 60 % (or RESUME_AT %) of the uninterrupted run's steps is
 # written: past its first sim:run in most scenes. Counted in steps, not wall time, so that the machine's load does not
@@ -84,11 +92,11 @@ for attempt in 1 2 3; do
     sleep 0.02
   done
   if [ "$signal" = KILL ]; then
-    kill -STOP "$pid" 2>/dev/null && [ -s "$work/cut/checkpoint.firn" ] && kill -KILL "$pid" 2>/dev/null && break
+    kill -STOP -- "$(target)" 2>/dev/null && [ -s "$work/cut/checkpoint.firn" ] && kill -KILL -- "$(target)" 2>/dev/null && break
   else
     kill -"$signal" "$pid" 2>/dev/null && break
   fi
-  kill -KILL "$pid" 2>/dev/null
+  kill -KILL -- "$(target)" 2>/dev/null
   wait "$pid" 2>/dev/null
   [ $attempt -lt 3 ] || fail "the run ended before it was killed, three times (last checkpoint at step $(last_checkpoint_step) of $total_steps)"
   echo "attempt $attempt: the run ended before it was killed; again, cut at $((at / 2)) %"
@@ -96,17 +104,36 @@ for attempt in 1 2 3; do
 done
 wait "$pid"
 status=$?
-if [ "$signal" = INT ] || [ "$signal" = TERM ]; then
+if [ "$signal" = INT ] || [ "$signal" = TERM ] || [ "$signal" = USR1 ]; then
   want=130
   [ "$signal" = TERM ] && want=143
+  [ "$signal" = USR1 ] && want=138
   [ $status -eq $want ] || fail "status $status after SIG$signal (expected $want): $(tail -3 "$work/cut.log")"
   grep -q "checkpoint written to .*continue with" "$work/cut.log" || fail "no resume hint: $(tail -3 "$work/cut.log")"
 fi
 [ -s "$work/cut/checkpoint.firn" ] || fail "no checkpoint left"
-"$firn" run "$scene" "${sets[@]}" --threads 1 --out "$work/cut" --resume "$work/cut" >"$work/resume.log" 2>&1 ||
+if [ -n "${FIRN_LAUNCH_OTHER:-}" ]; then
+  # A checkpoint over ranks is resumed on as many ranks only: refused on another count and as one
+  # process, saying how to resume it, and left as it was.
+  read -r -a other <<<"$FIRN_LAUNCH_OTHER"
+  before=$(cat "$work/cut/checkpoint.firn" "$work/cut/checkpoint_ranks"/* | md5sum)
+  ranks=$(sed -n 's/.*-np \([0-9]*\).*/\1/p' <<<"${FIRN_LAUNCH}")
+  for how in other alone; do
+    if [ $how = other ]; then cmd=("${other[@]}" "$firn"); else cmd=("$firn"); fi
+    "${cmd[@]}" run "$scene" "${sets[@]}" --threads 1 --out "$work/cut" --resume "$work/cut" >"$work/refused.log" 2>&1
+    status=$?
+    [ $status -eq 1 ] || fail "resuming $how: status $status (expected 1): $(tail -3 "$work/refused.log")"
+    grep -q "is the checkpoint of a run over $ranks MPI ranks.*resume it with mpirun -np $ranks" "$work/refused.log" ||
+      fail "resuming $how: no message naming $ranks ranks: $(tail -3 "$work/refused.log")"
+  done
+  [ "$(cat "$work/cut/checkpoint.firn" "$work/cut/checkpoint_ranks"/* | md5sum)" = "$before" ] ||
+    fail "a refused resume changed the checkpoint"
+fi
+"${launch[@]}" "$firn" run "$scene" "${sets[@]}" --threads 1 --out "$work/cut" --resume "$work/cut" >"$work/resume.log" 2>&1 ||
   fail "the resumed run failed: $(tail -5 "$work/resume.log")"
 grep -q "firn: resumed from" "$work/resume.log" || fail "the run did not resume (done before the kill?)"
 [ ! -e "$work/cut/checkpoint.firn" ] || fail "the finished run left its checkpoint"
+[ ! -e "$work/cut/checkpoint_ranks" ] || fail "the finished run left its ranks' checkpoint files"
 # Every file the uninterrupted run wrote, the same.
 count=0
 for file in "$work/whole"/*; do
@@ -118,5 +145,8 @@ for file in "$work/whole"/*; do
 done
 [ $count -gt 2 ] || fail "only $count files written"
 # The printed results, the same.
-diff <(grep '^result' "$work/whole.log") <(grep '^result' "$work/resume.log") || fail "the results differ"
+# (Under mpirun stdout and stderr are forwarded apart, so a result line may follow a progress
+# line's start.)
+results() { grep -o 'result [A-Za-z0-9_]* = .*' "$1"; }
+diff <(results "$work/whole.log") <(results "$work/resume.log") || fail "the results differ"
 echo "ok: killed by SIG$signal at $(grep -o 'step [0-9]*, t = [^,]*' "$work/resume.log"), resumed: $count files identical"

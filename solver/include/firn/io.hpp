@@ -57,7 +57,8 @@ class ParticleSeriesWriter {
   const std::filesystem::path& dir() const { return dir_; }
   /// A distributed run: each rank writes its own particles as NAME_000001_rK.vtp, and rank 0
   /// also NAME_000001.pvtp, which gathers the pieces into one dataset, and the .pvd of those.
-  void set_piece(int rank, int ranks);
+  /// `frames_written`: a resumed run's frames so far.
+  void set_piece(int rank, int ranks, std::size_t frames_written = 0);
 
  private:
   std::filesystem::path dir_;
@@ -81,7 +82,7 @@ class BondSeriesWriter {
   std::size_t frames() const { return ranks_ > 1 ? pieces_written_ : index_.size(); }
   PvdIndex& index() { return index_; }
   /// A distributed run: as ParticleSeriesWriter::set_piece (each rank the bonds it writes).
-  void set_piece(int rank, int ranks);
+  void set_piece(int rank, int ranks, std::size_t frames_written = 0);
 
  private:
   std::filesystem::path dir_;

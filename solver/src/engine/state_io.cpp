@@ -1,4 +1,5 @@
 // The checkpoint's bytes: write_state and read_state, one list of fields for both directions.
+#include "distributed.hpp"
 #include "internal.hpp"
 
 #include <type_traits>
@@ -105,8 +106,33 @@ void Engine::mirrored_fields(Stream& s, Sim& sim) {
 }
 
 
+namespace {
+
+// A distributed run's share (distributed.hpp): each rank writes its own, so that a run resumed
+// on as many ranks carries on from the same partition, order and halo lists, bit for bit.
+template <class Stream, class Dist>
+void distributed_fields(Stream& s, Dist& d) {
+  s.value(d.partitioned);
+  s.array(d.partition.nodes);
+  s.array(d.partition.lo);
+  s.array(d.partition.hi);
+  s.array(d.key);
+  s.array(d.owner);
+  s.value(d.owned);
+  s.value(d.halo);
+  s.array(d.send_to);
+  s.array(d.recv_from);
+  if constexpr (std::is_same_v<Stream, StateReader>) {
+    d.send_list.resize(d.send_to.size());
+    d.recv_list.resize(d.recv_from.size());
+  }
+  for (auto& list : d.send_list) s.array(list);
+  for (auto& list : d.recv_list) s.array(list);
+}
+
+}  // namespace
+
 void Engine::write_state(StateWriter& out) const {
-  if (dist_) throw Error("a checkpoint of a simulation over MPI ranks is not written yet: run it as one process to checkpoint it");
   out.tag("simulation");
   out.value<std::uint64_t>(materials_.size());
   out.value<std::uint64_t>(walls_.size());
@@ -151,11 +177,14 @@ void Engine::write_state(StateWriter& out) const {
   out.value(last_good_step_);
   out.value(last_good_time_);
   if (last_good_step_ >= 0) write_particles(out, last_good_);
+  out.tag("ranks");
+  out.value<std::int32_t>(dist_ ? dist_->ranks : 0);
+  out.value<std::int32_t>(dist_ ? dist_->rank : 0);
+  if (dist_) distributed_fields(out, *dist_);
   out.tag("end of simulation");
 }
 
 void Engine::read_state(StateReader& in) {
-  if (dist_) throw Error("a checkpoint cannot be read into a simulation over MPI ranks yet: resume it as one process");
   in.tag("simulation");
   auto expect = [&](std::uint64_t saved, std::size_t here, const char* what) {
     if (saved != here)
@@ -216,6 +245,25 @@ void Engine::read_state(StateReader& in) {
   in.value(last_good_step_);
   in.value(last_good_time_);
   if (last_good_step_ >= 0) read_particles(in, last_good_);
+  in.tag("ranks");
+  const int ranks = in.value<std::int32_t>(), rank = in.value<std::int32_t>();
+  const int ranks_here = dist_ ? dist_->ranks : 0;
+  if (ranks != ranks_here) {
+    const auto described = [](int n) { return n == 0 ? std::string("one process (no MPI ranks)") : std::to_string(n) + " MPI ranks"; };
+    in.fail("the checkpoint was written by " + described(ranks) + ", this run is " + described(ranks_here) +
+            ": resume it " + (ranks == 0 ? std::string("without mpirun") : "with mpirun -np " + std::to_string(ranks)));
+  }
+  if (dist_) {
+    if (rank != dist_->rank)
+      in.fail("this is rank " + std::to_string(rank) + "'s part of the checkpoint, read by rank " + std::to_string(dist_->rank));
+    distributed_fields(in, *dist_);
+    const std::size_t n = particles_.size();
+    if (dist_->key.size() != n || dist_->owner.size() != n) in.fail("the ranks' share does not match its particles");
+    dist_->send_buffer.resize(dist_->send_list.size());
+    for (std::size_t k = 0; k < dist_->send_list.size(); ++k) dist_->send_buffer[k].resize(9 * dist_->send_list[k].size());
+    dist_->recv_buffer.resize(dist_->recv_list.size());
+    for (std::size_t k = 0; k < dist_->recv_list.size(); ++k) dist_->recv_buffer[k].resize(9 * dist_->recv_list[k].size());
+  }
   in.tag("end of simulation");
   hist_ = history;
   // What prepare() derives from the set-up, for a simulation restored without one.

@@ -282,9 +282,10 @@ fs::path ParticleSeriesWriter::write(const ParticleStore& p, double time, const 
   return path;
 }
 
-void ParticleSeriesWriter::set_piece(int rank, int ranks) {
+void ParticleSeriesWriter::set_piece(int rank, int ranks, std::size_t frames_written) {
   rank_ = rank;
   ranks_ = ranks;
+  pieces_written_ = frames_written;
 }
 
 // ---------------------------------------------------------------------------
@@ -352,9 +353,10 @@ fs::path BondSeriesWriter::write(const ParticleStore& p, const BondStore& bonds,
   return path;
 }
 
-void BondSeriesWriter::set_piece(int rank, int ranks) {
+void BondSeriesWriter::set_piece(int rank, int ranks, std::size_t frames_written) {
   rank_ = rank;
   ranks_ = ranks;
+  pieces_written_ = frames_written;
 }
 
 // ---------------------------------------------------------------------------
