@@ -2,6 +2,7 @@
 #include "run_folder.hpp"
 
 #include "run_record.hpp"
+#include "scene/checkpoint_ranks.hpp"
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -25,8 +26,9 @@ bool is_run_file(const fs::directory_entry& entry) {
   const std::string name = entry.path().filename().string();
   std::error_code error;
   if (entry.is_directory(error))
-    return name.rfind("simulation_", 0) == 0 && name.size() > 11 &&
-           name.find_first_not_of("0123456789", 11) == std::string::npos;
+    return name == scene::rank_files_folder ||  // a checkpoint over MPI ranks
+           (name.rfind("simulation_", 0) == 0 && name.size() > 11 &&
+            name.find_first_not_of("0123456789", 11) == std::string::npos);
   if (name == run_record_name || name == run_log_name || name == checkpoint_name) return true;
   const std::string ext = entry.path().extension().string();
   return ext == ".pvd" || ext == ".vtp" || ext == ".vtu" || ext == ".csv";
