@@ -109,29 +109,70 @@ Partition bisect(Communicator& comm, const std::vector<Vec3>& points, const std:
         if (below[g] < share[g]) low[g] = mid; else high[g] = mid;
       }
     }
+    // The plane of the last coordinate below the cut (c) goes to the nearer side of the share,
+    // and the cut lies midway between it and its neighbouring coordinate on the other side: on a
+    // lattice, where many particles share a coordinate, this halves the imbalance and the ghosts.
+    // A group without points is cut inside its region.
+    std::vector<double> at(m), plane(2 * m, -inf), above_cut(m, inf), below_plane(m, -inf), work_at(2 * m, 0.0);
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      if (group_of[i] < 0) continue;
+      const std::size_t g = static_cast<std::size_t>(group_of[i]);
+      const double x = points[i][axis[g]];
+      if (x < high[g]) plane[g] = std::max(plane[g], x), work_at[g] += weights[i];
+      else above_cut[g] = std::min(above_cut[g], x);
+    }
+    std::copy(above_cut.begin(), above_cut.end(), plane.begin() + static_cast<std::ptrdiff_t>(m));  // (negated: one max)
+    for (std::size_t g = 0; g < m; ++g) plane[m + g] = -plane[m + g];
+    comm.max(plane.data(), static_cast<int>(2 * m));
+    comm.sum(work_at.data(), static_cast<int>(m));
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      if (group_of[i] < 0) continue;
+      const std::size_t g = static_cast<std::size_t>(group_of[i]);
+      const double x = points[i][axis[g]];
+      if (x < plane[g]) below_plane[g] = std::max(below_plane[g], x), work_at[m + g] += weights[i];
+    }
+    comm.max(below_plane.data(), static_cast<int>(m));
+    comm.sum(work_at.data() + m, static_cast<int>(m));
+    for (std::size_t g = 0; g < m; ++g) {
+      const double c = plane[g], above = -plane[m + g];  // the plane, and the next coordinate above the cut
+      const double with_plane = work_at[g], without = work_at[m + g];
+      if (!(c > -inf)) {  // no point below the cut: none in the group
+        const Vec3 &rlo = splitting[g].lo, &rhi = splitting[g].hi;
+        const int a = axis[g];
+        at[g] = std::isfinite(rlo[a]) && std::isfinite(rhi[a]) ? 0.5 * (rlo[a] + rhi[a])
+                : std::isfinite(rlo[a])                      ? rlo[a]
+                : std::isfinite(rhi[a])                      ? rhi[a]
+                                                             : 0.0;
+      } else if (with_plane - share[g] <= share[g] - without) {
+        at[g] = above < inf ? 0.5 * (c + above) : high[g];  // the plane below
+      } else {
+        at[g] = below_plane[g] > -inf ? 0.5 * (below_plane[g] + c) : c;  // the plane above
+      }
+      // (Midway between two adjacent doubles is one of them: keep the side chosen.)
+      if (at[g] <= below_plane[g] || (with_plane - share[g] <= share[g] - without && at[g] <= c)) at[g] = high[g];
+    }
     for (std::size_t g = 0; g < m; ++g) {
       const Group& grp = splitting[g];
       const int half = (grp.end_rank - grp.first_rank) / 2;
-      const double at = high[g];
       const int below_node = static_cast<int>(part.nodes.size()), above_node = below_node + 1;
       part.nodes.push_back(Partition::Cut{});
       part.nodes.push_back(Partition::Cut{});
       Partition::Cut& cut = part.nodes[static_cast<std::size_t>(grp.node)];
       cut.axis = axis[g];
-      cut.at = at;
+      cut.at = at[g];
       cut.below = below_node;
       cut.above = above_node;
       Group lower{below_node, grp.first_rank, grp.first_rank + half, grp.lo, grp.hi};
       Group upper{above_node, grp.first_rank + half, grp.end_rank, grp.lo, grp.hi};
-      lower.hi[axis[g]] = at;
-      upper.lo[axis[g]] = at;
+      lower.hi[axis[g]] = at[g];
+      upper.lo[axis[g]] = at[g];
       next.push_back(lower);
       next.push_back(upper);
     }
     for (std::size_t i = 0; i < points.size(); ++i) {
       if (group_of[i] < 0) continue;
       const std::size_t g = static_cast<std::size_t>(group_of[i]);
-      group_of[i] = static_cast<int>(2 * g + (points[i][axis[g]] < high[g] ? 0 : 1));
+      group_of[i] = static_cast<int>(2 * g + (points[i][axis[g]] < at[g] ? 0 : 1));
     }
     level = std::move(next);
   }
