@@ -207,13 +207,13 @@ local stop = clock + level.settle
 -- Settled: the fastest sphere on or above the pedestal (axis distance < its radius + 1 mm, above the
 -- floor) is below 5 mm/s. Those that fell off may still roll on the floor; they do not count.
 local settle_speed = 0.005
+local near_pedestal = firn.cylinder { base = { 0, 0, -pedestal_height }, radius = pedestal_radius + 3 * radius, height = 1e3 }
 local function heap_speed()
   local v2 = 0
-  for n = 1, sim:particle_count() do
-    local q = sim:particle(n)
-    local x, v = q.position, q.velocity
-    if x[1] ^ 2 + x[2] ^ 2 < (pedestal_radius + 2 * radius) ^ 2 and x[3] > -pedestal_height + 2 * radius then
-      v2 = math.max(v2, v[1] ^ 2 + v[2] ^ 2 + v[3] ^ 2)
+  local q = sim:particles_in { region = near_pedestal }  -- one bulk query, then the exact test
+  for n = 1, q.count do
+    if q.x[n] ^ 2 + q.y[n] ^ 2 < (pedestal_radius + 2 * radius) ^ 2 and q.z[n] > -pedestal_height + 2 * radius then
+      v2 = math.max(v2, q.vx[n] ^ 2 + q.vy[n] ^ 2 + q.vz[n] ^ 2)
     end
   end
   return math.sqrt(v2)

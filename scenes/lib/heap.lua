@@ -16,13 +16,16 @@ function heap.measure(sim, options)
   local top = {}  -- top[sector][bin] = {r, surface height}
   for k = 1, sectors do top[k] = {} end
   local on_pedestal, height = 0, 0
-  for n = 1, sim:particle_count() do
-    local q = sim:particle(n)
-    local x, y, z = q.position[1], q.position[2], q.position[3]
+  -- One bulk query for the spheres near the pedestal (over MPI ranks one exchange, not one a
+  -- sphere), in the order of creation; the exact test below.
+  local near = sim:particles_in { region = firn.cylinder { base = { 0, 0, -2 * radius }, radius = pedestal_radius + 2 * radius,
+                                                           height = 1e3 } }
+  for n = 1, near.count do
+    local x, y, z = near.x[n], near.y[n], near.z[n]
     local r = math.sqrt(x * x + y * y)
     if r < pedestal_radius and z > 0 then
       on_pedestal = on_pedestal + 1
-      local surface = z + q.radius
+      local surface = z + near.radius[n]
       height = math.max(height, surface)
       local k = math.min(sectors, math.floor((math.atan(y, x) + math.pi) / (2 * math.pi) * sectors) + 1)
       local b = math.min(nbins, math.floor(r / bin) + 1)
