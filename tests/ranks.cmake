@@ -8,7 +8,7 @@ add_executable(firn_mpi_check ${CMAKE_CURRENT_SOURCE_DIR}/mpi/ranks_check.cpp)
 target_link_libraries(firn_mpi_check PRIVATE firn::solver MPI::MPI_CXX)
 target_compile_definitions(firn_mpi_check PRIVATE FIRN_TEST_PLUGIN_DIR="${FIRN_PLUGIN_BUILD_DIR}")
 add_dependencies(firn_mpi_check ${FIRN_PLUGIN_TARGETS})
-foreach(spec "settling;3000;1" "crushed;350;1" "settling;1500;2" "drift;2000;1" "plate;800;1")
+foreach(spec "settling;3000;1" "crushed;350;1" "settling;1500;2" "drift;2000;1" "plate;800;1" "heap;6000;1")
   list(GET spec 0 case)
   list(GET spec 1 steps)
   list(GET spec 2 threads)
@@ -45,6 +45,13 @@ set_tests_properties(mpi_run_unconfined_same PROPERTIES LABELS mpi RUN_SERIAL TR
                      FIXTURES_SETUP firn_mpi_unconfined_out)
 firn_paraview_check(paraview_reads_mpi_bond_pieces firn_mpi_unconfined_out ${FIRN_MPI_UNCONFINED_OUT}/ranks3/bonds.pvd 714
                     broken,break_time,stress_ratio,normal_force,shear_force)
+# A heap poured by built-in insertion (sim:insert) onto a meshed pedestal, measured with
+# sim:particles_in: the smoke angle of repose.
+add_test(NAME mpi_run_repose_same
+         COMMAND ${CMAKE_COMMAND} -DFIRN=$<TARGET_FILE:firn> -DMPIEXEC=${MPIEXEC_EXECUTABLE}
+                 -DSCENE=${PROJECT_SOURCE_DIR}/scenes/angle_of_repose.lua -DSETS=fidelity=smoke -DRESULT=angle_of_repose
+                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/mpi_repose -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run_same.cmake)
+set_tests_properties(mpi_run_repose_same PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 600)
 # A periodic strip with a mesh tool: the smoke blade.
 add_test(NAME mpi_run_blade_same
          COMMAND ${CMAKE_COMMAND} -DFIRN=$<TARGET_FILE:firn> -DMPIEXEC=${MPIEXEC_EXECUTABLE}

@@ -1,12 +1,15 @@
 // A distributed run's particles, gathered and written for comparison between rank counts
 // (ranks_same.cmake runs it at 1, 2 and 4 ranks and requires the same bytes).
 //
-//   firn_mpi_check CASE STEPS OUT [THREADS]
+//   firn_mpi_check CASE STEPS OUT [THREADS [serial]]
 //     CASE   settling: 600 spheres dropped into a box (re-sorts, the automatic skin, walls);
 //            crushed: 216 bonded spheres crushed by a lid at 5 m/s (bonds break)
 //            plate: 512 spheres under a meshed plate coming down and turning (a tool)
 //            drift: 400 spheres flying at 1 m/s along x, farther than the cloud is long: the cuts
 //            must follow them (exit 3 when a rank owns more than 1.2 x its share at the end)
+//            heap: a bed of 200 spheres on the floor of a box, fed by built-in insertion at one
+//            corner: the cuts must gather at the corner (exit 3 when a rank owns more than 1.3 x
+//            its share)
 //     OUT    rank 0 writes every particle (by id) and every bond, as bytes, and prints the
 //            walls' forces and the run's counters
 #include "../bond_helpers.hpp"
@@ -43,6 +46,30 @@ std::unique_ptr<firn::Simulation> drift(firn::SimulationConfig cfg) {
   return sim;
 }
 
+std::unique_ptr<firn::Simulation> heap(firn::SimulationConfig cfg) {
+  cfg.timestep = 5e-6;
+  cfg.sort_every = 4;
+  cfg.max_start_overlap = 0.0;  // an inserted sphere overlapping anything stops the run
+  auto sim = make_simulation("hertz_mindlin", cfg);
+  const firn::Material m = ice(0.3, 0.3, 0.0, 1e7);
+  const Index mat = sim->materials().add(m);
+  add_box(*sim, Vec3(-10e-3, -10e-3, 0), Vec3(10e-3, 10e-3, 30e-3), mat, /*lid=*/false);
+  for (const auto& [x, r] : jittered_lattice(10, 10, 2, Vec3(-9e-3, -9e-3, 0.2e-3), 1.8e-3, 0.45e-3, 0.5e-3, 29))
+    sim->particles().add(x, r, m.density, mat);
+  firn::Insertion feed;
+  feed.name = "corner";
+  feed.region = firn::PackingRegion::box(Vec3(3e-3, 3e-3, 8e-3), Vec3(9e-3, 9e-3, 12e-3));
+  feed.rate = 40000.0;
+  feed.diameter = 1e-3;
+  feed.density = m.density;
+  feed.material = mat;
+  feed.velocity = Vec3(0, 0, -0.5);
+  feed.seed = 3;
+  feed.until_count = 500;
+  sim->add_insertion(feed);
+  return sim;
+}
+
 template <class T>
 void put(std::vector<char>& out, const T& v) {
   const std::size_t at = out.size();
@@ -76,10 +103,12 @@ int main(int argc, char** argv) {
   const std::string which = argv[1];
   const long steps = std::stol(argv[2]);
   firn::SimulationConfig cfg = config(1e-5, Vec3(0, 0, -9.81), argc > 4 ? std::atoi(argv[4]) : 1);
-  cfg.communicator = comm;
+  // A 5th argument "serial": the same run as one process (no communicator), to compare with.
+  if (!(argc > 5 && std::string(argv[5]) == "serial")) cfg.communicator = comm;
   try {
     auto sim = which == "settling" ? settling_box(cfg)
                : which == "drift"  ? drift(cfg)
+               : which == "heap"   ? heap(cfg)
                : which == "plate"  ? scattering_spheres(0.0, cfg.threads, true, comm)
                                    : crushed_sample(cfg);
     sim->run_steps(steps);
@@ -151,7 +180,9 @@ int main(int argc, char** argv) {
       for (const auto& w : sim->walls()) std::cout << ", wall " << w.name << " force z " << w.force.z() << " N";
       for (const auto& t : sim->tools()) std::cout << ", tool " << t.name << " force z " << t.force.z() << " N";
       std::cout << "; most owned by one rank " << most << " = " << balance << " x its share" << std::endl;
-      if (which == "drift" && balance > 1.2) return 3;
+      // (The heap's cuts balance work, 1 + pairs a particle, so the bed's few-contact spheres
+      // make the count per rank less even: 1.24 at 4 ranks, against 2.9 were the cuts to stay.)
+      if ((which == "drift" && balance > 1.2) || (which == "heap" && balance > 1.3)) return 3;
     } else {
       sim->kinetic_energy();  // (a sum over the ranks: every rank takes part)
     }

@@ -22,9 +22,6 @@ foreach(f checkpoint.firn checkpoint_ranks/a_r0000.firn checkpoint_ranks/a_r0001
     message(FATAL_ERROR "FAIL: the failed job did not keep ${f}")
   endif()
 endforeach()
-# Built-in insertion: the solver refuses on every rank; the job ends with status 1.
-expect("built-in insertion" 1 "built-in insertion \\(sieve\\) is not distributed over MPI ranks yet"
-       ${FIRN} run ${SCENES}/angle_of_repose.lua --set fidelity=smoke --threads 1 --out ${WORK}/insert --overwrite)
 # A --set no firn.params declares: bad usage, status 2, said once by rank 0.
 expect("an undeclared --set" 2 "no firn.params call declares 'nonsense'"
        ${FIRN} run ${SCENES}/default.lua --set nonsense=1 --threads 1 --out ${WORK}/badset --overwrite)

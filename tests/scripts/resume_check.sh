@@ -18,9 +18,17 @@ shift 5
 sets=("$@")
 stem=${scene%.lua}
 read -r -a launch <<<"${FIRN_LAUNCH:-}"
-group=()  # under a launcher: its own process group, so that KILL and STOP reach every rank
+group=()  # under a launcher: its own process group
 [ ${#launch[@]} -gt 0 ] && group=(setsid)
-target() { if [ ${#launch[@]} -gt 0 ]; then echo "-$pid"; else echo "$pid"; fi; }
+# signal_run SIG: the run; under a launcher its ranks (its children) first, then the launcher and
+# its group, so that a stopped job writes nothing more.
+signal_run() {
+  if [ ${#launch[@]} -gt 0 ]; then
+    pkill -"$1" -P "$pid" 2>/dev/null
+    kill -"$1" -- "-$pid" 2>/dev/null
+  fi
+  kill -"$1" "$pid" 2>/dev/null
+}
 fail() { echo "FAIL: $*"; exit 1; }
 rm -rf "$work" && mkdir -p "$work" || fail "cannot make $work"
 cd "$scene_dir" || fail "no $scene_dir"
@@ -92,11 +100,11 @@ for attempt in 1 2 3; do
     sleep 0.02
   done
   if [ "$signal" = KILL ]; then
-    kill -STOP -- "$(target)" 2>/dev/null && [ -s "$work/cut/checkpoint.firn" ] && kill -KILL -- "$(target)" 2>/dev/null && break
+    signal_run STOP && [ -s "$work/cut/checkpoint.firn" ] && signal_run KILL && break
   else
     kill -"$signal" "$pid" 2>/dev/null && break
   fi
-  kill -KILL -- "$(target)" 2>/dev/null
+  signal_run KILL
   wait "$pid" 2>/dev/null
   [ $attempt -lt 3 ] || fail "the run ended before it was killed, three times (last checkpoint at step $(last_checkpoint_step) of $total_steps)"
   echo "attempt $attempt: the run ended before it was killed; again, cut at $((at / 2)) %"

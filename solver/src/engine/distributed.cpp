@@ -61,14 +61,38 @@ void get_bond(Reader& r, BondStore& s) {
 
 bool Engine::partitioned() const { return dist_ && dist_->partitioned; }
 
+namespace {
+/// The most particles one rank may hold, as a multiple of its share, before the cuts are redone.
+constexpr double rebalance_above = 1.1;
+}  // namespace
+
+std::vector<std::pair<Vec3, double>> Engine::gather_over_ranks(const std::vector<std::pair<Vec3, double>>& mine) const {
+  std::vector<char> bytes;
+  Bytes b{bytes};
+  for (const auto& [x, r] : mine) {
+    b.put(x);
+    b.put(r);
+  }
+  const std::vector<std::vector<char>> in = dist_->comm->exchange(std::vector<std::vector<char>>(static_cast<std::size_t>(dist_->ranks), bytes));
+  std::vector<std::pair<Vec3, double>> all;
+  for (const auto& buffer : in) {  // in rank order: the same list on every rank
+    Reader r{buffer};
+    while (!r.done()) {
+      const Vec3 x = r.vec();
+      all.emplace_back(x, r.get<double>());
+    }
+  }
+  return all;
+}
+
 
 void Engine::check_distributable() const {
   if (!dist_) return;
   const auto refuse = [](const std::string& what) {
     throw Error(what + " is not distributed over MPI ranks yet: run this simulation as one process (without mpirun)");
   };
-  if (!insertions_.empty()) refuse("built-in insertion (" + insertions_.front().name + ")");
-  if (dist_->partitioned && particles_.size() != prepared_particles_)
+  // (Built-in insertion adds its spheres on their owners: inserted_unprepared_.)
+  if (dist_->partitioned && particles_.size() != prepared_particles_ + inserted_unprepared_)
     refuse("adding particles after the run has been split over the ranks");
 }
 
@@ -120,9 +144,19 @@ void Engine::distribute(bool sort_due, const std::vector<std::uint8_t>& leaving)
       d.key[i] = cell_key(c[axis], c[(axis + 1) % 3], c[(axis + 2) % 3]);
     }
   }
-  // Cuts balanced by work (the particle and its pairs and bonds as first), at the first build and
-  // at each re-sort.
-  if (!d.partitioned || sort_due) {
+  // Cuts balanced by work (the particle and its pairs and bonds as first), at the first build, at
+  // each re-sort, and when a rank holds more than 1.1 times its share of the particles (a heap
+  // fed at one spot adds its spheres to the rank there).
+  bool unbalanced = false;
+  if (d.partitioned && !sort_due) {
+    double count[2] = {0.0, 0.0};  // this rank's particles; the most on one rank
+    for (std::size_t i = 0; i < n; ++i) count[0] += mine(i) ? 1.0 : 0.0;
+    count[1] = count[0];
+    comm.sum(count, 1);
+    comm.max(count + 1, 1);
+    unbalanced = count[1] > rebalance_above * count[0] / d.ranks;
+  }
+  if (!d.partitioned || sort_due || unbalanced) {
     const bool indexed = pair_forces_.first_start.size() == n + 1 && bond_forces_.first_start.size() == n + 1;
     std::vector<Vec3> points;
     std::vector<double> weights;
@@ -404,6 +438,7 @@ void Engine::distribute(bool sort_due, const std::vector<std::uint8_t>& leaving)
   stats_.ghosts = m - d.owned;
   // The particles now held are the prepared ones (prepare() is not due again for this).
   prepared_particles_ = m;
+  inserted_unprepared_ = 0;
 }
 
 void Engine::rebuild_distributed(bool sort_due) {

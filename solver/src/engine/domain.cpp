@@ -100,12 +100,18 @@ void Engine::check_domain(std::int64_t first_id) const {
                   ", beyond its " + face + " face. Place the particles inside, or widen the domain");
   }
   for (const Sink& sink : sinks_) {
-    if (p.size() == 0) break;
-    const bool all = std::all_of(p.position.begin(), p.position.end(),
-                                 [&](const Vec3& x) { return sink.region.contains_sphere(x, 0.0); });
-    if (all)
+    // Over MPI ranks (split), the particles of every rank: its own only, counted over the ranks.
+    const bool split = partitioned();
+    std::uint64_t counts[2] = {0, 0};  // particles, and those in the sink
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (split && is_ghost(i)) continue;
+      ++counts[0];
+      counts[1] += sink.region.contains_sphere(p.position[i], 0.0) ? 1 : 0;
+    }
+    if (split) dist_->comm->sum(counts, 2);
+    if (counts[0] > 0 && counts[1] == counts[0])
       throw Error("sink '" + sink.name + "' (" + sink.region.describe() + ") holds every one of the " +
-                  std::to_string(p.size()) + " particles: it would remove them all at the first step");
+                  std::to_string(counts[0]) + " particles: it would remove them all at the first step");
   }
   if (!periodic_.any()) return;
   const auto too_short = [&](const std::string& what, int a, double extent) {

@@ -115,6 +115,12 @@ class Engine {
   /// particle behind an infinite plane (setup.cpp).
   void check_start_overlaps(std::int64_t first_id) const;
   std::int64_t prepared_next_id_ = 0;  ///< the particles' next_id at the last prepare()
+  /// Over MPI ranks: spheres built-in insertion added to this rank since the last list build.
+  std::size_t inserted_unprepared_ = 0;
+  /// The order key of an inserted sphere until the next re-sort: after every other (distributed.hpp).
+  static constexpr std::uint64_t inserted_key = ~std::uint64_t{0};
+  /// Every rank's (position, radius) pairs, in rank order, on every rank.
+  std::vector<std::pair<Vec3, double>> gather_over_ranks(const std::vector<std::pair<Vec3, double>>& mine) const;
   // The domain and the sinks (domain.cpp).
   /// At a list build: moves the particles by whole periods into the periodic box, and returns
   /// which particles leave (1: through a remove face or into a sink; counted there), or an empty
@@ -157,7 +163,9 @@ class Engine {
   void remember_good_state();
   [[noreturn]] void blow_up(std::size_t particle, const std::string& what) const;
   void index_by_particle();
-  void build_tool_indexes();  ///< each tool's grid, cells about a particle's reach
+  void build_tool_indexes(double rmax);  ///< each tool's grid, cells about a particle's reach
+  /// The largest particle radius (0 without particles); over MPI ranks of all (every rank calls it).
+  double largest_radius() const;
   /// Checkpoint fields that write_state and read_state share (simulation.cpp).
   template <class Stream, class Sim>
   static void mirrored_fields(Stream& s, Sim& sim);  // state_io.cpp

@@ -1,4 +1,5 @@
 // Built-in insertion (firn/insertion.hpp): the events between steps, and where their spheres go.
+#include "distributed.hpp"
 #include "internal.hpp"
 #include "../seeded_random.hpp"
 
@@ -191,14 +192,21 @@ void Engine::place(Insertion& insertion, std::size_t wanted) {
   const double largest = 0.5 * sizes.largest();
   const auto [lo, hi] = bounds_of(insertion.region);
   // The particles that could touch a sphere in the region (nearest images on periodic axes).
+  // Over MPI ranks, every rank's own ones, gathered on every rank: each then draws the same
+  // spheres and places them alike (the same random stream, the same room).
+  const bool split = partitioned();
   double rmax = largest;
-  for (double ri : p.radius) rmax = std::max(rmax, ri);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!split || !is_ghost(i)) rmax = std::max(rmax, p.radius[i]);
+  if (split) dist_->comm->max(&rmax, 1);
   const Vec3 centre = 0.5 * (lo + hi), half = 0.5 * (hi - lo) + Vec3::Constant(largest + rmax);
   std::vector<std::pair<Vec3, double>> near;
   for (std::size_t i = 0; i < p.size(); ++i) {
+    if (split && is_ghost(i)) continue;  // its owner's
     const Vec3 d = periodic_.nearest_image(p.position[i] - centre);
     if ((d.cwiseAbs().array() <= half.array()).all()) near.emplace_back(centre + d, p.radius[i]);
   }
+  if (split) near = gather_over_ranks(near);
   const std::size_t before = near.size();
   Random random(event_seed(insertion.seed, insertion.events));
   const auto uniform = [&] { return random.uniform(); };
@@ -222,8 +230,24 @@ void Engine::place(Insertion& insertion, std::size_t wanted) {
     ++placed;
     if (placed < wanted) r = 0.5 * sizes.draw(uniform);
   }
-  for (std::size_t k = before; k < near.size(); ++k)
-    p.add(near[k].first, near[k].second, insertion.density, insertion.material, insertion.velocity);
+  if (split) {
+    // Each sphere to the rank whose box holds it, with the id one process gives it; every rank
+    // builds its list anew at the next step (prepare), where the spheres become ghosts too.
+    const std::int64_t first_id = p.next_id;
+    for (std::size_t k = before; k < near.size(); ++k) {
+      if (dist_->partition.owner(near[k].first) != dist_->rank) continue;
+      p.next_id = first_id + static_cast<std::int64_t>(k - before);
+      p.add(near[k].first, near[k].second, insertion.density, insertion.material, insertion.velocity);
+      dist_->owner.push_back(dist_->rank);
+      dist_->key.push_back(inserted_key);  // after every particle, by id: where one process appends it
+      ++inserted_unprepared_;
+    }
+    p.next_id = first_id + static_cast<std::int64_t>(placed);
+    if (placed > 0) prepared_ = false;
+  } else {
+    for (std::size_t k = before; k < near.size(); ++k)
+      p.add(near[k].first, near[k].second, insertion.density, insertion.material, insertion.velocity);
+  }
   insertion.inserted += placed;
   insertion.behind = wanted - placed;
   const double per_event = std::max(1.0, insertion.rate * insertion.every);

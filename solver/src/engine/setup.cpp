@@ -276,10 +276,11 @@ void Engine::prepare() {
       << "Reduce the time step, or set unsafe_timestep = true to force it";
     throw Error(o.str());
   }
-  if (config_.skin == 0.0 && p.size() > 0) {
+  // (Over MPI ranks the largest of all: a rank may hold none yet, as when a pour begins.)
+  const double largest = largest_radius();
+  if (config_.skin == 0.0 && largest > 0.0) {
     auto_skin_ = true;
-    config_.skin = std::min(auto_skin_start * *std::max_element(p.radius.begin(), p.radius.end()),
-                            periodic_skin_limit());
+    config_.skin = std::min(auto_skin_start * largest, periodic_skin_limit());
   }
   neighbors_.skin = config_.skin;
 
@@ -295,7 +296,7 @@ void Engine::prepare() {
     neighbors_.first.clear();
     neighbors_.second.clear();
   }
-  build_tool_indexes();
+  build_tool_indexes(largest);
   prepared_ = true;
   prepared_once_ = true;
   prepared_particles_ = p.size();
@@ -318,11 +319,16 @@ void Engine::prepare() {
   }
 }
 
-void Engine::build_tool_indexes() {
-  const ParticleStore& p = particles_;
-  if (tools_.empty() || p.size() == 0) return;
+double Engine::largest_radius() const {
+  double rmax = 0.0;
+  for (double r : particles_.radius) rmax = std::max(rmax, r);
+  if (dist_) dist_->comm->max(&rmax, 1);
+  return rmax;
+}
+
+void Engine::build_tool_indexes(double rmax) {
+  if (tools_.empty() || !(rmax > 0.0)) return;
   // Cells about a particle's reach: a query then visits a few cells.
-  const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
   for (auto& t : tools_) t.mesh.build_index(2.0 * (rmax + config_.skin));
 }
 
@@ -345,7 +351,10 @@ double Engine::kinetic_energy() const {
 
 double Engine::local_max_speed() const {
   double v2 = 0.0;
-  for (const auto& v : particles_.velocity) v2 = std::max(v2, v.squaredNorm());  // (ghosts' are their owners')
+  // Not the ghosts': theirs is their owner's velocity at the halo exchange, before the second kick.
+  const bool split = partitioned();
+  for (std::size_t i = 0; i < particles_.size(); ++i)
+    if (!split || !is_ghost(i)) v2 = std::max(v2, particles_.velocity[i].squaredNorm());
   return std::sqrt(v2);
 }
 

@@ -180,7 +180,10 @@ void Engine::write_state(StateWriter& out) const {
   out.tag("ranks");
   out.value<std::int32_t>(dist_ ? dist_->ranks : 0);
   out.value<std::int32_t>(dist_ ? dist_->rank : 0);
-  if (dist_) distributed_fields(out, *dist_);
+  if (dist_) {
+    distributed_fields(out, *dist_);
+    out.value<std::uint64_t>(inserted_unprepared_);
+  }
   out.tag("end of simulation");
 }
 
@@ -257,6 +260,7 @@ void Engine::read_state(StateReader& in) {
     if (rank != dist_->rank)
       in.fail("this is rank " + std::to_string(rank) + "'s part of the checkpoint, read by rank " + std::to_string(dist_->rank));
     distributed_fields(in, *dist_);
+    inserted_unprepared_ = static_cast<std::size_t>(in.value<std::uint64_t>());
     const std::size_t n = particles_.size();
     if (dist_->key.size() != n || dist_->owner.size() != n) in.fail("the ranks' share does not match its particles");
     dist_->send_buffer.resize(dist_->send_list.size());
@@ -268,7 +272,7 @@ void Engine::read_state(StateReader& in) {
   hist_ = history;
   // What prepare() derives from the set-up, for a simulation restored without one.
   if (law_) law_->prepare(materials_);
-  build_tool_indexes();
+  build_tool_indexes(largest_radius());  // (over MPI ranks every rank reads its state at once)
   index_by_particle();
   prepared_ = was_prepared;
   prepared_once_ = true;
