@@ -22,6 +22,9 @@ foreach(f checkpoint.firn checkpoint_ranks/a_r0000.firn checkpoint_ranks/a_r0001
     message(FATAL_ERROR "FAIL: the failed job did not keep ${f}")
   endif()
 endforeach()
+# A scene that adds particles itself after the split: refused on every rank, status 1.
+expect("particles added after the split" 1 "sim:run: adding particles after the run has been split over the ranks is not distributed"
+       ${FIRN} run ${SCENES}/../tests/scenes/feed_after_split.lua --threads 1 --out ${WORK}/feed --overwrite)
 # A --set no firn.params declares: bad usage, status 2, said once by rank 0.
 expect("an undeclared --set" 2 "no firn.params call declares 'nonsense'"
        ${FIRN} run ${SCENES}/default.lua --set nonsense=1 --threads 1 --out ${WORK}/badset --overwrite)
