@@ -12,6 +12,9 @@
 //            its share)
 //     OUT    rank 0 writes every particle (by id) and every bond, as bytes, and prints the
 //            walls' forces and the run's counters
+//   After each eighth of the steps every rank checks the halo's and the migration's promises
+//   (broken_promise: one owner a particle, ghosts where their owners are, every touching and
+//   bonded partner of an owned particle at hand); exit 4 when one is broken.
 #include "../bond_helpers.hpp"
 #include "../physics_helpers.hpp"
 #include "../sample_scenes.hpp"
@@ -27,6 +30,8 @@
 #include <fstream>
 #include <iostream>
 #include <random>
+#include <string>
+#include <unordered_map>
 
 using namespace firn_test;
 
@@ -91,6 +96,66 @@ std::vector<char> gather(const std::vector<char>& mine, int rank, int ranks) {
   return all;
 }
 
+/// Every rank's bytes on every rank, in rank order.
+std::vector<char> gather_all(const std::vector<char>& mine, int ranks) {
+  int size = static_cast<int>(mine.size());
+  std::vector<int> sizes(static_cast<std::size_t>(ranks)), at(static_cast<std::size_t>(ranks), 0);
+  MPI_Allgather(&size, 1, MPI_INT, sizes.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  for (int q = 1; q < ranks; ++q) at[static_cast<std::size_t>(q)] = at[static_cast<std::size_t>(q - 1)] + sizes[static_cast<std::size_t>(q - 1)];
+  std::vector<char> all(static_cast<std::size_t>(at.back() + sizes.back()));
+  MPI_Allgatherv(mine.data(), size, MPI_BYTE, all.data(), sizes.data(), at.data(), MPI_BYTE, MPI_COMM_WORLD);
+  return all;
+}
+
+/// The halo's and the migration's promises at a step's end, on this rank ("" when kept): every
+/// particle is owned by one rank and counted once; every ghost is where its owner has it; every
+/// particle that touches one this rank owns, and every bond partner of one, is here.
+std::string broken_promise(const firn::Simulation& sim, int ranks) {
+  const firn::ParticleStore& p = sim.particles();
+  struct Owned {
+    std::int64_t id;
+    double x[3], r;
+  };
+  std::vector<char> mine;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!(p.flags[i] & firn::ParticleStore::ghost)) put(mine, Owned{p.id[i], {p.position[i].x(), p.position[i].y(), p.position[i].z()}, p.radius[i]});
+  const std::vector<char> bytes = gather_all(mine, ranks);
+  std::vector<Owned> all(bytes.size() / sizeof(Owned));
+  std::memcpy(all.data(), bytes.data(), bytes.size());
+  std::sort(all.begin(), all.end(), [](const Owned& a, const Owned& b) { return a.id < b.id; });
+  for (std::size_t k = 1; k < all.size(); ++k)
+    if (all[k].id == all[k - 1].id) return "particle " + std::to_string(all[k].id) + " is owned by two ranks";
+  if (all.size() != sim.particle_count())
+    return std::to_string(all.size()) + " particles owned, " + std::to_string(sim.particle_count()) + " counted";
+  const auto find = [&](std::int64_t id) {
+    const auto it = std::lower_bound(all.begin(), all.end(), id, [](const Owned& a, std::int64_t v) { return a.id < v; });
+    return it != all.end() && it->id == id ? &*it : nullptr;
+  };
+  std::unordered_map<std::int64_t, std::size_t> here;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    here.emplace(p.id[i], i);
+    if (!(p.flags[i] & firn::ParticleStore::ghost)) continue;
+    const Owned* o = find(p.id[i]);
+    if (!o) return "ghost " + std::to_string(p.id[i]) + " has no owner";
+    if (o->x[0] != p.position[i].x() || o->x[1] != p.position[i].y() || o->x[2] != p.position[i].z())
+      return "ghost " + std::to_string(p.id[i]) + " is not where its owner has it";
+  }
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.flags[i] & firn::ParticleStore::ghost) continue;
+    for (const Owned& o : all) {
+      const double dx = o.x[0] - p.position[i].x(), dy = o.x[1] - p.position[i].y(), dz = o.x[2] - p.position[i].z();
+      const double reach = o.r + p.radius[i];
+      if (dx * dx + dy * dy + dz * dz < reach * reach && !here.count(o.id))
+        return "particle " + std::to_string(o.id) + " touches particle " + std::to_string(p.id[i]) + " but is not on its rank";
+    }
+  }
+  const firn::BondStore& b = sim.bonds();
+  for (std::size_t k = 0; k < b.size(); ++k)
+    if (static_cast<std::size_t>(b.first[k]) >= p.size() || static_cast<std::size_t>(b.second[k]) >= p.size())
+      return "bond " + std::to_string(k) + " names a particle not on its rank";
+  return "";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -111,7 +176,16 @@ int main(int argc, char** argv) {
                : which == "heap"   ? heap(cfg)
                : which == "plate"  ? scattering_spheres(0.0, cfg.threads, true, comm)
                                    : crushed_sample(cfg);
-    sim->run_steps(steps);
+    // In 8 parts, the halo's and the migration's promises checked after each (exit 4 if broken).
+    for (int part = 0; part < 8; ++part) {
+      sim->run_steps(steps * (part + 1) / 8 - steps * part / 8);
+      if (!cfg.communicator) continue;
+      const std::string broken = broken_promise(*sim, ranks);
+      std::uint64_t failed = broken.empty() ? 0 : 1;
+      comm->sum(&failed, 1);
+      if (!broken.empty()) std::cerr << "rank " << rank << " at step " << sim->step_count() << ": " << broken << "\n";
+      if (failed) return 4;
+    }
     const firn::ParticleStore& p = sim->particles();
     // Each rank's own particles: id, then the state; and the bonds whose first particle it owns.
     struct Row {

@@ -239,6 +239,7 @@ void Engine::place(Insertion& insertion, std::size_t wanted) {
       p.next_id = first_id + static_cast<std::int64_t>(k - before);
       p.add(near[k].first, near[k].second, insertion.density, insertion.material, insertion.velocity);
       dist_->owner.push_back(dist_->rank);
+      ++dist_->owned;
       dist_->key.push_back(inserted_key);  // after every particle, by id: where one process appends it
       ++inserted_unprepared_;
     }
