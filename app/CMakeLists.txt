@@ -26,9 +26,10 @@ target_include_directories(firn_scene PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/genera
 target_compile_definitions(firn_scene PRIVATE FIRN_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
   FIRN_BUILD_OPTIONS="FIRN_OPENMP=${FIRN_OPENMP} FIRN_NATIVE=${FIRN_NATIVE} FIRN_MPI=${FIRN_HAVE_MPI}")
 
-add_executable(firn main.cpp sweep.cpp child_runs.cpp calibrate.cpp ranks.cpp)
+add_executable(firn main.cpp sweep.cpp child_runs.cpp calibrate.cpp ranks.cpp report.cpp scripts_dir.cpp)
 target_link_libraries(firn PRIVATE firn_scene CLI11::CLI11)
-# Where `firn calibrate` finds scripts/plot_calibrate.py (FIRN_SCRIPT_DIR overrides it).
+# Where `firn calibrate` and `firn report` find scripts/plot_calibrate.py and scripts/report.py
+# (scripts_dir.cpp; FIRN_SCRIPT_DIR overrides it).
 target_compile_definitions(firn PRIVATE FIRN_SCRIPT_DIR="${PROJECT_SOURCE_DIR}/scripts")
 set_target_properties(firn PROPERTIES BUILD_RPATH "${CMAKE_BINARY_DIR}/lib")
 install(TARGETS firn RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -5,9 +5,11 @@
 #include "calibrate.hpp"
 
 #include "child_runs.hpp"
+#include "scene/checkpoint.hpp"
 #include "scene/scene.hpp"
 #include "scene/schema.hpp"  // format_number: the shortest text that reads back the same
 #include "root_finder.hpp"
+#include "scripts_dir.hpp"
 
 #include <firn/io.hpp>
 
@@ -145,17 +147,8 @@ const char* stop_name(RootStop stop) {
 }
 
 /// Where scripts/plot_calibrate.py is: FIRN_SCRIPT_DIR, then an installed copy beside the program
-/// (BIN/../share/firn/scripts), then the source tree.
-fs::path plot_script() {
-  if (const char* env = std::getenv("FIRN_SCRIPT_DIR")) return fs::path(env) / "plot_calibrate.py";
-  std::error_code error;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", error);
-  if (!error) {
-    const fs::path installed = (exe.parent_path() / ".." / "share" / "firn" / "scripts" / "plot_calibrate.py").lexically_normal();
-    if (fs::is_regular_file(installed, error)) return installed;
-  }
-  return fs::path(FIRN_SCRIPT_DIR) / "plot_calibrate.py";
-}
+/// (BIN/../share/firn/scripts), then the source tree (scripts_dir.hpp).
+fs::path plot_script() { return firn_script("plot_calibrate.py"); }
 
 std::string shell_quote(const std::string& s) {
   std::string quoted = "'";

@@ -1,6 +1,7 @@
-// The `firn` command line program: run, check, sweep, calibrate, info and doc.
+// The `firn` command line program: run, check, sweep, calibrate, report, info and doc.
 // Exit codes: 0 ok, 1 the scene failed (doc: the output could not be written; sweep:
-// a run failed; calibrate: a run failed or no root; also standard output that cannot be
+// a run failed; calibrate: a run failed or no root; report: no run.json, no python3 or
+// matplotlib, the script failed; also standard output that cannot be
 // written), 2 bad usage (also a --set key the scene does not declare, a folder refused), 130
 // (SIGINT) or 143 (SIGTERM) stopped after a checkpoint or in the scene's Lua code.
 #include "scene/doc.hpp"
@@ -8,6 +9,7 @@
 #include "scene/scene.hpp"
 #include "calibrate.hpp"
 #include "ranks.hpp"
+#include "report.hpp"
 #include "run_folder.hpp"
 #include "run_record.hpp"
 #include "sweep.hpp"
@@ -196,6 +198,7 @@ struct SceneCommand {
   bool quiet = false, verbose = false;
   bool sandbox = false;
   bool force = false;
+  bool report = false;
 };
 
 CLI::App* add_scene_command(CLI::App& app, const char* name, const char* description, SceneCommand& command) {
@@ -367,7 +370,7 @@ int check_scene(const firn::scene::SceneOptions& options, firn::PluginRegistry& 
 /// `firn run`: locks and checks the run's folder, then runs the scene with its record
 /// (run.json) and log (log.txt) in the folder (docs/output.md).
 int run_scene_recorded(firn::scene::SceneOptions options, firn::PluginRegistry& registry, bool overwrite, bool quiet,
-                       std::vector<std::string> argv) {
+                       std::vector<std::string> argv, bool report) {
   // Over MPI ranks the others wait for rank 0's go-ahead: every return before the run tells them.
   const auto stop_ranks = [&](int status) {
     if (options.communicator) firn::app::share_go_ahead(*options.communicator, status);
@@ -463,6 +466,10 @@ int run_scene_recorded(firn::scene::SceneOptions options, firn::PluginRegistry& 
     if (status == 0) status = exit_scene_failed;
   }
   if (!stdout_written() && status == 0) status = exit_scene_failed;
+  if (report) {  // --report: whatever the run's status; a report that fails only warns
+    log.reset();  // what the report prints is not the run's
+    firn::app::report_after_run(dir, std::cerr);
+  }
   // Over MPI ranks a failed run ends the others too (they may be waiting for this rank); an
   // interrupted one stopped on every rank at the same step.
   if (status != 0 && state != "interrupted" && options.communicator && options.communicator->size() > 1)
@@ -519,6 +526,9 @@ int main(int argc, char** argv) {
   run->add_flag("-v,--verbose", command.verbose,
                 "also print where the record and log go, and a line at each sim:run saying what it runs")
       ->excludes(quiet);
+  run->add_flag("--report", command.report,
+                "after the run, whatever its status, write OUT/report.html (as `firn report OUT` does); a report "
+                "that fails only warns");
   run->footer("The output folder (--out, or out/<scene name>) gets run.json (the run's record) and log.txt "
               "(everything it printed); see docs/output.md. Ctrl-C (SIGINT) writes a checkpoint and stops (exit "
               "status 130); a second Ctrl-C stops at once. See docs/checkpoints.md.");
@@ -527,6 +537,18 @@ int main(int argc, char** argv) {
   CLI::App* sweep = add_sweep_command(app, sweep_command);
   CalibrateCommand calibrate_command;
   CLI::App* calibrate = add_calibrate_command(app, calibrate_command);
+  std::string report_dir;
+  bool report_no_render = false;
+  CLI::App* report = app.add_subcommand(
+      "report", "Write a run's report.html: its results against the paper, plots of its records, its last frame "
+                "and its parameters.");
+  report->add_option("out", report_dir, "the run's folder (its --out), holding run.json")->required()->type_name("OUT");
+  report->add_flag("--no-render", report_no_render, "leave out the last frame (ParaView's pvpython renders it)");
+  report->footer("Writes OUT/report.html and its pictures in OUT/report/ (scripts/report.py, python3 with "
+                 "matplotlib): a page that opens in a browser without a network. The last frame is rendered by "
+                 "scripts/render.py when pvpython is on the PATH (under xvfb-run without a DISPLAY); the page says "
+                 "why when it is not. See docs/output.md, \"The report\".\n\nExit status: 0 written, 1 no run.json in "
+                 "OUT, no python3 or matplotlib, or the script failed.");
   CLI::App* info = app.add_subcommand("info", "Version, build options, plugin directories and plugins found.");
   CLI::App* doc = app.add_subcommand("doc", "Print the scene reference (Markdown) generated from the schema");
 
@@ -601,6 +623,7 @@ int main(int argc, char** argv) {
       return exit_scene_failed;
     }
   }
+  if (report->parsed()) return firn::app::write_report(report_dir, !report_no_render, std::cerr);
   firn::PluginRegistry registry(plugin_search_dirs());
   if (info->parsed()) {
     print_info(registry);
@@ -627,5 +650,5 @@ int main(int argc, char** argv) {
               << " thread(s); SIGUSR1 to mpirun (or SIGTERM to the ranks) checkpoints and stops" << std::endl;
   }
   return run_scene_recorded(options, registry, command.overwrite, command.quiet,
-                            std::vector<std::string>(argv, argv + argc));
+                            std::vector<std::string>(argv, argv + argc), command.report);
 }
