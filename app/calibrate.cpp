@@ -60,6 +60,7 @@ struct CalRun : ChildRun {
   std::string x_text;
   int seed = 0;  ///< 0: none set
   bool reused = false;
+  bool resumed = false;  ///< went on from the checkpoint of a stopped calibration
   std::vector<std::string> key;  ///< the arguments that identify it: run SCENE --set ...
 };
 
@@ -87,7 +88,8 @@ struct Record {
 };
 
 /// The run folders of `dir` (run_NNN), by their record's key; `taken` gets every number that
-/// has a record (a finished run: not overwritten unless the same run is run again).
+/// has a record (a finished run, or one started whose calibration was stopped: exit status -1;
+/// not overwritten unless the same run is run again).
 std::map<std::vector<std::string>, Record> read_records(const fs::path& dir, std::set<int>& taken) {
   std::map<std::vector<std::string>, Record> records;
   std::error_code error;
@@ -99,15 +101,16 @@ std::map<std::vector<std::string>, Record> read_records(const fs::path& dir, std
     std::ifstream in(entry.path() / record_name);
     if (!in) continue;
     Record record;
+    bool has_status = false;
     record.number = std::atoi(name.c_str() + 4);
     std::vector<std::string> key;
     std::string line;
     while (std::getline(in, line)) {
       if (line.compare(0, 4, "arg ") == 0) key.push_back(line.substr(4));
-      else if (line.compare(0, 12, "exit_status ") == 0) record.exit_status = std::atoi(line.c_str() + 12);
+      else if (line.compare(0, 12, "exit_status ") == 0) record.exit_status = std::atoi(line.c_str() + 12), has_status = true;
       else if (line.compare(0, 12, "wall_time_s ") == 0) record.wall_s = std::atof(line.c_str() + 12);
     }
-    if (key.empty() || record.exit_status < 0) continue;
+    if (key.empty() || !has_status) continue;
     taken.insert(record.number);
     if (key.size() > 1) {
       // The scene as an absolute path, so that a calibration resumed from another folder finds
@@ -123,6 +126,24 @@ std::map<std::vector<std::string>, Record> read_records(const fs::path& dir, std
       records[key] = record;
   }
   return records;
+}
+
+/// Whether run.dir holds the checkpoint of this very run, from this folder (firn run --resume
+/// would take it): the same scene, --set values, --out and working folder.
+bool resumable(const CalRun& run) {
+  const auto header = scene::checkpoint_header(run.dir / scene::checkpoint_file_name);
+  if (!header || header->scene != run.key[1] || header->out_dir != run.dir.string()) return false;
+  std::error_code error;
+  if (header->dir != fs::current_path(error).string()) return false;
+  std::map<std::string, std::string> sets;
+  for (std::size_t k = 2; k + 1 < run.key.size(); k += 2) {
+    if (run.key[k] != "--set") return false;
+    const std::string& kv = run.key[k + 1];
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos) return false;
+    sets[kv.substr(0, eq)] = kv.substr(eq + 1);
+  }
+  return sets == header->sets;
 }
 
 void write_record(const CalRun& run) {
@@ -371,6 +392,18 @@ int run_calibrate(const CalibrateOptions& o, std::ostream& out) {
           run.dir = dir / run_dir_name(run.number, run.number);
           run.args = run.key;
           run.args.insert(run.args.end(), {"--out", run.dir.string(), "--threads", std::to_string(threads)});
+          // A run the calibration started before it was stopped goes on from its checkpoint.
+          if (record != records.end() && resumable(run)) {
+            run.args.insert(run.args.end(), {"--resume", run.dir.string()});
+            run.resumed = true;
+            out << "calibrate: run " << run.number << describe(run) << " goes on from its checkpoint" << std::endl;
+          }
+          const int status = run.exit_status;
+          run.exit_status = -1;  // started: a calibration stopped now resumes it
+          std::error_code made;
+          fs::create_directories(run.dir, made);  // (a folder that cannot be made fails the run below)
+          if (!made) write_record(run);
+          run.exit_status = status;
           fresh.push_back(&run);
           ++new_count;
         }

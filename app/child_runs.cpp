@@ -287,7 +287,8 @@ void run_children(const std::vector<ChildRun*>& runs, int jobs, const std::strin
       std::vector<std::string> args{exe_error ? std::string("firn") : exe.string()};
       args.insert(args.end(), run.args.begin(), run.args.end());
       // A run again into its folder (a sweep or calibration rerun) replaces its earlier files.
-      if (is_run(run)) args.push_back("--overwrite");
+      // (One that goes on from its checkpoint has --resume instead.)
+      if (is_run(run) && std::find(args.begin(), args.end(), "--resume") == args.end()) args.push_back("--overwrite");
       std::string why;
       std::error_code dir_error;
       fs::create_directories(run.dir, dir_error);

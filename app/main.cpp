@@ -60,6 +60,10 @@ std::atomic<bool> interrupt_requested{false};
 std::atomic<int> interrupt_signal{0};
 extern "C" void on_interrupt(int signal) {
   if (interrupt_requested.exchange(true)) {
+    // A second SIGTERM or SIGUSR1 is a batch system's, a launcher's or a dying parent's repeat
+    // (a calibration's runs get one from the job and one when their parent ends): the checkpoint
+    // goes on, and SIGKILL stops at once. A second Ctrl-C is the user's: stop now.
+    if (signal != SIGINT) return;
     std::signal(signal, SIG_DFL);
     std::raise(signal);
     return;

@@ -3,7 +3,7 @@
 # on the smoke unconfined compression; tests/test_root_finder.cpp tests the root finder itself.
 set(FIRN_CALIBRATE_OUT ${CMAKE_CURRENT_BINARY_DIR}/calibrate_out)
 foreach(case cubic noisy resume plot out_of_reach not_monotone unknown_result unknown_param bad_target bad_unit
-        run_failed no_convergence physical)
+        run_failed no_convergence physical stopped)
   add_test(NAME calibrate_${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/calibrate_check.sh $<TARGET_FILE:firn> ${PROJECT_SOURCE_DIR}
                    ${FIRN_CALIBRATE_OUT} ${case})

@@ -19,7 +19,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr const char* file_name = "checkpoint.firn";
+constexpr const char* file_name = checkpoint_file_name;
 constexpr std::uint32_t format_version = 4;  // 2: sections with checksums, input files; 3: sinks, removals;
                                              // 4: each rank's share over MPI ranks
 // particle_entry: a sim:particle call, its result as 10 numbers (81 bytes, not the 294 of a
@@ -904,6 +904,47 @@ void Checkpoints::write(SceneSim& sim, RunSpan span, const std::string& where) {
   wrote_ = true;
 }
 
+namespace {
+
+/// The header section (Checkpoints::write), read to its end.
+CheckpointHeader read_header(StateReader& in) {
+  CheckpointHeader h;
+  in.section("header");
+  h.scene = in.text();
+  h.scene_hash = in.value<std::uint64_t>();
+  h.dir = in.text();
+  h.out_dir = in.text();
+  for (auto n = in.value<std::uint64_t>(); n > 0; --n) {
+    std::string key = in.text();
+    h.sets[key] = in.text();
+  }
+  h.inputs.resize(in.value<std::uint64_t>());
+  for (auto& [file, hash] : h.inputs) {
+    file = in.text();
+    in.value(hash);
+  }
+  in.end_section();
+  return h;
+}
+
+}  // namespace
+
+std::optional<CheckpointHeader> checkpoint_header(const fs::path& file) {
+  try {
+    std::ifstream stream(file, std::ios::binary);
+    if (!stream) return std::nullopt;
+    std::ostringstream content;
+    content << stream.rdbuf();
+    const std::string bytes = content.str();
+    StateReader in(bytes, file.string());
+    in.tag("firn checkpoint");
+    if (in.value<std::uint32_t>() != format_version) return std::nullopt;
+    return read_header(in);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+}
+
 void Checkpoints::start_resume(const fs::path& given) {
   fs::path path = given;
   std::error_code error;
@@ -929,38 +970,29 @@ void Checkpoints::start_resume(const fs::path& given) {
                      ", this Firn reads " + std::to_string(format_version) + "), or a damaged one: cannot resume it");
   // Every section's checksum first, so a damaged file is refused before the scene's set-up.
   StateReader(in).check_sections("end");
-  in.section("header");
-  const std::string scene = in.text();
+  CheckpointHeader header = read_header(in);
   const fs::path here = fs::absolute(context_.options.path).lexically_normal();
-  if (scene != here.string())
-    throw SceneError(path.string() + " is a checkpoint of " + scene + ", not of " + here.string());
-  if (in.value<std::uint64_t>() != file_hash(context_.options.path))
+  if (header.scene != here.string())
+    throw SceneError(path.string() + " is a checkpoint of " + header.scene + ", not of " + here.string());
+  if (header.scene_hash != file_hash(context_.options.path))
     throw SceneError("cannot resume: " + here.string() + " has changed since " + path.string() + " was written");
-  const std::string dir = in.text();
-  if (dir != current_dir())
-    throw SceneError("cannot resume: run it from the folder the run started in (" + dir +
+  if (header.dir != current_dir())
+    throw SceneError("cannot resume: run it from the folder the run started in (" + header.dir +
                      "): the scene's relative paths are relative to it");
-  const std::string out_dir = in.text();
+  const std::string& out_dir = header.out_dir;
   if (out_dir != context_.options.out_dir.string())
     throw SceneError("cannot resume: the run wrote to --out " + (out_dir.empty() ? "(none)" : out_dir) +
                      "; give the same --out");
-  std::map<std::string, std::string> sets;
-  for (auto n = in.value<std::uint64_t>(); n > 0; --n) {
-    std::string key = in.text();
-    sets[key] = in.text();
-  }
-  if (sets != context_.options.sets) {
+  if (header.sets != context_.options.sets) {
     std::string list;
-    for (const auto& [key, value] : sets) list += " --set " + key + "=" + value;
+    for (const auto& [key, value] : header.sets) list += " --set " + key + "=" + value;
     throw SceneError("cannot resume: give the same --set values as the run that wrote the checkpoint:" +
                      (list.empty() ? std::string(" none") : list));
   }
   // The files the scene read (meshes, packings, Lua modules): the same content, or the
   // replay would build another set-up than the one the checkpoint continues.
-  std::vector<std::pair<std::string, std::uint64_t>> inputs(in.value<std::uint64_t>());
+  std::vector<std::pair<std::string, std::uint64_t>> inputs = std::move(header.inputs);
   for (auto& [file, hash] : inputs) {
-    file = in.text();
-    in.value(hash);
     std::error_code missing;
     if (!fs::is_regular_file(file, missing))
       throw SceneError("cannot resume: " + file + ", which the scene read, is gone since " + path.string() +
@@ -969,7 +1001,6 @@ void Checkpoints::start_resume(const fs::path& given) {
       throw SceneError("cannot resume: " + file + ", which the scene read, has changed since " + path.string() +
                        " was written");
   }
-  in.end_section();
   in.section("journal");
   loaded->journal = in.text();
   in.end_section();

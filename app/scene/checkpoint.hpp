@@ -22,7 +22,9 @@
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -31,6 +33,22 @@ namespace firn::scene {
 
 class SceneContext;
 struct SceneSim;
+
+/// A run's checkpoint in its folder (over MPI ranks: the manifest).
+inline constexpr const char* checkpoint_file_name = "checkpoint.firn";
+
+/// What a checkpoint says of the run that wrote it.
+struct CheckpointHeader {
+  std::string scene;            ///< its absolute path
+  std::uint64_t scene_hash = 0;
+  std::string dir;              ///< the folder it ran from
+  std::string out_dir;          ///< its --out as given
+  std::map<std::string, std::string> sets;
+  std::vector<std::pair<std::string, std::uint64_t>> inputs;  ///< the files it read, their hashes
+};
+/// The header of a checkpoint of one process (nullopt: none, a manifest over MPI ranks, another
+/// format or damaged).
+std::optional<CheckpointHeader> checkpoint_header(const std::filesystem::path& file);
 
 /// Where a run stands inside sim:run: its first and last step.
 struct RunSpan {

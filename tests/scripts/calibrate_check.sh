@@ -187,6 +187,40 @@ case $case in
       fail "the strength at the value found is $(field mean_at_value) kPa, not 18 +- 0.5"
     [ "$(field unit)" = kPa ] || fail "unit $(field unit)"
     ;;
+  stopped)
+    # A calibration stopped while its runs step (SIGTERM to it and its runs, as a batch system's
+    # limit sends) goes on when run again: the runs it had started resume from the checkpoints
+    # they wrote on the signal, and it finds what an uninterrupted calibration finds.
+    args=("$src/scenes/unconfined_compression.lua" --param ratio --range 0.1,0.2 --target compressive_strength=3kPa
+          --tolerance 0.3 --set fidelity=smoke --set seed=1 --set speed=0.01 --jobs 2 --threads 1 --no-plot)
+    calibrate 0 "${args[@]}" --out whole
+    value=$(cd whole && field value)
+    for attempt in 1 2 3; do
+      rm -rf cut
+      setsid "$firn" calibrate "${args[@]}" --out cut >cut.log 2>&1 &
+      pid=$!
+      # Both first runs stepping (their second frame written), then the signal.
+      for _ in $(seq 1 400); do
+        [ -e cut/run_001/particles_000001.vtp ] && [ -e cut/run_002/particles_000001.vtp ] && break
+        sleep 0.02
+      done
+      kill -TERM -- "-$pid" 2>/dev/null
+      wait "$pid"
+      # (The calibration ends at once; its runs end when their checkpoints are written.)
+      for _ in $(seq 1 500); do pgrep -g "$pid" >/dev/null || break; sleep 0.02; done
+      [ -s cut/run_001/checkpoint.firn ] && [ -s cut/run_002/checkpoint.firn ] && break
+      [ $attempt -lt 3 ] || fail "the stopped runs left no checkpoints, three times: $(tail -3 cut.log)"
+    done
+    grep -qx "exit_status -1" cut/run_001/calibrate_run.txt || fail "run 1's record does not say it was started"
+    calibrate 0 "${args[@]}" --out cut
+    expect "calibrate: run 1 \(ratio=0.1\) goes on from its checkpoint"
+    expect "calibrate: run 2 \(ratio=0.2\) goes on from its checkpoint"
+    grep -q "firn: resumed from" cut/run_001/log.txt || fail "run 1 did not resume"
+    [ "$(field value)" = "$value" ] 2>/dev/null || [ "$(cd cut && field value)" = "$value" ] ||
+      fail "the resumed calibration found $(cd cut && field value), the uninterrupted one $value"
+    cmp -s whole/run_001/unconfined_compression.csv cut/run_001/unconfined_compression.csv ||
+      fail "run 1's record differs from the uninterrupted calibration's"
+    ;;
   *) fail "unknown case $case" ;;
 esac
 echo "ok: $case"
