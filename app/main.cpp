@@ -419,6 +419,7 @@ int run_scene_recorded(firn::scene::SceneOptions options, firn::PluginRegistry& 
   start.dir = dir;
   start.sets = options.sets;
   start.threads = options.threads > 0 ? options.threads : firn::build_info().max_threads;
+  start.ranks = options.communicator ? options.communicator->size() : 1;
   start.resumed_from = options.resume;
   try {
     log.emplace(dir / firn::app::run_log_name, !options.resume.empty());  // a resumed run's log goes on

@@ -245,7 +245,7 @@ void RunRecord::write(const std::string& status, std::optional<int> exit_status,
                       {"set", p.from_set}};
   r["parameters"] = params;
   r["threads"] = start_.threads;
-  r["ranks"] = 1;
+  r["ranks"] = start_.ranks;
   r["host"] = host();
   r["pid"] = static_cast<long>(::getpid());
   r["start_time"] = start_time_;

@@ -42,7 +42,8 @@ struct RunStart {
   std::vector<std::string> argv;        ///< as given
   std::filesystem::path scene, dir;     ///< the scene script, the run's folder (run.json's)
   std::map<std::string, std::string> sets;
-  int threads = 0;                      ///< the OpenMP threads it runs with
+  int threads = 0;                      ///< the OpenMP threads it runs with (a rank's)
+  int ranks = 1;                        ///< the MPI ranks it is split over
   std::filesystem::path resumed_from;   ///< --resume, empty when it starts afresh
 };
 
