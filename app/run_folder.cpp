@@ -27,9 +27,10 @@ bool is_run_file(const fs::directory_entry& entry) {
   std::error_code error;
   if (entry.is_directory(error))
     return name == scene::rank_files_folder ||  // a checkpoint over MPI ranks
+           name == "report" ||                   // firn report's pictures
            (name.rfind("simulation_", 0) == 0 && name.size() > 11 &&
             name.find_first_not_of("0123456789", 11) == std::string::npos);
-  if (name == run_record_name || name == run_log_name || name == checkpoint_name) return true;
+  if (name == run_record_name || name == run_log_name || name == checkpoint_name || name == "report.html") return true;
   const std::string ext = entry.path().extension().string();
   return ext == ".pvd" || ext == ".vtp" || ext == ".vtu" || ext == ".csv";
 }

@@ -24,7 +24,7 @@ firn_cli_test(exit_bad_usage 2 "run --bogus")
 firn_cli_test(exit_unknown_command 2 "rnu scene.lua")
 add_test(NAME cli_unknown_command_is_named COMMAND $<TARGET_FILE:firn> rnu scene.lua)
 set_tests_properties(cli_unknown_command_is_named PROPERTIES TIMEOUT 60
-                     PASS_REGULAR_EXPRESSION "firn: unknown command 'rnu' \\(did you mean 'run'\\?\\); the commands: run, check, sweep, info, doc")
+                     PASS_REGULAR_EXPRESSION "firn: unknown command 'rnu' \\(did you mean 'run'\\?\\)[;] the commands: run, check, sweep, calibrate, report, info, doc\n")
 firn_cli_test(exit_no_subcommand 2 "")
 firn_cli_test(exit_missing_scene 2 "run \"${FIRN_CLI_SCENES}/no_such_scene.lua\"")
 firn_cli_test(exit_missing_argument 2 "run")
