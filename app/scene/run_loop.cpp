@@ -446,7 +446,9 @@ void run_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
       chunk = static_cast<std::int64_t>(chosen);
     }
     fire_due_events(sim);
-    progress.update(s.time(), s.bonds().size() > 0 ? s.bonds().intact() : 0, s.bonds().size(), s.stats().removed);
+    // (The counts over all the ranks: a rank's own store misses the bonds of the others.)
+    const std::size_t bonds = s.bond_count();
+    progress.update(s.time(), bonds > 0 ? s.intact_bonds() : 0, bonds, s.stats().removed);
     if (s.step_count() < span.last_step) checkpoints.between_chunks(sim, span, where);
   }
   flush_records(sim);
