@@ -9,7 +9,8 @@ velocity, force, intact_bonds, ...; default velocity), bonds (bonds.pvd) as line
 tools (tool_*.pvd) as surfaces coloured by their pressure. Frames go to OUT_DIR/frames/frame_NNNN.png
 (every N-th time step; --last renders only the last one); with ffmpeg on the PATH they are joined
 into OUT_DIR/frames/movie.mp4. The view frames the particles of the first frame (not the tools); the simulated time is
-written in the upper left, the colour bars carry units, broken bonds are a category. --view side looks along +y (the x-z plane: a periodic strip's
+written in the upper left, a ruler of a round length (labelled) lies along the particles' front
+bottom edge, the colour bars carry units, broken bonds are a category. --view side looks along +y (the x-z plane: a periodic strip's
 section, as in scenes/blade.lua); the default is an oblique view from the front-left. Prints "frames: N" and "movie: PATH" (or "movie: none (no ffmpeg)").
 """
 import argparse
@@ -21,7 +22,7 @@ import subprocess
 import sys
 
 from paraview.simple import (ColorBy, GetActiveCamera, GetActiveViewOrCreate, GetAnimationScene, GetColorTransferFunction,
-                             GetScalarBar, Glyph, OpenDataFile, Render, ResetCamera, SaveScreenshot, Show, Text)
+                             GetScalarBar, Glyph, OpenDataFile, Render, ResetCamera, Ruler, SaveScreenshot, Show, Text)
 
 # Units of the arrays Firn writes (docs/output.md), for the colour bars' titles.
 UNITS = {"velocity": "m/s", "angular_velocity": "rad/s", "force": "N", "torque": "N m", "radius": "m",
@@ -76,6 +77,36 @@ def show_bonds(pvd, view):
     display.SetScalarBarVisibility(view, True)
     GetScalarBar(lut, view).Title = ""
     return reader, None  # fixed colours: not rescaled
+
+
+def round_length(target):
+    """The largest of 1, 2 and 5 x 10^k not above target (> 0)."""
+    k = math.floor(math.log10(target))
+    return max(m * 10.0 ** k for m in (1, 2, 5) if m * 10.0 ** k <= target * (1 + 1e-9))
+
+
+def length_text(length):
+    if length >= 1.0:
+        return "%g m" % length
+    return "%g mm" % round(length * 1e3, 9) if length >= 1e-3 else "%g um" % round(length * 1e6, 9)
+
+
+def show_scale_bar(view, bounds):
+    """A ruler of a round length, about a quarter of the particles' width, along the front bottom
+    edge of the particles of the first frame, labelled with its length."""
+    width = bounds[1] - bounds[0]
+    if not width > 0:
+        return
+    length = round_length(0.25 * width)
+    ruler = Ruler(Point1=[bounds[0], bounds[2], bounds[4]], Point2=[bounds[0] + length, bounds[2], bounds[4]])
+    display = Show(ruler, view)
+    display.LabelFormat = length_text(length).replace("%", "%%")  # a fixed label: no number format in it
+    display.Graduation = length
+    display.NumberOfTicks = 2
+    display.Color = [1.0, 1.0, 1.0]
+    display.AxisColor = [1.0, 1.0, 1.0]
+    display.AxisLineWidth = 3.0
+    display.FontSize = 14
 
 
 def show_tool(pvd, view):
@@ -136,6 +167,8 @@ def main(argv):
                 pad = 0.05 * max(bounds[1] - bounds[0], bounds[3] - bounds[2], bounds[5] - bounds[4])
                 view.ResetCamera(bounds[0] - pad, bounds[1] + pad, bounds[2] - pad, bounds[3] + pad,
                                  bounds[4] - pad, bounds[5] + pad)
+                show_scale_bar(view, bounds)
+                Render(view)
                 if a.view == "side":
                     # ResetCamera fits the box's bounding sphere into the view's height; seen from
                     # the side only its x and z extents show: zoom until the longer one fills the view.

@@ -27,10 +27,11 @@ add_test(NAME mpi_run_default_same
                  -DWORK=${FIRN_MPI_DEFAULT_OUT} -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run_same.cmake)
 set_tests_properties(mpi_run_default_same PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 600
                      FIXTURES_SETUP firn_mpi_default_out)
-# A tool under a load servo on bonded snow: the smoke tyre (its CSV, tool frames and results).
+# A tool under a load servo on bonded snow: the smoke tyre (its CSV, tool frames and results), at
+# 1, 2 and 4 ranks.
 add_test(NAME mpi_run_tyre_same
          COMMAND ${CMAKE_COMMAND} -DFIRN=$<TARGET_FILE:firn> -DMPIEXEC=${MPIEXEC_EXECUTABLE}
-                 -DSCENE=${PROJECT_SOURCE_DIR}/scenes/tyre.lua -DSETS=fidelity=smoke -DRESULT=mean_load
+                 -DSCENE=${PROJECT_SOURCE_DIR}/scenes/tyre.lua -DSETS=fidelity=smoke -DRESULT=mean_load "-DMORE=2;4"
                  -DWORK=${CMAKE_CURRENT_BINARY_DIR}/mpi_tyre -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run_same.cmake)
 set_tests_properties(mpi_run_tyre_same PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 600)
 # The paper's unconfined compression, briefly: bonded snow, a plate; its bond frames in pieces,
