@@ -319,16 +319,17 @@ void write_series(StateWriter& out, const std::unique_ptr<Writer>& writer) {
   out.value<std::uint64_t>(writer->frames());
 }
 
-/// make(frames written) makes the writer.
+/// make(frames written) makes the writer. `writes_index`: false on an MPI rank other than 0, which
+/// writes its pieces only (rewriting the .pvd there too would race rank 0's).
 template <class Writer, class Make>
-void read_series(StateReader& in, std::unique_ptr<Writer>& writer, Make make) {
+void read_series(StateReader& in, std::unique_ptr<Writer>& writer, Make make, bool writes_index = true) {
   if (!in.value<std::uint8_t>()) {
     writer.reset();
     return;
   }
   auto frames = read_frames(in);
   writer = make(static_cast<std::size_t>(in.value<std::uint64_t>()));
-  writer->index().replace(std::move(frames));
+  if (writes_index) writer->index().replace(std::move(frames));
 }
 
 void write_scene_sim(StateWriter& out, const SceneSim& sim) {
@@ -401,12 +402,12 @@ void read_scene_sim(StateReader& in, SceneSim& sim) {
       auto writer = std::make_unique<io::ParticleSeriesWriter>(dir, "particles", output.fields);
       writer->set_piece(rank, ranks, frames);
       return writer;
-    });
+    }, rank == 0);
     read_series(in, output.bond_writer, [&](std::size_t frames) {
       auto writer = std::make_unique<io::BondSeriesWriter>(dir, "bonds");
       writer->set_piece(rank, ranks, frames);
       return writer;
-    });
+    }, rank == 0);
     output.tool_writers.resize(in.value<std::uint64_t>());
     const auto& tools = sim.simulation->tools();
     if (output.tool_writers.size() > tools.size()) in.fail("more tool series than tools");
