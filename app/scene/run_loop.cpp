@@ -204,8 +204,8 @@ void fire_due_events(SceneSim& sim) {
       output.writer = std::make_unique<io::ParticleSeriesWriter>(prepared_output_dir(sim), "particles", output.fields);
       output.writer->set_piece(s.rank(), s.ranks());
     }
-    // Split over ranks, each rank writes its own particles and the bonds whose first particle it
-    // owns (bond_count is the same on every rank: each writes its piece of every frame).
+    // Split over ranks, each rank writes its own particles and the bonds whose anchor (the particle
+    // of lower id) it owns (bond_count is the same on every rank: each writes its piece of every frame).
     const bool split = sim.context.options.communicator != nullptr;
     const bool bonded = s.bond_count() > 0;
     std::vector<int> intact;

@@ -211,7 +211,8 @@ int main(int argc, char** argv) {
     std::size_t broken = 0;
     for (std::size_t k = 0; k < b.size(); ++k) {
       const auto i = static_cast<std::size_t>(b.first[k]), j = static_cast<std::size_t>(b.second[k]);
-      if (p.flags[i] & firn::ParticleStore::ghost) continue;
+      // Each bond once: its anchor's (the particle of lower id) owner's.
+      if (p.flags[p.id[i] < p.id[j] ? i : j] & firn::ParticleStore::ghost) continue;
       broken += b.broken[k];
       put(bonds, p.id[i]);
       put(bonds, p.id[j]);

@@ -276,12 +276,7 @@ void Engine::distribute(bool sort_due, const std::vector<std::uint8_t>& leaving)
   std::vector<std::uint64_t> key;
   std::vector<std::vector<int>> ghost_ranks;
   std::vector<std::vector<double>> walls(nw);
-  struct Carried {
-    std::int64_t anchor, other;
-    bool anchor_first;
-    std::size_t at;  // history or bond slot
-  };
-  std::vector<Carried> histories, bond_links;
+  std::vector<CarriedLink> histories, bond_links;
   std::vector<double> history_values;
   BondStore received;
   for (const auto& buffer : in) {
@@ -319,7 +314,7 @@ void Engine::distribute(bool sort_due, const std::vector<std::uint8_t>& leaving)
       for (int k = 0; k < pairs; ++k) {
         const std::int64_t other = r.get<std::int64_t>();
         const bool first = r.get<std::uint8_t>() != 0;
-        histories.push_back(Carried{me, other, first, history_values.size()});
+        histories.push_back(CarriedLink{me, other, first, history_values.size()});
         history_values.resize(history_values.size() + hs);
         r.get(history_values.data() + history_values.size() - hs, hs);
       }
@@ -327,7 +322,7 @@ void Engine::distribute(bool sort_due, const std::vector<std::uint8_t>& leaving)
       for (int k = 0; k < bonds; ++k) {
         const std::int64_t other = r.get<std::int64_t>();
         const bool first = r.get<std::uint8_t>() != 0;
-        bond_links.push_back(Carried{me, other, first, received.radius.size()});
+        bond_links.push_back(CarriedLink{me, other, first, received.radius.size()});
         get_bond(r, received);
       }
       for (std::size_t k = 0; k < tools_.size(); ++k) {
@@ -348,6 +343,7 @@ void Engine::distribute(bool sort_due, const std::vector<std::uint8_t>& leaving)
       }
     }
   }
+  add_bond_partners(q, owner, key, ghost_ranks, walls, bond_links);
   const std::size_t m = q.id.size();
   std::vector<Index> order(m);
   std::iota(order.begin(), order.end(), 0);
@@ -379,7 +375,7 @@ void Engine::distribute(bool sort_due, const std::vector<std::uint8_t>& leaving)
   // them first < second (a re-sort may have turned a pair) and in order.
   std::vector<Index> first, second;
   std::vector<std::size_t> taken;
-  for (const Carried& c : bond_links) {
+  for (const CarriedLink& c : bond_links) {
     const auto other = local.find(c.other);
     if (other == local.end()) continue;
     const Index a = local.at(c.anchor), o = other->second;
@@ -401,7 +397,7 @@ void Engine::distribute(bool sort_due, const std::vector<std::uint8_t>& leaving)
   // The carried contact history, by pair identity, for the list about to be built.
   carried_history_.clear();
   carried_values_.swap(history_values);
-  for (const Carried& c : histories)
+  for (const CarriedLink& c : histories)
     if (local.count(c.other))
       carried_history_.emplace(pair_key(c.anchor, c.other), CarriedHistory{c.anchor_first ? c.anchor : c.other, c.at});
 
@@ -439,6 +435,83 @@ void Engine::distribute(bool sort_due, const std::vector<std::uint8_t>& leaving)
   // The particles now held are the prepared ones (prepare() is not due again for this).
   prepared_particles_ = m;
   inserted_unprepared_ = 0;
+}
+
+void Engine::add_bond_partners(ParticleStore& q, std::vector<int>& owner, std::vector<std::uint64_t>& key,
+                               std::vector<std::vector<int>>& ghost_ranks, std::vector<std::vector<double>>& walls,
+                               const std::vector<CarriedLink>& bond_links) {
+  // A broken bond whose particles are farther apart than the halo would have both its particles
+  // on no rank and be lost (one process keeps and draws it to the end). The rank that holds its
+  // anchor asks for the other particle, and its owner sends it as a ghost: it then follows its
+  // owner in the halo exchange like any ghost (it touches nothing here: it is too far).
+  Distributed& d = *dist_;
+  Communicator& comm = *d.comm;
+  const std::size_t hs = static_cast<std::size_t>(hist_), nw = walls_.size();
+  std::unordered_map<std::int64_t, std::size_t> held;
+  held.reserve(2 * q.id.size());
+  for (std::size_t k = 0; k < q.id.size(); ++k) held.emplace(q.id[k], k);
+  std::vector<std::int64_t> missing;
+  for (const CarriedLink& c : bond_links)
+    if (!held.count(c.other)) missing.push_back(c.other);
+  std::sort(missing.begin(), missing.end());
+  missing.erase(std::unique(missing.begin(), missing.end()), missing.end());
+  std::uint64_t any = missing.empty() ? 0 : 1;
+  comm.sum(&any, 1);
+  if (any == 0) return;  // (the common case: one sum a build)
+  std::vector<char> asked;
+  {
+    Bytes b{asked};
+    for (std::int64_t id : missing) b.put(id);
+  }
+  const std::vector<std::vector<char>> requests = comm.exchange(std::vector<std::vector<char>>(static_cast<std::size_t>(d.ranks), asked));
+  std::vector<std::vector<char>> answers(static_cast<std::size_t>(d.ranks));
+  for (int r = 0; r < d.ranks; ++r) {
+    if (r == d.rank) continue;
+    Reader in{requests[static_cast<std::size_t>(r)]};
+    Bytes b{answers[static_cast<std::size_t>(r)]};
+    while (!in.done()) {
+      const auto id = in.get<std::int64_t>();
+      const auto it = held.find(id);
+      if (it == held.end() || owner[it->second] != d.rank) continue;  // not this rank's
+      const std::size_t k = it->second;
+      ghost_ranks[k].push_back(r);  // its halo sends it there from now on
+      b.put(q.id[k]);
+      b.put(key[k]);
+      b.put(q.position[k]);
+      b.put(q.velocity[k]);
+      b.put(q.angular_velocity[k]);
+      b.put(q.force[k]);
+      b.put(q.torque[k]);
+      b.put(q.radius[k]);
+      b.put(q.mass[k]);
+      b.put(q.inv_mass[k]);
+      b.put(q.inv_inertia[k]);
+      b.put(static_cast<std::int64_t>(q.material[k]));
+      b.put(q.flags[k]);
+    }
+  }
+  const std::vector<std::vector<char>> partners = comm.exchange(answers);
+  for (int r = 0; r < d.ranks; ++r) {
+    Reader in{partners[static_cast<std::size_t>(r)]};
+    while (!in.done()) {
+      q.id.push_back(in.get<std::int64_t>());
+      key.push_back(in.get<std::uint64_t>());
+      q.position.push_back(in.vec());
+      q.velocity.push_back(in.vec());
+      q.angular_velocity.push_back(in.vec());
+      q.force.push_back(in.vec());
+      q.torque.push_back(in.vec());
+      q.radius.push_back(in.get<double>());
+      q.mass.push_back(in.get<double>());
+      q.inv_mass.push_back(in.get<double>());
+      q.inv_inertia.push_back(in.get<double>());
+      q.material.push_back(static_cast<Index>(in.get<std::int64_t>()));
+      q.flags.push_back(in.get<std::uint32_t>() | ParticleStore::fixed | ParticleStore::ghost);
+      owner.push_back(r);
+      ghost_ranks.emplace_back();
+      for (std::size_t w = 0; w < nw; ++w) walls[w].resize(walls[w].size() + hs, 0.0);  // (ghosts touch no wall here)
+    }
+  }
 }
 
 void Engine::rebuild_distributed(bool sort_due) {

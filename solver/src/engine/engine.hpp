@@ -119,6 +119,18 @@ class Engine {
   std::size_t inserted_unprepared_ = 0;
   /// The order key of an inserted sphere until the next re-sort: after every other (distributed.hpp).
   static constexpr std::uint64_t inserted_key = ~std::uint64_t{0};
+  /// Bond b's anchor: the local index of its particle of lower id (whose owner counts and writes it).
+  std::size_t bond_anchor(std::size_t b) const;
+  /// A contact's history or a bond carried by particle id at a list build (distributed.cpp).
+  struct CarriedLink {
+    std::int64_t anchor, other;
+    bool anchor_first;
+    std::size_t at;  ///< history or bond slot
+  };
+  /// Adds, as ghosts, the far particles of the broken bonds this rank's particles anchor.
+  void add_bond_partners(ParticleStore& q, std::vector<int>& owner, std::vector<std::uint64_t>& key,
+                         std::vector<std::vector<int>>& ghost_ranks, std::vector<std::vector<double>>& walls,
+                         const std::vector<CarriedLink>& bond_links);
   /// Every rank's (position, radius) pairs, in rank order, on every rank.
   std::vector<std::pair<Vec3, double>> gather_over_ranks(const std::vector<std::pair<Vec3, double>>& mine) const;
   // The domain and the sinks (domain.cpp).

@@ -93,7 +93,7 @@ std::size_t Engine::count_over_ranks(Count what) const {
     case Count::bonds: return bonds_made_;
     case Count::intact_bonds:
       for (std::size_t b = 0; b < bonds_.size(); ++b)
-        n += !is_ghost(static_cast<std::size_t>(bonds_.first[b])) && !bonds_.broken[b];
+        n += !is_ghost(bond_anchor(b)) && !bonds_.broken[b];
       break;
   }
   dist_->comm->sum(&n, 1);
@@ -116,12 +116,19 @@ bool Engine::find_particle(std::int64_t id, Simulation::ParticleView& out) const
   return true;
 }
 
+std::size_t Engine::bond_anchor(std::size_t b) const {
+  const auto i = static_cast<std::size_t>(bonds_.first[b]), j = static_cast<std::size_t>(bonds_.second[b]);
+  return particles_.id[i] < particles_.id[j] ? i : j;
+}
+
 BondStore Engine::owned_bonds() const {
   BondStore out = bonds_;
   if (!partitioned()) return out;
+  // A bond is its anchor's owner's (the particle of lower id): the one rank sure to hold it, also
+  // when it is broken and its other particle far (a ghost sent for it: add_bond_partners).
   std::vector<std::size_t> mine;
   for (std::size_t b = 0; b < bonds_.size(); ++b)
-    if (!is_ghost(static_cast<std::size_t>(bonds_.first[b]))) mine.push_back(b);
+    if (!is_ghost(bond_anchor(b))) mine.push_back(b);
   out.keep(mine);
   return out;
 }
