@@ -32,6 +32,39 @@ std::uint64_t cell_key(std::uint64_t slab, std::uint64_t u, std::uint64_t v) {
 }
 
 /// A bond's fields, in the order they travel.
+// A particle's record at a list build: its id, order key and state (get_particle reads it back).
+void put_particle(Bytes& b, const ParticleStore& p, std::size_t i, std::uint64_t key) {
+  b.put(p.id[i]);
+  b.put(key);
+  b.put(p.position[i]);
+  b.put(p.velocity[i]);
+  b.put(p.angular_velocity[i]);
+  b.put(p.force[i]);
+  b.put(p.torque[i]);
+  b.put(p.radius[i]);
+  b.put(p.mass[i]);
+  b.put(p.inv_mass[i]);
+  b.put(p.inv_inertia[i]);
+  b.put(static_cast<std::int64_t>(p.material[i]));
+  b.put(p.flags[i]);
+}
+
+void get_particle(Reader& r, ParticleStore& q, std::vector<std::uint64_t>& key) {
+  q.id.push_back(r.get<std::int64_t>());
+  key.push_back(r.get<std::uint64_t>());
+  q.position.push_back(r.vec());
+  q.velocity.push_back(r.vec());
+  q.angular_velocity.push_back(r.vec());
+  q.force.push_back(r.vec());
+  q.torque.push_back(r.vec());
+  q.radius.push_back(r.get<double>());
+  q.mass.push_back(r.get<double>());
+  q.inv_mass.push_back(r.get<double>());
+  q.inv_inertia.push_back(r.get<double>());
+  q.material.push_back(static_cast<Index>(r.get<std::int64_t>()));
+  q.flags.push_back(r.get<std::uint32_t>());
+}
+
 void put_bond(Bytes& b, const BondStore& s, std::size_t k) {
   for (double v : {s.radius[k], s.rest_length[k], s.kn[k], s.ks[k], s.normal_strength[k], s.shear_strength[k],
                    s.damping[k], s.normal_force[k], s.twist_moment[k], s.stress_ratio[k], s.break_time[k]})
@@ -225,19 +258,7 @@ void Engine::distribute(bool sort_due, const std::vector<std::uint8_t>& leaving)
       b.put(static_cast<std::int32_t>(owner));
       b.put(static_cast<std::int32_t>(dests.size()));
       for (int r : dests) b.put(static_cast<std::int32_t>(r));
-      b.put(p.id[i]);
-      b.put(d.key[i]);
-      b.put(p.position[i]);
-      b.put(p.velocity[i]);
-      b.put(p.angular_velocity[i]);
-      b.put(p.force[i]);
-      b.put(p.torque[i]);
-      b.put(p.radius[i]);
-      b.put(p.mass[i]);
-      b.put(p.inv_mass[i]);
-      b.put(p.inv_inertia[i]);
-      b.put(static_cast<std::int64_t>(p.material[i]));
-      b.put(p.flags[i]);  // an owned particle's own flags
+      put_particle(b, p, i, d.key[i]);  // (an owned particle's own flags)
       for (std::size_t w = 0; w < nw; ++w) b.put(wall_history_[w].data() + i * hs, hs);
       b.put(static_cast<std::int32_t>(pair_start[i + 1] - pair_start[i]));
       for (std::size_t s = pair_start[i]; s < pair_start[i + 1]; ++s) {
@@ -290,21 +311,8 @@ void Engine::distribute(bool sort_due, const std::vector<std::uint8_t>& leaving)
       if (own == d.rank) ranks_of.erase(ranks_of.begin());  // the ranks that hold it as a ghost
       else ranks_of.clear();
       ghost_ranks.push_back(std::move(ranks_of));
-      q.id.push_back(r.get<std::int64_t>());
-      key.push_back(r.get<std::uint64_t>());
-      q.position.push_back(r.vec());
-      q.velocity.push_back(r.vec());
-      q.angular_velocity.push_back(r.vec());
-      q.force.push_back(r.vec());
-      q.torque.push_back(r.vec());
-      q.radius.push_back(r.get<double>());
-      q.mass.push_back(r.get<double>());
-      q.inv_mass.push_back(r.get<double>());
-      q.inv_inertia.push_back(r.get<double>());
-      q.material.push_back(static_cast<Index>(r.get<std::int64_t>()));
-      std::uint32_t flags = r.get<std::uint32_t>();
-      if (own != d.rank) flags |= ParticleStore::fixed | ParticleStore::ghost;
-      q.flags.push_back(flags);
+      get_particle(r, q, key);
+      if (own != d.rank) q.flags.back() |= ParticleStore::fixed | ParticleStore::ghost;
       for (std::size_t w = 0; w < nw; ++w) {
         walls[w].resize(walls[w].size() + hs);
         r.get(walls[w].data() + walls[w].size() - hs, hs);
@@ -475,38 +483,15 @@ void Engine::add_bond_partners(ParticleStore& q, std::vector<int>& owner, std::v
       if (it == held.end() || owner[it->second] != d.rank) continue;  // not this rank's
       const std::size_t k = it->second;
       ghost_ranks[k].push_back(r);  // its halo sends it there from now on
-      b.put(q.id[k]);
-      b.put(key[k]);
-      b.put(q.position[k]);
-      b.put(q.velocity[k]);
-      b.put(q.angular_velocity[k]);
-      b.put(q.force[k]);
-      b.put(q.torque[k]);
-      b.put(q.radius[k]);
-      b.put(q.mass[k]);
-      b.put(q.inv_mass[k]);
-      b.put(q.inv_inertia[k]);
-      b.put(static_cast<std::int64_t>(q.material[k]));
-      b.put(q.flags[k]);
+      put_particle(b, q, k, key[k]);
     }
   }
   const std::vector<std::vector<char>> partners = comm.exchange(answers);
   for (int r = 0; r < d.ranks; ++r) {
     Reader in{partners[static_cast<std::size_t>(r)]};
     while (!in.done()) {
-      q.id.push_back(in.get<std::int64_t>());
-      key.push_back(in.get<std::uint64_t>());
-      q.position.push_back(in.vec());
-      q.velocity.push_back(in.vec());
-      q.angular_velocity.push_back(in.vec());
-      q.force.push_back(in.vec());
-      q.torque.push_back(in.vec());
-      q.radius.push_back(in.get<double>());
-      q.mass.push_back(in.get<double>());
-      q.inv_mass.push_back(in.get<double>());
-      q.inv_inertia.push_back(in.get<double>());
-      q.material.push_back(static_cast<Index>(in.get<std::int64_t>()));
-      q.flags.push_back(in.get<std::uint32_t>() | ParticleStore::fixed | ParticleStore::ghost);
+      get_particle(in, q, key);
+      q.flags.back() |= ParticleStore::fixed | ParticleStore::ghost;
       owner.push_back(r);
       ghost_ranks.emplace_back();
       for (std::size_t w = 0; w < nw; ++w) walls[w].resize(walls[w].size() + hs, 0.0);  // (ghosts touch no wall here)
