@@ -3,7 +3,10 @@
 their power-law fit, beside the paper's fitted law (ratio 0.1 at 2 min and 0.3 at 1000 min for
 rounded snow, its Figs. 5-6) and the slope 0.2 of sinter theory (Hobbs and Mason).
 
-    python3 scripts/plot_sintering_law.py resources/calibration/rounded_fast.csv docs/plots/sintering_law.png
+    python3 scripts/plot_sintering_law.py resources/calibration/rounded_fast.csv docs/plots/sintering_law.png \
+        [resources/calibration/rounded_paper_size.csv]
+
+The optional third file adds the calibration at the paper's sample size (40 x 10 mm) and its law.
 """
 import csv
 import math
@@ -26,7 +29,7 @@ def power_law(t, r):
     return b, r[0] / t[0] ** b
 
 
-def main(source, png):
+def main(source, png, paper_size=None):
     data = rows(source)
     t = [float(d["sintering_min"]) for d in data]
     r = [float(d["ratio"]) for d in data]
@@ -40,6 +43,18 @@ def main(source, png):
                 label="Firn, calibrated (fast fidelity, 0.01 m/s, 3 seeds)")
     ax.plot(grid, [a * x ** b for x in grid], "-", color="C0",
             label=f"Firn: ratio = {a:.3f} t^{b:.2f} (exponent {b:.2f} +- {db:.2f})")
+    if paper_size:
+        big = rows(paper_size)
+        tb = [float(d["sintering_min"]) for d in big]
+        rb = [float(d["ratio"]) for d in big]
+        ub = [float(d["ratio_uncertainty"]) for d in big]
+        bb, ab = power_law(tb, rb)
+        dbb = math.hypot(ub[0] / rb[0], ub[1] / rb[1]) / math.log(tb[1] / tb[0])
+        ax.errorbar(tb, rb, yerr=ub, fmt="D", color="C2", capsize=4,
+                    label="Firn at the paper's sample size (40 x 10 mm; 1000 min provisional)")
+        ax.plot(grid, [ab * x ** bb for x in grid], "-", color="C2",
+                label=f"Firn, paper's size: ratio = {ab:.3f} t^{bb:.2f} (exponent {bb:.2f} +- {dbb:.2f})")
+        print(f"paper's size: exponent {bb:.3f} +- {dbb:.3f}, prefactor {ab:.4f}")
     ax.plot([2.0, 1000.0], [0.1, 0.3], "s", color="C3", label="the paper's fitted ratios (Fig. 5: 0.1, 0.3)")
     ax.plot(grid, [paper_a * x ** paper_b for x in grid], "--", color="C3",
             label=f"the paper's law through them (exponent {paper_b:.2f}; it states 0.15)")
@@ -49,7 +64,7 @@ def main(source, png):
     ax.set_yscale("log")
     ax.set_xlabel("sintering time t (min)")
     ax.set_ylabel("bond ratio (bond radius / sphere radius)")
-    ax.set_title("Rounded snow: the bond ratio that gives the paper's measured strength")
+    ax.set_title("Rounded snow: the bond ratio that gives the paper's measured strength", fontsize=11)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
@@ -58,4 +73,4 @@ def main(source, png):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2])
+    main(sys.argv[1], sys.argv[2], sys.argv[3] if len(sys.argv) > 3 else None)
