@@ -33,6 +33,18 @@ target_link_libraries(firn PRIVATE firn_scene CLI11::CLI11)
 target_compile_definitions(firn PRIVATE FIRN_SCRIPT_DIR="${PROJECT_SOURCE_DIR}/scripts")
 set_target_properties(firn PROPERTIES BUILD_RPATH "${CMAKE_BINARY_DIR}/lib")
 install(TARGETS firn RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The man page, generated from the help (scripts/man_page.sh, help2man): firn.1 in the build tree.
+find_program(FIRN_HELP2MAN help2man)
+if(FIRN_HELP2MAN)
+  set(FIRN_MAN_PAGE ${CMAKE_BINARY_DIR}/firn.1 CACHE INTERNAL "firn's man page")
+  add_custom_command(OUTPUT ${FIRN_MAN_PAGE}
+                     COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/man_page.sh ${FIRN_HELP2MAN} $<TARGET_FILE:firn> ${FIRN_MAN_PAGE}
+                     DEPENDS firn ${PROJECT_SOURCE_DIR}/scripts/man_page.sh VERBATIM)
+  add_custom_target(firn_man_page ALL DEPENDS ${FIRN_MAN_PAGE})
+  install(FILES ${FIRN_MAN_PAGE} DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+else()
+  message(STATUS "Firn: no help2man, no man page (apt-get install help2man)")
+endif()
 
 # Kernel benchmarks (docs/benchmarks.md); measures, never asserts.
 add_executable(firn-bench bench/bench_main.cpp bench/pour.cpp)

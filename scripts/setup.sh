@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 
 packages=(g++ cmake make pkg-config libeigen3-dev libassimp-dev liblua5.4-dev catch2 libcli11-dev nlohmann-json3-dev
           paraview python3-paraview paraview-dev xvfb xauth python3-matplotlib libopenmpi-dev openmpi-bin
-          python3-meshio python3-pandas python3-lz4 ffmpeg chromium)
+          python3-meshio python3-pandas python3-lz4 ffmpeg chromium help2man)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -142,3 +142,12 @@ set_tests_properties(cli_start_overlap_later PROPERTIES TIMEOUT 60 PASS_REGULAR_
 add_test(NAME cli_start_overlap_allowed
          COMMAND $<TARGET_FILE:firn> run ${FIRN_CLI_SCENES}/start_overlap.lua --set allow=0.1 --overwrite --out ${FIRN_CLI_OUT}_overlap_ok)
 set_tests_properties(cli_start_overlap_allowed PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "result particles = 2 -")
+
+# The man page (where help2man is): generated from the help, a section for each subcommand that
+# `firn --help` lists, and the pointer to the documentation.
+if(FIRN_HELP2MAN)
+  add_test(NAME cli_man_page
+           COMMAND bash -c "for c in run check sweep calibrate report info doc; do grep -qx \".SS $c\" \"$1\" || { echo \"FAIL: no section for $c\"; exit 1; }; done; grep -q '^\\.SH \"SEE ALSO\"' \"$1\" || { echo 'FAIL: no SEE ALSO'; exit 1; }; echo ok"
+                   _ ${FIRN_MAN_PAGE})
+  set_tests_properties(cli_man_page PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "^ok" FAIL_REGULAR_EXPRESSION "FAIL")
+endif()
