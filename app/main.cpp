@@ -538,6 +538,7 @@ int main(int argc, char** argv) {
               "(everything it printed); see docs/output.md. Ctrl-C (SIGINT) writes a checkpoint and stops (exit "
               "status 130); a second Ctrl-C stops at once. See docs/checkpoints.md.");
   CLI::App* check = add_scene_command(app, "check", "Check a scene: report what it would run, step nothing.", command);
+  check->add_option("--out", command.out, "the output folder a run would have (the series listed are named in it)");
   SweepCommand sweep_command;
   CLI::App* sweep = add_sweep_command(app, sweep_command);
   CalibrateCommand calibrate_command;

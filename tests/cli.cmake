@@ -151,3 +151,10 @@ if(FIRN_HELP2MAN)
                    _ ${FIRN_MAN_PAGE})
   set_tests_properties(cli_man_page PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "^ok" FAIL_REGULAR_EXPRESSION "FAIL")
 endif()
+
+# `firn check --out DIR` names every series a run would write in DIR (the bonds' too).
+add_test(NAME cli_check_lists_series_in_out
+         COMMAND $<TARGET_FILE:firn> check ${PROJECT_SOURCE_DIR}/scenes/unconfined_compression.lua --set fidelity=smoke
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/check_out)
+set_tests_properties(cli_check_lists_series_in_out PROPERTIES TIMEOUT 120
+                     PASS_REGULAR_EXPRESSION "output: [^\n]*check_out/particles.pvd [^\n]*, bonds.pvd \\(broken")

@@ -336,6 +336,7 @@ void report_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
     const std::int64_t frames = sim.output->schedule.plan_until(end);
     out << "  output: " << (sim.output_dir() / "particles.pvd").string() << " every "
         << format_quantity(sim.output->schedule.every()) << " s, " << frames << " frames (" << join(fields) << ")";
+    if (s.bond_count() > 0) out << ", bonds.pvd (broken, break_time, stress_ratio, normal_force, shear_force, ...)";
     for (const auto& t : s.tools()) out << ", " << io::ToolSeriesWriter::series_name(t.name) << ".pvd";
     out << "\n";
   }
