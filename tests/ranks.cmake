@@ -95,3 +95,11 @@ foreach(spec "usr1_direct_shear;direct_shear.lua;USR1;2;3" "kill_tyre;tyre.lua;K
                        PASS_REGULAR_EXPRESSION "^ok: |\nok: " FAIL_REGULAR_EXPRESSION "FAIL:"
                        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_WAIT_POLICY=passive;FIRN_LAUNCH=${MPIEXEC_EXECUTABLE} --oversubscribe -np ${ranks};FIRN_LAUNCH_OTHER=${MPIEXEC_EXECUTABLE} --oversubscribe -np ${other}")
 endforeach()
+# SIGTERM (or Ctrl-C at a terminal) to scripts/firn-mpirun, which hands it to mpirun as SIGUSR1:
+# the same checkpoint and resume, exit 143.
+add_test(NAME mpi_checkpoint_wrapper_term_direct_shear
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/resume_check.sh $<TARGET_FILE:firn> ${PROJECT_SOURCE_DIR}/scenes
+                 direct_shear.lua ${CMAKE_CURRENT_BINARY_DIR}/mpi_checkpoint_wrapper TERM)
+set_tests_properties(mpi_checkpoint_wrapper_term_direct_shear PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 600
+                     PASS_REGULAR_EXPRESSION "^ok: |\nok: " FAIL_REGULAR_EXPRESSION "FAIL:"
+                     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_WAIT_POLICY=passive;FIRN_LAUNCH=${PROJECT_SOURCE_DIR}/scripts/firn-mpirun --oversubscribe -np 2")
