@@ -29,13 +29,20 @@ def power_law(t, r):
     return b, r[0] / t[0] ** b
 
 
-def main(source, png, paper_size=None):
-    data = rows(source)
+def calibrated(path):
+    """A calibration file's times, ratios and their uncertainties, and the law through its two
+    points: (t, r, u, exponent, prefactor, the exponent's uncertainty)."""
+    data = rows(path)
     t = [float(d["sintering_min"]) for d in data]
     r = [float(d["ratio"]) for d in data]
     u = [float(d["ratio_uncertainty"]) for d in data]
     b, a = power_law(t, r)
     db = math.hypot(u[0] / r[0], u[1] / r[1]) / math.log(t[1] / t[0])
+    return t, r, u, b, a, db
+
+
+def main(source, png, paper_size=None):
+    t, r, u, b, a, db = calibrated(source)
     paper_b, paper_a = power_law([2.0, 1000.0], [0.1, 0.3])
     grid = [1.0 * 10 ** (k / 20.0) for k in range(0, 81)]  # 1 min .. 10^4 min
     fig, ax = plt.subplots(figsize=(7, 5))
@@ -44,12 +51,7 @@ def main(source, png, paper_size=None):
     ax.plot(grid, [a * x ** b for x in grid], "-", color="C0",
             label=f"Firn: ratio = {a:.3f} t^{b:.2f} (exponent {b:.2f} +- {db:.2f})")
     if paper_size:
-        big = rows(paper_size)
-        tb = [float(d["sintering_min"]) for d in big]
-        rb = [float(d["ratio"]) for d in big]
-        ub = [float(d["ratio_uncertainty"]) for d in big]
-        bb, ab = power_law(tb, rb)
-        dbb = math.hypot(ub[0] / rb[0], ub[1] / rb[1]) / math.log(tb[1] / tb[0])
+        tb, rb, ub, bb, ab, dbb = calibrated(paper_size)
         ax.errorbar(tb, rb, yerr=ub, fmt="D", color="C2", capsize=4,
                     label="Firn at the paper's sample size (40 x 10 mm; 1000 min provisional)")
         ax.plot(grid, [ab * x ** bb for x in grid], "-", color="C2",
