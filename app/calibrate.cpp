@@ -60,7 +60,6 @@ struct CalRun : ChildRun {
   std::string x_text;
   int seed = 0;  ///< 0: none set
   bool reused = false;
-  bool resumed = false;  ///< went on from the checkpoint of a stopped calibration
   std::vector<std::string> key;  ///< the arguments that identify it: run SCENE --set ...
 };
 
@@ -395,7 +394,6 @@ int run_calibrate(const CalibrateOptions& o, std::ostream& out) {
           // A run the calibration started before it was stopped goes on from its checkpoint.
           if (record != records.end() && resumable(run)) {
             run.args.insert(run.args.end(), {"--resume", run.dir.string()});
-            run.resumed = true;
             out << "calibrate: run " << run.number << describe(run) << " goes on from its checkpoint" << std::endl;
           }
           const int status = run.exit_status;
