@@ -277,13 +277,17 @@ std::uint64_t file_hash(const fs::path& path) {
   return std::hash<std::string>{}(content.str());
 }
 
-std::string read_whole_file(const fs::path& path) {
+}  // namespace
+
+std::string read_checkpoint_file(const fs::path& path, const std::string& what) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw SceneError("--resume: cannot read " + path.string());
+  if (!in) throw SceneError("--resume: cannot read " + path.string() + what);
   std::ostringstream content;
   content << in.rdbuf();
   return content.str();
 }
+
+namespace {
 
 std::string current_dir() {
   std::error_code error;
@@ -932,11 +936,7 @@ CheckpointHeader read_header(StateReader& in) {
 
 std::optional<CheckpointHeader> checkpoint_header(const fs::path& file) {
   try {
-    std::ifstream stream(file, std::ios::binary);
-    if (!stream) return std::nullopt;
-    std::ostringstream content;
-    content << stream.rdbuf();
-    const std::string bytes = content.str();
+    const std::string bytes = read_checkpoint_file(file);
     StateReader in(bytes, file.string());
     in.tag("firn checkpoint");
     if (in.value<std::uint32_t>() != format_version) return std::nullopt;
@@ -952,7 +952,7 @@ void Checkpoints::start_resume(const fs::path& given) {
   if (fs::is_directory(path, error)) path /= file_name;
   auto loaded = std::make_unique<Loaded>();
   loaded->file = path;
-  loaded->bytes = read_whole_file(path);
+  loaded->bytes = read_checkpoint_file(path);
   Communicator* ranks = context_.options.communicator.get();
   if (is_manifest(loaded->bytes)) {  // over MPI ranks: this rank's file
     RankCheckpoint mine = read_rank_checkpoint(ranks, path, loaded->bytes);

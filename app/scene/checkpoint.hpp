@@ -46,6 +46,9 @@ struct CheckpointHeader {
   std::map<std::string, std::string> sets;
   std::vector<std::pair<std::string, std::uint64_t>> inputs;  ///< the files it read, their hashes
 };
+/// The bytes of a checkpoint file (or a rank's part of one); throws SceneError naming it, and
+/// `what` it is, when it cannot be read.
+std::string read_checkpoint_file(const std::filesystem::path& path, const std::string& what = "");
 /// The header of a checkpoint of one process (nullopt: none, a manifest over MPI ranks, another
 /// format or damaged).
 std::optional<CheckpointHeader> checkpoint_header(const std::filesystem::path& file);

@@ -1,6 +1,7 @@
 // The checkpoint of a run over MPI ranks: see checkpoint_ranks.hpp.
 #include "scene/checkpoint_ranks.hpp"
 
+#include "scene/checkpoint.hpp"
 #include "scene/scene.hpp"
 
 #include <firn/io.hpp>
@@ -8,8 +9,6 @@
 #include <firn/types.hpp>
 
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 
 namespace fs = std::filesystem;
 
@@ -30,14 +29,6 @@ fs::path rank_file(const fs::path& manifest, int slot, int rank) {
   char name[32];
   std::snprintf(name, sizeof name, "%c_r%04d.firn", slot == 0 ? 'a' : 'b', rank);
   return manifest.parent_path() / rank_files_folder / name;
-}
-
-std::string read_file(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw SceneError("--resume: cannot read " + path.string() + ", a rank's part of the checkpoint");
-  std::ostringstream content;
-  content << in.rdbuf();
-  return content.str();
 }
 
 }  // namespace
@@ -128,7 +119,7 @@ RankCheckpoint read_rank_checkpoint(Communicator* ranks, const fs::path& manifes
   in.tag("end");
   RankCheckpoint loaded;
   loaded.file = manifest.parent_path() / rank_files_folder / name;
-  loaded.bytes = read_file(loaded.file);
+  loaded.bytes = read_checkpoint_file(loaded.file, ", a rank's part of the checkpoint");
   loaded.slot = slot;
   if (loaded.bytes.size() != size || bytes_hash(loaded.bytes) != hash)
     throw SceneError("cannot resume: " + loaded.file.string() + " is not the file " + manifest.string() +
