@@ -1,14 +1,17 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """A result against the grain size: the seeds of each diameter of a `firn sweep` over `diameter`
 and `seed` (its sweep.csv), their mean and standard error, the 1 mm reference's band (its mean +-
 standard error) on the same axes, and the wall time of a run (right axis) against the grain size.
 Runs that failed (no value) are marked on the axis with their diameter.
 
-    python3 scripts/plot_grain_size.py SWEEP.csv RESULT_COLUMN "Y LABEL" OUT.png ["TITLE"] [--paper VALUE]
+    scripts/plot_grain_size.py SWEEP.csv RESULT_COLUMN "Y LABEL" OUT.png ["TITLE"]
+        [--paper-hline VALUE[:LABEL]] [--paper-band LO,HI[:LABEL]] [--paper-point X,Y[,YERR][:LABEL]]
 
---paper VALUE draws the paper's value as a dashed line (--paper-label TEXT names it). Runs that did
-not end with exit status 0 count as failed, whatever they printed.
+The --paper-* options (repeatable; scripts/paper_refs.py) draw the paper's values on the same axes,
+in RESULT_COLUMN's units (X of a point in mm), in black and grey, labelled "paper: LABEL". Runs that
+did not end with exit status 0 count as failed, whatever they printed.
 """
+import argparse
 import csv
 import math
 import sys
@@ -17,6 +20,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+import matplotlib.transforms as transforms
+
+import paper_refs
 
 
 def mean_and_error(values):
@@ -29,20 +35,15 @@ def mean_and_error(values):
 
 
 def main(argv):
-    paper, paper_label = None, "the paper"
-    if "--paper-label" in argv:
-        k = argv.index("--paper-label")
-        paper_label = argv[k + 1]
-        argv = argv[:k] + argv[k + 2:]
-    if "--paper" in argv:
-        k = argv.index("--paper")
-        paper = float(argv[k + 1])
-        argv = argv[:k] + argv[k + 2:]
-    if len(argv) not in (5, 6):
-        print(__doc__, file=sys.stderr)
-        return 2
-    source, column, label, png = argv[1:5]
-    title = argv[5] if len(argv) == 6 else ""
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("source", metavar="SWEEP.csv")
+    ap.add_argument("column", metavar="RESULT_COLUMN")
+    ap.add_argument("label", metavar="Y_LABEL")
+    ap.add_argument("png", metavar="OUT.png")
+    ap.add_argument("title", nargs="?", default="")
+    paper_refs.add_options(ap)
+    a = ap.parse_args(argv[1:])
+    source, column, label, png, title = a.source, a.column, a.label, a.png, a.title
     with open(source) as f:
         rows = list(csv.DictReader(f))
     by_size, failed, seconds = {}, [], {}
@@ -65,10 +66,11 @@ def main(argv):
     means = [mean_and_error(by_size[d]) for d in sizes]
     ax.errorbar(sizes, [m for m, _ in means], yerr=[e for _, e in means], fmt="s-", color="tab:blue", capsize=3,
                 label="Firn: each seed (dots), mean +- std. error")
-    if paper is not None:
-        ax.axhline(paper, color="tab:red", ls="--", label=paper_label)
+    paper_refs.draw(ax, a)
+    # At the foot of the axes (x in data, y in axes units), wherever the paper's marks put the y range.
+    foot = transforms.blended_transform_factory(ax.transData, ax.transAxes)
     for d in sorted(set(failed)):
-        ax.annotate("failed", (d, ax.get_ylim()[0]), textcoords="offset points", xytext=(0, 4), ha="center",
+        ax.annotate("failed", (d, 0), xycoords=foot, textcoords="offset points", xytext=(0, 4), ha="center",
                     fontsize=8, color="tab:gray")
     ax.set_xlabel("grain diameter D (mm)")
     ax.set_ylabel(label)
@@ -80,7 +82,7 @@ def main(argv):
     ax2.set_ylabel("wall time of a run (s)", color="tab:green")
     lines = ax.get_legend_handles_labels()
     lines2 = ax2.get_legend_handles_labels()
-    ax.legend(lines[0] + lines2[0], lines[1] + lines2[1], fontsize=8, loc="best")
+    paper_refs.legend_below(fig, ax, lines[0] + lines2[0], lines[1] + lines2[1])
     if title:
         ax.set_title(title, fontsize=10)
     fig.tight_layout()
