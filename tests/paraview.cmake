@@ -50,6 +50,8 @@ firn_paraview_check(paraview_reads_bonds firn_bonded_out ${FIRN_BONDED_OUT}/bond
                     broken,break_time,stress_ratio,normal_force,shear_force)
 firn_paraview_check(paraview_reads_bonded_particles firn_bonded_out ${FIRN_BONDED_OUT}/particles.pvd 262
                     id,radius,intact_bonds)
+# Its floor and plate as two rectangles (walls.pvd).
+firn_paraview_check(paraview_reads_walls firn_bonded_out ${FIRN_BONDED_OUT}/walls.pvd 8 wall,force)
 
 # Tools: a plate pressing a bed writes a tool series that ParaView reads as a surface.
 set(FIRN_TOOL_OUT ${CMAKE_CURRENT_BINARY_DIR}/tool_out)

@@ -5,11 +5,14 @@
 
 #include <vtkCellArray.h>
 #include <vtkCellData.h>
+#include <vtkAbstractArray.h>
 #include <vtkDataArray.h>
+#include <vtkFieldData.h>
 #include <vtkNew.h>
 #include <vtkObject.h>
 #include <vtkPointData.h>
 #include <vtkPolyData.h>
+#include <vtkVariant.h>
 #include <vtkXMLPolyDataReader.h>
 
 #include <cmath>
@@ -370,4 +373,85 @@ TEST_CASE("bond frames are lines with their state, broken bonds kept", "[io][bon
   preader->Update();
   REQUIRE(preader->GetOutput()->GetPointData()->GetArray("intact_bonds") != nullptr);
   CHECK(preader->GetOutput()->GetPointData()->GetArray("intact_bonds")->GetComponent(3, 0) == 1.0);
+}
+
+TEST_CASE("walls are written as surfaces: rectangles and cylinder mantles in place", "[io][walls]") {
+  TempDir tmp;
+  std::vector<firn::Wall> walls(4);
+  walls[0].name = "floor";  // infinite: drawn across the extent's footprint
+  walls[0].plane.point = Vec3(0, 0, 0);
+  walls[0].plane.normal = Vec3::UnitZ();
+  walls[0].force = Vec3(0, 0, -2.5);
+  walls[1].name = "side";  // infinite, normal along its default axis_u: another in-plane axis
+  walls[1].plane.point = Vec3(1, 0, 0);
+  walls[1].plane.normal = Vec3(-1, 0, 0);
+  walls[2].name = "lid";  // finite: its own rectangle
+  walls[2].plane.point = Vec3(0, 0, 2);
+  walls[2].plane.normal = Vec3(0, 0, -1);
+  walls[2].plane.half_u = 0.25;
+  walls[2].plane.half_v = 0.5;
+  walls[3].kind = firn::Wall::Kind::cylinder;  // infinite along z: as long as the extent
+  walls[3].cylinder.point = Vec3(0, 0, 1);
+  walls[3].cylinder.axis = Vec3::UnitZ();
+  walls[3].cylinder.radius = 0.75;
+  const Vec3 lo(-1, -2, -0.5), hi(1, 2, 3);
+
+  firn::io::WallSeriesWriter writer(tmp.path);
+  const fs::path frame = writer.write(walls, lo, hi, 0.125);
+  CHECK(frame.filename() == "walls_000000.vtp");
+  CHECK(count(slurp(tmp.path / "walls.pvd"), "<DataSet") == 1);
+  CHECK_FALSE(any_tmp_file(tmp.path));
+
+  vtkNew<vtkXMLPolyDataReader> reader;
+  reader->SetFileName(frame.c_str());
+  reader->Update();
+  vtkPolyData* pd = reader->GetOutput();
+  REQUIRE(pd->GetNumberOfPolys() == 3 + 64);
+  REQUIRE(pd->GetNumberOfPoints() == 3 * 4 + 2 * 64);
+  const auto point = [&](vtkIdType k) {
+    double x[3];
+    pd->GetPoint(k, x);
+    return Vec3(x[0], x[1], x[2]);
+  };
+  // The floor covers the extent's x-y rectangle at z = 0.
+  for (vtkIdType k = 0; k < 4; ++k) {
+    const Vec3 x = point(k);
+    CHECK(x.z() == 0.0);
+    CHECK(std::abs(std::abs(x.x()) - 1.0) < 1e-12);
+    CHECK(std::abs(std::abs(x.y()) - 2.0) < 1e-12);
+  }
+  // The side wall lies in x = 1 and spans the extent's y and z.
+  double y0 = 1e9, y1 = -1e9, z0 = 1e9, z1 = -1e9;
+  for (vtkIdType k = 4; k < 8; ++k) {
+    const Vec3 x = point(k);
+    CHECK(std::abs(x.x() - 1.0) < 1e-12);
+    y0 = std::min(y0, x.y()), y1 = std::max(y1, x.y()), z0 = std::min(z0, x.z()), z1 = std::max(z1, x.z());
+  }
+  CHECK(y0 == Approx(-2.0));
+  CHECK(y1 == Approx(2.0));
+  CHECK(z0 == Approx(-0.5));
+  CHECK(z1 == Approx(3.0));
+  // The lid is its own 0.5 x 1 rectangle at z = 2, whatever the extent.
+  for (vtkIdType k = 8; k < 12; ++k) {
+    const Vec3 x = point(k);
+    CHECK(x.z() == 2.0);
+    CHECK(std::abs(std::abs(x.x()) - 0.25) < 1e-12);
+    CHECK(std::abs(std::abs(x.y()) - 0.5) < 1e-12);
+  }
+  // The cylinder's points lie on its radius, from the extent's bottom to its top.
+  for (vtkIdType k = 12; k < pd->GetNumberOfPoints(); ++k) {
+    const Vec3 x = point(k);
+    CHECK(std::hypot(x.x(), x.y()) == Approx(0.75));
+    CHECK((std::abs(x.z() + 0.5) < 1e-12 || std::abs(x.z() - 3.0) < 1e-12));
+  }
+  vtkCellData* cd = pd->GetCellData();
+  REQUIRE(cd->GetArray("wall") != nullptr);
+  REQUIRE(cd->GetArray("force") != nullptr);
+  CHECK(cd->GetArray("wall")->GetComponent(0, 0) == 0.0);
+  CHECK(cd->GetArray("wall")->GetComponent(2, 0) == 2.0);
+  CHECK(cd->GetArray("wall")->GetComponent(66, 0) == 3.0);
+  CHECK(cd->GetArray("force")->GetComponent(0, 2) == -2.5);
+  REQUIRE(pd->GetFieldData()->GetAbstractArray("wall_names") != nullptr);
+  CHECK(pd->GetFieldData()->GetAbstractArray("wall_names")->GetVariantValue(3).ToString() == "wall 3");
+  CHECK(pd->GetFieldData()->GetAbstractArray("wall_names")->GetVariantValue(0).ToString() == "floor");
 }

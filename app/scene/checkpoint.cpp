@@ -20,8 +20,8 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* file_name = checkpoint_file_name;
-constexpr std::uint32_t format_version = 4;  // 2: sections with checksums, input files; 3: sinks, removals;
-                                             // 4: each rank's share over MPI ranks
+constexpr std::uint32_t format_version = 5;  // 2: sections with checksums, input files; 3: sinks, removals;
+                                             // 4: each rank's share over MPI ranks; 5: the walls' series
 // particle_entry: a sim:particle call, its result as 10 numbers (81 bytes, not the 294 of a
 // generic entry): a script that reads every sphere between runs grows the journal by that.
 enum Entry : std::uint8_t { call_entry = 1, run_end_entry = 2, particle_entry = 3 };
@@ -359,6 +359,7 @@ void write_scene_sim(StateWriter& out, const SceneSim& sim) {
     write_series(out, sim.output->bond_writer);
     out.value<std::uint64_t>(sim.output->tool_writers.size());
     for (const auto& writer : sim.output->tool_writers) write_series(out, writer);
+    write_series(out, sim.output->wall_writer);
   }
   out.array(sim.tool_marks);
 }
@@ -417,6 +418,7 @@ void read_scene_sim(StateReader& in, SceneSim& sim) {
     if (output.tool_writers.size() > tools.size()) in.fail("more tool series than tools");
     for (std::size_t t = 0; t < output.tool_writers.size(); ++t)
       read_series(in, output.tool_writers[t], [&](std::size_t) { return std::make_unique<io::ToolSeriesWriter>(dir, tools[t].name); });
+    read_series(in, output.wall_writer, [&](std::size_t) { return std::make_unique<io::WallSeriesWriter>(dir); });
   }
   in.array(sim.tool_marks);
 }

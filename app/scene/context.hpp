@@ -53,6 +53,7 @@ struct ParticleOutput {
   std::unique_ptr<io::ParticleSeriesWriter> writer;  ///< opened when it first fires
   std::unique_ptr<io::BondSeriesWriter> bond_writer;  ///< opened when a frame has bonds to show
   std::vector<std::unique_ptr<io::ToolSeriesWriter>> tool_writers;  ///< per tool, opened at its first frame
+  std::unique_ptr<io::WallSeriesWriter> wall_writer;  ///< opened at the first frame of a simulation with walls
 };
 
 struct RecordColumn {

@@ -54,7 +54,7 @@ int sim_output(lua_State* L) {
   warn_interval_below_step(sim, L, "sim:output every", args.number("every"), "a frame (a file) is written");
   sim.output.emplace(ParticleOutput{args.has("dir") ? args.string("dir") : "", fields,
                                     Schedule(args.number("every"), sim.now(), sim.simulation->timestep()),
-                                    calling_line(L), nullptr, nullptr, {}});
+                                    calling_line(L), nullptr, nullptr, {}, nullptr});
   return 0;
 }
 

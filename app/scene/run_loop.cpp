@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <ostream>
 #include <sstream>
 
@@ -185,6 +186,39 @@ void flush_records(SceneSim& sim) {
     if (record.table) record.table->flush();
 }
 
+/// The box an infinite wall is drawn across: the particles' (over the ranks), widened by 5 % of its
+/// largest side and two of the largest radii; with no particles, the tools' and walls' anchor points.
+std::pair<Vec3, Vec3> wall_extent(const SceneSim& sim) {
+  const Simulation& s = *sim.simulation;
+  const ParticleStore& p = s.particles();
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  // lo, -hi and the largest radius, so that one min and one max reduce them over the ranks
+  double least[3] = {inf, inf, inf}, most[4] = {-inf, -inf, -inf, 0.0};
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.flags[i] & ParticleStore::ghost) continue;
+    for (int k = 0; k < 3; ++k) {
+      least[k] = std::min(least[k], p.position[i][k]);
+      most[k] = std::max(most[k], p.position[i][k]);
+    }
+    most[3] = std::max(most[3], p.radius[i]);
+  }
+  if (const auto& ranks = sim.context.options.communicator) {
+    ranks->min(least, 3);
+    ranks->max(most, 4);
+  }
+  Vec3 lo(least[0], least[1], least[2]), hi(most[0], most[1], most[2]);
+  if (!(lo.x() <= hi.x())) {  // no particles
+    const auto include = [&](const Vec3& x) {
+      lo = lo.cwiseMin(x);
+      hi = hi.cwiseMax(x);
+    };
+    for (const Tool& tool : s.tools()) include(tool.position);
+    for (const Wall& wall : s.walls()) include(wall.kind == Wall::Kind::plane ? wall.plane.point : wall.cylinder.point);
+  }
+  const double pad = std::max({0.05 * (hi - lo).maxCoeff(), 2.0 * most[3], 1e-3});
+  return {lo - Vec3::Constant(pad), hi + Vec3::Constant(pad)};
+}
+
 /// Fires what is due at the current time: records and the particle frame
 /// observe the state first, then the callbacks may change it.
 void fire_due_events(SceneSim& sim) {
@@ -232,6 +266,13 @@ void fire_due_events(SceneSim& sim) {
       if (!output.tool_writers[t])
         output.tool_writers[t] = std::make_unique<io::ToolSeriesWriter>(prepared_output_dir(sim), tools[t].name);
       output.tool_writers[t]->write(tools[t], now);
+    }
+    if (!s.walls().empty()) {
+      const auto [lo, hi] = wall_extent(sim);  // (over the ranks; every rank)
+      if (s.rank() == 0) {  // rank 0 writes the walls
+        if (!output.wall_writer) output.wall_writer = std::make_unique<io::WallSeriesWriter>(prepared_output_dir(sim));
+        output.wall_writer->write(s.walls(), lo, hi, now);
+      }
     }
     flush_records(sim);
   }
@@ -338,6 +379,7 @@ void report_stage(SceneSim& sim, std::int64_t steps, const std::string& where) {
         << format_quantity(sim.output->schedule.every()) << " s, " << frames << " frames (" << join(fields) << ")";
     if (s.bond_count() > 0) out << ", bonds.pvd (broken, break_time, stress_ratio, normal_force, shear_force, ...)";
     for (const auto& t : s.tools()) out << ", " << io::ToolSeriesWriter::series_name(t.name) << ".pvd";
+    if (!s.walls().empty()) out << ", walls.pvd";
     out << "\n";
   }
   for (auto& record : sim.records) {

@@ -422,7 +422,7 @@ std::vector<FunctionSchema> build_schema() {
   s.push_back({"tool:name", "The tool's name.", {}, "string", true});
 
   s.push_back({"sim:output",
-               "Writes the particles as a VTK series (particles.pvd) for ParaView; once per simulation.",
+               "Writes the particles as a VTK series (particles.pvd) for ParaView, and at the same times the bonds (bonds.pvd), the tools (tool_NAME.pvd) and the walls as surfaces (walls.pvd: an infinite plane drawn across the particles, widened a little); once per simulation.",
                {key("dir", string, "", "(out/<scene file stem>)", {},
                     "output folder, relative to the working directory; firn run --out replaces it"),
                 key("every", number, "s", required, above(0), "simulated time between frames"),

@@ -92,6 +92,25 @@ class BondSeriesWriter {
   std::size_t pieces_written_ = 0;
 };
 
+/// Writes the walls as surfaces in their place at each frame, DIR/walls_000000.vtp, ... and
+/// DIR/walls.pvd: a finite plane as its rectangle, an infinite one as the rectangle of the plane
+/// that covers `extent` (the particles' box, so a floor lies under what it carries), a cylinder as
+/// its mantle in 64 facets, as long as the wall or, infinite, as `extent` along its axis. Cell
+/// arrays: wall (the wall's index in the simulation) and force (the particles' force on the
+/// whole wall, N); a field array names the walls.
+class WallSeriesWriter {
+ public:
+  explicit WallSeriesWriter(std::filesystem::path dir);
+  std::filesystem::path write(const std::vector<Wall>& walls, const Vec3& extent_min, const Vec3& extent_max,
+                              double time);
+  std::size_t frames() const { return index_.size(); }
+  PvdIndex& index() { return index_; }
+
+ private:
+  std::filesystem::path dir_;
+  PvdIndex index_;
+};
+
 /// Writes a tool as a surface in its place at each frame, DIR/tool_NAME_000000.vtp, ...
 /// and DIR/tool_NAME.pvd, with cell arrays force (the mean force the particles put on
 /// each triangle since the last frame, N) and pressure (its normal part per area, Pa).

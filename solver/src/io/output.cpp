@@ -6,11 +6,13 @@
 #include <vtkCellArray.h>
 #include <vtkCellData.h>
 #include <vtkDoubleArray.h>
+#include <vtkFieldData.h>
 #include <vtkErrorCode.h>  // only the enum (header-only); CommonMisc is not linked
 #include <vtkNew.h>
 #include <vtkPointData.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
+#include <vtkStringArray.h>
 #include <vtkTypeInt32Array.h>
 #include <vtkTypeInt64Array.h>
 #include <vtkXMLPolyDataWriter.h>
@@ -22,6 +24,8 @@
 #include <cstdio>
 #include <cstring>
 #include <iostream>
+#include <limits>
+#include <numbers>
 #include <system_error>
 
 namespace firn::io {
@@ -403,6 +407,105 @@ fs::path ToolSeriesWriter::write(Tool& tool, double time) {
   write_polydata(pd, path, "tool frame");
   index_.add(time, file);
   tool.reset_triangle_forces();
+  return path;
+}
+
+// ---------------------------------------------------------------------------
+
+namespace {
+
+/// A unit vector perpendicular to unit n: `preferred` made perpendicular, or the coordinate axis
+/// least along n where `preferred` is (nearly) along n.
+Vec3 perpendicular_to(const Vec3& n, const Vec3& preferred) {
+  Vec3 u = preferred - preferred.dot(n) * n;
+  if (u.norm() < 1e-6) {
+    const Vec3 a = n.cwiseAbs();
+    const Vec3 axis = a.x() <= a.y() && a.x() <= a.z() ? Vec3::UnitX() : a.y() <= a.z() ? Vec3::UnitY() : Vec3::UnitZ();
+    u = axis - axis.dot(n) * n;
+  }
+  return u.normalized();
+}
+
+/// The extremes of the box's 8 corners along the unit direction d, measured from `origin`.
+std::pair<double, double> box_span(const Vec3& lo, const Vec3& hi, const Vec3& origin, const Vec3& d) {
+  double a = std::numeric_limits<double>::infinity(), b = -a;
+  for (int c = 0; c < 8; ++c) {
+    const Vec3 corner(c & 1 ? hi.x() : lo.x(), c & 2 ? hi.y() : lo.y(), c & 4 ? hi.z() : lo.z());
+    const double s = (corner - origin).dot(d);
+    a = std::min(a, s);
+    b = std::max(b, s);
+  }
+  return {a, b};
+}
+
+/// Appends a wall's surface: its points to `points`, its facets to `polys`; returns the facets.
+vtkIdType add_wall_surface(const Wall& wall, const Vec3& lo, const Vec3& hi, vtkPoints* points, vtkCellArray* polys) {
+  const auto point = [&](const Vec3& x) { return points->InsertNextPoint(x.data()); };
+  if (wall.kind == Wall::Kind::plane) {
+    const PlaneWall& w = wall.plane;
+    const Vec3 n = w.normal.normalized(), u = perpendicular_to(n, w.axis_u), v = n.cross(u);
+    auto [u0, u1] = box_span(lo, hi, w.point, u);
+    auto [v0, v1] = box_span(lo, hi, w.point, v);
+    if (w.half_u > 0.0) {  // a finite rectangle: its own size
+      u0 = -w.half_u, u1 = w.half_u, v0 = -w.half_v, v1 = w.half_v;
+    }
+    const vtkIdType ids[4] = {point(w.point + u0 * u + v0 * v), point(w.point + u1 * u + v0 * v),
+                              point(w.point + u1 * u + v1 * v), point(w.point + u0 * u + v1 * v)};
+    polys->InsertNextCell(4, ids);
+    return 1;
+  }
+  const CylinderWall& c = wall.cylinder;
+  const Vec3 a = c.axis.normalized(), e1 = perpendicular_to(a, Vec3::UnitX()), e2 = a.cross(e1);
+  auto [h0, h1] = box_span(lo, hi, c.point, a);
+  if (c.half_height > 0.0) h0 = -c.half_height, h1 = c.half_height;
+  constexpr int facets = 64;
+  const vtkIdType first = points->GetNumberOfPoints();
+  for (int k = 0; k < facets; ++k) {
+    const double phi = 2.0 * std::numbers::pi * k / facets;
+    const Vec3 r = c.radius * (std::cos(phi) * e1 + std::sin(phi) * e2);
+    point(c.point + h0 * a + r);
+    point(c.point + h1 * a + r);
+  }
+  for (int k = 0; k < facets; ++k) {
+    const vtkIdType b = first + 2 * k, next = first + 2 * ((k + 1) % facets);
+    const vtkIdType ids[4] = {b, next, next + 1, b + 1};
+    polys->InsertNextCell(4, ids);
+  }
+  return facets;
+}
+
+}  // namespace
+
+WallSeriesWriter::WallSeriesWriter(fs::path dir) : dir_(std::move(dir)), index_(dir_ / "walls.pvd") {
+  make_output_dir(dir_);
+}
+
+fs::path WallSeriesWriter::write(const std::vector<Wall>& walls, const Vec3& extent_min, const Vec3& extent_max,
+                                 double time) {
+  const std::string file = frame_file("walls", index_.size());
+  const fs::path path = dir_ / file;
+  vtkNew<vtkPoints> points;
+  points->SetDataTypeToDouble();
+  vtkNew<vtkCellArray> polys;
+  std::vector<std::int32_t> wall_of_cell;
+  std::vector<Vec3> force;
+  vtkNew<vtkStringArray> names;
+  names->SetName("wall_names");
+  for (std::size_t w = 0; w < walls.size(); ++w) {
+    const vtkIdType cells = add_wall_surface(walls[w], extent_min, extent_max, points, polys);
+    wall_of_cell.insert(wall_of_cell.end(), static_cast<std::size_t>(cells), static_cast<std::int32_t>(w));
+    force.insert(force.end(), static_cast<std::size_t>(cells), walls[w].force);
+    names->InsertNextValue(walls[w].name.empty() ? "wall " + std::to_string(w) : walls[w].name);
+  }
+  vtkNew<vtkPolyData> pd;
+  pd->SetPoints(points);
+  pd->SetPolys(polys);
+  vtkCellData* cd = pd->GetCellData();
+  cd->AddArray(scalar_array<vtkTypeInt32Array>("wall", wall_of_cell));
+  cd->AddArray(vector_array("force", force));
+  pd->GetFieldData()->AddArray(names);
+  write_polydata(pd, path, "walls frame");
+  index_.add(time, file);
   return path;
 }
 
