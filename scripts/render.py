@@ -6,9 +6,10 @@ Usage (pvpython needs an X server for rendering: run it under Xvfb):
 
 Particles (particles.pvd) are drawn as spheres of their radius coloured by --color (a point array:
 velocity, force, intact_bonds, ...; default velocity), bonds (bonds.pvd) as lines red where broken,
-tools (tool_*.pvd) as surfaces coloured by their pressure. Frames go to OUT_DIR/frames/frame_NNNN.png
-(every N-th time step; --last renders only the last one); with ffmpeg on the PATH they are joined
-into OUT_DIR/frames/movie.mp4. The view frames the particles of the first frame (not the tools); the simulated time is
+tools (tool_*.pvd) as surfaces coloured by their pressure, walls (walls.pvd: planes and cylinders)
+as pale translucent surfaces. Frames go to OUT_DIR/frames/frame_NNNNNN.png, NNNNNN the output frame
+they show (particles_NNNNNN.vtp; every N-th with --every N, --last the last one only); with ffmpeg
+on the PATH they are joined into OUT_DIR/frames/movie.mp4. The view frames the particles of the first frame (not the tools); the simulated time is
 written in the upper left, a ruler of a round length (labelled) lies along the particles' front
 bottom edge, the colour bars carry units, broken bonds are a category. --view side looks along +y (the x-z plane: a periodic strip's
 section, as in scenes/blade.lua); the default is an oblique view from the front-left. Prints "frames: N" and "movie: PATH" (or "movie: none (no ffmpeg)").
@@ -109,6 +110,16 @@ def show_scale_bar(view, bounds):
     display.FontSize = 14
 
 
+def show_walls(pvd, view):
+    reader = OpenDataFile(pvd)
+    display = Show(reader, view)
+    display.ColorArrayName = [None, ""]  # one colour, not the force
+    display.DiffuseColor = [0.85, 0.85, 0.8]
+    display.AmbientColor = [0.85, 0.85, 0.8]
+    display.Opacity = 0.25  # a mould around a sample or a lid above it must not hide the snow
+    return reader, None
+
+
 def show_tool(pvd, view):
     reader = OpenDataFile(pvd)
     display = Show(reader, view)
@@ -133,11 +144,18 @@ def main(argv):
         shown.append(show_bonds(os.path.join(out, "bonds.pvd"), view))
     for tool in sorted(glob.glob(os.path.join(out, "tool_*.pvd"))):
         shown.append(show_tool(tool, view))
+    if os.path.isfile(os.path.join(out, "walls.pvd")):
+        shown.append(show_walls(os.path.join(out, "walls.pvd"), view))
     if not shown:
         print("error: no particles.pvd, bonds.pvd or tool_*.pvd in", out)
         return 1
-    times = sorted({t for r, _ in shown for t in (r.TimestepValues or [0.0])})
-    times = times[-1:] if a.last else times[::max(1, a.every)]
+    # Every series is written at the same output times: frame k of the run is time k of the union.
+    all_times = sorted({t for r, _ in shown for t in (r.TimestepValues or [0.0])})
+    numbers = list(range(len(all_times)))
+    numbers = numbers[-1:] if a.last else numbers[::max(1, a.every)]
+    times = [all_times[k] for k in numbers]
+    for old in glob.glob(os.path.join(frames_dir, "frame_*.png")):  # an earlier render's frames
+        os.remove(old)
     os.makedirs(frames_dir, exist_ok=True)
     scene = GetAnimationScene()
     scene.UpdateAnimationUsingDataTimeSteps()
@@ -178,13 +196,13 @@ def main(argv):
             else:
                 ResetCamera(view)
             GetActiveCamera().Zoom(a.zoom)
-        SaveScreenshot(os.path.join(frames_dir, "frame_%04d.png" % k), view, ImageResolution=[width, height])
+        SaveScreenshot(os.path.join(frames_dir, "frame_%06d.png" % numbers[k]), view, ImageResolution=[width, height])
     print("frames:", len(times))
     ffmpeg = shutil.which("ffmpeg")
     if ffmpeg and len(times) > 1:
         movie = os.path.join(frames_dir, "movie.mp4")
-        subprocess.run([ffmpeg, "-y", "-loglevel", "error", "-framerate", "10", "-i",
-                        os.path.join(frames_dir, "frame_%04d.png"), "-pix_fmt", "yuv420p",
+        subprocess.run([ffmpeg, "-y", "-loglevel", "error", "-framerate", "10", "-pattern_type", "glob", "-i",
+                        os.path.join(frames_dir, "frame_*.png"), "-pix_fmt", "yuv420p",
                         "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", movie], check=True)
         print("movie:", movie)
     else:

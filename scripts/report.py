@@ -299,7 +299,8 @@ def render_one(path, png_path, report_dir):
         except BaseException:
             stop_group(proc)
             raise
-        frame = os.path.join(frames, "frame_0000.png")
+        written = sorted(glob.glob(os.path.join(frames, "frame_*.png")))  # --last: the one frame
+        frame = written[-1] if written else ""
         if os.path.isfile(frame) and os.path.getsize(frame) > 0:
             os.replace(frame, png_path)
             shutil.rmtree(frames, ignore_errors=True)
