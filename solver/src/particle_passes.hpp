@@ -1,9 +1,11 @@
 #pragma once
-// The per-particle passes of a step: Velocity Verlet's half kicks and drift, and the sum of
-// each particle's force entries. Four particles at a time in lanes (firn/lanes.hpp) where the
-// CPU has AVX2 (`run` below); a range's last few particles, and every particle in the portable
-// build, one at a time with the same IEEE operations, so a particle's result does not depend on
-// where the threads' ranges start or on the CPU.
+// The particle phases of a step (1 the first half kick and drift, 7 the sum of each particle's
+// force entries, 9 the second half kick: solver/src/engine/step.cpp), each written once for one
+// particle, and particle_pass<phases>, which runs a chosen sequence of them over a range of
+// particles: four at a time in lanes (firn/lanes.hpp) where the CPU has AVX2 (`run` below); a
+// range's last few particles, and every particle in the portable build, one at a time with the
+// same IEEE operations, so a particle's result does not depend on where the threads' ranges
+// start or on the CPU.
 #include <firn/contact.hpp>
 #include <firn/lanes.hpp>
 #include <firn/neighbor.hpp>
@@ -15,11 +17,9 @@
 
 namespace firn::passes {
 
-/// Velocity Verlet's half kick of particle i with its present force and torque (h = dt / 2).
-FIRN_LANE_INLINE void kick(ParticleStore& p, std::size_t i, double h) {
-  p.velocity[i] += h * p.inv_mass[i] * p.force[i];
-  p.angular_velocity[i] += h * p.inv_inertia[i] * p.torque[i];
-}
+/// The particle phases of a step (solver/src/engine/step.cpp numbers them), one particle at a time:
+/// the executable specification, which reference_step() runs in turn over all particles and
+/// particle_pass() below fuses over a chunk.
 
 /// Particle i's force and torque before the force pass adds its contacts: gravity alone.
 FIRN_LANE_INLINE void reset_force(ParticleStore& p, std::size_t i, const Vec3& gravity) {
@@ -27,82 +27,18 @@ FIRN_LANE_INLINE void reset_force(ParticleStore& p, std::size_t i, const Vec3& g
   p.torque[i] = Vec3::Zero();
 }
 
-/// Where the lanes' particles (4 from `first`) are fixed: not integrated.
-FIRN_LANE_INLINE LaneMask fixed_lanes(const ParticleStore& p, std::size_t first) {
-  LaneMask m;
-  for (int l = 0; l < lanes; ++l) m[l] = p.flags[first + static_cast<std::size_t>(l)] & ParticleStore::fixed;
-  return m != 0;
-}
-
-/// The half kick of the lanes' particles, force f and torque t, where they are not fixed;
-/// returns their velocities.
-FIRN_LANE_INLINE Vec3L kick_lanes(ParticleStore& p, std::size_t i, double h, LaneMask fixed, const Vec3L& f,
-                                  const Vec3L& t) {
-  const Vec3L v0 = load_vec3_run(&p.velocity[i]), w0 = load_vec3_run(&p.angular_velocity[i]);
-  // (h / m) f as the one-particle kick computes it: bitwise the same.
-  const Vec3L v = select(fixed, v0, v0 + (h * load_run(&p.inv_mass[i])) * f);
-  store_vec3_run(&p.velocity[i], v);
-  store_vec3_run(&p.angular_velocity[i], select(fixed, w0, w0 + (h * load_run(&p.inv_inertia[i])) * t));
-  return v;
-}
-
-/// After the lanes' first half kick (velocities v): their force m g and torque zero for the next
-/// force pass, the drift, and where they moved too far since built_at (NeighborList::moved_too_far
-/// in lanes, NaN: moved; built_at nullptr: not checked).
-FIRN_LANE_INLINE LaneMask reset_and_drift_lanes(ParticleStore& p, std::size_t i, LaneMask fixed, const Vec3L& v,
-                                                double dt, const Vec3& gravity, const Vec3* built_at, double reach2) {
-  const Lane m = load_run(&p.mass[i]);
-  store_vec3_run(&p.force[i], {m * gravity.x(), m * gravity.y(), m * gravity.z()});
-  store_vec3_run(&p.torque[i], Vec3L{});
-  const Vec3L x = load_vec3_run(&p.position[i]);
-  const Vec3L moved_to = select(fixed, x, x + dt * v);
-  store_vec3_run(&p.position[i], moved_to);
-  if (!built_at) return LaneMask{};
-  return ~((moved_to - load_vec3_run(built_at + i)).squared_norm() <= reach2);
-}
-
-/// The first half kick and the drift of particles [begin, end), whose force and torque are then
-/// reset for the next force pass: force m g, torque zero (done here, while their cache lines are
-/// at hand, instead of in a pass of their own). Returns whether one of them moved too far since
-/// `list` was built (NeighborList::moved_too_far; nullptr: not checked).
-/// in_lanes = false: one particle at a time, for the portable build (SSE2 has no shuffles of
-/// 4 doubles, so the transposes would cost more than they save).
-template <bool in_lanes>
-FIRN_LANE_INLINE bool kick_and_drift(ParticleStore& p, std::size_t begin, std::size_t end, double h, double dt,
-                                     const Vec3& gravity, const NeighborList* list) {
-  const Vec3* built_at = list ? list->built_at().data() : nullptr;
-  const double reach2 = list ? list->rebuild_reach2() : 0.0;
-  LaneMask moved{};
-  std::size_t i = begin;
-  for (; in_lanes && i + lanes <= end; i += lanes) {
-    const LaneMask fixed = fixed_lanes(p, i);
-    const Vec3L v = kick_lanes(p, i, h, fixed, load_vec3_run(&p.force[i]), load_vec3_run(&p.torque[i]));
-    moved |= reset_and_drift_lanes(p, i, fixed, v, dt, gravity, built_at, reach2);
+/// 1. Particle i's first half kick and drift with the forces of the step before (h = dt / 2), then
+/// its force and torque for the next force pass: gravity alone. Returns whether it moved too far
+/// since `list` was built (NeighborList::moved_too_far; nullptr: not checked).
+FIRN_LANE_INLINE bool first_half_kick_and_drift(ParticleStore& p, std::size_t i, double h, double dt,
+                                                const Vec3& gravity, const NeighborList* list) {
+  if (!(p.flags[i] & ParticleStore::fixed)) {
+    p.velocity[i] += h * p.inv_mass[i] * p.force[i];
+    p.angular_velocity[i] += h * p.inv_inertia[i] * p.torque[i];
+    p.position[i] += dt * p.velocity[i];
   }
-  bool any = !none_set(moved);
-  for (; i < end; ++i) {
-    if (!(p.flags[i] & ParticleStore::fixed)) {
-      kick(p, i, h);
-      p.position[i] += dt * p.velocity[i];
-    }
-    reset_force(p, i, gravity);
-    if (list) any |= list->moved_too_far(i, p.position[i]);
-  }
-  return any;
-}
-
-/// The second half kick of particles [begin, end) with their summed forces, for a step whose
-/// tools added their forces after the sums; with `drift`, then the next step's first half kick
-/// and drift (kick_and_drift, whose result it returns; false without drift).
-template <bool in_lanes>
-FIRN_LANE_INLINE bool kick_then_drift(ParticleStore& p, std::size_t begin, std::size_t end, double h, double dt,
-                                      const Vec3& gravity, const NeighborList* list, bool drift) {
-  std::size_t i = begin;
-  for (; in_lanes && i + lanes <= end; i += lanes)
-    kick_lanes(p, i, h, fixed_lanes(p, i), load_vec3_run(&p.force[i]), load_vec3_run(&p.torque[i]));
-  for (; i < end; ++i)
-    if (!(p.flags[i] & ParticleStore::fixed)) kick(p, i, h);
-  return drift && kick_and_drift<in_lanes>(p, begin, end, h, dt, gravity, list);
+  reset_force(p, i, gravity);
+  return list && list->moved_too_far(i, p.position[i]);
 }
 
 /// A force and a torque, 6 doubles, as one 4-double and one 2-double vector: (fx fy fz tx) (ty tz).
@@ -185,62 +121,103 @@ FIRN_LANE_INLINE void summed_one(const ParticleStore& p, std::size_t i, const Pa
   if (e.wall) add(e.wall, e.wall_start);
 }
 
-/// Sums every entry into the force and torque of particles [begin, end), then (half_kick > 0)
-/// gives them the second half kick (in_lanes: as for kick_and_drift).
-template <bool in_lanes>
-FIRN_LANE_INLINE void sum_and_kick(ParticleStore& p, std::size_t begin, std::size_t end, const ParticleEntries& e,
-                                   double half_kick) {
-  std::size_t i = begin;
-  for (; in_lanes && i + lanes <= end; i += lanes) {
-    const auto [f, t] = summed_lanes(p, i, e);
-    store_vec3_run(&p.force[i], f);
-    store_vec3_run(&p.torque[i], t);
-    if (half_kick > 0.0) kick_lanes(p, i, half_kick, fixed_lanes(p, i), f, t);
-  }
-  for (; i < end; ++i) {
-    Vec3 f, t;
-    summed_one(p, i, e, f, t);
-    p.force[i] = f;
-    p.torque[i] = t;
-    if (half_kick > 0.0 && !(p.flags[i] & ParticleStore::fixed)) kick(p, i, half_kick);
-  }
+/// 7. Particle i's force and torque plus its entries, in the order they are listed.
+FIRN_LANE_INLINE void sum_entries(ParticleStore& p, std::size_t i, const ParticleEntries& e) {
+  Vec3 f, t;
+  summed_one(p, i, e, f, t);
+  p.force[i] = f;
+  p.torque[i] = t;
 }
 
-/// sum_and_kick with half_kick = h, then kick_and_drift, in one loop: the step's sums and second
-/// half kick and the next step's first half kick and drift, with the same IEEE operations, the
-/// sums and the velocity in between kept in registers (their stores would be overwritten at once).
-template <bool in_lanes>
-FIRN_LANE_INLINE bool sum_kick_and_drift(ParticleStore& p, std::size_t begin, std::size_t end, const ParticleEntries& e,
-                                         double h, double dt, const Vec3& gravity, const NeighborList* list) {
+/// 9. Particle i's second half kick with its summed force and torque.
+FIRN_LANE_INLINE void second_half_kick(ParticleStore& p, std::size_t i, double h) {
+  if (p.flags[i] & ParticleStore::fixed) return;
+  p.velocity[i] += h * p.inv_mass[i] * p.force[i];
+  p.angular_velocity[i] += h * p.inv_inertia[i] * p.torque[i];
+}
+
+/// Which of the particle phases a pass runs, in this order on each particle: 7 the sums, 9 the
+/// second half kick, 1 the (next step's) first half kick and drift.
+struct ParticlePhases {
+  bool sums = false;
+  bool second_half_kick = false;
+  bool first_half_kick_and_drift = false;
+};
+
+/// The phases `ph` of particle i, one after the other (e: the entries, for the sums).
+template <ParticlePhases ph>
+FIRN_LANE_INLINE bool particle_phases(ParticleStore& p, std::size_t i, const ParticleEntries* e, double h, double dt,
+                                      const Vec3& gravity, const NeighborList* list) {
+  if constexpr (ph.sums) sum_entries(p, i, *e);
+  if constexpr (ph.second_half_kick) second_half_kick(p, i, h);
+  if constexpr (ph.first_half_kick_and_drift) return first_half_kick_and_drift(p, i, h, dt, gravity, list);
+  return false;
+}
+
+/// Where the lanes' particles (4 from `first`) are fixed: not integrated.
+FIRN_LANE_INLINE LaneMask fixed_lanes(const ParticleStore& p, std::size_t first) {
+  LaneMask m;
+  for (int l = 0; l < lanes; ++l) m[l] = p.flags[first + static_cast<std::size_t>(l)] & ParticleStore::fixed;
+  return m != 0;
+}
+
+/// After the lanes' first half kick (velocities v): their force m g and torque zero for the next
+/// force pass, the drift, and where they moved too far since built_at (NeighborList::moved_too_far
+/// in lanes, NaN: moved; built_at nullptr: not checked).
+FIRN_LANE_INLINE LaneMask reset_and_drift_lanes(ParticleStore& p, std::size_t i, LaneMask fixed, const Vec3L& v,
+                                                double dt, const Vec3& gravity, const Vec3* built_at, double reach2) {
+  const Lane m = load_run(&p.mass[i]);
+  store_vec3_run(&p.force[i], {m * gravity.x(), m * gravity.y(), m * gravity.z()});
+  store_vec3_run(&p.torque[i], Vec3L{});
+  const Vec3L x = load_vec3_run(&p.position[i]);
+  const Vec3L moved_to = select(fixed, x, x + dt * v);
+  store_vec3_run(&p.position[i], moved_to);
+  if (!built_at) return LaneMask{};
+  return ~((moved_to - load_vec3_run(built_at + i)).squared_norm() <= reach2);
+}
+
+/// The phases `ph` of particles [begin, end), each particle's phases in turn while its data are
+/// at hand. In lanes (in_lanes, 4 particles at a time) the sums and the velocities stay in
+/// registers between the phases, with the same IEEE operations as particle_phases(), which runs
+/// the range's last few particles (and every particle in the portable build: SSE2 has no
+/// shuffles of 4 doubles, so the transposes would cost more than they save). Returns whether a
+/// particle moved too far since `list` was built (with the first half kick and drift).
+template <ParticlePhases ph, bool in_lanes>
+FIRN_LANE_INLINE bool particle_pass(ParticleStore& p, std::size_t begin, std::size_t end, const ParticleEntries* e,
+                                    double h, double dt, const Vec3& gravity, const NeighborList* list) {
   const Vec3* built_at = list ? list->built_at().data() : nullptr;
   const double reach2 = list ? list->rebuild_reach2() : 0.0;
   LaneMask moved{};
   std::size_t i = begin;
   for (; in_lanes && i + lanes <= end; i += lanes) {
-    const auto [f, t] = summed_lanes(p, i, e);
     const LaneMask fixed = fixed_lanes(p, i);
-    const Lane hm = h * load_run(&p.inv_mass[i]), hi = h * load_run(&p.inv_inertia[i]);
-    const Vec3L v0 = load_vec3_run(&p.velocity[i]), w0 = load_vec3_run(&p.angular_velocity[i]);
-    const Vec3L v1 = select(fixed, v0, v0 + hm * f), w1 = select(fixed, w0, w0 + hi * t);  // this step's
-    const Vec3L v = select(fixed, v1, v1 + hm * f);                                          // the next's
-    store_vec3_run(&p.velocity[i], v);
-    store_vec3_run(&p.angular_velocity[i], select(fixed, w1, w1 + hi * t));
-    moved |= reset_and_drift_lanes(p, i, fixed, v, dt, gravity, built_at, reach2);
+    Vec3L f = load_vec3_run(&p.force[i]), t = load_vec3_run(&p.torque[i]);
+    if constexpr (ph.sums) {
+      const WrenchLanes w = summed_lanes(p, i, *e);
+      f = w.force;
+      t = w.torque;
+      if constexpr (!ph.first_half_kick_and_drift) {  // (the first half kick resets them)
+        store_vec3_run(&p.force[i], f);
+        store_vec3_run(&p.torque[i], t);
+      }
+    }
+    if constexpr (ph.second_half_kick || ph.first_half_kick_and_drift) {
+      // (h / m) f as the one-particle kick computes it: bitwise the same.
+      const Lane hm = h * load_run(&p.inv_mass[i]), hi = h * load_run(&p.inv_inertia[i]);
+      Vec3L v = load_vec3_run(&p.velocity[i]), w = load_vec3_run(&p.angular_velocity[i]);
+      constexpr int kicks = int{ph.second_half_kick} + int{ph.first_half_kick_and_drift};
+      for (int k = 0; k < kicks; ++k) {
+        v = select(fixed, v, v + hm * f);
+        w = select(fixed, w, w + hi * t);
+      }
+      store_vec3_run(&p.velocity[i], v);
+      store_vec3_run(&p.angular_velocity[i], w);
+      if constexpr (ph.first_half_kick_and_drift)
+        moved |= reset_and_drift_lanes(p, i, fixed, v, dt, gravity, built_at, reach2);
+    }
   }
   bool any = !none_set(moved);
-  for (; i < end; ++i) {
-    Vec3 f, t;
-    summed_one(p, i, e, f, t);
-    if (!(p.flags[i] & ParticleStore::fixed)) {
-      for (int kick_of = 0; kick_of < 2; ++kick_of) {  // this step's second half kick, the next's first
-        p.velocity[i] += h * p.inv_mass[i] * f;
-        p.angular_velocity[i] += h * p.inv_inertia[i] * t;
-      }
-      p.position[i] += dt * p.velocity[i];
-    }
-    reset_force(p, i, gravity);
-    if (list) any |= list->moved_too_far(i, p.position[i]);
-  }
+  for (; i < end; ++i) any |= particle_phases<ph>(p, i, e, h, dt, gravity, list);
   return any;
 }
 

@@ -25,6 +25,10 @@
 
 namespace firn {
 
+namespace passes {
+struct ParticleEntries;  // solver/src/particle_passes.hpp
+}
+
 class ChunkQueue;  // chunk_queue.hpp
 
 namespace detail {
@@ -84,6 +88,8 @@ class Engine {
   /// writers' pairs to be marked done with that stamp.
   bool sums_pass(ChunkQueue& queue, double half_kick, const NeighborList* drift_list, bool drift,
                  std::uint64_t writers_stamp = 0);
+  /// The entries each particle adds to its force in the sums (phase 7): pairs, bonds, walls.
+  passes::ParticleEntries particle_entries() const;
   /// Runs between 1 and `most` steps in one parallel region (see the .cpp); returns how many.
   std::int64_t advance(std::int64_t most);
   /// Moves the walls and tools by one step; returns whether one has now travelled far enough

@@ -97,17 +97,10 @@ void Engine::pairs_pass(bool advance_bonds, bool reset_forces, ForcePassCounts& 
 bool Engine::sums_pass(ChunkQueue& queue, double half_kick, const NeighborList* drift_list, bool drift,
                            std::uint64_t writers_stamp) {
   ParticleStore& p = particles_;
-  const std::size_t nbonds = bond_law_ ? bonds_.size() : 0;
-  const std::size_t ncand = law_ ? candidate_particle_.size() : 0;
   const double dt = config_.timestep;
   // Each particle adds its entries (as second particle, against walls) to what gravity, the
   // pairs and bonds as first gave it.
-  const passes::ParticleEntries entries{pair_forces_.on_second.data(),
-                                        pair_forces_.second_start.data(),
-                                        nbonds > 0 ? bond_forces_.on_second.data() : nullptr,
-                                        bond_forces_.second_start.data(),
-                                        ncand > 0 ? candidate_result_.data() : nullptr,
-                                        candidate_start_.data()};
+  const passes::ParticleEntries entries = particle_entries();
   bool moved = false;
   queue.run(thread_id(), [&](std::size_t c) {
     const std::size_t begin = chunk_start_[c], end = chunk_start_[c + 1];
@@ -115,13 +108,28 @@ bool Engine::sums_pass(ChunkQueue& queue, double half_kick, const NeighborList* 
       for (std::size_t w = chunk_writers_from_[c]; w <= c; ++w)
         wait_until([&] { return queues_->pairs_done[w].value.load(std::memory_order_acquire) == writers_stamp; });
     passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
+      constexpr passes::ParticlePhases sums{.sums = true}, sums_and_kick{.sums = true, .second_half_kick = true},
+          sums_kick_and_drift{.sums = true, .second_half_kick = true, .first_half_kick_and_drift = true};
       if (drift)  // and the next step's first half kick and drift, while the particles are at hand
-        moved |= passes::sum_kick_and_drift<in_lanes>(p, begin, end, entries, 0.5 * dt, dt, config_.gravity, drift_list);
+        moved |= passes::particle_pass<sums_kick_and_drift, in_lanes>(p, begin, end, &entries, 0.5 * dt, dt,
+                                                                       config_.gravity, drift_list);
+      else if (half_kick > 0.0)
+        passes::particle_pass<sums_and_kick, in_lanes>(p, begin, end, &entries, half_kick, dt, config_.gravity, nullptr);
       else
-        passes::sum_and_kick<in_lanes>(p, begin, end, entries, half_kick);
+        passes::particle_pass<sums, in_lanes>(p, begin, end, &entries, 0.0, dt, config_.gravity, nullptr);
     });
   });
   return moved;
+}
+
+passes::ParticleEntries Engine::particle_entries() const {
+  const bool bonded = bond_law_ && bonds_.size() > 0, walled = law_ && !candidate_particle_.empty();
+  return {pair_forces_.on_second.data(),
+          pair_forces_.second_start.data(),
+          bonded ? bond_forces_.on_second.data() : nullptr,
+          bond_forces_.second_start.data(),
+          walled ? candidate_result_.data() : nullptr,
+          candidate_start_.data()};
 }
 
 void Engine::finish_force_pass(const ForcePassCounts& counts, double seconds) {

@@ -9,6 +9,13 @@
 
 namespace firn::detail {
 
+namespace {
+// The particle passes of the production step (phases 7, 9 and 1 of step.cpp, fused per chunk).
+constexpr passes::ParticlePhases first_half_kick_and_drift{.first_half_kick_and_drift = true};
+constexpr passes::ParticlePhases second_half_kick{.second_half_kick = true};
+constexpr passes::ParticlePhases second_half_kick_then_first{.second_half_kick = true, .first_half_kick_and_drift = true};
+}  // namespace
+
 void Engine::split_into_chunks() {
   const std::size_t n = particles_.size();
   const auto& pairs = pair_forces_.first_start;
@@ -134,7 +141,8 @@ std::int64_t Engine::advance(std::int64_t most) {
     queues_->drift.run(t, [&](std::size_t c) {
       const std::size_t begin = chunk_start_[c], end = chunk_start_[c + 1];
       passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
-        moved_mine |= passes::kick_and_drift<in_lanes>(p, begin, end, half, dt, config_.gravity, list);
+        moved_mine |= passes::particle_pass<first_half_kick_and_drift, in_lanes>(p, begin, end, nullptr, half, dt,
+                                                                                 config_.gravity, list);
       });
     });
     for (std::int64_t s = 0;; ++s) {
@@ -211,7 +219,11 @@ std::int64_t Engine::advance(std::int64_t most) {
       queues_->kick.run(t, [&](std::size_t c) {
         const std::size_t begin = chunk_start_[c], end = chunk_start_[c + 1];
         passes::run([&](auto in_lanes) FIRN_LAMBDA_INLINE {
-          moved_mine |= passes::kick_then_drift<in_lanes>(p, begin, end, half, dt, config_.gravity, list, !last);
+          if (last)
+            passes::particle_pass<second_half_kick, in_lanes>(p, begin, end, nullptr, half, dt, config_.gravity, list);
+          else
+            moved_mine |= passes::particle_pass<second_half_kick_then_first, in_lanes>(p, begin, end, nullptr, half, dt,
+                                                                                      config_.gravity, list);
         });
       });
       if (last) break;
@@ -233,7 +245,7 @@ std::int64_t Engine::advance(std::int64_t most) {
     const std::size_t kept = p.size();  // the rebuild may have removed particles
 #pragma omp parallel for schedule(static) num_threads(threads_) if (kept >= parallel_kick_particles)
     for (std::size_t i = 0; i < kept; ++i)
-      if (!(p.flags[i] & ParticleStore::fixed)) passes::kick(p, i, half);
+      passes::second_half_kick(p, i, half);
     stats_.integrate += seconds_since(tk);
   }
   end_step();

@@ -17,11 +17,16 @@
 //
 // reference_step() below is that list, one particle at a time on one thread: the executable
 // specification. The production step (schedule.cpp) runs the same phases fused over chunks and
-// threads (1 with 9 of the step before, 4-7 per chunk) and gives the same particles bit for bit
+// threads (1 with 9 of the step before, 4-7 per chunk). Both call the same code for them: the
+// laws for 4-6 and 8, and for the particle phases 1, 7 and 9 the functions of
+// ../particle_passes.hpp, which particle_pass<phases> fuses over a chunk (in lanes where the CPU
+// has them, with the same IEEE operations). The production step gives the same particles bit for bit
 // (tests/test_reference_step.cpp); only the walls' reaction forces are summed in another order
 // (by chunk there, in one sum here), which changes them at rounding level.
 #include "distributed.hpp"
 #include "internal.hpp"
+
+#include "../particle_passes.hpp"
 
 namespace firn::detail {
 
@@ -81,16 +86,8 @@ void Engine::reference_step() {
   // 1. First half kick and drift, with the forces of the step before; then gravity alone.
   const NeighborList* list = neighbors_.built_for(p) ? &neighbors_ : nullptr;
   bool particle_moved_far = false;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!(p.flags[i] & ParticleStore::fixed)) {
-      p.velocity[i] += half * p.inv_mass[i] * p.force[i];
-      p.angular_velocity[i] += half * p.inv_inertia[i] * p.torque[i];
-      p.position[i] += dt * p.velocity[i];
-    }
-    p.force[i] = p.mass[i] * config_.gravity;
-    p.torque[i] = Vec3::Zero();
-    if (list) particle_moved_far |= list->moved_too_far(i, p.position[i]);
-  }
+  for (std::size_t i = 0; i < n; ++i)
+    particle_moved_far |= passes::first_half_kick_and_drift(p, i, half, dt, config_.gravity, list);
 
   // 1b. The halo (a distributed run): the ghosts' state from their owners; the ranks agree on a
   // new list.
@@ -136,35 +133,14 @@ void Engine::reference_step() {
   record_force_pass(counts, 0.0);
 
   // 7. Sums: each particle adds its entries in a fixed order, pairs, bonds, walls.
-  for (std::size_t i = 0; i < kept; ++i) {
-    Vec3 f = p.force[i], t = p.torque[i];
-    for (std::size_t k = pair_forces_.second_start[i]; k < pair_forces_.second_start[i + 1]; ++k) {
-      f += pair_forces_.on_second[k].force;
-      t += pair_forces_.on_second[k].torque;
-    }
-    if (bonded)
-      for (std::size_t k = bond_forces_.second_start[i]; k < bond_forces_.second_start[i + 1]; ++k) {
-        f += bond_forces_.on_second[k].force;
-        t += bond_forces_.on_second[k].torque;
-      }
-    if (walled)
-      for (std::size_t k = candidate_start_[i]; k < candidate_start_[i + 1]; ++k) {
-        f += candidate_result_[k].force;
-        t += candidate_result_[k].rolling_torque;
-      }
-    p.force[i] = f;
-    p.torque[i] = t;
-  }
+  const passes::ParticleEntries entries = particle_entries();
+  for (std::size_t i = 0; i < kept; ++i) passes::sum_entries(p, i, entries);
 
   // 8. Tool forces (the pass for a team of one thread).
   if (!tools_.empty()) tool_pass_in_team();
 
   // 9. Second half kick.
-  for (std::size_t i = 0; i < kept; ++i) {
-    if (p.flags[i] & ParticleStore::fixed) continue;
-    p.velocity[i] += half * p.inv_mass[i] * p.force[i];
-    p.angular_velocity[i] += half * p.inv_inertia[i] * p.torque[i];
-  }
+  for (std::size_t i = 0; i < kept; ++i) passes::second_half_kick(p, i, half);
 
   // 10. End of step, 11. watchdogs.
   end_step();
