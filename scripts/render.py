@@ -3,6 +3,7 @@
 Usage (pvpython needs an X server for rendering: run it under Xvfb):
   xvfb-run -a -s "-screen 0 1280x1024x24" pvpython scripts/render.py OUT_DIR [--color ARRAY]
       [--frames DIR] [--size 1280x720] [--every N] [--last] [--view oblique|side] [--zoom F]
+      [--series particles,bonds,tools,walls]
 
 Particles (particles.pvd) are drawn as spheres of their radius coloured by --color (a point array:
 velocity, force, intact_bonds, ...; default velocity), bonds (bonds.pvd) as lines red where broken,
@@ -12,7 +13,8 @@ they show (particles_NNNNNN.vtp; every N-th with --every N, --last the last one 
 on the PATH they are joined into OUT_DIR/frames/movie.mp4. The view frames the particles of the first frame (not the tools); the simulated time is
 written in the upper left, a ruler of a round length (labelled) lies along the particles' front
 bottom edge, the colour bars carry units, broken bonds are a category. --view side looks along +y (the x-z plane: a periodic strip's
-section, as in scenes/blade.lua); the default is an oblique view from the front-left. Prints "frames: N" and "movie: PATH" (or "movie: none (no ffmpeg)").
+section, as in scenes/blade.lua); the default is an oblique view from the front-left. --series draws
+only the series named (the bonds alone show where a sample broke); the view then frames the first one. Prints "frames: N" and "movie: PATH" (or "movie: none (no ffmpeg)").
 """
 import argparse
 import glob
@@ -46,6 +48,8 @@ def parse(argv):
     ap.add_argument("--last", action="store_true")
     ap.add_argument("--view", choices=("oblique", "side"), default="oblique")
     ap.add_argument("--zoom", type=float, default=1.0, help="closer than the fitted view by this factor")
+    ap.add_argument("--series", default="particles,bonds,tools,walls",
+                    help="the series to draw, of particles, bonds, tools, walls (default: all there are)")
     return ap.parse_args(argv)
 
 
@@ -137,17 +141,22 @@ def main(argv):
     width, height = (int(x) for x in a.size.split("x"))
     view = GetActiveViewOrCreate("RenderView")
     view.ViewSize = [width, height]
+    series = set(a.series.split(","))
+    unknown = series - {"particles", "bonds", "tools", "walls"}
+    if unknown:
+        print("error: --series: unknown series %s (known: particles, bonds, tools, walls)" % ", ".join(sorted(unknown)))
+        return 2
     shown = []  # (reader, display to rescale or None)
-    if os.path.isfile(os.path.join(out, "particles.pvd")):
+    if "particles" in series and os.path.isfile(os.path.join(out, "particles.pvd")):
         shown.append(show_particles(os.path.join(out, "particles.pvd"), view, a.color))
-    if os.path.isfile(os.path.join(out, "bonds.pvd")):
+    if "bonds" in series and os.path.isfile(os.path.join(out, "bonds.pvd")):
         shown.append(show_bonds(os.path.join(out, "bonds.pvd"), view))
-    for tool in sorted(glob.glob(os.path.join(out, "tool_*.pvd"))):
+    for tool in sorted(glob.glob(os.path.join(out, "tool_*.pvd"))) if "tools" in series else []:
         shown.append(show_tool(tool, view))
-    if os.path.isfile(os.path.join(out, "walls.pvd")):
+    if "walls" in series and os.path.isfile(os.path.join(out, "walls.pvd")):
         shown.append(show_walls(os.path.join(out, "walls.pvd"), view))
     if not shown:
-        print("error: no particles.pvd, bonds.pvd or tool_*.pvd in", out)
+        print("error: none of the series asked for (%s) in %s" % (a.series, out))
         return 1
     # Every series is written at the same output times: frame k of the run is time k of the union.
     all_times = sorted({t for r, _ in shown for t in (r.TimestepValues or [0.0])})
@@ -169,7 +178,7 @@ def main(argv):
     clock_display = Show(clock, view)
     clock_display.WindowLocation = "Upper Center"
     clock_display.FontSize = 14
-    particles = shown[0][0] if os.path.isfile(os.path.join(out, "particles.pvd")) else None
+    particles = shown[0][0]  # the particles, or the first series drawn: what the view frames
     for k, t in enumerate(times):
         view.ViewTime = t
         scene.AnimationTime = t

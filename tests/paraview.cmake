@@ -70,6 +70,18 @@ if(PVPYTHON AND XVFB)
                    --frames ${CMAKE_CURRENT_BINARY_DIR}/tool_frames --every 3 --size 640x360)
   set_tests_properties(paraview_renders_run PROPERTIES FIXTURES_REQUIRED firn_tool_out TIMEOUT 180 RESOURCE_LOCK x_display
                        PASS_REGULAR_EXPRESSION "frames: [1-9]" FAIL_REGULAR_EXPRESSION "error:")
+  # --series: the bonds alone, named by the output frame they show; an unknown series is refused.
+  add_test(NAME paraview_renders_bonds_only
+           COMMAND ${CMAKE_COMMAND} -E env XVFB=${XVFB} sh ${CMAKE_CURRENT_SOURCE_DIR}/scripts/xvfb_retry.sh
+                   ${PVPYTHON} ${PROJECT_SOURCE_DIR}/scripts/render.py ${FIRN_BONDED_OUT}
+                   --frames ${CMAKE_CURRENT_BINARY_DIR}/bond_frames --last --series bonds --size 320x240)
+  set_tests_properties(paraview_renders_bonds_only PROPERTIES FIXTURES_REQUIRED firn_bonded_out TIMEOUT 180
+                       RESOURCE_LOCK x_display PASS_REGULAR_EXPRESSION "frames: 1\n" FAIL_REGULAR_EXPRESSION "error:")
+  add_test(NAME paraview_render_refuses_unknown_series
+           COMMAND ${CMAKE_COMMAND} -E env XVFB=${XVFB} sh ${CMAKE_CURRENT_SOURCE_DIR}/scripts/xvfb_retry.sh
+                   ${PVPYTHON} ${PROJECT_SOURCE_DIR}/scripts/render.py ${FIRN_BONDED_OUT} --series bonds,wals)
+  set_tests_properties(paraview_render_refuses_unknown_series PROPERTIES FIXTURES_REQUIRED firn_bonded_out TIMEOUT 180
+                       RESOURCE_LOCK x_display PASS_REGULAR_EXPRESSION "error: --series: unknown series wals")
 endif()
 
 # Every series the applications (tests/applications.cmake) write at smoke fidelity: point counts
