@@ -349,3 +349,103 @@ TEST_CASE("read_packing_csv reads x, y, z, radius and names file and line on err
     }
   }
 }
+
+TEST_CASE("pairs_reaching agrees with brute force for spheres of several sizes", "[packing][sizes]") {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Vec3> x(1500);
+  std::vector<double> r(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    x[i] = Vec3(u(rng), u(rng), u(rng)) * 0.02;
+    r[i] = i % 10 == 0 ? 1e-3 : (i % 3 == 0 ? 0.25e-3 : 0.1e-3);  // 1:10 and 1:4
+  }
+  const double factor = 1.1, extra = 2e-5;
+  std::vector<std::pair<firn::Index, firn::Index>> brute;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    for (std::size_t j = i + 1; j < x.size(); ++j) {
+      const double reach = factor * (r[i] + r[j]) + extra;
+      if ((x[i] - x[j]).squaredNorm() < reach * reach) brute.emplace_back(firn::Index(i), firn::Index(j));
+    }
+  CHECK(firn::pairs_reaching(x, r, factor, extra) == brute);
+  REQUIRE(!brute.empty());
+}
+
+namespace {
+// A settled packing of several sizes in a box 10 x 10 x 6 mm.
+firn::PackingResult sized_packing(const firn::SizeDistribution& sizes, double density, std::uint64_t seed) {
+  PackingRequest q;
+  q.region = PackingRegion::box(Vec3::Zero(), Vec3(0.01, 0.01, 0.006));
+  q.method = firn::PackingMethod::settling;
+  q.sizes = sizes;
+  q.target_density = density;
+  q.particle_density = 917;
+  q.seed = seed;
+  return firn::generate_packing(q);
+}
+}  // namespace
+
+TEST_CASE("packings of several sizes: the sizes asked for, the density within 1%, no overlap", "[packing][sizes]") {
+  SECTION("two sizes, half the mass each (1:2)") {
+    firn::SizeDistribution sizes;
+    sizes.kind = firn::SizeDistribution::Kind::fractions;
+    sizes.fractions = {{1e-3, 0.5}, {0.5e-3, 0.5}};
+    const auto r = sized_packing(sizes, 450, 1);
+    REQUIRE(r.radii.size() == r.centres.size());
+    CHECK(r.achieved_density == Approx(450).epsilon(0.01));
+    double small_mass = 0, mass = 0;
+    for (double radius : r.radii) {
+      REQUIRE((radius == 0.5e-3 || radius == 0.25e-3));
+      mass += radius * radius * radius;
+      if (radius < 0.4e-3) small_mass += radius * radius * radius;
+    }
+    INFO(r.centres.size() << " spheres, small spheres' mass share " << small_mass / mass);
+    // The walls keep the large spheres' centres farther from them, so a small box holds a little
+    // more of the small ones than the mix asks for.
+    CHECK(small_mass / mass == Approx(0.5).margin(0.05));
+    CHECK(firn::pairs_closer_than(r.centres, r.radii, 1.0 - 1e-9).empty());  // no overlap
+    for (std::size_t i = 0; i < r.centres.size(); ++i)
+      REQUIRE(PackingRegion::box(Vec3::Zero(), Vec3(0.01, 0.01, 0.006)).contains_sphere(r.centres[i], r.radii[i], 1e-12));
+    // Deterministic for a seed, and another seed gives another packing.
+    const auto again = sized_packing(sizes, 450, 1);
+    CHECK(again.centres == r.centres);
+    CHECK(again.radii == r.radii);
+    CHECK(sized_packing(sizes, 450, 2).centres != r.centres);
+  }
+  SECTION("a cut lognormal: the packed diameters pass a Kolmogorov-Smirnov test at 1 %") {
+    firn::SizeDistribution sizes;
+    sizes.kind = firn::SizeDistribution::Kind::lognormal;
+    sizes.median = 0.6e-3;
+    sizes.sigma = 0.25;
+    sizes.min = 0.4e-3;
+    sizes.max = 1e-3;
+    const auto r = sized_packing(sizes, 450, 3);
+    CHECK(r.achieved_density == Approx(450).epsilon(0.01));
+    std::vector<double> d;
+    for (double radius : r.radii) d.push_back(2 * radius);
+    std::sort(d.begin(), d.end());
+    CHECK(d.front() >= sizes.min);
+    CHECK(d.back() <= sizes.max);
+    const auto phi = [](double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); };
+    const auto z = [&](double x) { return (std::log(x) - std::log(sizes.median)) / sizes.sigma; };
+    const double lo = phi(z(sizes.min)), hi = phi(z(sizes.max));
+    double ks = 0.0;
+    for (std::size_t k = 0; k < d.size(); ++k) {
+      const double cdf = (phi(z(d[k])) - lo) / (hi - lo);
+      ks = std::max({ks, std::abs(cdf - static_cast<double>(k) / d.size()),
+                     std::abs(cdf - static_cast<double>(k + 1) / d.size())});
+    }
+    INFO(d.size() << " spheres, KS statistic " << ks);
+    CHECK(ks < 1.63 / std::sqrt(static_cast<double>(d.size())));
+    CHECK(firn::pairs_closer_than(r.centres, r.radii, 1.0 - 1e-9).empty());
+  }
+  SECTION("the deposition takes one size") {
+    firn::SizeDistribution sizes;
+    sizes.kind = firn::SizeDistribution::Kind::fractions;
+    sizes.fractions = {{1e-3, 0.5}, {0.5e-3, 0.5}};
+    PackingRequest q;
+    q.region = PackingRegion::box(Vec3::Zero(), Vec3::Constant(0.008));
+    q.sizes = sizes;
+    q.target_density = 400;
+    CHECK_THROWS_WITH(firn::generate_packing(q), Contains("give method = \"settling\""));
+  }
+}

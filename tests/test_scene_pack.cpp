@@ -125,6 +125,20 @@ TEST_CASE("sim:pack and sim:read_packing errors name the line and the limit", "[
              Contains("sim:read_packing: " + bad.string() + ":3: column 3 is not a finite number: 'oops'"));
 }
 
+TEST_CASE("sim:pack packs spheres of several sizes by settling", "[scene][packing][sizes]") {
+  SceneTempDir out;
+  SceneRun scene("pack.lua", out.path, {{"case", "sizes"}});
+  const SceneOutcome outcome = scene.run();
+  INFO(scene.printed.str());
+  CHECK(result(outcome, "mix_density") == Approx(400).epsilon(0.01));
+  // Half the mass each: 8 small spheres to a large one by number (the walls shift it a little).
+  const double small = result(outcome, "mix_small"), large = result(outcome, "mix_count") - small;
+  CHECK(small / large == Approx(8.0).epsilon(0.25));
+  CHECK(result(outcome, "max_speed") < 1e-9);  // no overlaps: nothing moves
+  CHECK_THAT(SceneRun("pack.lua", out.path, {{"case", "sizes_deposition"}}).error(),
+             Contains("sim:pack: spheres of several sizes are packed by settling: give method = \"settling\""));
+}
+
 TEST_CASE("sim:pack fills a closed mesh read with firn.mesh_region", "[scene][packing][mesh]") {
   SceneTempDir out;
   SceneRun scene("pack_mesh.lua", out.path);

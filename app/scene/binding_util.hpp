@@ -60,5 +60,8 @@ std::vector<Binding> run_methods();
 Domain read_domain(lua_State* L);
 std::vector<Binding> domain_methods();
 void install_domain_classes(lua_State* L);
+/// The sphere sizes of sim:insert's and sim:pack's keys: one of 'diameter', 'sizes' (mass fractions)
+/// and 'lognormal'; throws ArgError naming the key otherwise. Not yet validated (the solver does).
+SizeDistribution read_sizes(lua_State* L, Args& args);
 
 }  // namespace firn::scene

@@ -511,7 +511,14 @@ int sim_pack(lua_State* L) {
   const int material = args.material("material");
   PackingRequest request;
   request.region = args.region("region");
-  request.diameter = args.number("diameter");
+  const SizeDistribution sizes = read_sizes(L, args);
+  if (sizes.kind == SizeDistribution::Kind::single) request.diameter = sizes.diameter;
+  else request.sizes = sizes;
+  try {
+    sizes.validate();
+  } catch (const Error& e) {
+    throw ArgError(e.what());
+  }
   request.target_density = args.number("density");
   request.particle_density = sim.context.materials[static_cast<std::size_t>(material)].density;
   request.bond_distance = args.number("bond_distance");
@@ -535,7 +542,9 @@ int sim_pack(lua_State* L) {
     }
   }
   // The count the target density asks for: region volume x density / a sphere's mass.
-  const double sphere_mass = request.particle_density * std::numbers::pi / 6.0 * std::pow(request.diameter, 3);
+  const double sphere_mass = request.particle_density * (sizes.kind == SizeDistribution::Kind::single
+                                                            ? std::numbers::pi / 6.0 * std::pow(request.diameter, 3)
+                                                            : sizes.mean_volume());
   // Above 2e7 the generator refuses with a message about units, which says more.
   const double expected = sphere_mass > 0 ? request.region.volume() * request.target_density / sphere_mass : 0.0;
   if (expected <= 2e7) check_particle_memory(sim.context, expected);
@@ -544,7 +553,8 @@ int sim_pack(lua_State* L) {
   const Index material_id = sim.material_id(material);
   ParticleStore& store = sim.simulation->particles();
   const std::int64_t first = store.next_id + 1;
-  for (const Vec3& x : packing.centres) store.add(x, packing.radius, request.particle_density, material_id);
+  for (std::size_t k = 0; k < packing.centres.size(); ++k)
+    store.add(packing.centres[k], packing.radii[k], request.particle_density, material_id);
   const auto count = static_cast<std::int64_t>(packing.centres.size());
   char line[160];
   std::snprintf(line, sizeof line,

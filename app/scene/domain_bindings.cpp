@@ -81,19 +81,17 @@ int sink_tostring(lua_State* L) {
   return 1;
 }
 
-int sim_insert(lua_State* L) {
-  SceneSim& sim = self_sim(L);
-  Args args(L, 2, schema_of("sim:insert"));
-  Insertion insertion;
-  insertion.name = args.has("name") ? args.string("name") : "";
-  insertion.region = args.region("region");
+}  // namespace
+
+SizeDistribution read_sizes(lua_State* L, Args& args) {
+  SizeDistribution sizes;
   const int given = args.has("diameter") + args.has("sizes") + args.has("lognormal");
   if (given != 1)
     throw ArgError(given == 0 ? "give the spheres' size: key 'diameter', 'sizes' or 'lognormal'"
                               : "give one of keys 'diameter', 'sizes' and 'lognormal', not " + std::to_string(given));
-  if (args.has("diameter")) insertion.diameter = args.number("diameter");
+  if (args.has("diameter")) sizes.diameter = args.number("diameter");
   if (args.has("sizes")) {
-    insertion.sizes.kind = SizeDistribution::Kind::fractions;
+    sizes.kind = SizeDistribution::Kind::fractions;
     args.push("sizes");
     const lua_Integer n = luaL_len(L, -1);
     for (lua_Integer k = 1; k <= n; ++k) {
@@ -102,13 +100,13 @@ int sim_insert(lua_State* L) {
       lua_rawgeti(L, -2, 2);
       if (!lua_istable(L, -3) || !lua_isnumber(L, -2) || !lua_isnumber(L, -1))
         throw ArgError("key 'sizes' entry " + std::to_string(k) + " must be {diameter (m), mass fraction}");
-      insertion.sizes.fractions.emplace_back(lua_tonumber(L, -2), lua_tonumber(L, -1));
+      sizes.fractions.emplace_back(lua_tonumber(L, -2), lua_tonumber(L, -1));
       lua_pop(L, 3);
     }
     lua_pop(L, 1);
   }
   if (args.has("lognormal")) {
-    insertion.sizes.kind = SizeDistribution::Kind::lognormal;
+    sizes.kind = SizeDistribution::Kind::lognormal;
     args.push("lognormal");
     const auto field = [&](const char* name) {
       lua_getfield(L, -1, name);
@@ -117,12 +115,26 @@ int sim_insert(lua_State* L) {
       lua_pop(L, 1);
       return v;
     };
-    insertion.sizes.median = field("median");
-    insertion.sizes.sigma = field("sigma");
-    insertion.sizes.min = field("min");
-    insertion.sizes.max = field("max");
+    sizes.median = field("median");
+    sizes.sigma = field("sigma");
+    sizes.min = field("min");
+    sizes.max = field("max");
     lua_pop(L, 1);
   }
+  return sizes;
+}
+
+namespace {
+
+int sim_insert(lua_State* L) {
+  SceneSim& sim = self_sim(L);
+  Args args(L, 2, schema_of("sim:insert"));
+  Insertion insertion;
+  insertion.name = args.has("name") ? args.string("name") : "";
+  insertion.region = args.region("region");
+  const SizeDistribution sizes = read_sizes(L, args);
+  if (sizes.kind == SizeDistribution::Kind::single) insertion.diameter = sizes.diameter;
+  else insertion.sizes = sizes;
   const int material = args.material("material");
   insertion.material = sim.material_id(material);
   insertion.density = sim.context.materials[static_cast<std::size_t>(material)].density;

@@ -99,6 +99,20 @@ KeySpec angular_velocity_key() {
 KeySpec particle_material_key() {
   return key("material", material, "", required, {}, "a firn.material handle");
 }
+// The sphere sizes sim:pack and sim:insert take (one of the three).
+KeySpec diameter_key() {
+  return physical_key("diameter", number, "m", "(give diameter, sizes or lognormal)", above(0),
+                      between(0, false, 20, true), "one sphere diameter");
+}
+KeySpec sizes_key() {
+  return key("sizes", list, "", "(give diameter, sizes or lognormal)", {},
+             "sizes by mass: {{diameter (m), mass fraction}, ...}, the fractions adding up to 1");
+}
+KeySpec lognormal_key() {
+  return key("lognormal", table, "", "(give diameter, sizes or lognormal)", {},
+             "sizes by number: {median = D50 (m), sigma = spread of ln D, min = m, max = m}, drawn "
+             "again outside [min, max]");
+}
 KeySpec radius_key() {
   return physical_key("radius", number, "m", required, above(0), between(0, false, 10, true),
              "sphere radius (at most 10 m: a larger one is a unit mistake)");
@@ -234,15 +248,17 @@ std::vector<FunctionSchema> build_schema() {
                "a group {first, count}"});
 
   s.push_back({"sim:pack",
-               "Packs equal spheres into a region as snow: ballistic deposition (drop and roll; or, with "
+               "Packs spheres into a region as snow: ballistic deposition (drop and roll; or, with "
                "method = \"settling\", a gas settled under its weight: denser), then random "
                "removal that keeps the packing connected, until the density is within 1% of the target. "
+               "Spheres of several sizes (`sizes` or `lognormal`) are packed by settling: their diameters are "
+               "drawn for the settled gas and removed at random, so the packing keeps the distribution (docs/model.md). "
                "Prints `pack: N particles, density X kg/m3 (target Y), solid fraction F, coordination C`.",
                {key("region", region, "", required, {},
                     "a firn.box, firn.cylinder or firn.mesh_region; every sphere lies inside it. In a periodic "
                     "domain, a box spanning a periodic axis (x or y) from face to face is packed periodic across it: "
                     "no walls there, every centre inside the period (method = \"settling\" only)"),
-                key("diameter", number, "m", required, above(0), "sphere diameter"),
+                diameter_key(), sizes_key(), lognormal_key(),
                 key("density", number, "kg/m^3", required, above(0),
                     "target snow density (particles' mass / region volume), met within 1%"),
                 particle_material_key(),
@@ -252,8 +268,8 @@ std::vector<FunctionSchema> build_schema() {
                     "0.63, 580 kg/m3; the paper's 570 kg/m3 needs it)"),
                 key("seed", integer, "-", "1", at_least(0), "random seed of the deposition and the removal"),
                 key("bond_distance", number, "-", "1.1", between(1, true, 2, true),
-                    "bonding distance in diameters: centres closer than this are neighbours, and the "
-                    "neighbour graph stays connected")},
+                    "bonding distance in diameters (several sizes: a multiple of each pair's Ri + Rj, as sim:bond's "
+                    "distance): centres closer than this are neighbours, and the neighbour graph stays connected")},
                "a group {first, count, density, target_density, solid_fraction, coordination, deposited, removed} "
                "(kg/m^3; coordination: mean neighbours within bond_distance; deposited: spheres before removal)"});
 
@@ -322,13 +338,7 @@ std::vector<FunctionSchema> build_schema() {
                {key("region", region, "", required, {}, "a firn.box, firn.cylinder or firn.mesh_region; every sphere lies inside it"),
                 key("rate", number, "1/s", "(give rate or mass_rate)", above(0), "spheres per second"),
                 key("mass_rate", number, "kg/s", "(give rate or mass_rate)", above(0), "mass per second"),
-                physical_key("diameter", number, "m", "(give diameter, sizes or lognormal)", above(0),
-                             between(0, false, 20, true), "one sphere diameter"),
-                key("sizes", list, "", "(give diameter, sizes or lognormal)", {},
-                    "sizes by mass: {{diameter (m), mass fraction}, ...}, the fractions adding up to 1"),
-                key("lognormal", table, "", "(give diameter, sizes or lognormal)", {},
-                    "sizes by number: {median = D50 (m), sigma = spread of ln D, min = m, max = m}, drawn "
-                    "again outside [min, max]"),
+                diameter_key(), sizes_key(), lognormal_key(),
                 particle_material_key(), velocity_key(),
                 key("seed", integer, "-", "1", at_least(0), "random seed of the places"),
                 key("start", number, "s", "(now)", at_least(0), "time of the first event"),

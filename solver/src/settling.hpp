@@ -1,6 +1,7 @@
 #pragma once
 // Solver-internal: the settled packing's minimisation (settling.cpp), used by packing.cpp.
 #include <firn/packing.hpp>
+#include <firn/sizes.hpp>
 
 #include <cstdint>
 #include <vector>
@@ -14,6 +15,18 @@ namespace firn::detail {
 /// faces, and every centre inside the period is kept.
 std::vector<Vec3> settle_in(const PackingRegion& region, double diameter, std::uint64_t seed,
                             const PeriodicBox& periodic = {});
+
+/// Spheres of several sizes, settled: centres and radii (m), lowest first.
+struct Settled {
+  std::vector<Vec3> centres;
+  std::vector<double> radii;
+};
+
+/// settle_in for spheres whose diameters are drawn from `sizes` (seeded, each before its place):
+/// lengths in diameters of the largest, each sphere's weight in proportion to its volume, the
+/// pairs touching at the sum of their radii. The distribution is checked by the caller.
+Settled settle_sized_in(const PackingRegion& region, const SizeDistribution& sizes, std::uint64_t seed,
+                        const PeriodicBox& periodic = {});
 
 /// The spheres' centres sit this fraction of a diameter apart at least (minimised as spheres
 /// of (1 + shell_gap) diameters): the settled spheres do not overlap.

@@ -44,3 +44,18 @@ end
 firn.result("particles", sim:particle_count(), "-")
 sim:run { steps = 10 }  -- the packed spheres do not overlap: nothing moves
 firn.result("max_speed", sim:max_speed(), "m/s")
+-- Spheres of two sizes (settled), and the same asked of the deposition (refused).
+if p.case == "sizes" or p.case == "sizes_deposition" then
+  local mix = sim:pack { region = firn.box { min = { 0.1, 0, 0 }, max = { 0.108, 8e-3, 5e-3 } }, material = ice,
+                         sizes = { { 1e-3, 0.5 }, { 0.5e-3, 0.5 } }, density = 400,
+                         method = p.case == "sizes" and "settling" or "deposition" }
+  local small = 0
+  for k = 0, mix.count - 1 do
+    local r = sim:particle(mix.first + k).radius
+    assert(r == 0.5e-3 or r == 0.25e-3, "radius " .. r)
+    if r == 0.25e-3 then small = small + 1 end
+  end
+  firn.result("mix_count", mix.count, "-")
+  firn.result("mix_small", small, "-")
+  firn.result("mix_density", mix.density, "kg/m^3")
+end

@@ -7,6 +7,7 @@
 // the bonds. Also: reading a packing someone else made (micro-tomography, ...).
 #include <firn/domain.hpp>
 #include <firn/mesh.hpp>
+#include <firn/sizes.hpp>
 #include <firn/types.hpp>
 
 #include <cstdint>
@@ -52,10 +53,15 @@ enum class PackingMethod { deposition, settling };
 struct PackingRequest {
   PackingRegion region;
   PackingMethod method = PackingMethod::deposition;
-  double diameter = 0.0;           ///< sphere diameter, m
+  double diameter = 0.0;           ///< sphere diameter, m (one size)
+  /// Several sizes (kind not single: used instead of `diameter`), by settling only: drawn for the
+  /// settled gas, then removed at random as one size is (so the sizes keep their distribution).
+  SizeDistribution sizes;
   double target_density = 0.0;     ///< snow density: particles' mass / region volume, kg/m^3
   double particle_density = 917;   ///< ice, kg/m^3
-  double bond_distance = 1.1;      ///< connectivity distance in diameters (>= 1)
+  /// Connectivity distance in diameters (>= 1); for several sizes a multiple of each pair's
+  /// Ri + Rj, as sim:bond's distance.
+  double bond_distance = 1.1;
   std::uint64_t seed = 1;
   /// Periodic axes (x and y only, a box region spanning each period from its origin): packed with
   /// no walls across them, the spheres meeting across the faces; only by settling.
@@ -64,7 +70,8 @@ struct PackingRequest {
 
 struct PackingResult {
   std::vector<Vec3> centres;           ///< in deposition order (roughly bottom to top)
-  double radius = 0.0;                 ///< of every sphere, m
+  std::vector<double> radii;           ///< of each sphere, m
+  double radius = 0.0;                 ///< of every sphere, m (several sizes: the largest)
   double achieved_density = 0.0;       ///< kg/m^3, within 1% of the target
   double solid_fraction = 0.0;         ///< sphere volume / region volume
   double coordination_number = 0.0;    ///< mean number of neighbours closer than bond_distance diameters
@@ -118,6 +125,18 @@ PackingResult generate_packing(const PackingRequest& request);
 /// `periodic`'s axes (each at least 3 x distance long, centres inside the box) between nearest images.
 std::vector<std::pair<Index, Index>> pairs_within(const std::vector<Vec3>& centres, double distance,
                                                   const PeriodicBox& periodic = {});
+
+/// Pairs (i, j), i < j, whose centres are closer than factor x (Ri + Rj) (up to a relative 1e-9),
+/// in increasing order; as pairs_within for spheres of several sizes.
+std::vector<std::pair<Index, Index>> pairs_closer_than(const std::vector<Vec3>& centres, const std::vector<double>& radii,
+                                                       double factor, const PeriodicBox& periodic = {});
+
+/// Pairs (i, j), i < j, whose centres are closer than factor x (Ri + Rj) + extra (up to a relative
+/// 1e-9), in increasing order. For several sizes the cells are the smallest pair's reach and each
+/// sphere looks for its partners no larger than itself, so the cost per sphere does not grow with
+/// the size ratio as one grid of the largest reach would.
+std::vector<std::pair<Index, Index>> pairs_reaching(const std::vector<Vec3>& centres, const std::vector<double>& radii,
+                                                    double factor, double extra, const PeriodicBox& periodic = {});
 
 /// A packing read from a file.
 struct PackingFile {

@@ -454,6 +454,20 @@ void detail::check_deposition(const PackingRegion& region, double diameter) {
 
 namespace {
 
+/// Which of n spheres belong to the largest group joined by `pairs` (the first such group on a tie).
+std::vector<char> largest_group(std::size_t n, const std::vector<std::pair<Index, Index>>& pairs) {
+  std::vector<Index> group(n);
+  std::iota(group.begin(), group.end(), 0);
+  const std::function<Index(Index)> root = [&](Index i) { return group[i] == i ? i : group[i] = root(group[i]); };
+  for (const auto& [i, j] : pairs) group[root(i)] = root(j);
+  std::vector<std::size_t> size(n, 0);
+  for (std::size_t i = 0; i < n; ++i) ++size[root(static_cast<Index>(i))];
+  const auto largest = static_cast<Index>(std::max_element(size.begin(), size.end()) - size.begin());
+  std::vector<char> keep(n);
+  for (std::size_t i = 0; i < n; ++i) keep[i] = root(static_cast<Index>(i)) == largest;
+  return keep;
+}
+
 /// A mesh region's packing: its bounding box's, cut to the spheres wholly inside the
 /// surface, keeping the largest group of spheres closer than `touching` (a cut through a
 /// narrow part may leave islands).
@@ -465,17 +479,10 @@ std::vector<Vec3> cut_to_surface(const PackingRegion& region, double diameter, d
   if (inside.empty())
     throw Error("region " + region.describe() + " holds no sphere of diameter " + number_text(diameter) +
                 " m wholly inside its surface");
-  const auto pairs = pairs_within(inside, touching);
-  std::vector<Index> group(inside.size());
-  std::iota(group.begin(), group.end(), 0);
-  const std::function<Index(Index)> root = [&](Index i) { return group[i] == i ? i : group[i] = root(group[i]); };
-  for (const auto& [i, j] : pairs) group[root(i)] = root(j);
-  std::vector<std::size_t> size(inside.size(), 0);
-  for (std::size_t i = 0; i < inside.size(); ++i) ++size[root(static_cast<Index>(i))];
-  const auto largest = static_cast<Index>(std::max_element(size.begin(), size.end()) - size.begin());
+  const std::vector<char> keep = largest_group(inside.size(), pairs_within(inside, touching));
   std::vector<Vec3> kept;
   for (std::size_t i = 0; i < inside.size(); ++i)
-    if (root(static_cast<Index>(i)) == largest) kept.push_back(inside[i]);
+    if (keep[i]) kept.push_back(inside[i]);
   return kept;
 }
 
@@ -496,5 +503,38 @@ std::vector<Vec3> settle_spheres(const PackingRegion& region, double diameter, s
   return cut_to_surface(region, diameter, diameter * (1.0 + 4.0 * detail::shell_gap),
                         detail::settle_in(PackingRegion::box(region.min, region.max), diameter, seed));
 }
+
+namespace detail {
+
+SizedSpheres settle_sized_spheres(const PackingRegion& region, const SizeDistribution& sizes, std::uint64_t seed,
+                                  const PeriodicBox& periodic) {
+  // The region must hold the largest sphere; the count estimate is the smallest's (the more).
+  check_deposition(region, sizes.largest());
+  check_deposition(region, sizes.smallest());
+  const bool mesh = region.kind == PackingRegion::Kind::mesh;
+  Settled settled = settle_sized_in(mesh ? PackingRegion::box(region.min, region.max) : region, sizes, seed,
+                                    mesh ? PeriodicBox{} : periodic);
+  if (!mesh) return {std::move(settled.centres), std::move(settled.radii)};
+  // As cut_to_surface, each sphere with its own radius.
+  SizedSpheres inside;
+  for (std::size_t i = 0; i < settled.centres.size(); ++i)
+    if (region.contains_sphere(settled.centres[i], settled.radii[i], 1e-9 * sizes.largest())) {
+      inside.centres.push_back(settled.centres[i]);
+      inside.radii.push_back(settled.radii[i]);
+    }
+  if (inside.centres.empty())
+    throw Error("region " + region.describe() + " holds no settled sphere wholly inside its surface");
+  const std::vector<char> keep =
+      largest_group(inside.centres.size(), pairs_closer_than(inside.centres, inside.radii, 1.0 + 4.0 * shell_gap));
+  SizedSpheres kept;
+  for (std::size_t i = 0; i < inside.centres.size(); ++i)
+    if (keep[i]) {
+      kept.centres.push_back(inside.centres[i]);
+      kept.radii.push_back(inside.radii[i]);
+    }
+  return kept;
+}
+
+}  // namespace detail
 
 }  // namespace firn

@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <string>
+#include <vector>
 
 namespace firn::detail {
 
@@ -33,5 +34,15 @@ inline std::string vec_text(const Vec3& v) {
 
 /// The region and diameter deposit_spheres accepts; throws Error otherwise (deposition.cpp).
 void check_deposition(const PackingRegion& region, double diameter);
+
+/// Spheres of several sizes settled into the region (a mesh region: its box, cut to the spheres
+/// wholly inside the surface, keeping the largest touching group): centres and radii, lowest
+/// first (deposition.cpp). Checks the region against the largest and the count against the smallest.
+struct SizedSpheres {
+  std::vector<Vec3> centres;
+  std::vector<double> radii;
+};
+SizedSpheres settle_sized_spheres(const PackingRegion& region, const SizeDistribution& sizes, std::uint64_t seed,
+                                  const PeriodicBox& periodic);
 
 }  // namespace firn::detail

@@ -150,6 +150,47 @@ class Removal {
     }
   }
 
+  /// Several sizes: removes spheres (mass[i] each) at random as down_to does, never one that would
+  /// take the total below `low`, until it is at most `high`; first only where `quota` (per size
+  /// class, size_class[i]) is left, so that each class loses its share, then any. Returns the total left.
+  double down_to_mass(const std::vector<double>& mass, double high, double low, const std::vector<int>& size_class,
+                      std::vector<std::size_t> quota) {
+    double total = 0.0;
+    std::size_t alive_count = 0;
+    for (std::size_t i = 0; i < g_.size(); ++i)
+      if (alive_[i]) total += mass[i], ++alive_count;
+    std::vector<Index> candidates;
+    while (total > high) {
+      const std::vector<char> cut = articulation_points(g_, alive_);
+      candidates.clear();
+      for (std::size_t i = 0; i < g_.size(); ++i)
+        if (alive_[i] && !cut[i]) candidates.push_back(static_cast<Index>(i));
+      for (std::size_t i = candidates.size(); i > 1; --i) std::swap(candidates[i - 1], candidates[random_.below(i)]);
+      const std::size_t batch = std::max<std::size_t>(16, alive_count / 32);
+      std::size_t removed = 0;
+      const bool by_class = std::any_of(quota.begin(), quota.end(), [](std::size_t q) { return q > 0; });
+      for (const Index b : candidates) {
+        if (removed == batch || total <= high) break;
+        const double m = mass[static_cast<std::size_t>(b)];
+        std::size_t& left = quota[static_cast<std::size_t>(size_class[static_cast<std::size_t>(b)])];
+        if (total - m < low || (by_class && left == 0)) continue;
+        if (removed == 0 || neighbours_stay_connected(b)) {
+          alive_[static_cast<std::size_t>(b)] = 0;
+          total -= m;
+          ++removed;
+          if (left > 0) --left;
+        }
+      }
+      if (removed == 0 && by_class) {  // the classes left with quota have no removable sphere
+        std::fill(quota.begin(), quota.end(), 0);
+        continue;
+      }
+      if (removed == 0) break;  // every removable sphere would overshoot: the caller checks the total
+      alive_count -= removed;
+    }
+    return total;
+  }
+
  private:
   bool neighbours_stay_connected(Index b) {
     const auto v = static_cast<std::size_t>(b);
@@ -218,7 +259,12 @@ void check_periodic_packing(const PackingRequest& request) {
 }
 }  // namespace
 
+namespace {
+PackingResult generate_sized_packing(const PackingRequest& request);
+}  // namespace
+
 PackingResult generate_packing(const PackingRequest& request) {
+  if (request.sizes.kind != SizeDistribution::Kind::single) return generate_sized_packing(request);
   const auto positive = [](double x, const char* what, const char* unit) {
     if (!(x > 0) || !std::isfinite(x))
       throw Error(std::string(what) + " must be > 0, got " + number_text(x) + " " + unit);
@@ -306,6 +352,7 @@ PackingResult generate_packing(const PackingRequest& request) {
     for (std::size_t e = graph.start[i]; e < graph.start[i + 1]; ++e)
       neighbours += alive[static_cast<std::size_t>(graph.adjacent[e])] ? 1 : 0;
   }
+  result.radii.assign(result.centres.size(), result.radius);
   result.removed = centres.size() - result.centres.size();
   result.achieved_density = static_cast<double>(result.centres.size()) * density_of;
   result.solid_fraction = result.achieved_density / request.particle_density;
@@ -314,8 +361,167 @@ PackingResult generate_packing(const PackingRequest& request) {
 }
 
 namespace {
+
+/// generate_packing for several sizes: settled (the deposition drops spheres of one size), then
+/// removed at random down to the target mass, each sphere's connectivity distance bond_distance x
+/// (Ri + Rj).
+PackingResult generate_sized_packing(const PackingRequest& request) {
+  const auto positive = [](double x, const char* what, const char* unit) {
+    if (!(x > 0) || !std::isfinite(x))
+      throw Error(std::string(what) + " must be > 0, got " + number_text(x) + " " + unit);
+  };
+  positive(request.target_density, "target density", "kg/m3");
+  positive(request.particle_density, "particle density", "kg/m3");
+  if (!(request.bond_distance >= 1.0) || !std::isfinite(request.bond_distance))
+    throw Error("bond distance must be >= 1 (a multiple of Ri + Rj: touching spheres are neighbours), got " +
+                number_text(request.bond_distance));
+  request.sizes.validate();
+  if (request.method != PackingMethod::settling)
+    throw Error("spheres of several sizes are packed by settling: give method = \"settling\" (the deposition drops "
+                "spheres of one size)");
+  if (request.periodic.any()) check_periodic_packing(request);
+  const double volume = request.region.volume(), target = request.target_density;
+  const detail::SizedSpheres spheres =
+      detail::settle_sized_spheres(request.region, request.sizes, request.seed, request.periodic);
+  const std::size_t n = spheres.centres.size();
+  std::vector<double> mass(n);
+  double total = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double r = spheres.radii[i];
+    mass[i] = request.particle_density * 4.0 / 3.0 * pi * r * r * r;
+    total += mass[i];
+  }
+  PackingResult result;
+  result.radius = 0.5 * request.sizes.largest();
+  result.deposited = n;
+  result.deposited_density = total / volume;
+  result.deposited_solid_fraction = result.deposited_density / request.particle_density;
+  if (result.deposited_density < 0.99 * target)
+    throw Error("target " + density_text(target) + " kg/m3 is above the " + density_text(result.deposited_density) +
+                " kg/m3 the settling reached in this region (" + request.region.describe() + ", solid fraction " +
+                number_text(std::round(result.deposited_solid_fraction * 1000) / 1000) +
+                "; walls lower the density near them): lower the target, or use a larger region or smaller particles");
+
+  const Graph graph =
+      build_graph(n, pairs_closer_than(spheres.centres, spheres.radii, request.bond_distance, request.periodic));
+  // Every sphere is kept, also the small ones that rattle in the voids of large ones with no
+  // neighbour within reach (snow grains that no bond will hold): dropping them, as one size drops
+  // its rare loners, would take a share of the small sizes away. The removal keeps each group
+  // of neighbours connected and removes at random among the rest, so the sizes keep their shares.
+  std::vector<char> alive(n, 1);
+  // Each size class (the listed diameters; a lognormal's in 16 bins of ln D) loses the same share
+  // by number, so the removal keeps the mass fractions (a large sphere that small ones hang on is
+  // an articulation point, and a removal blind to size would take mostly small ones).
+  std::vector<int> size_class(n, 0);
+  constexpr int bins = 16;
+  const double ln_lo = std::log(0.5 * request.sizes.smallest()), ln_hi = std::log(0.5 * request.sizes.largest());
+  for (std::size_t i = 0; i < n; ++i)
+    size_class[i] = ln_hi > ln_lo ? std::clamp(static_cast<int>((std::log(spheres.radii[i]) - ln_lo) / (ln_hi - ln_lo) * bins), 0, bins - 1) : 0;
+  std::vector<std::size_t> in_class(bins, 0), quota(bins, 0);
+  for (const int c : size_class) ++in_class[static_cast<std::size_t>(c)];
+  const double share_removed = std::max(0.0, 1.0 - target * volume / total);
+  for (int c = 0; c < bins; ++c)
+    quota[static_cast<std::size_t>(c)] = static_cast<std::size_t>(std::floor(share_removed * static_cast<double>(in_class[static_cast<std::size_t>(c)])));
+  // Aim at the target within half a percent either way, so that the 1 % holds with room.
+  Random random(request.seed ^ 0x9e3779b97f4a7c15ull);
+  const double left = Removal(graph, alive, random)
+                          .down_to_mass(mass, 1.005 * target * volume, 0.995 * target * volume, size_class, quota);
+  const double achieved = left / volume;
+  if (std::abs(achieved - target) > 0.01 * target)
+    throw Error("target " + density_text(target) + " kg/m3 cannot be met within 1% with these sizes in " +
+                request.region.describe() + ": the removal stopped at " + density_text(achieved) +
+                " kg/m3; use a larger region or smaller particles");
+  std::size_t neighbours = 0;
+  double solid = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!alive[i]) continue;
+    result.centres.push_back(spheres.centres[i]);
+    result.radii.push_back(spheres.radii[i]);
+    solid += mass[i];
+    for (std::size_t e = graph.start[i]; e < graph.start[i + 1]; ++e)
+      neighbours += alive[static_cast<std::size_t>(graph.adjacent[e])] ? 1 : 0;
+  }
+  result.removed = n - result.centres.size();
+  result.achieved_density = solid / volume;
+  result.solid_fraction = result.achieved_density / request.particle_density;
+  result.coordination_number = static_cast<double>(neighbours) / static_cast<double>(result.centres.size());
+  return result;
+}
+
 std::vector<std::pair<Index, Index>> pairs_in_space(const std::vector<Vec3>& centres, double distance);
+
 }  // namespace
+
+std::vector<std::pair<Index, Index>> pairs_closer_than(const std::vector<Vec3>& centres, const std::vector<double>& radii,
+                                                       double factor, const PeriodicBox& periodic) {
+  return pairs_reaching(centres, radii, factor, 0.0, periodic);
+}
+
+std::vector<std::pair<Index, Index>> pairs_reaching(const std::vector<Vec3>& centres, const std::vector<double>& radii,
+                                                    double factor, double extra, const PeriodicBox& periodic) {
+  if (radii.size() != centres.size()) throw Error("pairs_reaching: one radius per centre");
+  if (radii.empty()) return {};
+  const double largest = *std::max_element(radii.begin(), radii.end());
+  const double smallest = *std::min_element(radii.begin(), radii.end());
+  const auto reach = [&](std::size_t i, std::size_t j) { return factor * (radii[i] + radii[j]) + extra; };
+  const auto close = [&](std::size_t i, std::size_t j) {
+    const double limit = reach(i, j);
+    return periodic.nearest_image(centres[i] - centres[j]).squaredNorm() < limit * limit * (1.0 + 2e-9);
+  };
+  std::vector<std::pair<Index, Index>> pairs;
+  if (smallest == largest || periodic.any()) {
+    // One size (or images across periodic faces): one reach for all, then each pair's own.
+    for (const auto& [i, j] : pairs_within(centres, factor * 2.0 * largest + extra, periodic))
+      if (smallest == largest || close(static_cast<std::size_t>(i), static_cast<std::size_t>(j))) pairs.emplace_back(i, j);
+    return pairs;
+  }
+  // Several sizes: cells of the smallest pair's reach, and each sphere looks for the partners no
+  // larger than itself, within its own reach, so that a small sphere looks into 27 cells, not into
+  // the cells a large one's reach spans.
+  const double edge = factor * 2.0 * smallest + extra;
+  Vec3 lo = centres.front(), hi = centres.front();
+  for (const Vec3& x : centres) lo = lo.cwiseMin(x), hi = hi.cwiseMax(x);
+  const Vec3 span = (hi - lo) / edge;
+  const std::int64_t nx = static_cast<std::int64_t>(span.x()) + 1, ny = static_cast<std::int64_t>(span.y()) + 1,
+                     nz = static_cast<std::int64_t>(span.z()) + 1;
+  if (static_cast<double>(nx) * static_cast<double>(ny) * static_cast<double>(nz) > 64.0 * static_cast<double>(centres.size()) + 4096.0) {
+    for (const auto& [i, j] : pairs_within(centres, factor * 2.0 * largest + extra))  // scattered spheres
+      if (close(static_cast<std::size_t>(i), static_cast<std::size_t>(j))) pairs.emplace_back(i, j);
+    return pairs;
+  }
+  const auto axis = [&](double x, double origin, std::int64_t n) {
+    return std::clamp<std::int64_t>(static_cast<std::int64_t>((x - origin) / edge), 0, n - 1);
+  };
+  const std::size_t count = centres.size();
+  std::vector<std::size_t> cell(count), start(static_cast<std::size_t>(nx * ny * nz) + 1, 0), order(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    cell[i] = static_cast<std::size_t>((axis(centres[i].z(), lo.z(), nz) * ny + axis(centres[i].y(), lo.y(), ny)) * nx +
+                                       axis(centres[i].x(), lo.x(), nx));
+    ++start[cell[i] + 1];
+  }
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  {
+    std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < count; ++i) order[fill[cell[i]]++] = i;
+  }
+  for (std::size_t i = 0; i < count; ++i) {
+    const double r = factor * 2.0 * radii[i] + extra;  // the farthest a partner no larger reaches
+    const Vec3 a = centres[i] - Vec3::Constant(r), b = centres[i] + Vec3::Constant(r);
+    for (std::int64_t z = axis(a.z(), lo.z(), nz); z <= axis(b.z(), lo.z(), nz); ++z)
+      for (std::int64_t y = axis(a.y(), lo.y(), ny); y <= axis(b.y(), lo.y(), ny); ++y)
+        for (std::int64_t x = axis(a.x(), lo.x(), nx); x <= axis(b.x(), lo.x(), nx); ++x) {
+          const auto c = static_cast<std::size_t>((z * ny + y) * nx + x);
+          for (std::size_t q = start[c]; q < start[c + 1]; ++q) {
+            const std::size_t j = order[q];
+            // Each pair once: from the larger sphere, or from the lower index between equals.
+            if (radii[j] > radii[i] || (radii[j] == radii[i] && j <= i)) continue;
+            if (close(i, j)) pairs.emplace_back(static_cast<Index>(std::min(i, j)), static_cast<Index>(std::max(i, j)));
+          }
+        }
+  }
+  std::sort(pairs.begin(), pairs.end());
+  return pairs;
+}
 
 std::vector<std::pair<Index, Index>> pairs_within(const std::vector<Vec3>& centres, double distance,
                                                   const PeriodicBox& periodic) {
