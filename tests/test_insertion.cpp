@@ -7,6 +7,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "size_statistics.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -182,16 +184,7 @@ TEST_CASE("inserted sizes follow mass fractions and a cut lognormal (Kolmogorov-
     CHECK(d.back() <= sizes.max);
     // The cut lognormal's distribution function against the sample's: the KS statistic below its
     // 1 % critical value 1.63 / sqrt(n).
-    const auto phi = [](double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); };
-    const auto z = [&](double x) { return (std::log(x) - std::log(sizes.median)) / sizes.sigma; };
-    const double lo = phi(z(sizes.min)), hi = phi(z(sizes.max));
-    double ks = 0.0;
-    for (std::size_t k = 0; k < d.size(); ++k) {
-      const double cdf = (phi(z(d[k])) - lo) / (hi - lo);
-      ks = std::max({ks, std::abs(cdf - static_cast<double>(k) / d.size()),
-                     std::abs(cdf - static_cast<double>(k + 1) / d.size())});
-    }
-    CHECK(ks < 1.63 / std::sqrt(static_cast<double>(d.size())));
+    CHECK(firn_test::lognormal_ks_statistic(d, sizes) < 1.63 / std::sqrt(static_cast<double>(d.size())));
   }
   SECTION("fractions that do not add up to 1 are refused") {
     auto sim = make_simulation("hertz_mindlin", config(1e-6));

@@ -4,6 +4,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "size_statistics.hpp"
+
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -425,15 +427,7 @@ TEST_CASE("packings of several sizes: the sizes asked for, the density within 1%
     std::sort(d.begin(), d.end());
     CHECK(d.front() >= sizes.min);
     CHECK(d.back() <= sizes.max);
-    const auto phi = [](double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); };
-    const auto z = [&](double x) { return (std::log(x) - std::log(sizes.median)) / sizes.sigma; };
-    const double lo = phi(z(sizes.min)), hi = phi(z(sizes.max));
-    double ks = 0.0;
-    for (std::size_t k = 0; k < d.size(); ++k) {
-      const double cdf = (phi(z(d[k])) - lo) / (hi - lo);
-      ks = std::max({ks, std::abs(cdf - static_cast<double>(k) / d.size()),
-                     std::abs(cdf - static_cast<double>(k + 1) / d.size())});
-    }
+    const double ks = firn_test::lognormal_ks_statistic(d, sizes);
     INFO(d.size() << " spheres, KS statistic " << ks);
     CHECK(ks < 1.63 / std::sqrt(static_cast<double>(d.size())));
     CHECK(firn::pairs_closer_than(r.centres, r.radii, 1.0 - 1e-9).empty());

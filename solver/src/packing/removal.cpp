@@ -261,10 +261,9 @@ void check_periodic_packing(const PackingRequest& request) {
 
 namespace {
 PackingResult generate_sized_packing(const PackingRequest& request);
-}  // namespace
 
-PackingResult generate_packing(const PackingRequest& request) {
-  if (request.sizes.kind != SizeDistribution::Kind::single) return generate_sized_packing(request);
+/// The request's densities are positive, its bond distance at least touching.
+void check_densities_and_bond_distance(const PackingRequest& request) {
   const auto positive = [](double x, const char* what, const char* unit) {
     if (!(x > 0) || !std::isfinite(x))
       throw Error(std::string(what) + " must be > 0, got " + number_text(x) + " " + unit);
@@ -272,8 +271,15 @@ PackingResult generate_packing(const PackingRequest& request) {
   positive(request.target_density, "target density", "kg/m3");
   positive(request.particle_density, "particle density", "kg/m3");
   if (!(request.bond_distance >= 1.0) || !std::isfinite(request.bond_distance))
-    throw Error("bond distance must be >= 1 diameter (touching spheres are neighbours), got " +
-                number_text(request.bond_distance));
+    throw Error(std::string("bond distance must be >= 1 ") +
+                (request.sizes.kind == SizeDistribution::Kind::single ? "diameter" : "(a multiple of Ri + Rj)") +
+                " (touching spheres are neighbours), got " + number_text(request.bond_distance));
+}
+}  // namespace
+
+PackingResult generate_packing(const PackingRequest& request) {
+  check_densities_and_bond_distance(request);
+  if (request.sizes.kind != SizeDistribution::Kind::single) return generate_sized_packing(request);
 
   check_deposition(request.region, request.diameter);
   const double volume = request.region.volume();
@@ -366,15 +372,6 @@ namespace {
 /// removed at random down to the target mass, each sphere's connectivity distance bond_distance x
 /// (Ri + Rj).
 PackingResult generate_sized_packing(const PackingRequest& request) {
-  const auto positive = [](double x, const char* what, const char* unit) {
-    if (!(x > 0) || !std::isfinite(x))
-      throw Error(std::string(what) + " must be > 0, got " + number_text(x) + " " + unit);
-  };
-  positive(request.target_density, "target density", "kg/m3");
-  positive(request.particle_density, "particle density", "kg/m3");
-  if (!(request.bond_distance >= 1.0) || !std::isfinite(request.bond_distance))
-    throw Error("bond distance must be >= 1 (a multiple of Ri + Rj: touching spheres are neighbours), got " +
-                number_text(request.bond_distance));
   request.sizes.validate();
   if (request.method != PackingMethod::settling)
     throw Error("spheres of several sizes are packed by settling: give method = \"settling\" (the deposition drops "
