@@ -334,3 +334,42 @@ TEST_CASE("needs_rebuild turns true exactly when a particle has moved more than 
   p.add(Vec3::Zero(), 0.5e-3, 917.0, 0);  // a new particle
   CHECK(nl.needs_rebuild(p));
 }
+
+TEST_CASE("neighbour list equals brute force for sizes 1:10 apart (a grid per size level)", "[neighbor][sizes]") {
+  // 1 mm spheres among 0.1 and 0.25 mm ones: three levels, each sphere looking into the others'.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  ParticleStore p;
+  const double edge = 8e-3;
+  for (int i = 0; i < 3000; ++i) {
+    const double r = i % 50 == 0 ? 0.5e-3 : (i % 5 == 0 ? 0.125e-3 : 0.05e-3);
+    p.add(Vec3(u(rng), u(rng), u(rng)) * edge, r, 917.0, 0);
+  }
+  NeighborList nl;
+  nl.skin = 0.02e-3;
+  nl.build(p);
+  check_list(nl, p, 300);
+  SECTION("across a periodic axis") {
+    NeighborList wrapped;
+    wrapped.skin = nl.skin;
+    wrapped.periodic.origin = Vec3::Zero();
+    wrapped.periodic.length[0] = edge;
+    wrapped.build(p);
+    auto want = NeighborList::brute_force(p, wrapped.skin, wrapped.periodic);
+    std::sort(want.begin(), want.end());
+    CHECK(listed(wrapped) == want);
+    CHECK(want.size() > listed(nl).size());  // pairs across the face too
+  }
+#ifdef _OPENMP
+  SECTION("the same list on any thread count") {
+    const int saved = omp_get_max_threads();
+    NeighborList one;
+    one.skin = nl.skin;
+    omp_set_num_threads(1);
+    one.build(p);
+    omp_set_num_threads(saved);
+    CHECK(one.first == nl.first);
+    CHECK(one.second == nl.second);
+  }
+#endif
+}

@@ -121,6 +121,8 @@ void NeighborList::build(const ParticleStore& p) {
   ++builds_;
   if (n == 0) return;
   const double rmax = *std::max_element(p.radius.begin(), p.radius.end());
+  const double rmin = *std::min_element(p.radius.begin(), p.radius.end());
+  if (rmax >= 2.0 * rmin) return build_by_size(p, rmin, rmax);
   const Grid g = make_grid(n, 2.0 * rmax + skin, periodic);
   const bool wraps = periodic.any();
 
@@ -189,6 +191,107 @@ void NeighborList::build(const ParticleStore& p) {
                                        mine.begin());
       for (std::size_t q = 0; q < found; ++q) {
         const Index j = mine[q];
+        lf.push_back(i);
+        ls.push_back(j);
+      }
+    }
+  }
+  std::size_t total = 0;
+  for (const auto& v : tf) total += v.size();
+  first.reserve(total);
+  second.reserve(total);
+  for (int t = 0; t < nthreads; ++t) {
+    first.insert(first.end(), tf[static_cast<std::size_t>(t)].begin(), tf[static_cast<std::size_t>(t)].end());
+    second.insert(second.end(), ts[static_cast<std::size_t>(t)].begin(), ts[static_cast<std::size_t>(t)].end());
+  }
+}
+
+void NeighborList::build_by_size(const ParticleStore& p, double rmin, double rmax) {
+  // Sizes 1:2 and more apart: one grid of the largest reach would give a small sphere the cells
+  // of a large one, full of small ones (at 1:10 a thousand times its neighbours). So the spheres
+  // go into levels by size, halving the radius from level to level (Ogarko and Luding's
+  // hierarchical grid), each with cells of its own largest reach, and each sphere looks into
+  // every level's cells within its reach of that level's largest sphere: 27 cells of its own and
+  // coarser levels, more of the finer ones, where its neighbours are.
+  const std::size_t n = p.size();
+  const int levels = std::min(8, static_cast<int>(std::floor(std::log2(rmax / rmin))) + 1);
+  std::vector<int> level_of(n);
+  std::vector<double> level_rmax(static_cast<std::size_t>(levels), 0.0);
+  std::vector<std::size_t> level_count(static_cast<std::size_t>(levels), 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const int l = std::clamp(static_cast<int>(std::floor(std::log2(rmax / p.radius[i]))), 0, levels - 1);
+    level_of[i] = l;
+    level_rmax[static_cast<std::size_t>(l)] = std::max(level_rmax[static_cast<std::size_t>(l)], p.radius[i]);
+    ++level_count[static_cast<std::size_t>(l)];
+  }
+  std::vector<Grid> grids;
+  std::vector<std::size_t> bucket_base(static_cast<std::size_t>(levels) + 1, 0);
+  for (int l = 0; l < levels; ++l) {
+    const std::size_t L = static_cast<std::size_t>(l);
+    // An empty level gets a grid too (never looked into), of the largest reach: valid on any period.
+    grids.push_back(make_grid(level_count[L], level_count[L] > 0 ? 2.0 * level_rmax[L] + skin : 2.0 * rmax + skin, periodic));
+    bucket_base[L + 1] = bucket_base[L] + static_cast<std::size_t>(grids.back().buckets());
+  }
+  std::vector<std::uint64_t> cell_of(n);
+  cell_start_.assign(bucket_base.back() + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Grid& g = grids[static_cast<std::size_t>(level_of[i])];
+    const auto c = g.coord(p.position[i]);
+    cell_of[i] = bucket_base[static_cast<std::size_t>(level_of[i])] + g.bucket(c[0], c[1], c[2]);
+    ++cell_start_[static_cast<std::size_t>(cell_of[i]) + 1];
+  }
+  std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
+  cell_particles_.resize(n);
+  {
+    std::vector<Index> fill(cell_start_.begin(), cell_start_.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) cell_particles_[static_cast<std::size_t>(fill[cell_of[i]]++)] = static_cast<Index>(i);
+  }
+  const bool wraps = periodic.any();
+  int nthreads = 1;
+#ifdef FIRN_WITH_OPENMP
+  nthreads = threads > 0 ? threads : omp_get_max_threads();
+#endif
+  std::vector<std::vector<Index>> tf(static_cast<std::size_t>(nthreads)), ts(static_cast<std::size_t>(nthreads));
+#pragma omp parallel num_threads(nthreads)
+  {
+    int t = 0;
+#ifdef FIRN_WITH_OPENMP
+    t = omp_get_thread_num();
+#endif
+    auto& lf = tf[static_cast<std::size_t>(t)];
+    auto& ls = ts[static_cast<std::size_t>(t)];
+    std::vector<Index> mine;
+#pragma omp for schedule(static)
+    for (std::size_t ii = 0; ii < n; ++ii) {
+      const Index i = static_cast<Index>(ii);
+      const Vec3& xi = p.position[ii];
+      const double ri = p.radius[ii];
+      mine.clear();
+      for (int l = 0; l < levels; ++l) {
+        const std::size_t L = static_cast<std::size_t>(l);
+        if (level_count[L] == 0) continue;
+        const Grid& g = grids[L];
+        const auto c = g.coord(xi);
+        const auto s = static_cast<std::int64_t>(std::ceil((ri + level_rmax[L] + skin) / g.cell));
+        for (std::int64_t dz = -s; dz <= s; ++dz)
+          for (std::int64_t dy = -s; dy <= s; ++dy)
+            for (std::int64_t dx = -s; dx <= s; ++dx) {
+              const std::size_t cell =
+                  bucket_base[L] + g.bucket(g.neighbour(c[0], 0, dx), g.neighbour(c[1], 1, dy), g.neighbour(c[2], 2, dz));
+              for (Index k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
+                const Index j = cell_particles_[static_cast<std::size_t>(k)];
+                if (j <= i) continue;
+                const double reach = ri + p.radius[static_cast<std::size_t>(j)] + skin;
+                Vec3 d = p.position[static_cast<std::size_t>(j)] - xi;
+                if (wraps) d = periodic.nearest_image(d);
+                if (d.squaredNorm() < reach * reach) mine.push_back(j);
+              }
+            }
+      }
+      std::sort(mine.begin(), mine.end());
+      // Cells sharing a bucket, and a stencil wider than a period, list a particle twice.
+      mine.erase(std::unique(mine.begin(), mine.end()), mine.end());
+      for (const Index j : mine) {
         lf.push_back(i);
         ls.push_back(j);
       }

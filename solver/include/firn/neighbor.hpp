@@ -1,7 +1,8 @@
 #pragma once
 // Neighbour search: a cell grid builds a Verlet list of pairs within
 // (Ri + Rj + skin); the list is rebuilt only when some particle has moved more
-// than half the skin since the last build. Works in an unbounded domain: the grid's
+// than half the skin since the last build. Spheres of sizes 1:2 and more apart go into a grid
+// per size level, so a small sphere's search does not grow with the largest sphere. Works in an unbounded domain: the grid's
 // cells are hashed into about two buckets a particle, so its cost follows the particle
 // count, not how far apart the particles are. On periodic axes the cells wrap around and the
 // pairs are found between nearest images.
@@ -60,6 +61,9 @@ class NeighborList {
                std::size_t builds);
 
  private:
+  /// build() for sizes at least 1:2 apart: a grid per size level (neighbor.cpp).
+  void build_by_size(const ParticleStore& p, double rmin, double rmax);
+
   std::vector<Vec3> built_at_;
   std::size_t builds_ = 0;
   std::vector<Index> cell_start_, cell_particles_;
