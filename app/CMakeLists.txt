@@ -47,7 +47,7 @@ else()
 endif()
 
 # Kernel benchmarks (docs/benchmarks.md); measures, never asserts.
-add_executable(firn-bench bench/bench_main.cpp bench/pour.cpp)
+add_executable(firn-bench bench/bench_main.cpp bench/pour.cpp bench/sizes.cpp)
 target_include_directories(firn-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(firn-bench PRIVATE firn::solver CLI11::CLI11)
 if(FIRN_OPENMP)

@@ -16,6 +16,7 @@
 #include <firn/simulation.hpp>
 
 #include "bench/pour.hpp"
+#include "bench/sizes.hpp"
 #include "passive_wait.hpp"
 
 #include <omp.h>
@@ -859,8 +860,8 @@ int main(int argc, char** argv) {
   CLI::App app{"Firn's kernel benchmarks: particle-steps per second of settled granular, bonded and tool "
                "scenes (docs/benchmarks.md). Measures, never asserts.",
                "firn-bench"};
-  app.add_option("benchmark", args.which, "which: granular (default), bonded, tools, far, pour, all, features")
-      ->check(CLI::IsMember({"granular", "bonded", "tools", "far", "pour", "all", "features"}));
+  app.add_option("benchmark", args.which, "which: granular (default), bonded, tools, far, pour, sizes, all, features")
+      ->check(CLI::IsMember({"granular", "bonded", "tools", "far", "pour", "sizes", "all", "features"}));
   app.add_option("--steps", args.steps, "timed steps of each run (default 20000)")->check(CLI::Range(1LL, 1000000000LL));
   app.add_option("--particles", args.particles, "spheres of the granular packing (default 10000)")
       ->check(CLI::Range(1, 100000000));
@@ -901,6 +902,7 @@ int main(int argc, char** argv) {
     if (args.which == "tools" || args.which == "all") rc |= run_tools(args, registry);
     if (args.which == "far" || args.which == "all") rc |= run_far(args, registry);
     if (args.which == "pour" || args.which == "all") rc |= firn::bench::run_pour(args.repeat, registry);
+    if (args.which == "sizes" || args.which == "all") rc |= firn::bench::run_sizes(args.repeat, args.steps, registry);
     return rc;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "firn-bench: %s\n", e.what());
