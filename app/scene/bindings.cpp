@@ -523,7 +523,9 @@ int sim_pack(lua_State* L) {
   request.particle_density = sim.context.materials[static_cast<std::size_t>(material)].density;
   request.bond_distance = args.number("bond_distance");
   request.seed = static_cast<std::uint64_t>(args.integer("seed"));
-  const std::string method = args.string("method");
+  // Several sizes are packed by settling: without a method given, that is the default.
+  const bool sized = sizes.kind != SizeDistribution::Kind::single;
+  const std::string method = sized && !args.has("method") ? "settling" : args.string("method");
   if (method == "settling") request.method = PackingMethod::settling;
   else if (method != "deposition")
     throw ArgError("key 'method' = \"" + method + "\" is not a packing method: use \"deposition\" or \"settling\"");

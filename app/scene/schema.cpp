@@ -265,7 +265,8 @@ std::vector<FunctionSchema> build_schema() {
                 key("method", string, "", "\"deposition\"", {},
                     "\"deposition\" (drop and roll: solid fraction about 0.58 in the bulk, 535 kg/m3) or "
                     "\"settling\" (frictionless spheres settled under their weight: a random close packing, about "
-                    "0.63, 580 kg/m3; the paper's 570 kg/m3 needs it)"),
+                    "0.63, 580 kg/m3; the paper's 570 kg/m3 needs it); with sizes or lognormal only \"settling\", "
+                    "the default there"),
                 key("seed", integer, "-", "1", at_least(0), "random seed of the deposition and the removal"),
                 key("bond_distance", number, "-", "1.1", between(1, true, 2, true),
                     "bonding distance in diameters (several sizes: a multiple of each pair's Ri + Rj, as sim:bond's "

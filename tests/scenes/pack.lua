@@ -44,11 +44,13 @@ end
 firn.result("particles", sim:particle_count(), "-")
 sim:run { steps = 10 }  -- the packed spheres do not overlap: nothing moves
 firn.result("max_speed", sim:max_speed(), "m/s")
--- Spheres of two sizes (settled), and the same asked of the deposition (refused).
+-- Spheres of two sizes (settled: the default for several sizes), and the same asked of the
+-- deposition (refused).
 if p.case == "sizes" or p.case == "sizes_deposition" then
+  local method = nil
+  if p.case == "sizes_deposition" then method = "deposition" end
   local mix = sim:pack { region = firn.box { min = { 0.1, 0, 0 }, max = { 0.108, 8e-3, 5e-3 } }, material = ice,
-                         sizes = { { 1e-3, 0.5 }, { 0.5e-3, 0.5 } }, density = 400,
-                         method = p.case == "sizes" and "settling" or "deposition" }
+                         sizes = { { 1e-3, 0.5 }, { 0.5e-3, 0.5 } }, density = 400, method = method }
   local small = 0
   for k = 0, mix.count - 1 do
     local r = sim:particle(mix.first + k).radius
