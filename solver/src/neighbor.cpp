@@ -102,6 +102,66 @@ Grid make_grid(std::size_t particles, double cell, const PeriodicBox& periodic) 
   return g;
 }
 
+/// Counting sort of particles 0 .. n - 1 into `buckets` buckets (bucket_of(i)): bucket b's particles are
+/// particles[start[b] .. start[b + 1]), in index order.
+template <class BucketOf>
+void sort_into_buckets(std::size_t n, std::size_t buckets, const BucketOf& bucket_of, std::vector<Index>& start,
+                       std::vector<Index>& particles) {
+  std::vector<std::uint64_t> bucket(n);
+  start.assign(buckets + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    bucket[i] = bucket_of(i);
+    ++start[static_cast<std::size_t>(bucket[i]) + 1];
+  }
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  particles.resize(n);
+  std::vector<Index> fill(start.begin(), start.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) particles[static_cast<std::size_t>(fill[bucket[i]]++)] = static_cast<Index>(i);
+}
+
+/// The pairs (i, j > i) of particles 0 .. n - 1, sorted by i then j: gather(i, mine) writes i's candidates
+/// (each j > i within reach, in any order, repeats allowed) into mine[0, found) and returns found. Each
+/// thread lists a contiguous range of i; concatenating in thread order gives the same list for any
+/// thread count.
+template <class Gather>
+void list_pairs(std::size_t n, int threads, const Gather& gather, std::vector<Index>& first, std::vector<Index>& second) {
+  int nthreads = 1;
+#ifdef FIRN_WITH_OPENMP
+  nthreads = threads > 0 ? threads : omp_get_max_threads();
+#endif
+  std::vector<std::vector<Index>> tf(static_cast<std::size_t>(nthreads)), ts(static_cast<std::size_t>(nthreads));
+#pragma omp parallel num_threads(nthreads)
+  {
+    int t = 0;
+#ifdef FIRN_WITH_OPENMP
+    t = omp_get_thread_num();
+#endif
+    auto& lf = tf[static_cast<std::size_t>(t)];
+    auto& ls = ts[static_cast<std::size_t>(t)];
+    std::vector<Index> mine;
+#pragma omp for schedule(static)
+    for (std::size_t ii = 0; ii < n; ++ii) {
+      std::size_t found = gather(ii, mine);
+      std::sort(mine.begin(), mine.begin() + static_cast<std::ptrdiff_t>(found));
+      // Two cells in one bucket (or a stencil wider than a period) list a particle twice.
+      found = static_cast<std::size_t>(std::unique(mine.begin(), mine.begin() + static_cast<std::ptrdiff_t>(found)) -
+                                       mine.begin());
+      for (std::size_t q = 0; q < found; ++q) {
+        lf.push_back(static_cast<Index>(ii));
+        ls.push_back(mine[q]);
+      }
+    }
+  }
+  std::size_t total = 0;
+  for (const auto& v : tf) total += v.size();
+  first.reserve(total);
+  second.reserve(total);
+  for (int t = 0; t < nthreads; ++t) {
+    first.insert(first.end(), tf[static_cast<std::size_t>(t)].begin(), tf[static_cast<std::size_t>(t)].end());
+    second.insert(second.end(), ts[static_cast<std::size_t>(t)].begin(), ts[static_cast<std::size_t>(t)].end());
+  }
+}
+
 }  // namespace
 
 bool NeighborList::needs_rebuild(const ParticleStore& p) const {
@@ -126,84 +186,46 @@ void NeighborList::build(const ParticleStore& p) {
   const Grid g = make_grid(n, 2.0 * rmax + skin, periodic);
   const bool wraps = periodic.any();
 
-  // Counting sort of the particles into their cells' buckets.
-  std::vector<std::uint64_t> cell_of(n);
-  cell_start_.assign(static_cast<std::size_t>(g.buckets()) + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto c = g.coord(p.position[i]);
-    cell_of[i] = g.bucket(c[0], c[1], c[2]);
-    ++cell_start_[static_cast<std::size_t>(cell_of[i]) + 1];
-  }
-  std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
-  cell_particles_.resize(n);
-  {
-    std::vector<Index> fill(cell_start_.begin(), cell_start_.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) cell_particles_[static_cast<std::size_t>(fill[cell_of[i]]++)] = static_cast<Index>(i);
-  }
-
-  // Each thread lists the pairs of a contiguous range of i; concatenating in
-  // thread order gives the same list for any thread count.
-  int nthreads = 1;
-#ifdef FIRN_WITH_OPENMP
-  nthreads = threads > 0 ? threads : omp_get_max_threads();
-#endif
-  std::vector<std::vector<Index>> tf(static_cast<std::size_t>(nthreads)), ts(static_cast<std::size_t>(nthreads));
-#pragma omp parallel num_threads(nthreads)
-  {
-    int t = 0;
-#ifdef FIRN_WITH_OPENMP
-    t = omp_get_thread_num();
-#endif
-    auto& lf = tf[static_cast<std::size_t>(t)];
-    auto& ls = ts[static_cast<std::size_t>(t)];
-    std::vector<Index> mine;
-#pragma omp for schedule(static)
-    for (std::size_t ii = 0; ii < n; ++ii) {
-      const Index i = static_cast<Index>(ii);
-      const Vec3& xi = p.position[ii];
-      const double ri = p.radius[ii];
-      const auto c = g.coord(xi);
-      std::size_t found = 0;  // candidates kept in mine[0, found)
-      for (std::int64_t dz = -1; dz <= 1; ++dz) {
-        for (std::int64_t dy = -1; dy <= 1; ++dy) {
-          for (std::int64_t dx = -1; dx <= 1; ++dx) {
-            const std::uint64_t cell = g.bucket(g.neighbour(c[0], 0, dx), g.neighbour(c[1], 1, dy), g.neighbour(c[2], 2, dz));
-            const Index begin = cell_start_[cell], end = cell_start_[cell + 1];
-            if (mine.size() < found + static_cast<std::size_t>(end - begin))
-              mine.resize(2 * (found + static_cast<std::size_t>(end - begin)));
-            // Every candidate is written and kept or not without a branch: whether j > i, and
-            // whether it is within reach, are coin tosses that would be mispredicted.
-            for (Index k = begin; k < end; ++k) {
-              const Index j = cell_particles_[static_cast<std::size_t>(k)];
-              const double reach = ri + p.radius[static_cast<std::size_t>(j)] + skin;
-              Vec3 d = p.position[static_cast<std::size_t>(j)] - xi;
-              if (wraps) d = periodic.nearest_image(d);
-              const bool near = d.squaredNorm() < reach * reach;
-              mine[found] = j;
-              found += static_cast<std::size_t>(near & (j > i));
+  // The particles sorted into their cells' buckets.
+  sort_into_buckets(
+      n, static_cast<std::size_t>(g.buckets()),
+      [&](std::size_t i) {
+        const auto c = g.coord(p.position[i]);
+        return g.bucket(c[0], c[1], c[2]);
+      },
+      cell_start_, cell_particles_);
+  list_pairs(
+      n, threads,
+      [&](std::size_t ii, std::vector<Index>& mine) {
+        const Index i = static_cast<Index>(ii);
+        const Vec3& xi = p.position[ii];
+        const double ri = p.radius[ii];
+        const auto c = g.coord(xi);
+        std::size_t found = 0;  // candidates kept in mine[0, found)
+        for (std::int64_t dz = -1; dz <= 1; ++dz) {
+          for (std::int64_t dy = -1; dy <= 1; ++dy) {
+            for (std::int64_t dx = -1; dx <= 1; ++dx) {
+              const std::uint64_t cell = g.bucket(g.neighbour(c[0], 0, dx), g.neighbour(c[1], 1, dy), g.neighbour(c[2], 2, dz));
+              const Index begin = cell_start_[cell], end = cell_start_[cell + 1];
+              if (mine.size() < found + static_cast<std::size_t>(end - begin))
+                mine.resize(2 * (found + static_cast<std::size_t>(end - begin)));
+              // Every candidate is written and kept or not without a branch: whether j > i, and
+              // whether it is within reach, are coin tosses that would be mispredicted.
+              for (Index k = begin; k < end; ++k) {
+                const Index j = cell_particles_[static_cast<std::size_t>(k)];
+                const double reach = ri + p.radius[static_cast<std::size_t>(j)] + skin;
+                Vec3 d = p.position[static_cast<std::size_t>(j)] - xi;
+                if (wraps) d = periodic.nearest_image(d);
+                const bool near = d.squaredNorm() < reach * reach;
+                mine[found] = j;
+                found += static_cast<std::size_t>(near & (j > i));
+              }
             }
           }
         }
-      }
-      std::sort(mine.begin(), mine.begin() + static_cast<std::ptrdiff_t>(found));
-      // Two of the 27 cells in one bucket list its particles twice.
-      found = static_cast<std::size_t>(std::unique(mine.begin(), mine.begin() + static_cast<std::ptrdiff_t>(found)) -
-                                       mine.begin());
-      for (std::size_t q = 0; q < found; ++q) {
-        const Index j = mine[q];
-        lf.push_back(i);
-        ls.push_back(j);
-      }
-    }
-  }
-  std::size_t total = 0;
-  for (const auto& v : tf) total += v.size();
-  first.reserve(total);
-  second.reserve(total);
-  for (int t = 0; t < nthreads; ++t) {
-    first.insert(first.end(), tf[static_cast<std::size_t>(t)].begin(), tf[static_cast<std::size_t>(t)].end());
-    second.insert(second.end(), ts[static_cast<std::size_t>(t)].begin(), ts[static_cast<std::size_t>(t)].end());
-  }
+        return found;
+      },
+      first, second);
 }
 
 void NeighborList::build_by_size(const ParticleStore& p, double rmin, double rmax) {
@@ -232,79 +254,46 @@ void NeighborList::build_by_size(const ParticleStore& p, double rmin, double rma
     grids.push_back(make_grid(level_count[L], level_count[L] > 0 ? 2.0 * level_rmax[L] + skin : 2.0 * rmax + skin, periodic));
     bucket_base[L + 1] = bucket_base[L] + static_cast<std::size_t>(grids.back().buckets());
   }
-  std::vector<std::uint64_t> cell_of(n);
-  cell_start_.assign(bucket_base.back() + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Grid& g = grids[static_cast<std::size_t>(level_of[i])];
-    const auto c = g.coord(p.position[i]);
-    cell_of[i] = bucket_base[static_cast<std::size_t>(level_of[i])] + g.bucket(c[0], c[1], c[2]);
-    ++cell_start_[static_cast<std::size_t>(cell_of[i]) + 1];
-  }
-  std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
-  cell_particles_.resize(n);
-  {
-    std::vector<Index> fill(cell_start_.begin(), cell_start_.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) cell_particles_[static_cast<std::size_t>(fill[cell_of[i]]++)] = static_cast<Index>(i);
-  }
+  sort_into_buckets(
+      n, bucket_base.back(),
+      [&](std::size_t i) {
+        const std::size_t L = static_cast<std::size_t>(level_of[i]);
+        const auto c = grids[L].coord(p.position[i]);
+        return bucket_base[L] + grids[L].bucket(c[0], c[1], c[2]);
+      },
+      cell_start_, cell_particles_);
   const bool wraps = periodic.any();
-  int nthreads = 1;
-#ifdef FIRN_WITH_OPENMP
-  nthreads = threads > 0 ? threads : omp_get_max_threads();
-#endif
-  std::vector<std::vector<Index>> tf(static_cast<std::size_t>(nthreads)), ts(static_cast<std::size_t>(nthreads));
-#pragma omp parallel num_threads(nthreads)
-  {
-    int t = 0;
-#ifdef FIRN_WITH_OPENMP
-    t = omp_get_thread_num();
-#endif
-    auto& lf = tf[static_cast<std::size_t>(t)];
-    auto& ls = ts[static_cast<std::size_t>(t)];
-    std::vector<Index> mine;
-#pragma omp for schedule(static)
-    for (std::size_t ii = 0; ii < n; ++ii) {
-      const Index i = static_cast<Index>(ii);
-      const Vec3& xi = p.position[ii];
-      const double ri = p.radius[ii];
-      mine.clear();
-      for (int l = 0; l < levels; ++l) {
-        const std::size_t L = static_cast<std::size_t>(l);
-        if (level_count[L] == 0) continue;
-        const Grid& g = grids[L];
-        const auto c = g.coord(xi);
-        const auto s = static_cast<std::int64_t>(std::ceil((ri + level_rmax[L] + skin) / g.cell));
-        for (std::int64_t dz = -s; dz <= s; ++dz)
-          for (std::int64_t dy = -s; dy <= s; ++dy)
-            for (std::int64_t dx = -s; dx <= s; ++dx) {
-              const std::size_t cell =
-                  bucket_base[L] + g.bucket(g.neighbour(c[0], 0, dx), g.neighbour(c[1], 1, dy), g.neighbour(c[2], 2, dz));
-              for (Index k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
-                const Index j = cell_particles_[static_cast<std::size_t>(k)];
-                if (j <= i) continue;
-                const double reach = ri + p.radius[static_cast<std::size_t>(j)] + skin;
-                Vec3 d = p.position[static_cast<std::size_t>(j)] - xi;
-                if (wraps) d = periodic.nearest_image(d);
-                if (d.squaredNorm() < reach * reach) mine.push_back(j);
+  list_pairs(
+      n, threads,
+      [&](std::size_t ii, std::vector<Index>& mine) {
+        const Index i = static_cast<Index>(ii);
+        const Vec3& xi = p.position[ii];
+        const double ri = p.radius[ii];
+        mine.clear();
+        for (int l = 0; l < levels; ++l) {
+          const std::size_t L = static_cast<std::size_t>(l);
+          if (level_count[L] == 0) continue;
+          const Grid& g = grids[L];
+          const auto c = g.coord(xi);
+          const auto s = static_cast<std::int64_t>(std::ceil((ri + level_rmax[L] + skin) / g.cell));
+          for (std::int64_t dz = -s; dz <= s; ++dz)
+            for (std::int64_t dy = -s; dy <= s; ++dy)
+              for (std::int64_t dx = -s; dx <= s; ++dx) {
+                const std::size_t cell =
+                    bucket_base[L] + g.bucket(g.neighbour(c[0], 0, dx), g.neighbour(c[1], 1, dy), g.neighbour(c[2], 2, dz));
+                for (Index k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
+                  const Index j = cell_particles_[static_cast<std::size_t>(k)];
+                  if (j <= i) continue;
+                  const double reach = ri + p.radius[static_cast<std::size_t>(j)] + skin;
+                  Vec3 d = p.position[static_cast<std::size_t>(j)] - xi;
+                  if (wraps) d = periodic.nearest_image(d);
+                  if (d.squaredNorm() < reach * reach) mine.push_back(j);
+                }
               }
-            }
-      }
-      std::sort(mine.begin(), mine.end());
-      // Cells sharing a bucket, and a stencil wider than a period, list a particle twice.
-      mine.erase(std::unique(mine.begin(), mine.end()), mine.end());
-      for (const Index j : mine) {
-        lf.push_back(i);
-        ls.push_back(j);
-      }
-    }
-  }
-  std::size_t total = 0;
-  for (const auto& v : tf) total += v.size();
-  first.reserve(total);
-  second.reserve(total);
-  for (int t = 0; t < nthreads; ++t) {
-    first.insert(first.end(), tf[static_cast<std::size_t>(t)].begin(), tf[static_cast<std::size_t>(t)].end());
-    second.insert(second.end(), ts[static_cast<std::size_t>(t)].begin(), ts[static_cast<std::size_t>(t)].end());
-  }
+        }
+        return mine.size();
+      },
+      first, second);
 }
 
 std::vector<std::pair<Index, Index>> NeighborList::brute_force(const ParticleStore& p, double skin,
