@@ -161,7 +161,9 @@ sim:record { every = expected_duration / 400,
 -- Compression: at most down to 30 % of the height (the low-density snow densifies about 2x).
 local guard = 0
 while phase ~= "shear" do
+  local before = sim:step_count()
   sim:run { time = 0.05 * lz / level.speed }
+  if sim:step_count() == before then break end  -- firn check steps nothing: the stages cannot be followed
   guard = guard + 1
   if guard > 40 then error("the normal stress never reached " .. p.stress .. " Pa") end
 end

@@ -123,7 +123,9 @@ sim:record { every = expected / 400,
                          "bonds_intact", "bonds_broken" } }
 local guard = 0
 while phase ~= "shear" do
+  local before = sim:step_count()
   sim:run { time = 0.05 * lz / p.speed }
+  if sim:step_count() == before then break end  -- firn check steps nothing: the stages cannot be followed
   guard = guard + 1
   if guard > 80 then error(("the normal stress never reached %g Pa (the layer is %.3g m high)"):format(p.stress, lz)) end
 end

@@ -158,3 +158,20 @@ add_test(NAME cli_check_lists_series_in_out
                  --out ${CMAKE_CURRENT_BINARY_DIR}/check_out)
 set_tests_properties(cli_check_lists_series_in_out PROPERTIES TIMEOUT 120
                      PASS_REGULAR_EXPRESSION "output: [^\n]*check_out/particles.pvd [^\n]*, bonds.pvd \\(broken")
+
+# Every shipped scene passes `firn check` at its defaults (the set-up, the plan of its runs, nothing
+# stepped). A scene that follows its own stages by simulated results (direct_shear.lua,
+# shear_cell.lua) must stop waiting for them when nothing is stepped. heap_measure.lua needs a packing
+# file, and says so.
+file(GLOB FIRN_SHIPPED_SCENES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenes/*.lua)
+foreach(scene ${FIRN_SHIPPED_SCENES})
+  get_filename_component(name ${scene} NAME_WE)
+  add_test(NAME cli_check_scene_${name} COMMAND $<TARGET_FILE:firn> check ${scene}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  if(name STREQUAL "heap_measure")
+    set_tests_properties(cli_check_scene_${name} PROPERTIES TIMEOUT 120
+                         PASS_REGULAR_EXPRESSION "heap_measure.lua:[0-9]+: give the heap's CSV file: --set packing=FILE")
+  else()
+    set_tests_properties(cli_check_scene_${name} PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "check: ok, ")
+  endif()
+endforeach()
