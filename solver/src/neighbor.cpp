@@ -194,38 +194,69 @@ void NeighborList::build(const ParticleStore& p) {
         return g.bucket(c[0], c[1], c[2]);
       },
       cell_start_, cell_particles_);
-  list_pairs(
-      n, threads,
-      [&](std::size_t ii, std::vector<Index>& mine) {
-        const Index i = static_cast<Index>(ii);
-        const Vec3& xi = p.position[ii];
-        const double ri = p.radius[ii];
-        const auto c = g.coord(xi);
-        std::size_t found = 0;  // candidates kept in mine[0, found)
-        for (std::int64_t dz = -1; dz <= 1; ++dz) {
-          for (std::int64_t dy = -1; dy <= 1; ++dy) {
-            for (std::int64_t dx = -1; dx <= 1; ++dx) {
-              const std::uint64_t cell = g.bucket(g.neighbour(c[0], 0, dx), g.neighbour(c[1], 1, dy), g.neighbour(c[2], 2, dz));
-              const Index begin = cell_start_[cell], end = cell_start_[cell + 1];
-              if (mine.size() < found + static_cast<std::size_t>(end - begin))
-                mine.resize(2 * (found + static_cast<std::size_t>(end - begin)));
-              // Every candidate is written and kept or not without a branch: whether j > i, and
-              // whether it is within reach, are coin tosses that would be mispredicted.
-              for (Index k = begin; k < end; ++k) {
-                const Index j = cell_particles_[static_cast<std::size_t>(k)];
-                const double reach = ri + p.radius[static_cast<std::size_t>(j)] + skin;
-                Vec3 d = p.position[static_cast<std::size_t>(j)] - xi;
-                if (wraps) d = periodic.nearest_image(d);
-                const bool near = d.squaredNorm() < reach * reach;
-                mine[found] = j;
-                found += static_cast<std::size_t>(near & (j > i));
-              }
-            }
-          }
+  // Each particle looks into its own cell's bucket (for partners of higher index) and the 13
+  // cells of the forward half of the 26 around it (lexicographically after its own, for every
+  // partner): each pair of neighbouring cells is looked at once, from the cell before. A pair is
+  // found from either of its particles, so it is written (lower, higher) and the pairs are then
+  // sorted into the list's order: by first, then second, the same list for any thread count.
+  static constexpr std::int64_t forward[13][3] = {{1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},  {-1, -1, 1},
+                                                  {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},  {1, 0, 1},
+                                                  {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
+  int nthreads = 1;
+#ifdef FIRN_WITH_OPENMP
+  nthreads = threads > 0 ? threads : omp_get_max_threads();
+#endif
+  std::vector<std::vector<std::pair<Index, Index>>> found(static_cast<std::size_t>(nthreads));
+#pragma omp parallel num_threads(nthreads)
+  {
+    int t = 0;
+#ifdef FIRN_WITH_OPENMP
+    t = omp_get_thread_num();
+#endif
+    auto& mine = found[static_cast<std::size_t>(t)];
+#pragma omp for schedule(static)
+    for (std::size_t ii = 0; ii < n; ++ii) {
+      const Index i = static_cast<Index>(ii);
+      const Vec3& xi = p.position[ii];
+      const double ri = p.radius[ii];
+      const auto c = g.coord(xi);
+      const auto look = [&](std::uint64_t cell, bool own) {
+        for (Index k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
+          const Index j = cell_particles_[static_cast<std::size_t>(k)];
+          if (own ? j <= i : j == i) continue;
+          const double reach = ri + p.radius[static_cast<std::size_t>(j)] + skin;
+          Vec3 d = p.position[static_cast<std::size_t>(j)] - xi;
+          if (wraps) d = periodic.nearest_image(d);
+          if (d.squaredNorm() < reach * reach) mine.emplace_back(std::min(i, j), std::max(i, j));
         }
-        return found;
-      },
-      first, second);
+      };
+      look(g.bucket(c[0], c[1], c[2]), true);
+      for (const auto& o : forward)
+        look(g.bucket(g.neighbour(c[0], 0, o[0]), g.neighbour(c[1], 1, o[1]), g.neighbour(c[2], 2, o[2])), false);
+    }
+  }
+  // Counting sort by first, then each first's partners sorted; cells sharing a bucket find a pair twice.
+  std::vector<std::size_t> start(n + 1, 0);
+  for (const auto& list : found)
+    for (const auto& [a, b] : list) ++start[static_cast<std::size_t>(a) + 1];
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  std::vector<Index> partner(start[n]);
+  {
+    std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+    for (const auto& list : found)
+      for (const auto& [a, b] : list) partner[fill[static_cast<std::size_t>(a)]++] = b;
+  }
+  first.reserve(partner.size());
+  second.reserve(partner.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto b = partner.begin() + static_cast<std::ptrdiff_t>(start[i]), e = partner.begin() + static_cast<std::ptrdiff_t>(start[i + 1]);
+    std::sort(b, e);
+    for (auto it = b; it != e; ++it)
+      if (it == b || *it != *(it - 1)) {
+        first.push_back(static_cast<Index>(i));
+        second.push_back(*it);
+      }
+  }
 }
 
 void NeighborList::build_by_size(const ParticleStore& p, double rmin, double rmax) {
