@@ -508,9 +508,10 @@ namespace detail {
 
 SizedSpheres settle_sized_spheres(const PackingRegion& region, const SizeDistribution& sizes, std::uint64_t seed,
                                   const PeriodicBox& periodic) {
-  // The region must hold the largest sphere; the count estimate is the smallest's (the more).
+  // The region must hold the largest sphere; the count is estimated with the sphere of the mean
+  // volume (by number).
   check_deposition(region, sizes.largest());
-  check_deposition(region, sizes.smallest());
+  check_deposition(region, std::cbrt(6.0 * sizes.mean_volume() / pi));
   const bool mesh = region.kind == PackingRegion::Kind::mesh;
   Settled settled = settle_sized_in(mesh ? PackingRegion::box(region.min, region.max) : region, sizes, seed,
                                     mesh ? PeriodicBox{} : periodic);
