@@ -90,7 +90,7 @@ function(firn_bench_cli_test name status args regex)
 endfunction()
 firn_bench_cli_test(bad_steps 2 "--steps abc" "--steps: Value abc")
 firn_bench_cli_test(bad_threads 2 "--threads 1,0" "--threads: Value 0 not in range")
-firn_bench_cli_test(unknown_benchmark 2 "granualr" "benchmark: granualr not in .granular,bonded,tools,far,pour,all,features.")
+firn_bench_cli_test(unknown_benchmark 2 "granualr" "benchmark: granualr not in .granular,bonded,tools,far,pour,sizes,all,features.")
 firn_bench_cli_test(help 0 "--help" "Usage: firn-bench .*--no-side-by-side")
 
 # A build without MPI started by mpirun -np 2 (or srun with 2 tasks) refuses instead of running
