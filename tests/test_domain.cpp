@@ -412,3 +412,25 @@ TEST_CASE("a blade spanning a periodic strip pushes the spheres at the faces as 
   CHECK(middle > 1e-3);
   CHECK(at_faces == Approx(middle).epsilon(0.3));
 }
+
+TEST_CASE("gravity along a periodic axis: the potential of the unwrapped positions", "[domain][periodic]") {
+  // Spheres falling freely along x, which is periodic 10 mm long: in 0.1 s they fall 49 mm, five
+  // periods. Velocity Verlet under a constant force keeps kinetic plus potential energy, so the
+  // sum stays put only if the potential counts the wraps.
+  auto cfg = config(1e-5, Vec3(9.81, 0.0, 0.0));
+  cfg.unsafe_timestep = true;  // (the spheres never touch: no contact to resolve)
+  cfg.domain = box_domain(Vec3(10e-3, 10e-3, 10e-3), DomainFace::periodic, DomainFace::open, DomainFace::open);
+  auto sim = make_simulation("hertz_mindlin", cfg);
+  const Index mat = sim->materials().add(ice());
+  sim->particles().add(Vec3(5e-3, 2.5e-3, 5e-3), 0.5e-3, 917.0, mat);
+  sim->particles().add(Vec3(1e-3, 7.5e-3, 5e-3), 0.5e-3, 917.0, mat, Vec3(0.2, 0, 0));
+  const double start = sim->kinetic_energy() + sim->gravity_potential();
+  sim->run_steps(10000);
+  for (const Vec3& x : sim->particles().position) {  // wrapped at list builds: within a skin of the box
+    CHECK(x.x() > -1e-3);
+    CHECK(x.x() < 11e-3);
+  }
+  const double kinetic = sim->kinetic_energy();
+  CHECK(kinetic > 5e-7);  // they fell: about 2 x m g 49 mm = 5.7e-7 J
+  CHECK(std::abs(kinetic + sim->gravity_potential() - start) < 1e-9 * kinetic);
+}

@@ -20,8 +20,9 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* file_name = checkpoint_file_name;
-constexpr std::uint32_t format_version = 5;  // 2: sections with checksums, input files; 3: sinks, removals;
-                                             // 4: each rank's share over MPI ranks; 5: the walls' series
+constexpr std::uint32_t format_version = 6;  // 2: sections with checksums, input files; 3: sinks, removals;
+                                             // 4: each rank's share over MPI ranks; 5: the walls' series;
+                                             // 6: the potential of periodic wraps
 // particle_entry: a sim:particle call, its result as 10 numbers (81 bytes, not the 294 of a
 // generic entry): a script that reads every sphere between runs grows the journal by that.
 enum Entry : std::uint8_t { call_entry = 1, run_end_entry = 2, particle_entry = 3 };

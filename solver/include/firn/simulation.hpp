@@ -147,6 +147,9 @@ class Simulation {
   int threads() const;
 
   double kinetic_energy() const;  ///< translational + rotational, J
+  /// Gravity's potential energy, -sum m g . x, J, from an arbitrary zero (the origin); on periodic
+  /// axes of the unwrapped positions (a sphere that wraps along gravity keeps falling, not gaining).
+  double gravity_potential() const;
   double max_speed() const;       ///< m/s
   const NeighborList& neighbors() const;
   /// The particles at the last watchdog pass that found them sound (every 1000 steps

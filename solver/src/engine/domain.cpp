@@ -39,7 +39,11 @@ std::vector<std::uint8_t> Engine::wrap_and_find_leaving() {
   ParticleStore& p = particles_;
   const std::size_t n = p.size();
   if (periodic_.any())
-    for (std::size_t i = 0; i < n; ++i) p.position[i] = periodic_.wrap(p.position[i]);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec3 wrapped = periodic_.wrap(p.position[i]);
+      if (!is_ghost(i)) wrapped_potential_ += p.mass[i] * config_.gravity.dot(wrapped - p.position[i]);
+      p.position[i] = wrapped;
+    }
   const Domain& domain = config_.domain;
   bool removes = false;
   for (DomainFace f : domain.faces) removes |= f == DomainFace::remove;

@@ -59,6 +59,7 @@ class Engine {
   void run_reference_steps(std::int64_t n);
   const double* pair_history(std::size_t k) const;
   double kinetic_energy() const;
+  double gravity_potential() const;  ///< -sum m g . x of the unwrapped positions (Simulation::gravity_potential)
   double max_speed() const;
   /// The fastest of the particles this rank holds (max_speed() is over the ranks), m/s.
   double local_max_speed() const;
@@ -357,6 +358,10 @@ class Engine {
     std::uint64_t particles;
   };
   double work_in_ = 0.0;
+  /// Gravity's potential of the periodic wraps so far, sum of m g . (the shift of each wrap), so that
+  /// the watchdog's potential is that of the unwrapped positions (a sphere wrapping along gravity
+  /// does not seem to gain m g L); this rank's own particles.
+  double wrapped_potential_ = 0.0;
   double block_kinetic_ = 0.0;
   int block_samples_ = 0;
   std::vector<EnergyBlock> energy_blocks_;

@@ -50,6 +50,7 @@ std::int64_t Simulation::step_count() const { return engine_->step_; }
 const StepStats& Simulation::stats() const { return engine_->stats_; }
 int Simulation::threads() const { return engine_->threads_; }
 double Simulation::kinetic_energy() const { return engine_->kinetic_energy(); }
+double Simulation::gravity_potential() const { return engine_->gravity_potential(); }
 double Simulation::max_speed() const { return engine_->max_speed(); }
 const NeighborList& Simulation::neighbors() const { return engine_->neighbors_; }
 const ParticleStore* Simulation::last_good_state() const {

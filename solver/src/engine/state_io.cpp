@@ -100,6 +100,7 @@ void Engine::mirrored_fields(Stream& s, Sim& sim) {
   s.array(sim.candidate_particle_);
   s.tag("energy watchdog");
   s.value(sim.work_in_);
+  s.value(sim.wrapped_potential_);
   s.value(sim.block_kinetic_);
   s.value(sim.block_samples_);
   s.array(sim.energy_blocks_);

@@ -64,25 +64,39 @@ void Engine::remember_good_state() {
   last_good_time_ = time_;
 }
 
+double Engine::gravity_potential() const {
+  const ParticleStore& p = particles_;
+  double u = 0.0;
+  if (partitioned()) {  // the same bits at any rank count
+    exact_sums(*dist_->comm, 1, [&](auto add) {
+      for (std::size_t i = 0; i < p.size(); ++i)
+        if (!is_ghost(i)) add(0, -p.mass[i] * config_.gravity.dot(p.position[i]));
+      add(0, wrapped_potential_);
+    }, &u);
+    return u;
+  }
+  for (std::size_t i = 0; i < p.size(); ++i) u -= p.mass[i] * config_.gravity.dot(p.position[i]);
+  return u + wrapped_potential_;  // of the unwrapped positions
+}
+
 void Engine::check_energy() {
   const ParticleStore& p = particles_;
   block_kinetic_ = std::max(block_kinetic_, kinetic_energy());
   if (++block_samples_ < energy_block) return;
-  double sums[3] = {0.0, 0.0, 0.0};  // gravity's potential, mass, particles
+  double sums[2] = {0.0, 0.0};  // mass, particles
   if (partitioned()) {  // every rank takes the same decision, at any rank count
-    exact_sums(*dist_->comm, 3, [&](auto add) {
+    exact_sums(*dist_->comm, 2, [&](auto add) {
       for (std::size_t i = 0; i < p.size(); ++i)
-        if (!is_ghost(i)) add(0, -p.mass[i] * config_.gravity.dot(p.position[i])), add(1, p.mass[i]), add(2, 1.0);
+        if (!is_ghost(i)) add(0, p.mass[i]), add(1, 1.0);
     }, sums);
   } else {
     for (std::size_t i = 0; i < p.size(); ++i) {
-      sums[0] -= p.mass[i] * config_.gravity.dot(p.position[i]);
-      sums[1] += p.mass[i];
-      sums[2] += 1.0;
+      sums[0] += p.mass[i];
+      sums[1] += 1.0;
     }
   }
-  const double gravity = sums[0], mass = sums[1];
-  energy_blocks_.push_back(EnergyBlock{block_kinetic_, gravity, work_in_, static_cast<std::uint64_t>(sums[2])});
+  const double gravity = gravity_potential(), mass = sums[0];
+  energy_blocks_.push_back(EnergyBlock{block_kinetic_, gravity, work_in_, static_cast<std::uint64_t>(sums[1])});
   if (energy_blocks_.size() > 3) energy_blocks_.erase(energy_blocks_.begin());
   block_kinetic_ = 0.0;
   block_samples_ = 0;
